@@ -1,0 +1,49 @@
+"""The one error hierarchy of gimbalstab.
+
+Every error a user can cause derives from :class:`GimbalstabError`. The CLI catches
+the hierarchy and prints the message as one line; anything else is a bug.
+"""
+
+from __future__ import annotations
+
+
+class GimbalstabError(Exception):
+    """Base class of every error that gimbalstab raises on purpose."""
+
+
+class ConfigError(GimbalstabError, ValueError):
+    """A parameter or configuration value is invalid.
+
+    Parameters
+    ----------
+    message
+        What was wrong, what was expected and what was found.
+    key
+        Where: the TOML key path (``"gimbal.inertia"``) or the field name. The
+        config layer prefixes field names with their table as errors pass through it.
+    """
+
+    def __init__(self, message: str, *, key: str | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.key = key
+
+    def with_prefix(self, prefix: str) -> ConfigError:
+        """Return the same error with ``prefix.`` put before its key path."""
+        key = f"{prefix}.{self.key}" if self.key else prefix
+        return ConfigError(self.message, key=key)
+
+    def __str__(self) -> str:
+        return f"{self.key}: {self.message}" if self.key else self.message
+
+
+class ConfigWarning(UserWarning):
+    """A configuration is valid but suspicious (e.g. a mode close to Nyquist)."""
+
+
+class DesignError(GimbalstabError, RuntimeError):
+    """A design problem has no solution (e.g. a Riccati equation with no stabilising solution)."""
+
+
+class SimulationError(GimbalstabError, RuntimeError):
+    """A simulation could not be run or diverged."""

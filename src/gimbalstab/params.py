@@ -1,0 +1,242 @@
+"""Frozen, typed parameter containers, validated on construction.
+
+These are pure data. They carry the physical parameters of the brassboard
+(Table I of Li, Hullender and DiRenzo, 1998), the design weights and the
+simulation conventions (DESIGN.md section 1.8). Units are in the field comments.
+Errors name the field; the config layer adds the TOML table in front of it.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field, fields
+
+from gimbalstab.errors import ConfigError, ConfigWarning
+
+
+def _check_finite(obj: object, *, allow_inf: frozenset[str] = frozenset()) -> None:
+    for f in fields(obj):  # type: ignore[arg-type]
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        if math.isnan(value):
+            raise ConfigError(f"must be a finite number, found NaN", key=f.name)
+        if math.isinf(value) and f.name not in allow_inf:
+            raise ConfigError(f"must be a finite number, found {value}", key=f.name)
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value > 0:
+            raise ConfigError(f"must be > 0, found {value!r}", key=name)
+
+
+def _nonnegative(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value >= 0:
+            raise ConfigError(f"must be >= 0, found {value!r}", key=name)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GimbalParams:
+    """Rigid body plus one bending mode: G(s) = 1/(J s) + alpha s / (s^2 + 2 zeta w s + w^2)."""
+
+    inertia: float  # J, in-oz-s^2
+    mode_gain: float  # alpha, (rad/s)/(in-oz s); negative on the brassboard (non-collocated)
+    mode_frequency_hz: float  # w_r / (2 pi), Hz
+    mode_damping: float  # zeta_r, dimensionless
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "inertia", "mode_frequency_hz")
+        _nonnegative(self, "mode_damping")
+
+    @property
+    def mode_frequency(self) -> float:
+        """w_r, rad/s."""
+        return 2.0 * math.pi * self.mode_frequency_hz
+
+
+@dataclass(frozen=True, kw_only=True)
+class GyroParams:
+    """Second-order rate gyro with scale factor K_G, read through the x10 error amplifier."""
+
+    frequency_hz: float  # w_g / (2 pi), Hz
+    damping: float  # zeta_g, dimensionless
+    scale_factor: float  # K_G, V/(rad/s)
+    error_gain: float  # the 10 of eq. (3), V/V
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "frequency_hz", "damping", "scale_factor", "error_gain")
+
+    @property
+    def frequency(self) -> float:
+        """w_g, rad/s."""
+        return 2.0 * math.pi * self.frequency_hz
+
+
+@dataclass(frozen=True, kw_only=True)
+class ActuatorParams:
+    """Power amplifier and torque motor: torque = K_c K_T u, with |u| <= saturation."""
+
+    amplifier_gain: float  # K_c, A/V
+    torque_constant: float  # K_T, in-oz/A
+    saturation: float  # u_max, V
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "amplifier_gain", "torque_constant", "saturation")
+
+    @property
+    def torque_gain(self) -> float:
+        """K_c K_T, in-oz/V."""
+        return self.amplifier_gain * self.torque_constant
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrictionParams:
+    """Smoothed Coulomb friction T_f = T_o clip((x1 - base_rate)/eps, -1, 1) (DESIGN.md 1.8)."""
+
+    coulomb_torque: float  # T_o, in-oz
+    smoothing_rate: float  # eps, rad/s
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _nonnegative(self, "coulomb_torque")
+        _positive(self, "smoothing_rate")
+
+
+@dataclass(frozen=True, kw_only=True)
+class BaseMotionParams:
+    """Eq. (17): K_f s^2 (tau_1 s + 1) / ((s^2/w1^2 + 2 z1 s/w1 + 1)(s^2/w2^2 + 2 z2 s/w2 + 1))."""
+
+    gain: float  # K_f, rad/s per unit drive
+    lead_time_constant: float  # tau_1, s
+    frequency1_hz: float  # w_n1 / (2 pi), Hz
+    damping1: float  # zeta_1
+    frequency2_hz: float  # w_n2 / (2 pi), Hz
+    damping2: float  # zeta_2
+    drive_psd: float  # two-sided PSD of the white drive w_b, 1/Hz
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "frequency1_hz", "damping1", "frequency2_hz", "damping2")
+        _nonnegative(self, "gain", "lead_time_constant", "drive_psd")
+
+
+@dataclass(frozen=True, kw_only=True)
+class GyroNoiseParams:
+    """Band-limited white gyro noise on z, held per sample: v_k ~ N(0, psd / T)."""
+
+    psd: float  # R, two-sided, V^2/Hz
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _nonnegative(self, "psd")
+
+
+@dataclass(frozen=True, kw_only=True)
+class EstimatorParams:
+    """Kalman filter model: friction dT_f/dt = -T_f/tau + w, w ~ (0, Q), v ~ (0, R)."""
+
+    process_noise_psd: float  # Q, (in-oz)^2/s
+    measurement_noise_psd: float  # R, V^2/Hz
+    friction_time_constant: float  # tau, s; inf (the paper's choice) makes T_f a random walk
+
+    def __post_init__(self) -> None:
+        _check_finite(self, allow_inf=frozenset({"friction_time_constant"}))
+        _positive(self, "process_noise_psd", "measurement_noise_psd", "friction_time_constant")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RegulatorParams:
+    """LQR weights of eq. (14): sum of x1^2 + R_u u^2."""
+
+    control_weight: float  # R_u, (rad/s)^2/V^2
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "control_weight")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SamplingParams:
+    """Controller sample period and plant substeps per sample."""
+
+    period: float  # T, s
+    substeps: int  # exact ZOH substeps of the continuous plant per sample
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "period", "substeps")
+
+    @property
+    def nyquist_hz(self) -> float:
+        """1 / (2 T), Hz."""
+        return 0.5 / self.period
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulationParams:
+    """Run length, seed and the conventions of statistics and the step test."""
+
+    duration: float  # s
+    seed: int  # root of every random stream
+    discard: float  # s of start-up excluded from statistics
+    step_rate: float  # commanded LOS rate of the step test (Fig. 8), rad/s
+    step_duration: float  # s
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "duration", "step_duration")
+        _nonnegative(self, "discard", "seed")
+        if self.discard >= self.duration:
+            raise ConfigError(
+                f"must be shorter than simulation.duration = {self.duration} s, found {self.discard}",
+                key="discard",
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """Everything one study needs: plant, design weights and simulation conventions.
+
+    Construction checks the sample period against the modelled modes: a mode at or
+    above Nyquist is an error, a mode within 20 % of Nyquist a :class:`ConfigWarning`.
+    """
+
+    gimbal: GimbalParams
+    gyro: GyroParams
+    actuator: ActuatorParams
+    friction: FrictionParams
+    base_motion: BaseMotionParams
+    gyro_noise: GyroNoiseParams
+    estimator: EstimatorParams
+    regulator: RegulatorParams
+    sampling: SamplingParams
+    simulation: SimulationParams = field()
+
+    def __post_init__(self) -> None:
+        nyquist = self.sampling.nyquist_hz
+        modes = {
+            "gimbal.mode_frequency_hz": self.gimbal.mode_frequency_hz,
+            "gyro.frequency_hz": self.gyro.frequency_hz,
+        }
+        for key, freq in modes.items():
+            if freq >= nyquist:
+                raise ConfigError(
+                    f"Nyquist frequency {nyquist:.4g} Hz is below the mode {key} = {freq:.4g} Hz; "
+                    f"need period < {0.5 / freq:.4g} s, found {self.sampling.period}",
+                    key="sampling.period",
+                )
+            if freq >= 0.8 * nyquist:
+                warnings.warn(
+                    f"{key} = {freq:.4g} Hz lies within 20 % of the Nyquist frequency "
+                    f"{nyquist:.4g} Hz (sampling.period = {self.sampling.period} s)",
+                    ConfigWarning,
+                    stacklevel=3,
+                )
