@@ -1,0 +1,7 @@
+"""Runtime controllers: small objects with ``reset()`` and ``step(z, cmd) -> u``."""
+
+from gimbalstab.controllers.base import Controller, NoControl
+from gimbalstab.controllers.fixed_gain import FixedGainController
+from gimbalstab.controllers.lqg import PaperLQG
+
+__all__ = ["Controller", "FixedGainController", "NoControl", "PaperLQG"]

@@ -1,0 +1,50 @@
+"""The paper-form LQG runtime, eqs. (10), (11) and (16): the readable reference."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gimbalstab.design.lqg import LQGDesign
+
+
+class PaperLQG:
+    """Current-form Kalman filter and friction-cancelling LQR law (DESIGN.md 1.4).
+
+    Each step predicts with the control actually applied at the last step, corrects with
+    the measurement of this instant, then computes and saturates the control.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> from gimbalstab.design import design_scenario
+    >>> ctrl = PaperLQG(design_scenario(load_scenario()))
+    >>> ctrl.step(0.0, 0.0)
+    0.0
+    """
+
+    def __init__(self, design: LQGDesign) -> None:
+        self.design = design
+        self.period = design.plant.period
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero state estimate and zero previous control."""
+        self.x_hat = np.zeros(6)
+        self.x_bar = np.zeros(6)
+        self.innovation = 0.0
+        self.u = 0.0
+
+    @property
+    def friction_estimate(self) -> float:
+        """T_f hat, in-oz."""
+        return float(self.x_hat[5])
+
+    def step(self, z: float, cmd: float) -> float:
+        """One sample of eqs. (11), (10), (16), in that order."""
+        d, p = self.design, self.design.plant
+        self.x_bar = p.Ad @ self.x_hat + p.Bd * self.u  # eq. (11), with the applied u_{k-1}
+        self.innovation = float(z - p.C @ self.x_bar - d.error_gain * cmd)  # z_k - C x_bar_k - 10 cmd_k
+        self.x_hat = self.x_bar + d.K * self.innovation  # eq. (10)
+        u_lin = -d.G @ self.x_hat + d.command_gain * cmd  # eq. (16)
+        self.u = float(np.clip(u_lin, -d.saturation, d.saturation))
+        return self.u

@@ -1,0 +1,64 @@
+"""The one form of every fixed-gain controller (DESIGN.md 2).
+
+    u_lin = C_c x_c + D_c [z, cmd]
+    u     = clip(u_lin, -u_max, u_max)
+    x_c  <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimbalstab.design.lqg import LQGDesign
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class FixedGainForm:
+    """A linear discrete controller followed by a saturation whose output is fed back.
+
+    Attributes
+    ----------
+    A_c, B_c, C_c, D_c, E_c
+        Shapes (n, n), (n, 2), (n,), (2,), (n,). Inputs are ``[z (V), cmd (V)]``.
+    saturation
+        u_max, V.
+    period
+        Sample period, s.
+    """
+
+    A_c: Array
+    B_c: Array
+    C_c: Array
+    D_c: Array
+    E_c: Array
+    saturation: float
+    period: float
+
+    @property
+    def order(self) -> int:
+        return int(self.A_c.shape[0])
+
+
+def lqg_fixed_gain(design: LQGDesign) -> FixedGainForm:
+    """The LQG of eqs. (10), (11), (16) in fixed-gain form, with x_c the prior x_bar_k.
+
+    x_hat = (I - K C) x_bar + K z - 10 K cmd, u_lin = -G x_hat + g_c cmd, and
+    x_bar' = A_d x_hat + B_d u with u the applied (saturated) control.
+    """
+    p = design.plant
+    n = p.Ad.shape[0]
+    K, G, C = design.K, design.G, p.C
+    I_KC = np.eye(n) - np.outer(K, C)
+    Hz = K  # x_hat's gain on z
+    Hc = -design.error_gain * K  # x_hat's gain on cmd
+    C_c = -G @ I_KC
+    D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
+    A_c = p.Ad @ I_KC + np.outer(p.Bd, C_c)
+    B_c = np.column_stack([p.Ad @ Hz, p.Ad @ Hc]) + np.outer(p.Bd, D_c)
+    return FixedGainForm(
+        A_c=A_c, B_c=B_c, C_c=C_c, D_c=D_c, E_c=p.Bd.copy(), saturation=design.saturation, period=p.period
+    )

@@ -1,0 +1,91 @@
+"""The discrete algebraic Riccati equation, with errors that explain themselves."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.linalg
+
+from gimbalstab.errors import DesignError
+
+Array = np.ndarray
+
+
+def _unit_circle_defects(A: Array, B: Array, *, tol: float = 1e-9) -> list[tuple[complex, Array]]:
+    """Eigenvalues with |lambda| >= 1 that B cannot move (PBH test), with their eigenvectors."""
+    lam, V = np.linalg.eig(A)
+    out = []
+    n = A.shape[0]
+    scale = max(1.0, float(np.linalg.norm(A)), float(np.linalg.norm(B)))
+    for i, l in enumerate(lam):
+        if abs(l) < 1.0 - 1e-9:
+            continue
+        s = scipy.linalg.svdvals(np.hstack([A - l * np.eye(n), B]))
+        if s[-1] < tol * scale:
+            out.append((complex(l), V[:, i]))
+    return out
+
+
+def solve_dare(
+    A: Array,
+    B: Array,
+    Q: Array,
+    R: Array,
+    *,
+    what: str,
+    state_names: Sequence[str] | None = None,
+) -> Array:
+    """Stabilising solution S of S = A'SA - A'SB (B'SB + R)^-1 B'SA + Q.
+
+    Parameters
+    ----------
+    A, B, Q, R
+        2-D arrays of compatible shapes.
+    what
+        A phrase naming the problem for error messages, e.g. ``"LQR on x1..x3"``.
+    state_names
+        Names of the states, used to say which one is at fault.
+
+    Raises
+    ------
+    DesignError
+        When an eigenvalue on or outside the unit circle cannot be moved by B, or the
+        solver fails, or the result does not stabilise ``A - B K``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> S = solve_dare(np.array([[1.0]]), np.array([[1.0]]), np.eye(1), np.eye(1), what="demo")
+    >>> round(float(S[0, 0]), 6)
+    1.618034
+    """
+    names = list(state_names) if state_names is not None else [f"x{i + 1}" for i in range(A.shape[0])]
+    defects = _unit_circle_defects(A, B)
+    if defects:
+        lam, vec = defects[0]
+        state = names[int(np.argmax(np.abs(vec)))]
+        hint = ""
+        if abs(lam - 1.0) < 1e-9:
+            hint = (
+                "; a random-walk state (e.g. friction with tau = inf) cannot be moved by u, so "
+                "solve the regulator on the gimbal states x1..x3 and cancel the friction with "
+                "g6 = -1/(K_c K_T) as in eq. (16)"
+            )
+        raise DesignError(
+            f"{what}: the Riccati equation has no stabilising solution: the eigenvalue "
+            f"{lam.real:.6g}{lam.imag:+.3g}j, mostly in state {state!r}, lies on or outside "
+            f"the unit circle and the input cannot move it{hint}"
+        )
+    try:
+        S = scipy.linalg.solve_discrete_are(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise DesignError(f"{what}: the Riccati solver failed ({exc})") from None
+    K = np.linalg.solve(B.T @ S @ B + R, B.T @ S @ A)
+    rho = max(abs(np.linalg.eigvals(A - B @ K)))
+    if not np.all(np.isfinite(S)) or rho >= 1.0:
+        raise DesignError(
+            f"{what}: the Riccati solution does not stabilise the loop (spectral radius {rho:.6g}); "
+            "check that every unstable or marginal mode is reachable and seen by the weights"
+        )
+    return np.asarray(0.5 * (S + S.T))
