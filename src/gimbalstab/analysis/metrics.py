@@ -1,0 +1,191 @@
+"""Metrics of one closed-loop run. Statistics skip the first ``discard`` seconds."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from gimbalstab.errors import GimbalstabError
+from gimbalstab.sim.results import SimResult
+
+Array = np.ndarray
+
+
+def _window(result: SimResult, discard: float) -> Array:
+    keep = result.time >= discard - 1e-12
+    if result.diverged_at is not None:
+        keep &= result.time < result.diverged_at
+    if not np.any(keep):
+        raise GimbalstabError(
+            f"no samples left after discarding {discard} s of a {len(result.time)}-sample run"
+        )
+    return keep
+
+
+def _rms(x: Array) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """Summary of one run.
+
+    Attributes
+    ----------
+    los_rate_rms, los_rate_peak
+        rms and max |x1| of the LOS rate, rad/s (runs at zero command).
+    gyro_output_rms
+        rms of the gyro output as read (noise included), V.
+    control_rms
+        rms of the applied u, V.
+    saturation_fraction
+        Fraction of samples with |u| at the saturation level.
+    diverged
+        True if the run left the finite range.
+    """
+
+    los_rate_rms: float
+    los_rate_peak: float
+    gyro_output_rms: float
+    control_rms: float
+    saturation_fraction: float
+    diverged: bool
+
+    def to_dict(self) -> dict[str, float | bool]:
+        return asdict(self)
+
+
+def run_metrics(result: SimResult, *, discard: float, saturation: float) -> RunMetrics:
+    """LOS-rate, gyro-output and control statistics of a run.
+
+    Parameters
+    ----------
+    result
+        A closed-loop run.
+    discard
+        Start-up time left out, s.
+    saturation
+        u_max, V.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gimbalstab.sim.results import SimResult
+    >>> t = np.arange(4) * 0.5
+    >>> z = np.zeros(4)
+    >>> r = SimResult(t, np.array([9.0, 1, -1, 1]), z, z, z, z, z, z, z)
+    >>> run_metrics(r, discard=0.5, saturation=10.0).los_rate_rms
+    1.0
+    """
+    keep = _window(result, discard)
+    los = result.los_rate[keep]
+    u = result.control[keep]
+    return RunMetrics(
+        los_rate_rms=_rms(los),
+        los_rate_peak=float(np.max(np.abs(los))),
+        gyro_output_rms=_rms(result.gyro_output[keep]),
+        control_rms=_rms(u),
+        saturation_fraction=float(np.mean(np.abs(u) >= saturation * (1.0 - 1e-12))),
+        diverged=result.diverged_at is not None,
+    )
+
+
+@dataclass(frozen=True)
+class FrictionEstimateMetrics:
+    """How well the estimate follows the actual friction (Fig. 6).
+
+    Attributes
+    ----------
+    rms_error
+        rms of T_f hat - T_f, in-oz.
+    correlation
+        Pearson correlation of T_f hat with T_f.
+    """
+
+    rms_error: float
+    correlation: float
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def friction_estimate_metrics(result: SimResult, *, discard: float) -> FrictionEstimateMetrics:
+    """Error and correlation of the controller's friction estimate against the truth."""
+    keep = _window(result, discard)
+    est, act = result.friction_estimate[keep], result.friction[keep]
+    if not np.all(np.isfinite(est)):
+        raise GimbalstabError("this run's controller does not estimate friction")
+    if np.std(act) == 0.0 or np.std(est) == 0.0:
+        corr = float("nan")
+    else:
+        corr = float(np.corrcoef(est, act)[0, 1])
+    return FrictionEstimateMetrics(rms_error=_rms(est - act), correlation=corr)
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Step response to a commanded rate (Fig. 8).
+
+    Attributes
+    ----------
+    target
+        The commanded LOS rate, rad/s.
+    rise_time
+        10 % to 90 % of the target, s (NaN if never reached).
+    overshoot
+        (peak - target) / target, a fraction (0 if never exceeded).
+    settling_time
+        From the step until the response stays within ``band`` of the target, s
+        (NaN if it never settles within the record).
+    """
+
+    target: float
+    rise_time: float
+    overshoot: float
+    settling_time: float
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def step_metrics(time: Array, response: Array, *, target: float, start: float = 0.0, band: float = 0.02) -> StepMetrics:
+    """Rise time (10-90 %), overshoot and settling time of a step response.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 10001)
+    >>> m = step_metrics(t, 1 - np.exp(-t / 0.01), target=1.0)
+    >>> round(m.rise_time / 0.01, 2), round(m.settling_time / 0.01, 2)
+    (2.2, 3.91)
+    """
+    if target == 0:
+        raise GimbalstabError("a step metric needs a non-zero target")
+    after = time >= start
+    t, y = time[after] - start, response[after] / target
+
+    def first_cross(level: float) -> float:
+        idx = np.nonzero(y >= level)[0]
+        if len(idx) == 0:
+            return float("nan")
+        i = int(idx[0])
+        if i == 0:
+            return float(t[0])
+        # linear interpolation between the straddling samples
+        return float(t[i - 1] + (level - y[i - 1]) * (t[i] - t[i - 1]) / (y[i] - y[i - 1]))
+
+    rise = first_cross(0.9) - first_cross(0.1)
+    outside = np.nonzero(np.abs(y - 1.0) > band)[0]
+    if len(outside) == 0:
+        settle = 0.0
+    elif outside[-1] == len(y) - 1:
+        settle = float("nan")
+    else:
+        settle = float(t[outside[-1] + 1])
+    return StepMetrics(
+        target=float(target),
+        rise_time=float(rise),
+        overshoot=float(max(0.0, np.max(y) - 1.0)),
+        settling_time=settle,
+    )

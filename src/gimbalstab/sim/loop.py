@@ -1,0 +1,147 @@
+"""The sampled-data closed loop: the readable NumPy reference path (DESIGN.md 1.8).
+
+At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G x4) + v_k``; the
+controller returns u_k, which is held over the sample. The plant advances by
+``substeps`` exact ZOH steps, with the friction evaluated and held per substep.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimbalstab.controllers.base import Controller
+from gimbalstab.errors import SimulationError
+from gimbalstab.sim.plant import SampledPlant
+from gimbalstab.sim.results import SimResult
+
+DIVERGENCE_RATE = 1e3  # rad/s: a LOS rate past this means the loop has gone unstable
+
+
+@dataclass(frozen=True, kw_only=True)
+class Command:
+    """A command profile: 0 before ``start``, ``amplitude`` (V, gyro volts) from then on.
+
+    The steady LOS rate of a step is amplitude / K_G; :meth:`rate_step` builds one
+    from a rate.
+    """
+
+    amplitude: float = 0.0  # V
+    start: float = 0.0  # s
+
+    @classmethod
+    def zero(cls) -> Command:
+        return cls()
+
+    @classmethod
+    def rate_step(cls, rate: float, *, scale_factor: float, start: float = 0.0) -> Command:
+        """A step to ``rate`` rad/s, i.e. cmd = K_G rate (DESIGN.md 1.5)."""
+        return cls(amplitude=rate * scale_factor, start=start)
+
+    def sample(self, time: np.ndarray) -> np.ndarray:
+        return np.where(time >= self.start, self.amplitude, 0.0)
+
+
+def simulate(
+    plant: SampledPlant,
+    controller: Controller,
+    *,
+    duration: float,
+    rng: np.random.Generator,
+    command: Command = Command(),
+    record_substeps: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> SimResult:
+    """Run the closed loop for ``duration`` seconds.
+
+    Parameters
+    ----------
+    plant
+        From :func:`gimbalstab.sim.sampled_plant`.
+    controller
+        Anything with ``reset()`` and ``step(z, cmd) -> u``; it is reset first.
+    duration
+        Simulated time, s.
+    rng
+        Root of the random streams: the base motion and the gyro noise draw from two
+        children spawned from it, so switching the controller leaves them unchanged.
+    command
+        The command profile.
+    record_substeps
+        Keep x1 at every substep as well.
+    progress
+        Called with the fraction done, about a hundred times per run.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gimbalstab.config import load_scenario
+    >>> from gimbalstab.controllers import NoControl
+    >>> from gimbalstab.sim import sampled_plant
+    >>> p = sampled_plant(load_scenario())
+    >>> r = simulate(p, NoControl(period=p.period), duration=0.1, rng=np.random.default_rng(1))
+    >>> r.los_rate.shape
+    (40,)
+    """
+    if not duration > 0:
+        raise SimulationError(f"duration must be > 0 s, found {duration}")
+    if abs(controller.period - plant.period) > 1e-12 * plant.period:
+        raise SimulationError(
+            f"controller period {controller.period} s differs from the plant's sample period {plant.period} s"
+        )
+    T, m = plant.period, plant.substeps
+    N = int(round(duration / T))
+    base_rng, noise_rng = rng.spawn(2)
+    base = plant.base_motion.generate(N * m, base_rng) if plant.base_motion else np.zeros(N * m)
+    noise = plant.gyro_noise.generate(N, T, noise_rng) if plant.gyro_noise else np.zeros(N)
+    time = np.arange(N) * T
+    cmd = command.sample(time)
+
+    los = np.full(N, np.nan)
+    ctrl = np.full(N, np.nan)
+    fric = np.full(N, np.nan)
+    fhat = np.full(N, np.nan)
+    meas = np.full(N, np.nan)
+    sub = np.full(N * m if record_substeps else 0, np.nan)
+
+    Phi, Gamma, kckt = plant.Phi, plant.Gamma, plant.torque_gain
+    law = plant.friction
+    x = np.zeros(5)
+    controller.reset()
+    diverged_at = None
+    tick = max(1, N // 100)
+    for k in range(N):
+        z = plant.error_gain * (cmd[k] - plant.scale_factor * x[3]) + noise[k]
+        u = controller.step(float(z), float(cmd[k]))
+        los[k], ctrl[k], meas[k] = x[0], u, z
+        fhat[k] = getattr(controller, "friction_estimate", np.nan)
+        j0 = k * m
+        for j in range(m):
+            tf = law.torque(x[0] - base[j0 + j]) if law else 0.0
+            if j == 0:
+                fric[k] = tf
+            if record_substeps:
+                sub[j0 + j] = x[0]
+            x = Phi @ x + Gamma * (kckt * u - tf)
+        if not (np.all(np.isfinite(x)) and abs(x[0]) < DIVERGENCE_RATE):
+            diverged_at = float((k + 1) * T)
+            break
+        if progress is not None and (k + 1) % tick == 0:
+            progress((k + 1) / N)
+    return SimResult(
+        time=time,
+        los_rate=los,
+        base_rate=base[::m].copy(),
+        control=ctrl,
+        friction=fric,
+        friction_estimate=fhat,
+        command=cmd,
+        measurement=meas,
+        gyro_output=cmd - meas / plant.error_gain,
+        substep_time=np.arange(len(sub)) * (T / m),
+        substep_los_rate=sub,
+        diverged_at=diverged_at,
+        meta={"duration": float(N * T), "substeps": m, "period": T},
+    )
