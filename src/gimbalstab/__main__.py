@@ -1,0 +1,5 @@
+"""``python -m gimbalstab``: the same as the ``gimbalstab`` script."""
+
+from gimbalstab.cli import main
+
+main()

@@ -1,0 +1,183 @@
+"""``gimbalstab reproduce``: design the paper's LQG, run Sec. V's simulations, summarise."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from gimbalstab import __version__
+from gimbalstab.analysis import StepMetrics, friction_estimate_metrics, run_metrics, step_metrics
+from gimbalstab.controllers import NoControl, PaperLQG
+from gimbalstab.design import LQGDesign, design_scenario
+from gimbalstab.params import Scenario
+from gimbalstab.report import figures
+from gimbalstab.report.tables import claims_table
+from gimbalstab.sim import Command, SimResult, sampled_plant, simulate
+
+#: What the paper says of its simulations (Sec. V) and its brassboard (Sec. VI).
+PAPER_CLAIMS: dict[str, Any] = {
+    "los_rate_bound": 5e-3,  # rad/s, Fig. 3: "within a bound of approximately +-5 mrad/s"
+    "improvement_rms": 40.0,  # Fig. 5: "an improvement of as much as 40 times"
+    "friction_estimate": "the estimate very accurately follows the actual friction (Fig. 6)",
+    "friction_values": "between the bounds +-T_o, continuous near the origin (Fig. 7)",
+    "step_command_rate": 0.05,  # rad/s, Fig. 8
+    "step": "fast response to a 0.05 rad/s step (Fig. 8)",
+    "hardware_rms_lqg_mV": 3.42,  # Fig. 9
+    "hardware_rms_pi_notch_mV": 4.94,  # Fig. 10
+}
+
+Progress = Callable[[str, float], None]
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """The runs behind the paper's Figs. 3-8 and their summary."""
+
+    scenario: Scenario
+    design: LQGDesign
+    lqg: SimResult
+    no_control: SimResult
+    step: SimResult
+    summary: dict[str, Any]
+
+
+def _staged(progress: Progress | None, stage: str) -> Callable[[float], None] | None:
+    if progress is None:
+        return None
+    return lambda fraction: progress(stage, fraction)
+
+
+def reproduce(scenario: Scenario, *, progress: Progress | None = None) -> Reproduction:
+    """Design the LQG and run the LQG, no-control and step simulations of Sec. V.
+
+    The LQG and no-control runs share their random streams (seed
+    ``scenario.simulation.seed``), so they see the same base motion and gyro noise.
+    The step run has friction but no base motion or gyro noise, as in Fig. 8.
+
+    Parameters
+    ----------
+    scenario
+        From :func:`gimbalstab.config.load_scenario`.
+    progress
+        Called as ``progress(stage, fraction)`` while the runs go.
+    """
+    sim = scenario.simulation
+    design = design_scenario(scenario)
+    plant = sampled_plant(scenario)
+    seed = sim.seed
+    lqg = simulate(
+        plant, PaperLQG(design), duration=sim.duration, rng=np.random.default_rng(seed), progress=_staged(progress, "lqg")
+    )
+    none = simulate(
+        plant,
+        NoControl(period=plant.period),
+        duration=sim.duration,
+        rng=np.random.default_rng(seed),
+        progress=_staged(progress, "no control"),
+    )
+    quiet = sampled_plant(scenario, base_motion=False, gyro_noise=False)
+    command = Command.rate_step(sim.step_rate, scale_factor=scenario.gyro.scale_factor)
+    step = simulate(
+        quiet,
+        PaperLQG(design),
+        duration=sim.step_duration,
+        rng=np.random.default_rng(seed),
+        command=command,
+        record_substeps=True,
+        progress=_staged(progress, "step"),
+    )
+    summary = _summary(scenario, lqg=lqg, none=none, step=step, command=command)
+    return Reproduction(scenario=scenario, design=design, lqg=lqg, no_control=none, step=step, summary=summary)
+
+
+def _summary(scenario: Scenario, *, lqg: SimResult, none: SimResult, step: SimResult, command: Command) -> dict[str, Any]:
+    sim, u_max = scenario.simulation, scenario.actuator.saturation
+    m_lqg = run_metrics(lqg, discard=sim.discard, saturation=u_max)
+    m_none = run_metrics(none, discard=sim.discard, saturation=u_max)
+    fe = friction_estimate_metrics(lqg, discard=sim.discard)
+    sm = step_metrics(step.substep_time, step.substep_los_rate, target=sim.step_rate)
+    keep = lqg.time >= sim.discard
+    within = float(np.mean(np.abs(lqg.los_rate[keep]) <= PAPER_CLAIMS["los_rate_bound"]))
+    partial = float(np.mean(np.abs(lqg.friction[keep]) < scenario.friction.coulomb_torque))
+    return {
+        "lqg": m_lqg.to_dict(),
+        "no_control": m_none.to_dict(),
+        "friction_estimate": fe.to_dict(),
+        "improvement_rms": m_none.los_rate_rms / m_lqg.los_rate_rms,
+        "improvement_peak": m_none.los_rate_peak / m_lqg.los_rate_peak,
+        "los_rate_within_bound_fraction": within,
+        "friction_partial_fraction": partial,
+        "step": {
+            "command": command.amplitude,
+            "rate": sm.target,
+            "rise_time": sm.rise_time,
+            "overshoot": sm.overshoot,
+            "settling_time": sm.settling_time,
+        },
+        "paper": PAPER_CLAIMS,
+        "settings": {
+            "duration": sim.duration,
+            "seed": sim.seed,
+            "discard": sim.discard,
+            "period": scenario.sampling.period,
+            "substeps": scenario.sampling.substeps,
+            "eps": scenario.friction.smoothing_rate,
+            "version": __version__,
+        },
+    }
+
+
+def run_summary(result: SimResult, scenario: Scenario) -> dict[str, Any]:
+    """Metrics of one run, flat: the run metrics plus the friction-estimate ones if it has them."""
+    sim = scenario.simulation
+    out: dict[str, Any] = dict(run_metrics(result, discard=sim.discard, saturation=scenario.actuator.saturation).to_dict())
+    if np.all(np.isfinite(result.friction_estimate)):
+        fe = friction_estimate_metrics(result, discard=sim.discard)
+        out["friction_estimate_rms_error"] = fe.rms_error
+        out["friction_estimate_correlation"] = fe.correlation
+    return out
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def reproduction_figures(rep: Reproduction) -> dict[str, Figure]:
+    """The counterparts of Figs. 3-8, keyed by file stem."""
+    s, summary = rep.scenario, rep.summary
+    st = summary["step"]
+    sm = StepMetrics(
+        target=st["rate"], rise_time=st["rise_time"], overshoot=st["overshoot"], settling_time=st["settling_time"]
+    )
+    return {
+        "fig3_los_rate": figures.los_rate_figure(rep.lqg, bound=PAPER_CLAIMS["los_rate_bound"]),
+        "fig4_control": figures.control_figure(rep.lqg, saturation=s.actuator.saturation),
+        "fig5_with_without_control": figures.comparison_figure(rep.lqg, rep.no_control, discard=s.simulation.discard),
+        "fig6_friction_estimate": figures.friction_estimate_figure(rep.lqg),
+        "fig7_friction": figures.friction_figure(rep.lqg, coulomb_torque=s.friction.coulomb_torque),
+        "fig8_step": figures.step_figure(rep.step, sm),
+    }
+
+
+def write_reproduction(rep: Reproduction, out: Path) -> list[Path]:
+    """Write the figures (PNG and SVG), ``summary.json`` and ``table.txt`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for name, fig in reproduction_figures(rep).items():
+        written += figures.save_figure(fig, out / name)
+    summary_path = out / "summary.json"
+    summary_path.write_text(json.dumps(_json_safe(rep.summary), indent=2) + "\n", encoding="utf-8")
+    table_path = out / "table.txt"
+    table_path.write_text(claims_table(rep.summary) + "\n", encoding="utf-8")
+    return written + [summary_path, table_path]

@@ -1,0 +1,75 @@
+"""Plain-text tables for the terminal and for ``table.txt``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+
+def format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Columns padded to their widest cell, with a rule under the header."""
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()  # noqa: E731
+    return "\n".join([line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)])
+
+
+def _verdict(ok: bool) -> str:
+    return "holds" if ok else "DOES NOT HOLD"
+
+
+def claims_table(summary: dict[str, Any]) -> str:
+    """Each figure of the reproduction next to the paper's claim for it."""
+    lqg, none, fe, st = summary["lqg"], summary["no_control"], summary["friction_estimate"], summary["step"]
+    paper = summary["paper"]
+    bound = paper["los_rate_bound"]
+    within = summary["los_rate_within_bound_fraction"]
+    ms = lambda v: f"{v * 1e3:.1f} ms"  # noqa: E731
+    rows = [
+        [
+            "Fig. 3",
+            "LOS rate bound",
+            f"within about ±{bound * 1e3:g} mrad/s",
+            f"rms {lqg['los_rate_rms'] * 1e3:.3f}, peak {lqg['los_rate_peak'] * 1e3:.2f} mrad/s; "
+            f"{within:.2%} of samples within ±{bound * 1e3:g}",
+            "holds"
+            if lqg["los_rate_peak"] <= bound
+            else ("mostly: peaks exceed it" if within >= 0.99 else "DOES NOT HOLD"),
+        ],
+        [
+            "Fig. 4",
+            "control u",
+            "within the ±10 V saturation",
+            f"rms {lqg['control_rms']:.2f} V, {lqg['saturation_fraction']:.2%} of samples saturated",
+            _verdict(lqg["saturation_fraction"] < 0.01),
+        ],
+        [
+            "Fig. 5",
+            "no control / LQG",
+            f"as much as {paper['improvement_rms']:g}x",
+            f"rms ratio {summary['improvement_rms']:.1f}x, peak ratio {summary['improvement_peak']:.1f}x "
+            f"(no control: rms {none['los_rate_rms'] * 1e3:.1f} mrad/s)",
+            _verdict(summary["improvement_rms"] >= paper["improvement_rms"]),
+        ],
+        [
+            "Fig. 6",
+            "friction estimate",
+            "very accurately follows the actual",
+            f"correlation {fe['correlation']:.3f}, rms error {fe['rms_error']:.2f} in-oz",
+            _verdict(fe["correlation"] >= 0.9),
+        ],
+        [
+            "Fig. 7",
+            "actual friction",
+            "values between ±T_o near reversals",
+            f"{summary['friction_partial_fraction']:.1%} of samples strictly inside ±T_o",
+            _verdict(summary["friction_partial_fraction"] > 0.0),
+        ],
+        [
+            "Fig. 8",
+            "step to 0.05 rad/s",
+            "fast response",
+            f"rise {ms(st['rise_time'])}, overshoot {st['overshoot']:.1%}, 2 % settling {ms(st['settling_time'])}",
+            _verdict(st["settling_time"] <= 0.05 and st["overshoot"] < 0.15),
+        ],
+    ]
+    return format_table(["figure", "quantity", "paper", "gimbalstab", "verdict"], rows)
