@@ -1,0 +1,82 @@
+"""Metrics against closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gimbalstab.analysis import friction_estimate_metrics, run_metrics, step_metrics
+from gimbalstab.errors import GimbalstabError
+from gimbalstab.sim.results import SimResult
+
+
+def result(los, *, control=None, friction=None, estimate=None, period=0.5, diverged_at=None):
+    n = len(los)
+    zero = np.zeros(n)
+    return SimResult(
+        time=np.arange(n) * period,
+        los_rate=np.asarray(los, float),
+        base_rate=zero,
+        control=zero if control is None else np.asarray(control, float),
+        friction=zero if friction is None else np.asarray(friction, float),
+        friction_estimate=np.full(n, np.nan) if estimate is None else np.asarray(estimate, float),
+        command=zero,
+        measurement=zero,
+        gyro_output=np.asarray(los, float) * 2.0,
+        diverged_at=diverged_at,
+    )
+
+
+def test_run_metrics_discards_start_up():
+    r = result([100.0, 3.0, -4.0, 3.0, -4.0], control=[10.0, 10.0, -2.0, 0.0, -10.0])
+    m = run_metrics(r, discard=0.5, saturation=10.0)
+    assert m.los_rate_rms == pytest.approx(np.sqrt(12.5), rel=1e-15)
+    assert m.los_rate_peak == 4.0
+    assert m.gyro_output_rms == pytest.approx(2 * np.sqrt(12.5), rel=1e-15)
+    assert m.saturation_fraction == 0.5
+    assert m.control_rms == pytest.approx(np.sqrt((100 + 4 + 100) / 4), rel=1e-15)
+    assert not m.diverged
+
+
+def test_run_metrics_stop_at_divergence():
+    r = result([0.0, 1.0, 1.0, np.nan], diverged_at=1.5)
+    m = run_metrics(r, discard=0.0, saturation=10.0)
+    assert m.diverged and m.los_rate_rms == pytest.approx(np.sqrt(2 / 3), rel=1e-15)
+
+
+def test_discarding_everything_is_an_error():
+    with pytest.raises(GimbalstabError, match="no samples left"):
+        run_metrics(result([1.0, 2.0]), discard=5.0, saturation=10.0)
+
+
+def test_friction_estimate_metrics():
+    act = np.array([1.0, -1.0, 1.0, -1.0])
+    m = friction_estimate_metrics(result(np.zeros(4), friction=act, estimate=act * 0.5), discard=0.0)
+    assert m.correlation == pytest.approx(1.0, abs=1e-12)
+    assert m.rms_error == pytest.approx(0.5, rel=1e-12)
+    with pytest.raises(GimbalstabError, match="does not estimate friction"):
+        friction_estimate_metrics(result(np.zeros(4), friction=act), discard=0.0)
+
+
+def test_step_metrics_first_order():
+    tau = 0.01
+    t = np.linspace(0, 0.2, 200001)
+    m = step_metrics(t, 0.05 * (1 - np.exp(-t / tau)), target=0.05)
+    assert m.rise_time == pytest.approx(tau * np.log(9), rel=1e-4)
+    assert m.settling_time == pytest.approx(tau * np.log(50), rel=1e-4)
+    assert m.overshoot == 0.0
+
+
+def test_step_metrics_second_order_overshoot():
+    zeta, wn = 0.3, 100.0
+    t = np.linspace(0, 0.5, 500001)
+    wd = wn * np.sqrt(1 - zeta**2)
+    y = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * t))
+    m = step_metrics(t, y, target=1.0)
+    assert m.overshoot == pytest.approx(np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2)), rel=1e-4)
+
+
+def test_unsettled_step_is_nan():
+    t = np.linspace(0, 1, 101)
+    m = step_metrics(t, 0.5 * np.ones_like(t), target=1.0)
+    assert np.isnan(m.settling_time) and np.isnan(m.rise_time)

@@ -1,0 +1,108 @@
+"""The TOML boundary: the preset, overrides, and every class of bad input named by key path."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import pytest
+
+from gimbalstab.config import load_scenario, preset_path, scenario_to_dict
+from gimbalstab.errors import ConfigError, ConfigWarning
+from tests.conftest import quiet_scenario
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "user.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_preset_holds_table_one(brassboard):
+    s = brassboard
+    assert (s.gimbal.inertia, s.gimbal.mode_gain, s.gimbal.mode_damping) == (7.34, -0.16, 0.01)
+    assert (s.gimbal.mode_frequency_hz, s.gyro.frequency_hz, s.gyro.damping) == (166.0, 159.0, 0.5)
+    assert (s.actuator.amplifier_gain, s.actuator.torque_constant, s.gyro.scale_factor) == (0.1, 38.0, 8.73)
+    assert (s.friction.coulomb_torque, s.estimator.process_noise_psd, s.regulator.control_weight) == (4.47, 250.0, 1e-7)
+    assert s.estimator.measurement_noise_psd == 5e-7 and s.gyro_noise.psd == 5e-7  # DESIGN.md 1.3
+    assert math.isinf(s.estimator.friction_time_constant)
+    assert s.sampling.period == 0.0025 and s.actuator.saturation == 10.0
+    assert s.base_motion.lead_time_constant == pytest.approx(1 / (8 * math.pi), rel=1e-15)
+    assert (s.simulation.duration, s.simulation.seed, s.simulation.discard) == (20.0, 1, 0.5)
+
+
+def test_preset_warns_that_the_mode_is_near_nyquist():
+    with pytest.warns(ConfigWarning, match=r"gimbal.mode_frequency_hz = 166 Hz.*within 20 %"):
+        load_scenario()
+
+
+def test_no_warning_when_modes_are_far_from_nyquist():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConfigWarning)
+        load_scenario(overrides={"sampling": {"period": 0.001}})
+
+
+def test_user_file_overrides_a_subset(tmp_path):
+    path = write(tmp_path, "[gimbal]\nmode_frequency_hz = 150.0\n[simulation]\nseed = 7\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        s = load_scenario(path)
+    assert s.gimbal.mode_frequency_hz == 150.0 and s.simulation.seed == 7
+    assert s.gimbal.inertia == 7.34  # untouched keys keep the preset's values
+
+
+def test_integers_are_accepted_for_floats(tmp_path):
+    s = quiet_scenario(gimbal={"inertia": 7})
+    assert s.gimbal.inertia == 7.0
+
+
+def test_scenario_round_trips_through_dict(brassboard):
+    d = scenario_to_dict(brassboard)
+    assert d["estimator"]["friction_time_constant"] == "inf"
+    assert d["gimbal"]["inertia"] == 7.34
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("[gimbal]\ninertai = 1.0\n", r"^gimbal\.inertai: unknown key$"),
+        ("[gimbl]\ninertia = 1.0\n", r"^gimbl: unknown key$"),
+        ("[gimbal]\ninertia = nan\n", r"^gimbal\.inertia: must be a finite number, found NaN$"),
+        ("[gimbal]\ninertia = inf\n", r"^gimbal\.inertia: must be a finite number, found inf$"),
+        ("[gimbal]\ninertia = -7.34\n", r"^gimbal\.inertia: must be > 0, found -7\.34$"),
+        ("[estimator]\nmeasurement_noise_psd = 0.0\n", r"^estimator\.measurement_noise_psd: must be > 0"),
+        ("[regulator]\ncontrol_weight = 0.0\n", r"^regulator\.control_weight: must be > 0"),
+        ("[gimbal]\nmode_damping = -0.01\n", r"^gimbal\.mode_damping: must be >= 0"),
+        ("[sampling]\nsubsteps = 0\n", r"^sampling\.substeps: must be > 0"),
+        ("[sampling]\nsubsteps = 6.5\n", r"^sampling\.substeps: "),
+        ("[sampling]\nperiod = 'fast'\n", r"^sampling\.period: .*valid number"),
+        ("[simulation]\nseed = true\n", r"^simulation\.seed: "),
+        ("[simulation]\ndiscard = 30.0\n", r"^simulation\.discard: must be shorter"),
+        ("[sampling]\nperiod = 0.004\n", r"^sampling\.period: Nyquist frequency 125 Hz is below the mode gimbal"),
+        ("[gimbal]\nmode_frequency_hz = 100.0\n[sampling]\nperiod = 0.0032\n", r"^sampling\.period: Nyquist frequency 156\.2 Hz is below the mode gyro"),
+        ("gimbal = 3\n", r"^gimbal: must be a table"),
+        ("[gimbal]\ninertia = [1, 2]\n", r"^gimbal\.inertia: .*valid number"),
+        ("[gimbal\n", r"is not valid TOML"),
+    ],
+)
+def test_bad_input_names_its_key(tmp_path, text, match):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        with pytest.raises(ConfigError, match=match):
+            load_scenario(write(tmp_path, text))
+
+
+def test_missing_file_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match=r"config file not found: .*nope\.toml"):
+        load_scenario(tmp_path / "nope.toml")
+
+
+def test_unknown_preset():
+    with pytest.raises(ConfigError, match="unknown preset 'lab'"):
+        preset_path("lab")
+
+
+def test_finite_friction_time_constant_is_accepted():
+    s = quiet_scenario(estimator={"friction_time_constant": 2.0})
+    assert s.estimator.friction_time_constant == 2.0

@@ -1,0 +1,105 @@
+"""End to end at the defaults (20 s, seed 1): the paper's Sec. V claims, and the output contract."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gimbalstab.report import reproduce, write_reproduction
+from gimbalstab.report.pipeline import reproduction_figures
+from tests.conftest import quiet_scenario
+
+
+@pytest.fixture(scope="module")
+def rep(brassboard):
+    return reproduce(brassboard)
+
+
+def test_lqg_los_rate_rms_at_most_1p2_mrad_s(rep):
+    assert rep.summary["lqg"]["los_rate_rms"] <= 1.2e-3
+
+
+def test_no_control_over_lqg_ratio_at_least_40(rep):
+    assert rep.summary["improvement_rms"] >= 40.0
+
+
+def test_friction_estimate_correlation_at_least_0p9(rep):
+    assert rep.summary["friction_estimate"]["correlation"] >= 0.9
+
+
+def test_step_settles_within_50_ms_with_less_than_15_percent_overshoot(rep):
+    st = rep.summary["step"]
+    assert st["settling_time"] <= 0.050
+    assert st["overshoot"] < 0.15
+    np.testing.assert_allclose(st["command"], 0.4365, rtol=1e-12)  # DESIGN.md 1.5
+
+
+def test_step_run_has_no_base_motion_or_noise_but_has_friction(rep):
+    s = rep.step
+    assert np.all(s.base_rate == 0.0)
+    np.testing.assert_allclose(s.gyro_output, -(s.measurement / 10.0 - s.command), rtol=0, atol=1e-15)
+    assert np.max(np.abs(s.friction)) == pytest.approx(4.47, rel=1e-12)
+
+
+def test_lqg_and_no_control_see_the_same_base_motion(rep):
+    np.testing.assert_array_equal(rep.lqg.base_rate, rep.no_control.base_rate)
+
+
+def test_summary_json_contract(rep, tmp_path):
+    written = write_reproduction(rep, tmp_path)
+    d = json.loads((tmp_path / "summary.json").read_text())
+    for run in ("lqg", "no_control"):
+        assert {"los_rate_rms", "los_rate_peak", "gyro_output_rms", "control_rms", "saturation_fraction"} <= set(d[run])
+    assert set(d["friction_estimate"]) == {"rms_error", "correlation"}
+    assert {"command", "rise_time", "overshoot", "settling_time"} <= set(d["step"])
+    assert {"duration", "seed", "substeps", "eps", "version"} <= set(d["settings"])
+    assert d["settings"]["duration"] == 20.0 and d["settings"]["seed"] == 1
+    assert d["paper"]["improvement_rms"] == 40.0
+    assert d["improvement_rms"] == pytest.approx(d["no_control"]["los_rate_rms"] / d["lqg"]["los_rate_rms"])
+    names = {p.name for p in written}
+    for stem in ("fig3_los_rate", "fig4_control", "fig5_with_without_control", "fig6_friction_estimate",
+                 "fig7_friction", "fig8_step"):
+        assert f"{stem}.png" in names and f"{stem}.svg" in names
+        assert (tmp_path / f"{stem}.png").stat().st_size > 10_000
+    table = (tmp_path / "table.txt").read_text()
+    assert "Fig. 5" in table and "Fig. 8" in table
+
+
+def test_every_figure_labels_its_axes(rep):
+    for name, fig in reproduction_figures(rep).items():
+        for ax in fig.axes:
+            assert ax.get_ylabel(), name
+            assert "(" in ax.get_ylabel(), f"{name}: y label without a unit"
+        assert "(" in fig.axes[-1].get_xlabel(), f"{name}: x label without a unit"
+
+
+def test_changed_mode_frequency_flows_through_design_and_simulation(rep):
+    """A 150 Hz bending mode must change the gains and the results: no preset value is hard-coded."""
+    changed = reproduce(quiet_scenario(gimbal={"mode_frequency_hz": 150.0}, simulation={"duration": 2.0}))
+    base = reproduce(quiet_scenario(simulation={"duration": 2.0}))
+    assert not np.allclose(changed.design.G, base.design.G, rtol=1e-6)
+    assert not np.allclose(changed.design.K, base.design.K, rtol=1e-6)
+    assert changed.summary["lqg"]["los_rate_rms"] != base.summary["lqg"]["los_rate_rms"]
+    assert changed.summary["step"]["settling_time"] != base.summary["step"]["settling_time"]
+    # The same base motion and noise drive both (seed 1): the difference is the plant.
+    np.testing.assert_array_equal(changed.lqg.base_rate, base.lqg.base_rate)
+
+
+@pytest.mark.parametrize(
+    ("table", "key", "value"),
+    [
+        ("friction", "coulomb_torque", 2.0),
+        ("regulator", "control_weight", 1e-6),
+        ("estimator", "process_noise_psd", 500.0),
+        ("gyro_noise", "psd", 2e-6),
+        ("base_motion", "gain", 1.5e-2),
+        ("actuator", "torque_constant", 30.0),
+        ("sampling", "substeps", 16),
+    ],
+)
+def test_other_parameters_flow_through(table, key, value):
+    base = reproduce(quiet_scenario(simulation={"duration": 1.0}))
+    changed = reproduce(quiet_scenario(**{table: {key: value}}, simulation={"duration": 1.0}))
+    assert changed.summary["lqg"]["los_rate_rms"] != base.summary["lqg"]["los_rate_rms"]
