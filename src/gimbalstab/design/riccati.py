@@ -13,17 +13,20 @@ Array = np.ndarray
 
 
 def _unit_circle_defects(A: Array, B: Array, *, tol: float = 1e-9) -> list[tuple[complex, Array]]:
-    """Eigenvalues with |lambda| >= 1 that B cannot move (PBH test), with their eigenvectors."""
-    lam, V = np.linalg.eig(A)
-    out = []
+    """Eigenvalues with |lambda| >= 1 that B cannot move (PBH test).
+
+    Each comes with the direction the input cannot reach: the left null vector w of
+    ``[A - lambda I, B]`` (w' A = lambda w', w' B = 0), which names the state at fault.
+    """
     n = A.shape[0]
     scale = max(1.0, float(np.linalg.norm(A)), float(np.linalg.norm(B)))
-    for i, l in enumerate(lam):
-        if abs(l) < 1.0 - 1e-9:
+    out = []
+    for lam in np.linalg.eigvals(A):
+        if abs(lam) < 1.0 - 1e-9:
             continue
-        s = scipy.linalg.svdvals(np.hstack([A - l * np.eye(n), B]))
+        U, s, _ = np.linalg.svd(np.hstack([A - lam * np.eye(n), B]))
         if s[-1] < tol * scale:
-            out.append((complex(l), V[:, i]))
+            out.append((complex(lam), U[:, -1]))
     return out
 
 

@@ -68,8 +68,9 @@ class DiscreteSS:
     dt: float
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.dt, float) and self.dt > 0 and np.isfinite(self.dt)):
-            raise ConfigError(f"dt must be a positive float, found {self.dt!r}", key="dt")
+        if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float)) or not (0 < self.dt < np.inf):
+            raise ConfigError(f"dt must be a positive, finite sample period in s, found {self.dt!r}", key="dt")
+        object.__setattr__(self, "dt", float(self.dt))
         A, B, C, D = _checked(self.A, self.B, self.C, self.D)
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
