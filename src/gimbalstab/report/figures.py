@@ -91,19 +91,35 @@ def friction_estimate_figure(result: SimResult, *, zoom: float = 0.5) -> Figure:
     return fig
 
 
-def friction_figure(result: SimResult, *, coulomb_torque: float, zoom: float = 0.2) -> Figure:
-    """Actual friction against time (Fig. 7), with ±T_o and a zoom showing values in between."""
-    fig, (top, bottom) = _figure(2, height=3.0)
-    for ax in (top, bottom):
+def friction_figure(result: SimResult, *, coulomb_torque: float, smoothing_rate: float, zoom: float = 0.05) -> Figure:
+    """Actual friction (Fig. 7): the record, a zoom on one reversal, and the law it follows.
+
+    The bottom panel plots each sample's friction against its relative rate, showing the
+    continuous zone of width ±eps through which T_f passes between -T_o and +T_o.
+    """
+    fig, (top, middle, bottom) = _figure(3, height=2.6)
+    for ax in (top, middle, bottom):
         for sign in (1, -1):
             ax.axhline(sign * coulomb_torque, color="k", ls="--", lw=0.8)
     top.plot(result.time, result.friction, color=TRUTH_COLOR, lw=0.6)
-    top.set(ylabel="T_f (in-oz)", title="Fig. 7 — actual friction (dashed: ±T_o)")
+    top.set(xlabel="time (s)", ylabel="T_f (in-oz)", title="Fig. 7 — actual friction (dashed: ±T_o)")
     a, b = _zoom_window(result, length=zoom)
     w = (result.time >= a) & (result.time <= b)
-    bottom.plot(result.time[w], result.friction[w], color=TRUTH_COLOR, lw=1.0, marker=".", ms=3)
-    bottom.set(xlabel="time (s)", ylabel="T_f (in-oz)", title=f"zoom: {zoom * 1e3:g} ms, values between ±T_o")
+    middle.plot((result.time[w] - a) * 1e3, result.friction[w], color=TRUTH_COLOR, lw=1.0, marker=".", ms=4)
+    middle.set(xlabel=f"time after {a:.3f} s (ms)", ylabel="T_f (in-oz)", title="zoom on one reversal, per sample")
     top.axvspan(a, b, color="orange", alpha=0.25)
+    rel = (result.los_rate - result.base_rate) * MRAD
+    span = 6 * smoothing_rate * MRAD
+    near = np.abs(rel) <= span
+    bottom.plot(rel[near], result.friction[near], ".", color=TRUTH_COLOR, ms=3)
+    bottom.axvspan(-smoothing_rate * MRAD, smoothing_rate * MRAD, color="orange", alpha=0.2, label="±eps")
+    bottom.legend(loc="upper left", fontsize=8)
+    bottom.set(
+        xlim=(-span, span),
+        xlabel="relative rate x1 - base rate (mrad/s)",
+        ylabel="T_f (in-oz)",
+        title="friction against relative rate: continuous within ±eps",
+    )
     return fig
 
 

@@ -165,7 +165,9 @@ def reproduction_figures(rep: Reproduction) -> dict[str, Figure]:
         "fig4_control": figures.control_figure(rep.lqg, saturation=s.actuator.saturation),
         "fig5_with_without_control": figures.comparison_figure(rep.lqg, rep.no_control, discard=s.simulation.discard),
         "fig6_friction_estimate": figures.friction_estimate_figure(rep.lqg),
-        "fig7_friction": figures.friction_figure(rep.lqg, coulomb_torque=s.friction.coulomb_torque),
+        "fig7_friction": figures.friction_figure(
+            rep.lqg, coulomb_torque=s.friction.coulomb_torque, smoothing_rate=s.friction.smoothing_rate
+        ),
         "fig8_step": figures.step_figure(rep.step, sm),
     }
 
