@@ -131,3 +131,29 @@ def test_installed_script_prints_no_traceback(tmp_path):
 def test_version(capsys):
     code, out, _ = run(["--version"], capsys)
     assert code == 0 and out.startswith("gimbalstab ")
+
+
+def test_progress_draws_on_a_terminal_and_erases_itself(capsys):
+    from gimbalstab.cli.app import Progress
+
+    bar = Progress(enabled=True)
+    bar("lqg", 0.5)
+    bar("lqg", 1.0)
+    bar.close()
+    err = capsys.readouterr().err
+    assert "lqg [" in err and " 50%" in err and "100%" in err
+    assert err.endswith("\r")
+
+
+def test_progress_is_silent_off_a_terminal(capsys):
+    from gimbalstab.cli.app import Progress
+
+    bar = Progress(enabled=False)
+    bar("lqg", 0.5)
+    bar.close()
+    assert capsys.readouterr().err == ""
+
+
+def test_simulate_is_quiet_when_not_on_a_terminal(capsys):
+    code, _, err = run(["simulate", "--duration", "1"], capsys)
+    assert code == 0 and "[" not in err
