@@ -1,0 +1,230 @@
+"""The delay-aware LQG: the paper's design with a computation delay delta in [0, T] built in.
+
+The control computed at t_k is applied at t_k + delta, so over one sample the plant
+sees u_{k-1} for delta seconds and then u_k:
+
+    x_{k+1} = A_d x_k + B_0 u_k + B_1 u_{k-1},
+    B_0 = Gamma(T - delta),  B_1 = Phi(T - delta) Gamma(delta),
+
+with Phi, Gamma the ZOH of the plant over the given length. The Kalman filter
+predicts with both applied controls; the regulator is the LQR of the gimbal states
+augmented with the regulator part of u_{k-1}; friction cancellation and the command
+feed-forward carry over from eq. (16). Loop-transfer recovery at the plant input is
+one optional weight, ``input_noise_psd``: a fictitious white torque noise entering
+where the motor torque does. With delta = 0 and no LTR this is the Core design.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimbalstab.design.fixed_gain import FixedGainForm
+from gimbalstab.design.lqg import DiscretePlantModel
+from gimbalstab.design.riccati import solve_dare
+from gimbalstab.errors import ConfigError
+from gimbalstab.model.lti import ContinuousSS, zoh
+from gimbalstab.model.plant import STATE_NAMES, GimbalModel
+from gimbalstab.params import EstimatorParams, RegulatorParams
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class DelayedPlantModel:
+    """The discrete model with a computation delay: A_d, B_0, B_1, D_d, C and the noise covariances."""
+
+    Ad: Array  # 6x6
+    B0: Array  # (6,), the control of this sample, per V
+    B1: Array  # (6,), the control of the previous sample, per V
+    Dd: Array  # (6,), friction-noise input
+    C: Array  # (6,)
+    Qd: Array  # 6x6, friction noise plus any LTR input noise
+    Rd: float  # R / T, V^2
+    period: float  # T, s
+    delay: float  # delta, s
+
+    @property
+    def Bd(self) -> Array:
+        """B_0 + B_1: the total effect of a constant control over one sample."""
+        return self.B0 + self.B1
+
+
+def _input_torque_model(model: GimbalModel) -> ContinuousSS:
+    """The design model with inputs [u, w, w_u]: w_u a white torque at the plant input (in-oz)."""
+    d = model.design
+    Bu, Dw = d.B[:, 0], d.B[:, 1]
+    Bt = Bu / model.torque_gain  # torque enters like the motor's
+    return ContinuousSS(A=d.A, B=np.column_stack([Bu, Dw, Bt]), C=d.C, D=np.zeros((1, 3)))
+
+
+def discretize_delayed(
+    model: GimbalModel,
+    estimator: EstimatorParams,
+    *,
+    period: float,
+    delay: float,
+    input_noise_psd: float = 0.0,
+) -> DelayedPlantModel:
+    """Discretize with the control applied ``delay`` seconds into each sample (0 <= delay <= T).
+
+    Noises are held over the whole sample (DESIGN.md 1.6), so Q_d is as in the Core design,
+    plus ``input_noise_psd`` ((in-oz)^2/Hz) of input torque noise for loop-transfer recovery.
+    """
+    if not (0.0 <= delay <= period):
+        raise ConfigError(f"must lie in [0, T] = [0, {period}] s, found {delay!r}", key="delay")
+    if not (input_noise_psd >= 0.0 and np.isfinite(input_noise_psd)):
+        raise ConfigError(f"must be >= 0 and finite, found {input_noise_psd!r}", key="input_noise_psd")
+    sys = _input_torque_model(model)
+    full = zoh(sys, period)  # the one discretization; split below only for u
+    n = sys.A.shape[0]
+    if delay == 0.0:
+        B0, B1 = full.B[:, 0].copy(), np.zeros(n)
+    elif delay == period:
+        B0, B1 = np.zeros(n), full.B[:, 0].copy()
+    else:
+        late = zoh(sys, period - delay)  # Phi(T - delta), Gamma(T - delta)
+        early = zoh(sys, delay)  # Gamma(delta)
+        B0 = late.B[:, 0].copy()
+        B1 = late.A @ early.B[:, 0]
+    Dd, Dt = full.B[:, 1], full.B[:, 2]
+    Qd = np.outer(Dd, Dd) * (estimator.process_noise_psd / period) + np.outer(Dt, Dt) * (input_noise_psd / period)
+    return DelayedPlantModel(
+        Ad=full.A.copy(),
+        B0=B0,
+        B1=B1,
+        Dd=Dd.copy(),
+        C=model.C.copy(),
+        Qd=Qd,
+        Rd=estimator.measurement_noise_psd / period,
+        period=period,
+        delay=delay,
+    )
+
+
+@dataclass(frozen=True)
+class DelayedLQGDesign:
+    """A delay-aware LQG.
+
+    Attributes
+    ----------
+    plant
+        The delayed discrete model it was designed on.
+    K
+        Current-form Kalman gain (6,).
+    G
+        Gains on x_hat (6,): [g1, g2, g3, 0, 0, -(1 + g_u)/(K_c K_T)].
+    previous_control_gain
+        g_u, the gain on u_{k-1}: u_k = -G x_hat_k - g_u u_{k-1} + command_gain cmd_k.
+    command_gain
+        g1 / K_G.
+    regulator_gain
+        The 4-gain LQR row on [x1, x2, x3, u_reg,k-1].
+    """
+
+    plant: DelayedPlantModel
+    K: Array
+    P: Array
+    G: Array
+    previous_control_gain: float
+    command_gain: float
+    regulator_gain: Array
+    error_gain: float
+    saturation: float
+
+    @property
+    def estimator_poles(self) -> Array:
+        p = self.plant
+        return np.linalg.eigvals((np.eye(6) - np.outer(self.K, p.C)) @ p.Ad)
+
+    @property
+    def regulator_poles(self) -> Array:
+        p = self.plant
+        A4, B4 = _augmented(p)
+        return np.linalg.eigvals(A4 - np.outer(B4, self.regulator_gain))
+
+
+def _augmented(p: DelayedPlantModel) -> tuple[Array, Array]:
+    A4 = np.zeros((4, 4))
+    A4[:3, :3] = p.Ad[:3, :3]
+    A4[:3, 3] = p.B1[:3]
+    B4 = np.append(p.B0[:3], 1.0)
+    return A4, B4
+
+
+def design_delayed_lqg(
+    model: GimbalModel,
+    *,
+    estimator: EstimatorParams,
+    regulator: RegulatorParams,
+    period: float,
+    delay: float,
+    saturation: float,
+    input_noise_psd: float = 0.0,
+) -> DelayedLQGDesign:
+    """Design the LQG for a computation delay ``delay`` (s), optionally with LTR.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> from gimbalstab.model import build_model
+    >>> s = load_scenario()
+    >>> m = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=s.estimator)
+    >>> d = design_delayed_lqg(m, estimator=s.estimator, regulator=s.regulator, period=0.0025,
+    ...                        delay=0.0, saturation=10.0)
+    >>> round(float(d.G[0]), 3), d.previous_control_gain
+    (418.935, 0.0)
+    """
+    p = discretize_delayed(model, estimator, period=period, delay=delay, input_noise_psd=input_noise_psd)
+    C = p.C[None, :]
+    P = solve_dare(p.Ad.T, C.T, p.Qd, np.array([[p.Rd]]), what="Kalman filter", state_names=STATE_NAMES)
+    K = P @ p.C / (p.C @ P @ p.C + p.Rd)  # eq. (10)
+
+    A4, B4 = _augmented(p)
+    Q4 = np.diag([1.0, 0.0, 0.0, 0.0])  # x1^2 + R_u u^2, eq. (14)
+    Ru = np.array([[regulator.control_weight]])
+    names = (*STATE_NAMES[:3], "previous_control")
+    S = solve_dare(A4, B4[:, None], Q4, Ru, what="delayed LQR on x1..x3, u_k-1", state_names=names)
+    L = np.linalg.solve(B4[None, :] @ S @ B4[:, None] + Ru, B4[None, :] @ S @ A4)[0]  # eq. (13)
+
+    g_u = float(L[3])
+    G = np.zeros(6)
+    G[:3] = L[:3]
+    G[5] = -(1.0 + g_u) / model.torque_gain  # cancel T_f in u_k and in the regulator's u_{k-1}
+    return DelayedLQGDesign(
+        plant=p,
+        K=K,
+        P=0.5 * (P + P.T),
+        G=G,
+        previous_control_gain=g_u,
+        command_gain=float(L[0] / model.scale_factor),
+        regulator_gain=L,
+        error_gain=model.error_gain,
+        saturation=saturation,
+    )
+
+
+def delayed_lqg_fixed_gain(design: DelayedLQGDesign) -> FixedGainForm:
+    """The delay-aware LQG in fixed-gain form, with x_c = [x_bar_k (6), u_{k-1}].
+
+    x_hat = (I - K C) x_bar + K z - 10 K cmd;
+    u_lin = -G x_hat - g_u u_{k-1} + g_c cmd;
+    x_bar' = A_d x_hat + B_0 u_k + B_1 u_{k-1}, u_{k-1}' = u_k (applied, saturated).
+    """
+    p = design.plant
+    K, G, C = design.K, design.G, p.C
+    I_KC = np.eye(6) - np.outer(K, C)
+    Hz, Hc = K, -design.error_gain * K
+    g_u = design.previous_control_gain
+    C_c = np.append(-G @ I_KC, -g_u)
+    D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
+    A_c = np.zeros((7, 7))
+    A_c[:6, :6] = p.Ad @ I_KC
+    A_c[:6, 6] = p.B1
+    B_c = np.zeros((7, 2))
+    B_c[:6] = np.column_stack([p.Ad @ Hz, p.Ad @ Hc])
+    E_c = np.append(p.B0, 1.0)
+    A_c += np.outer(E_c, C_c)  # x_c' gets E_c u = E_c (u_lin + (u - u_lin))
+    B_c += np.outer(E_c, D_c)
+    return FixedGainForm(A_c=A_c, B_c=B_c, C_c=C_c, D_c=D_c, E_c=E_c, saturation=design.saturation, period=p.period)

@@ -1,0 +1,118 @@
+"""The delay-aware LQG: reduction to the Core design at delta = 0, the split ZOH, and its fixed-gain form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from gimbalstab.controllers import FixedGainController
+from gimbalstab.design import LQGDesign, lqg_fixed_gain
+from gimbalstab.design.delayed_lqg import (
+    DelayedLQGDesign,
+    delayed_lqg_fixed_gain,
+    design_delayed_lqg,
+    discretize_delayed,
+)
+from gimbalstab.errors import ConfigError
+from gimbalstab.model import GimbalModel
+from gimbalstab.params import Scenario
+
+T = 0.0025
+
+
+def delayed(model: GimbalModel, scenario: Scenario, delay: float, ltr: float = 0.0) -> DelayedLQGDesign:
+    return design_delayed_lqg(
+        model,
+        estimator=scenario.estimator,
+        regulator=scenario.regulator,
+        period=T,
+        delay=delay,
+        saturation=scenario.actuator.saturation,
+        input_noise_psd=ltr,
+    )
+
+
+def test_zero_delay_reduces_to_the_core_design(model, scenario, design: LQGDesign) -> None:
+    d = delayed(model, scenario, 0.0)
+    np.testing.assert_allclose(d.K, design.K, rtol=1e-8, atol=0)
+    np.testing.assert_allclose(d.G, design.G, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(d.command_gain, design.command_gain, rtol=1e-8)
+    assert d.previous_control_gain == pytest.approx(0.0, abs=1e-10)
+    np.testing.assert_allclose(d.plant.B0, design.plant.Bd, rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(d.plant.B1, np.zeros(6))
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.3 * T, 0.5 * T, T])
+def test_split_zoh_adds_up_to_the_full_sample(model, scenario, design, delay) -> None:
+    p = discretize_delayed(model, scenario.estimator, period=T, delay=delay)
+    np.testing.assert_allclose(p.B0 + p.B1, design.plant.Bd, rtol=1e-10, atol=1e-16)
+    np.testing.assert_allclose(p.Ad, design.plant.Ad, rtol=1e-13, atol=1e-15)
+
+
+def test_split_zoh_against_quadrature(model, scenario) -> None:
+    """B_1 = int_{T - delta}^{T} e^{A s} ds B, checked by Gauss-Legendre quadrature."""
+    delay = 0.4 * T
+    p = discretize_delayed(model, scenario.estimator, period=T, delay=delay)
+    A, B = model.design.A, model.design.B[:, 0]
+    nodes, weights = np.polynomial.legendre.leggauss(40)
+    s = (T - delay) + delay * (nodes + 1) / 2
+    B1 = sum(w * delay / 2 * scipy.linalg.expm(A * si) @ B for si, w in zip(s, weights))
+    np.testing.assert_allclose(p.B1, B1, rtol=1e-9, atol=1e-14)
+
+
+def test_full_sample_delay_puts_all_control_on_the_previous_sample(model, scenario, design) -> None:
+    d = delayed(model, scenario, T)
+    np.testing.assert_array_equal(d.plant.B0, np.zeros(6))
+    assert d.previous_control_gain != 0.0
+    assert max(abs(d.regulator_poles)) < 1.0 and max(abs(d.estimator_poles)) < 1.0
+    np.testing.assert_allclose(d.G[5], -(1 + d.previous_control_gain) / 3.8, rtol=1e-12)
+
+
+@pytest.mark.parametrize("delay", [-1e-6, 1.01 * T, float("nan")])
+def test_delay_outside_the_sample_is_rejected(model, scenario, delay) -> None:
+    with pytest.raises(ConfigError, match=r"delay: must lie in \[0, T\]"):
+        delayed(model, scenario, delay)
+
+
+def test_negative_ltr_weight_is_rejected(model, scenario) -> None:
+    with pytest.raises(ConfigError, match="input_noise_psd: must be >= 0"):
+        delayed(model, scenario, 0.0, ltr=-1.0)
+
+
+def test_ltr_changes_the_filter_only(model, scenario) -> None:
+    plain, ltr = delayed(model, scenario, T), delayed(model, scenario, T, ltr=100.0)
+    assert np.max(np.abs(ltr.K - plain.K) / np.abs(plain.K)) > 1e-3
+    np.testing.assert_array_equal(ltr.regulator_gain, plain.regulator_gain)
+
+
+def drive(controller, z, cmd) -> np.ndarray:
+    controller.reset()
+    return np.array([controller.step(float(a), float(b)) for a, b in zip(z, cmd)])
+
+
+def test_zero_delay_fixed_gain_form_equals_the_core_one(model, scenario, design) -> None:
+    rng = np.random.default_rng(5)
+    z, cmd = 0.3 * rng.standard_normal(400), np.where(np.arange(400) > 200, 0.4365, 0.0)
+    u_core = drive(FixedGainController(lqg_fixed_gain(design)), z, cmd)
+    u_delay = drive(FixedGainController(delayed_lqg_fixed_gain(delayed(model, scenario, 0.0))), z, cmd)
+    assert np.mean(np.abs(u_core) == 10.0) > 0.05  # the sequence saturates
+    np.testing.assert_allclose(u_delay, u_core, rtol=0, atol=1e-12 * np.max(np.abs(u_core)))
+
+
+def test_fixed_gain_form_equals_the_delayed_equations(model, scenario) -> None:
+    d = delayed(model, scenario, 0.6 * T)
+    p = d.plant
+    rng = np.random.default_rng(11)
+    z, cmd = 0.3 * rng.standard_normal(300), 0.1 * rng.standard_normal(300)
+    x_hat, u_prev, u_prev2 = np.zeros(6), 0.0, 0.0
+    expected = []
+    for zk, ck in zip(z, cmd):
+        x_bar = p.Ad @ x_hat + p.B0 * u_prev + p.B1 * u_prev2  # predict with both applied controls
+        x_hat = x_bar + d.K * (zk - p.C @ x_bar - 10.0 * ck)
+        u = float(np.clip(-d.G @ x_hat - d.previous_control_gain * u_prev + d.command_gain * ck, -10, 10))
+        expected.append(u)
+        u_prev2, u_prev = u_prev, u
+    got = drive(FixedGainController(delayed_lqg_fixed_gain(d)), z, cmd)
+    assert np.mean(np.abs(got) == 10.0) > 0.05
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-11 * np.max(np.abs(expected)))
