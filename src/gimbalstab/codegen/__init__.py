@@ -1,0 +1,21 @@
+"""Embedded C for fixed-gain controllers: plain C99 that computes what the Python computes."""
+
+from gimbalstab.codegen.emit import REAL_TYPES, CSources, Provenance, c_literal, config_hash, gains_hash, generate_c
+from gimbalstab.codegen.names import C_KEYWORDS, check_c_name
+from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
+
+__all__ = [
+    "C_KEYWORDS",
+    "CSources",
+    "Provenance",
+    "REAL_TYPES",
+    "StepCost",
+    "StepPlan",
+    "c_literal",
+    "check_c_name",
+    "config_hash",
+    "gains_hash",
+    "generate_c",
+    "plan_step",
+    "step_cost",
+]

@@ -1,0 +1,248 @@
+"""Emit plain C99 for any fixed-gain controller (DESIGN.md 2): ``<name>.h``, ``<name>.c``
+and ``main_example.c``.
+
+The C has no dynamic memory and needs no libm (``isfinite`` is a macro). The gains are
+``static const`` tables printed with ``%.17g``, so they round-trip to the same doubles;
+the arithmetic follows :class:`gimbalstab.controllers.FixedGainController` operation by
+operation, so a double build agrees with it to rounding.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import struct
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gimbalstab import __version__
+from gimbalstab.codegen.names import EXAMPLE_STEM, check_c_name
+from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
+from gimbalstab.codegen.templates import EXAMPLE, HEADER, PROVENANCE, SOURCE
+from gimbalstab.design.fixed_gain import FixedGainForm
+from gimbalstab.errors import ConfigError
+
+REAL_TYPES = ("double", "float")
+_TABLES = ("A_c", "B_c", "C_c", "D_c", "E_c")
+_TABLE_COMMENTS = {
+    "A_c": "state to next state",
+    "B_c": "[z, cmd] to next state",
+    "C_c": "state to u_lin",
+    "D_c": "[z, cmd] to u_lin",
+    "E_c": "saturation excess u - u_lin to next state",
+}
+
+
+def config_hash(data: Mapping[str, Any]) -> str:
+    """sha256 (hex) of the canonical JSON of a configuration mapping (sorted keys, no spaces).
+
+    Examples
+    --------
+    >>> config_hash({"b": 1, "a": {"c": "inf"}}) == config_hash({"a": {"c": "inf"}, "b": 1})
+    True
+    """
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def gains_hash(form: FixedGainForm) -> str:
+    """sha256 (hex) of A_c, B_c, C_c, D_c, E_c, u_max and T as little-endian float64."""
+    h = hashlib.sha256()
+    for name in _TABLES:
+        h.update(np.ascontiguousarray(getattr(form, name), dtype="<f8").tobytes())
+    h.update(struct.pack("<2d", float(form.saturation), float(form.period)))
+    return h.hexdigest()
+
+
+def c_literal(value: float) -> str:
+    """A C double literal that round-trips: ``%.17g``, with ``.0`` added to integral values."""
+    text = "%.17g" % float(value)
+    return text if any(c in text for c in ".en") else text + ".0"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Provenance:
+    """Where a generated controller came from; printed in the header comment.
+
+    Attributes
+    ----------
+    controller
+        Which design produced the form, e.g. ``"lqg"``.
+    config_hash
+        From :func:`config_hash` of the scenario's canonical dict.
+    version
+        The gimbalstab version (default: the running one).
+    """
+
+    controller: str
+    config_hash: str
+    version: str = __version__
+
+
+@dataclass(frozen=True)
+class CSources:
+    """The generated files: ``<name>.h``, ``<name>.c`` and ``main_example.c``, as text."""
+
+    name: str
+    real: str
+    header: str
+    source: str
+    example: str
+    cost: StepCost
+    files: dict[str, str] = field(repr=False)
+
+    def write(self, directory: Path) -> list[Path]:
+        """Write the files into ``directory`` (created if missing) and return their paths.
+
+        Raises
+        ------
+        ConfigError
+            If the directory cannot be created or a file in it cannot be written.
+        """
+        directory = Path(directory)
+        written = []
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            for filename, text in self.files.items():
+                path = directory / filename
+                path.write_text(text, encoding="utf-8")
+                written.append(path)
+        except OSError as exc:
+            raise ConfigError(
+                f"cannot write the C files to {directory}: {exc.strerror or exc.__class__.__name__}", key="out"
+            ) from None
+        return written
+
+
+def _table(name: str, values: np.ndarray, real_t: str) -> str:
+    dims = "".join(f"[{d}]" for d in values.shape)
+    if values.ndim == 1:
+        body = "{" + ", ".join(c_literal(v) for v in values) + "}"
+    else:
+        rows = ",\n".join("    {" + ", ".join(c_literal(v) for v in row) + "}" for row in values)
+        body = "{\n" + rows + "\n}"
+    return f"/* {name}: {_TABLE_COMMENTS[name]} */\nstatic const {real_t} {name}{dims} = {body};\n"
+
+
+def _tables(form: FixedGainForm, real_t: str) -> str:
+    out = []
+    for name in _TABLES:
+        values = np.asarray(getattr(form, name), dtype=float)
+        if np.any(values != 0.0):
+            out.append(_table(name, values, real_t))
+        else:  # never referenced: an unused static const would not compile with -Werror
+            out.append(f"/* {name}: {_TABLE_COMMENTS[name]}, all zero: left out */\n")
+    return "\n".join(out)
+
+
+def _group(*sums: str) -> str:
+    """``(a) + (b)`` of the non-empty sums, left to right, as in NumPy's ``a + b``."""
+    parts = [s for s in sums if s]
+    if len(parts) == 1:
+        return parts[0]
+    return " + ".join(f"({p})" for p in parts)
+
+
+def _update(plan: StepPlan) -> str:
+    lines = []
+    if plan.uses_excess:
+        lines.append("    du = u - u_lin;")
+    for i in range(plan.order):
+        expr = _group(plan.state_state[i].c_expression(), plan.state_input[i].c_expression())
+        if plan.state_excess[i]:
+            expr = f"{expr} + E_c[{i}] * du" if expr else f"E_c[{i}] * du"
+        lines.append(f"    xn[{i}] = {expr or '0'};")
+    if plan.order:
+        lines.append(f"    for (i = 0; i < {plan.order}; ++i) {{\n        s->x[i] = xn[i];\n    }}")
+    return "\n".join(lines)
+
+
+def _declarations(plan: StepPlan, real_t: str) -> str:
+    lines = [f"    {real_t} u_lin, u;"]
+    if plan.uses_excess:
+        lines.append(f"    {real_t} du;")
+    if plan.order:
+        lines.append(f"    {real_t} xn[{plan.order}];")
+        lines.append("    int i;")
+    return "\n".join(lines) + "\n"
+
+
+def generate_c(
+    form: FixedGainForm,
+    *,
+    name: str,
+    provenance: Provenance,
+    real: str = "double",
+) -> CSources:
+    """Generate the C99 sources of a fixed-gain controller.
+
+    Parameters
+    ----------
+    form
+        The controller, e.g. from :func:`gimbalstab.design.lqg_fixed_gain`.
+    name
+        Prefix of the files and symbols: ``<name>.h``, ``<name>_step``, ``<NAME>_ORDER``.
+    provenance
+        Printed in the header comment of both files.
+    real
+        ``"double"`` or ``"float"``: the typedef ``<name>_real`` of gains, state and arithmetic.
+        The gain literals are the same in both; a float build rounds them once, at compile time.
+
+    Raises
+    ------
+    ConfigError
+        For a name that is not a usable C identifier, an unknown real type or a malformed form.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> from gimbalstab.design import design_scenario, lqg_fixed_gain
+    >>> import warnings; warnings.simplefilter("ignore")
+    >>> form = lqg_fixed_gain(design_scenario(load_scenario()))
+    >>> src = generate_c(form, name="lqg", provenance=Provenance(controller="lqg", config_hash="0" * 64))
+    >>> sorted(src.files)
+    ['lqg.c', 'lqg.h', 'main_example.c']
+    >>> "double lqg_real;" in src.header
+    True
+    """
+    check_c_name(name)
+    if real not in REAL_TYPES:
+        raise ConfigError(f"must be one of {', '.join(REAL_TYPES)}, found {real!r}", key="real")
+    plan = plan_step(form)
+    cost = step_cost(form)
+    real_t = f"{name}_real"
+    common = {"name": name, "NAME": name.upper(), "order": plan.order, "state_size": max(plan.order, 1)}
+
+    def provenance_for(filename: str) -> str:
+        return PROVENANCE.substitute(
+            filename=filename,
+            version=provenance.version,
+            controller=provenance.controller,
+            config_hash=provenance.config_hash,
+            gains_hash=gains_hash(form),
+            period="%.17g" % float(form.period),
+            u_max="%.17g" % float(form.saturation),
+            order=plan.order,
+            real=real,
+            cost=cost.summary(),
+        ).rstrip("\n")
+
+    header = HEADER.substitute(
+        common, provenance=provenance_for(f"{name}.h"), real=real, period_literal=c_literal(form.period)
+    )
+    source = SOURCE.substitute(
+        common,
+        provenance=provenance_for(f"{name}.c"),
+        tables=_tables(form, real_t),
+        u_max_literal=c_literal(form.saturation),
+        declarations=_declarations(plan, real_t),
+        output=_group(plan.output_state.c_expression(), plan.output_input.c_expression()) or "0",
+        update=_update(plan),
+    )
+    example = EXAMPLE.substitute(common)
+    files = {f"{name}.h": header, f"{name}.c": source, f"{EXAMPLE_STEM}.c": example}
+    return CSources(name=name, real=real, header=header, source=source, example=example, cost=cost, files=files)

@@ -1,0 +1,59 @@
+"""Validation of the C identifier that prefixes every generated symbol and file."""
+
+from __future__ import annotations
+
+import re
+
+from gimbalstab.errors import ConfigError
+
+# C99 keywords, those added by C11 and C23, and the C23 spellings that replace macros.
+C_KEYWORDS = frozenset(
+    """
+    auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch typedef
+    union unsigned void volatile while _Bool _Complex _Imaginary
+    _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local
+    alignas alignof bool constexpr false nullptr static_assert thread_local true typeof
+    typeof_unqual _BitInt _Decimal32 _Decimal64 _Decimal128
+    """.split()
+)
+
+_IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+EXAMPLE_STEM = "main_example"  # main_example.c is written next to <name>.c
+
+
+def check_c_name(name: str) -> str:
+    """Return ``name`` if it can prefix the generated C symbols, else raise.
+
+    Parameters
+    ----------
+    name
+        The prefix of the files (``<name>.h``, ``<name>.c``), of the functions
+        (``<name>_step``), of the types and, upper-cased, of the macros.
+
+    Raises
+    ------
+    ConfigError
+        If ``name`` is not an identifier of C (letters, digits and ``_``, not starting
+        with a digit), starts with ``_`` (reserved to the implementation), is a C
+        keyword, or would overwrite ``main_example.c``.
+
+    Examples
+    --------
+    >>> check_c_name("gimbal_lqg")
+    'gimbal_lqg'
+    """
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"must be a non-empty C identifier, found {name!r}", key="name")
+    if name.startswith("_"):
+        raise ConfigError(f"{name!r} starts with '_', which C reserves to the implementation", key="name")
+    if not _IDENTIFIER.match(name):
+        raise ConfigError(
+            f"{name!r} is not a valid C identifier (expected a letter, then letters, digits or '_')", key="name"
+        )
+    if name in C_KEYWORDS:
+        raise ConfigError(f"{name!r} is a C keyword", key="name")
+    if name == EXAMPLE_STEM:
+        raise ConfigError(f"{name!r} would overwrite {EXAMPLE_STEM}.c", key="name")
+    return name
