@@ -1,0 +1,67 @@
+"""The ``codegen`` command: emit C99 for a designed fixed-gain controller."""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+
+import typer
+
+from gimbalstab.cli.app import app
+from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
+from gimbalstab.config import load_scenario, scenario_to_dict
+from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
+from gimbalstab.errors import ConfigError
+from gimbalstab.params import Scenario
+
+CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+
+
+class CodegenController(str, Enum):
+    lqg = "lqg"
+    pi_notch = "pi-notch"
+
+
+class RealType(str, Enum):
+    double = "double"
+    float = "float"
+
+
+def controller_form(controller: CodegenController, scenario: Scenario) -> FixedGainForm:
+    """The fixed-gain form of the chosen controller, designed for ``scenario``."""
+    if controller is CodegenController.lqg:
+        return lqg_fixed_gain(design_scenario(scenario))
+    raise ConfigError("the PI + notch design is not available yet; use --controller lqg", key="--controller")
+
+
+@app.command()
+def codegen(
+    config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
+    controller: CodegenController = typer.Option(CodegenController.lqg, "--controller", help="Controller to emit."),
+    real: RealType = typer.Option(RealType.double, "--real", help="C type of gains, state and arithmetic."),
+    name: str | None = typer.Option(
+        None, "--name", help="C identifier prefixing the files and symbols (default gs_lqg or gs_pi_notch)."
+    ),
+    out: Path = typer.Option(Path("generated_c"), "--out", help="Directory for <name>.h, <name>.c, main_example.c."),
+) -> None:
+    """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance."""
+    c_name = name if name is not None else "gs_" + controller.value.replace("-", "_")
+    try:
+        check_c_name(c_name)  # before the design work
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key="--name") from None
+    scenario = load_scenario(config)
+    form = controller_form(controller, scenario)
+    sources = generate_c(
+        form,
+        name=c_name,
+        real=real.value,
+        provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
+    )
+    try:
+        written = sources.write(out)
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key="--out") from None
+    typer.echo(f"{controller.value} ({real.value}, order {form.order}): {sources.cost.summary()} per step")
+    for path in written:
+        typer.echo(f"wrote {path}")
