@@ -10,7 +10,7 @@ closed-loop LOS-rate rms of the double design, within 1 %, over 20 s.
 
 from __future__ import annotations
 
-import ctypes
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +25,8 @@ from tests.codegen._sil import Built, CController, run_driver, sample_lines
 RTOL = 1e-12  # relative, per sample, to |u| + u_max
 FLOAT_RMS_RTOL = 0.01
 FAULT_INPUT, FAULT_STATE = 1, 2
+# z amplitudes (V) that drive each controller, open loop, partly into saturation.
+AMPLITUDES = {"lqg": (1e-2, 1e-3, 1e-1), "pi-notch": (1.0, 2.0, 5.0)}
 
 
 def drive(seed: int, n: int, *, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
@@ -56,12 +58,12 @@ def assert_u_equal(u_c: np.ndarray, u_py: np.ndarray, u_max: float) -> None:
     np.testing.assert_allclose(u_c, u_py, rtol=RTOL, atol=RTOL * u_max)
 
 
-@pytest.mark.parametrize(("seed", "amplitude"), [(0, 1e-2), (1, 1e-2), (2, 1e-3), (3, 1e-1)])
-def test_double_equals_python_through_saturation(lqg_double: Built, seed: int, amplitude: float) -> None:
-    form = lqg_double.form
-    z, cmd = drive(seed, 2000, amplitude=amplitude)
+@pytest.mark.parametrize("case", range(3))
+def test_double_equals_python_through_saturation(double_build: Built, kind: str, case: int) -> None:
+    form = double_build.form
+    z, cmd = drive(case, 2000, amplitude=AMPLITUDES[kind][case])
     u_py, x_py = run_python(form, z, cmd)
-    ctrl = lqg_double.controller()
+    ctrl = double_build.controller()
     u_c, x_c = run_c(ctrl, z, cmd)
     saturated = np.abs(u_py) == form.saturation
     assert 0.05 < saturated.mean() < 0.95  # both regimes, and the anti-windup path, are exercised
@@ -73,26 +75,26 @@ def test_double_equals_python_through_saturation(lqg_double: Built, seed: int, a
     assert ctrl.fault == 0 and ctrl.n_faults == 0
 
 
-def test_double_equals_python_in_closed_loop(lqg_double: Built, brassboard_scenario: Scenario) -> None:
+def test_double_equals_python_in_closed_loop(double_build: Built, brassboard_scenario: Scenario) -> None:
     plant = sampled_plant(brassboard_scenario)
     command = Command.rate_step(0.05, scale_factor=brassboard_scenario.gyro.scale_factor, start=0.25)
     py, c = (
         simulate(plant, ctrl, duration=1.0, rng=np.random.default_rng(5), command=command)
-        for ctrl in (FixedGainController(lqg_double.form), lqg_double.controller())
+        for ctrl in (FixedGainController(double_build.form), double_build.controller())
     )
     assert py.diverged_at is None and c.diverged_at is None
-    assert np.any(np.abs(py.control) == lqg_double.form.saturation)  # the step saturates
-    assert_u_equal(c.control, py.control, lqg_double.form.saturation)
+    assert np.any(np.abs(py.control) == double_build.form.saturation)  # the step saturates
+    assert_u_equal(c.control, py.control, double_build.form.saturation)
     np.testing.assert_allclose(c.los_rate, py.los_rate, rtol=0.0, atol=RTOL * np.max(np.abs(py.los_rate)))
 
 
-def test_non_finite_input_holds_the_last_safe_output(lqg_double: Built) -> None:
-    form = lqg_double.form
-    z, cmd = drive(7, 400, amplitude=1e-2)
+def test_non_finite_input_holds_the_last_safe_output(double_build: Built, kind: str) -> None:
+    form = double_build.form
+    z, cmd = drive(7, 400, amplitude=AMPLITUDES[kind][0])
     bad = {100: (np.nan, cmd[100]), 101: (z[101], np.inf), 250: (-np.inf, np.nan)}
     for k, (zk, ck) in bad.items():
         z[k], cmd[k] = zk, ck
-    ctrl = lqg_double.controller()
+    ctrl = double_build.controller()
     u_c, x_c = run_c(ctrl, z, cmd)
     good = np.array([k not in bad for k in range(len(z))])
     # Python never sees the rejected samples: the C state must be as if they never came.
@@ -106,10 +108,10 @@ def test_non_finite_input_holds_the_last_safe_output(lqg_double: Built) -> None:
     assert ctrl.fault == FAULT_INPUT and ctrl.n_faults == len(bad)
 
 
-def test_reset_after_a_fault_is_a_fresh_start(lqg_double: Built) -> None:
-    form = lqg_double.form
-    z, cmd = drive(8, 300, amplitude=1e-2)
-    ctrl = lqg_double.controller()
+def test_reset_after_a_fault_is_a_fresh_start(double_build: Built, kind: str) -> None:
+    form = double_build.form
+    z, cmd = drive(8, 300, amplitude=AMPLITUDES[kind][0])
+    ctrl = double_build.controller()
     run_c(ctrl, np.r_[z[:50], np.nan], np.r_[cmd[:50], 0.0])
     assert ctrl.fault == FAULT_INPUT
     ctrl.reset()
@@ -120,48 +122,51 @@ def test_reset_after_a_fault_is_a_fresh_start(lqg_double: Built) -> None:
     assert_u_equal(u_c, u_py, form.saturation)
 
 
-def test_state_overflow_faults_until_reset(lqg_double: Built) -> None:
-    ctrl = lqg_double.controller()
+def test_state_overflow_faults_until_reset(double_build: Built) -> None:
+    ctrl = double_build.controller()
     u0 = ctrl.step(1e-2, 0.0)
-    ctrl.state.x[0] = ctypes.c_double(1e308)  # as if the state had run away
-    ctrl.state.x[3] = ctypes.c_double(1e308)
+    for i in range(ctrl.order):  # as if the state had run away and overflowed
+        ctrl.state.x[i] = np.inf
     held = [ctrl.step(1e-2, 0.0) for _ in range(3)]
     assert held == [u0] * 3
     assert ctrl.fault == FAULT_STATE and ctrl.n_faults == 3
     ctrl.reset()
-    assert ctrl.step(1e-2, 0.0) == FixedGainController(lqg_double.form).step(1e-2, 0.0)
+    assert ctrl.step(1e-2, 0.0) == FixedGainController(double_build.form).step(1e-2, 0.0)
     assert ctrl.fault == 0
 
 
-def test_sanitized_build_equals_python(lqg_sanitized, lqg_form: FixedGainForm) -> None:
-    z, cmd = drive(9, 600, amplitude=1e-2)
+def test_sanitized_build_equals_python(
+    sanitized_driver: Path, forms: dict[str, FixedGainForm], kind: str
+) -> None:
+    form = forms[kind]
+    z, cmd = drive(9, 600, amplitude=AMPLITUDES[kind][1])
     z[300] = np.nan
     lines = sample_lines(z, cmd) + ["reset"] + sample_lines(z[:200], cmd[:200])
-    u_c, fault, count = run_driver(lqg_sanitized, lines)
+    u_c, fault, count = run_driver(sanitized_driver, lines)
     assert len(u_c) == 800
     good = np.arange(600) != 300
-    u_ref, _ = run_python(lqg_form, z[good], cmd[good])
-    assert_u_equal(u_c[:600][good], u_ref, lqg_form.saturation)
+    u_ref, _ = run_python(form, z[good], cmd[good])
+    assert_u_equal(u_c[:600][good], u_ref, form.saturation)
     assert u_c[300] == u_c[299]
-    assert np.any(np.abs(u_c[:600]) == lqg_form.saturation)  # the run saturates
+    assert np.any(np.abs(u_c[:600]) == form.saturation)  # the run saturates
     np.testing.assert_array_equal(fault[:600], np.where(np.arange(600) >= 300, FAULT_INPUT, 0))
     assert count[-1] == 1
     # After the reset: a fresh start with the fault cleared.
-    assert_u_equal(u_c[600:], u_ref[:200], lqg_form.saturation)
+    assert_u_equal(u_c[600:], u_ref[:200], form.saturation)
     assert np.all(fault[600:] == 0)
 
 
 def test_float_closed_loop_rms_within_one_percent_of_double(
-    lqg_float: Built, brassboard_scenario: Scenario
+    float_build: Built, brassboard_scenario: Scenario
 ) -> None:
-    form = lqg_float.form
-    ctrl = lqg_float.controller()
+    form = float_build.form
+    ctrl = float_build.controller()
     u = ctrl.step(0.0123, 0.0)
     assert u == float(np.float32(u)) and u != 0.0  # the arithmetic is single precision
     plant = sampled_plant(brassboard_scenario)
     runs = [
         simulate(plant, c, duration=20.0, rng=np.random.default_rng(1))
-        for c in (FixedGainController(form), lqg_float.controller())
+        for c in (FixedGainController(form), float_build.controller())
     ]
     assert all(r.diverged_at is None for r in runs)
     rms_double, rms_float = (
