@@ -13,6 +13,22 @@ import warnings
 from dataclasses import dataclass, field, fields
 
 from gimbalstab.errors import ConfigError, ConfigWarning
+from gimbalstab.params_library import (
+    BASE_MOTION_MODELS,
+    DahlParams,
+    FRICTION_LAWS,
+    GYRO_NOISE_MODELS,
+    InertialGyroParams,
+    KarnoppParams,
+    LuGreParams,
+    PsdTableParams,
+    RELATIVE_RATES,
+    RecordedParams,
+    SinusoidsParams,
+    StribeckParams,
+    ViscousFrictionParams,
+    one_of,
+)
 
 
 def _check_finite(obj: object, *, allow_inf: frozenset[str] = frozenset()) -> None:
@@ -99,20 +115,47 @@ class ActuatorParams:
 
 @dataclass(frozen=True, kw_only=True)
 class FrictionParams:
-    """Smoothed Coulomb friction T_f = T_o clip((x1 - base_rate)/eps, -1, 1) (DESIGN.md 1.8)."""
+    """Bearing friction: the law named by ``law``, at Coulomb level T_o, on the chosen relative rate.
+
+    The default law is the smoothed Coulomb T_f = T_o clip((x1 - base_rate)/eps, -1, 1)
+    (DESIGN.md 1.8). Every law shares T_o as its Coulomb level; the others' extra
+    parameters are in their own sub-tables. Every sub-table is range-checked; the checks
+    against T_o (breakaway >= T_o) apply to the selected law only.
+    """
 
     coulomb_torque: float  # T_o, in-oz
     smoothing_rate: float  # eps, rad/s
+    law: str = "coulomb"  # one of FRICTION_LAWS
+    relative_rate: str = "los"  # "los": x1 - base (Fig. 1); "bearing": x1 + x3/w_r^2 - base
+    coulomb_viscous: ViscousFrictionParams = field(default_factory=ViscousFrictionParams)
+    stribeck: StribeckParams = field(default_factory=StribeckParams)
+    dahl: DahlParams = field(default_factory=DahlParams)
+    lugre: LuGreParams = field(default_factory=LuGreParams)
+    karnopp: KarnoppParams = field(default_factory=KarnoppParams)
 
     def __post_init__(self) -> None:
         _check_finite(self)
         _nonnegative(self, "coulomb_torque")
         _positive(self, "smoothing_rate")
+        one_of(self, "law", FRICTION_LAWS)
+        one_of(self, "relative_rate", RELATIVE_RATES)
+        if self.law in ("stribeck", "lugre", "karnopp"):
+            ts = getattr(self, self.law).breakaway_torque
+            if ts < self.coulomb_torque:
+                raise ConfigError(
+                    f"must be >= friction.coulomb_torque = {self.coulomb_torque}, found {ts!r}",
+                    key=f"{self.law}.breakaway_torque",
+                )
+        if self.law in ("dahl", "lugre") and not self.coulomb_torque > 0:
+            raise ConfigError(f"must be > 0 for law = {self.law!r}, found {self.coulomb_torque!r}", key="coulomb_torque")
 
 
 @dataclass(frozen=True, kw_only=True)
 class BaseMotionParams:
-    """Eq. (17): K_f s^2 (tau_1 s + 1) / ((s^2/w1^2 + 2 z1 s/w1 + 1)(s^2/w2^2 + 2 z2 s/w2 + 1))."""
+    """The base rate: ``model`` names the generator; ``"shaped"`` (the default) is eq. (17).
+
+    Eq. (17): K_f s^2 (tau_1 s + 1) / ((s^2/w1^2 + 2 z1 s/w1 + 1)(s^2/w2^2 + 2 z2 s/w2 + 1)).
+    """
 
     gain: float  # K_f, rad/s per unit drive
     lead_time_constant: float  # tau_1, s
@@ -121,22 +164,37 @@ class BaseMotionParams:
     frequency2_hz: float  # w_n2 / (2 pi), Hz
     damping2: float  # zeta_2
     drive_psd: float  # two-sided PSD of the white drive w_b, 1/Hz
+    model: str = "shaped"  # one of BASE_MOTION_MODELS
+    psd_table: PsdTableParams = field(default_factory=PsdTableParams)
+    sinusoids: SinusoidsParams = field(default_factory=SinusoidsParams)
+    recorded: RecordedParams = field(default_factory=RecordedParams)
 
     def __post_init__(self) -> None:
         _check_finite(self)
         _positive(self, "frequency1_hz", "damping1", "frequency2_hz", "damping2")
         _nonnegative(self, "gain", "lead_time_constant", "drive_psd")
+        one_of(self, "model", BASE_MOTION_MODELS)
+        if self.model == "psd_table" and not self.psd_table.frequency_hz:
+            raise ConfigError("a PSD table file is required when base_motion.model = 'psd_table'", key="psd_table.file")
+        if self.model == "recorded" and not self.recorded.time:
+            raise ConfigError("a record file is required when base_motion.model = 'recorded'", key="recorded.file")
 
 
 @dataclass(frozen=True, kw_only=True)
 class GyroNoiseParams:
-    """Band-limited white gyro noise on z, held per sample: v_k ~ N(0, psd / T)."""
+    """Gyro noise. ``"white"`` (default): v_k ~ N(0, psd / T) on z, held per sample (eq. 9).
+
+    ``"inertial"`` adds the [gyro_noise.inertial] rate-domain terms to that white noise.
+    """
 
     psd: float  # R, two-sided, V^2/Hz
+    model: str = "white"  # one of GYRO_NOISE_MODELS
+    inertial: InertialGyroParams = field(default_factory=InertialGyroParams)
 
     def __post_init__(self) -> None:
         _check_finite(self)
         _nonnegative(self, "psd")
+        one_of(self, "model", GYRO_NOISE_MODELS)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -221,6 +279,7 @@ class Scenario:
     simulation: SimulationParams = field()
 
     def __post_init__(self) -> None:
+        self._check_model_library()
         nyquist = self.sampling.nyquist_hz
         modes = {
             "gimbal.mode_frequency_hz": self.gimbal.mode_frequency_hz,
@@ -240,3 +299,27 @@ class Scenario:
                     ConfigWarning,
                     stacklevel=3,
                 )
+
+    def _check_model_library(self) -> None:
+        """Checks that need two tables: the friction, base-motion and gyro blocks against the plant and run."""
+        f, b = self.friction, self.base_motion
+        if f.law == "karnopp" and f.relative_rate == "los" and 1.0 / self.gimbal.inertia + self.gimbal.mode_gain <= 0:
+            raise ConfigError(
+                "law = 'karnopp' needs relative_rate = 'bearing': the LOS rate responds to bearing torque "
+                f"as 1/J + alpha = {1.0 / self.gimbal.inertia + self.gimbal.mode_gain:.3g} < 0 over a short "
+                "substep (the mode is non-collocated), so no friction torque can stick it",
+                key="friction.relative_rate",
+            )
+        if b.model == "recorded" and b.recorded.span < self.simulation.duration:
+            raise ConfigError(
+                f"the record is {b.recorded.span:.4g} s long, shorter than simulation.duration = "
+                f"{self.simulation.duration} s",
+                key="base_motion.recorded.file",
+            )
+        substep_nyquist = 0.5 * self.sampling.substeps / self.sampling.period
+        if b.model == "sinusoids" and max(b.sinusoids.frequencies_hz) >= substep_nyquist:
+            raise ConfigError(
+                f"must be below the substep Nyquist frequency {substep_nyquist:.4g} Hz, "
+                f"found {max(b.sinusoids.frequencies_hz)!r}",
+                key="base_motion.sinusoids.frequencies_hz",
+            )

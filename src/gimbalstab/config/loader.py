@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from gimbalstab import params
-from gimbalstab.config.schema import build_scenario
+from gimbalstab.config.schema import FILE_KEYS, build_scenario
 from gimbalstab.errors import ConfigError
 
 PRESETS = ("brassboard",)
@@ -35,6 +35,18 @@ def _read_toml(path: Path) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+
+
+def _resolve_files(doc: dict[str, Any], base: Path) -> dict[str, Any]:
+    """Make the data-file paths of a config file relative to that file's directory."""
+    for path in FILE_KEYS:
+        table: Any = doc
+        for part in path[:-1]:
+            table = table.get(part) if isinstance(table, dict) else None
+        if isinstance(table, dict) and isinstance(table.get(path[-1]), str) and table[path[-1]]:
+            file = Path(table[path[-1]]).expanduser()
+            table[path[-1]] = str(file if file.is_absolute() else base / file)
+    return doc
 
 
 def _overlay(base: dict[str, Any], override: dict[str, Any], path: str = "") -> dict[str, Any]:
@@ -65,7 +77,10 @@ def load_scenario(
     Parameters
     ----------
     config
-        A TOML file whose keys override any subset of the preset's.
+        A TOML file whose keys override any subset of the preset's. A relative data-file
+        path in it (``base_motion.psd_table.file``, ``base_motion.recorded.file``)
+        resolves against the directory of this file; in ``overrides``, against the
+        working directory.
     preset
         The built-in preset to start from.
     overrides
@@ -85,16 +100,31 @@ def load_scenario(
     """
     data = _read_toml(preset_path(preset))
     if config is not None:
-        data = _overlay(data, _read_toml(Path(config)))
+        data = _overlay(data, _resolve_files(_read_toml(Path(config)), Path(config).parent))
     if overrides:
         data = _overlay(data, overrides)
     return build_scenario(data)
 
 
 def scenario_to_dict(scenario: params.Scenario) -> dict[str, Any]:
-    """The scenario as nested TOML-shaped tables (inf kept as the string ``"inf"`` for JSON)."""
+    """The scenario as nested TOML-shaped tables (inf kept as the string ``"inf"`` for JSON).
+
+    Data read from a CSV file (a PSD table, a base-rate record) are left out: the table's
+    ``file`` key stands for them.
+    """
+    return {f.name: _table_to_dict(getattr(scenario, f.name)) for f in dataclasses.fields(scenario)}
+
+
+def _table_to_dict(table: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for f in dataclasses.fields(scenario):
-        table = dataclasses.asdict(getattr(scenario, f.name))
-        out[f.name] = {k: ("inf" if isinstance(v, float) and math.isinf(v) else v) for k, v in table.items()}
+    for f in dataclasses.fields(table):
+        if f.metadata.get("from_file"):
+            continue
+        v = getattr(table, f.name)
+        if dataclasses.is_dataclass(v):
+            out[f.name] = _table_to_dict(v)
+        elif isinstance(v, tuple):
+            out[f.name] = list(v)
+        else:
+            out[f.name] = "inf" if isinstance(v, float) and math.isinf(v) else v
     return out

@@ -6,11 +6,14 @@ too; this module only guarantees that every table and key is known and typed.
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+import typing
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from gimbalstab import params
+from gimbalstab.config.datafiles import read_two_columns
 from gimbalstab.errors import ConfigError
 
 
@@ -38,9 +41,62 @@ class Actuator(_Table):
     saturation: float
 
 
+class CoulombViscous(_Table):
+    viscous_coefficient: float
+
+
+class Stribeck(_Table):
+    breakaway_torque: float
+    stribeck_rate: float
+    exponent: float
+    viscous_coefficient: float
+
+
+class Dahl(_Table):
+    stiffness: float
+    exponent: float
+
+
+class LuGre(_Table):
+    breakaway_torque: float
+    stribeck_rate: float
+    exponent: float
+    stiffness: float
+    damping: float
+    viscous_coefficient: float
+
+
+class Karnopp(_Table):
+    breakaway_torque: float
+    zero_rate_band: float
+    viscous_coefficient: float
+
+
 class Friction(_Table):
+    law: Literal["coulomb", "coulomb_viscous", "stribeck", "dahl", "lugre", "karnopp"]
+    relative_rate: Literal["los", "bearing"]
     coulomb_torque: float
     smoothing_rate: float
+    coulomb_viscous: CoulombViscous
+    stribeck: Stribeck
+    dahl: Dahl
+    lugre: LuGre
+    karnopp: Karnopp
+
+
+class PsdTable(_Table):
+    file: str
+
+
+class Sinusoids(_Table):
+    amplitudes: list[float]
+    frequencies_hz: list[float]
+    phases_deg: list[float]
+    random_phases: bool
+
+
+class Recorded(_Table):
+    file: str
 
 
 class BaseMotion(_Table):
@@ -51,10 +107,24 @@ class BaseMotion(_Table):
     frequency2_hz: float
     damping2: float
     drive_psd: float
+    model: Literal["shaped", "psd_table", "sinusoids", "recorded"]
+    psd_table: PsdTable
+    sinusoids: Sinusoids
+    recorded: Recorded
+
+
+class InertialGyro(_Table):
+    angle_random_walk: float
+    bias_sigmas: list[float]
+    bias_time_constants: list[float]
+    rate_quantum: float
+    scale_factor_error: float
 
 
 class GyroNoise(_Table):
+    model: Literal["white", "inertial"]
     psd: float
+    inertial: InertialGyro
 
 
 class Estimator(_Table):
@@ -124,10 +194,47 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
         doc = ScenarioFile.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc) from None
-    tables = {}
-    for name, target in _TARGETS.items():
-        try:
-            tables[name] = target(**getattr(doc, name).model_dump())
-        except ConfigError as exc:
-            raise exc.with_prefix(name) from None
+    tables = {name: _construct(target, getattr(doc, name).model_dump(), name) for name, target in _TARGETS.items()}
     return params.Scenario(**tables)
+
+
+# Sub-tables whose data come from a CSV file, read only when the parent's ``model`` selects them:
+# (table, sub-table) -> (data fields, column description).
+DATA_FILES: dict[tuple[str, str], tuple[tuple[str, str], str]] = {
+    ("base_motion", "psd_table"): (("frequency_hz", "psd"), "frequency (Hz), one-sided PSD ((rad/s)^2/Hz)"),
+    ("base_motion", "recorded"): (("time", "rate"), "time (s), base rate (rad/s)"),
+}
+FILE_KEYS = tuple((table, sub, "file") for table, sub in DATA_FILES)
+
+
+def _construct(target: type, data: dict[str, Any], key: str) -> Any:
+    """Build dataclass ``target`` from a validated table, recursing into sub-tables.
+
+    A sub-table named in :data:`DATA_FILES` has its CSV read when its parent's ``model``
+    selects it. Every ConfigError gets the TOML key path ``key`` put before it.
+    """
+    hints = typing.get_type_hints(target)
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        where = f"{key}.{name}"
+        if isinstance(value, dict) and dataclasses.is_dataclass(hints[name]):
+            value = dict(value)
+            spec = DATA_FILES.get((key, name))
+            if spec is not None and data.get("model") == name:
+                (col1, col2), columns = spec
+                value[col1], value[col2] = read_two_columns(value["file"], key=f"{where}.file", columns=columns)
+            kwargs[name] = _construct(hints[name], value, where)
+        else:
+            kwargs[name] = value
+    try:
+        return target(**kwargs)
+    except ConfigError as exc:
+        raise _file_key(exc, target, kwargs).with_prefix(key) from None
+
+
+def _file_key(exc: ConfigError, target: type, kwargs: dict[str, Any]) -> ConfigError:
+    """Name the file, not the data field it filled, when a table's CSV data are out of range."""
+    meta = {f.name: f.metadata for f in dataclasses.fields(target)}
+    if exc.key in meta and meta[exc.key].get("from_file"):
+        return ConfigError(f"{kwargs.get('file')}: {exc.key} {exc.message}", key="file")
+    return exc
