@@ -1,7 +1,7 @@
 """Runtime controllers: small objects with ``reset()`` and ``step(z, cmd) -> u``."""
 
 from gimbalstab.controllers.base import Controller, NoControl
-from gimbalstab.controllers.fixed_gain import FixedGainController
+from gimbalstab.controllers.fixed_gain import FixedGainController, fixed_gain_form_of
 from gimbalstab.controllers.lqg import PaperLQG
 
-__all__ = ["Controller", "FixedGainController", "NoControl", "PaperLQG"]
+__all__ = ["Controller", "FixedGainController", "NoControl", "PaperLQG", "fixed_gain_form_of"]

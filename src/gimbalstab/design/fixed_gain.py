@@ -28,6 +28,10 @@ class FixedGainForm:
         u_max, V.
     period
         Sample period, s.
+    F_c, F_d
+        Optional diagnostic output ``y_d = F_c x_c + F_d [z, cmd]``, shapes (n,) and (2,),
+        evaluated with the state before its update (for the LQG, the friction estimate
+        T_f hat = x_hat[5], in-oz). None when the controller has none.
     """
 
     A_c: Array
@@ -37,17 +41,20 @@ class FixedGainForm:
     E_c: Array
     saturation: float
     period: float
+    F_c: Array | None = None
+    F_d: Array | None = None
 
     @property
     def order(self) -> int:
         return int(self.A_c.shape[0])
 
 
-def lqg_fixed_gain(design: LQGDesign) -> FixedGainForm:
+def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> FixedGainForm:
     """The LQG of eqs. (10), (11), (16) in fixed-gain form, with x_c the prior x_bar_k.
 
     x_hat = (I - K C) x_bar + K z - 10 K cmd, u_lin = -G x_hat + g_c cmd, and
-    x_bar' = A_d x_hat + B_d u with u the applied (saturated) control.
+    x_bar' = A_d x_hat + B_d u with u the applied (saturated) control. With
+    ``friction_estimate``, the diagnostic row (F_c, F_d) gives x_hat[5] = T_f hat (in-oz).
     """
     p = design.plant
     n = p.Ad.shape[0]
@@ -59,6 +66,16 @@ def lqg_fixed_gain(design: LQGDesign) -> FixedGainForm:
     D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
     A_c = p.Ad @ I_KC + np.outer(p.Bd, C_c)
     B_c = np.column_stack([p.Ad @ Hz, p.Ad @ Hc]) + np.outer(p.Bd, D_c)
+    F_c = I_KC[5].copy()  # T_f hat = x_hat[5]
+    F_d = np.array([Hz[5], Hc[5]])
     return FixedGainForm(
-        A_c=A_c, B_c=B_c, C_c=C_c, D_c=D_c, E_c=p.Bd.copy(), saturation=design.saturation, period=p.period
+        A_c=A_c,
+        B_c=B_c,
+        C_c=C_c,
+        D_c=D_c,
+        E_c=p.Bd.copy(),
+        saturation=design.saturation,
+        period=p.period,
+        F_c=F_c if friction_estimate else None,
+        F_d=F_d if friction_estimate else None,
     )

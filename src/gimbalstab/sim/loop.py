@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from gimbalstab.controllers.base import Controller
+from gimbalstab.controllers.fixed_gain import fixed_gain_form_of
 from gimbalstab.errors import SimulationError
 from gimbalstab.sim.plant import SampledPlant
 from gimbalstab.sim.results import SimResult
@@ -53,8 +55,14 @@ def simulate(
     command: Command = Command(),
     record_substeps: bool = False,
     progress: Callable[[float], None] | None = None,
+    engine: Literal["auto", "compiled", "reference"] = "auto",
 ) -> SimResult:
     """Run the closed loop for ``duration`` seconds.
+
+    A controller with a fixed-gain form (:func:`~gimbalstab.controllers.fixed_gain_form_of`)
+    on a plant whose friction law the kernel knows runs on the compiled kernel of
+    :mod:`gimbalstab.sim.kernel`; the result equals the reference loop's to rounding
+    (about 1e-14 relative). The compiled path leaves the controller object untouched.
 
     Parameters
     ----------
@@ -73,6 +81,9 @@ def simulate(
         Keep x1 at every substep as well.
     progress
         Called with the fraction done, about a hundred times per run.
+    engine
+        ``"auto"`` (compiled when possible), ``"compiled"`` (an error when not possible)
+        or ``"reference"`` (this module's readable NumPy loop).
 
     Examples
     --------
@@ -91,6 +102,27 @@ def simulate(
         raise SimulationError(
             f"controller period {controller.period} s differs from the plant's sample period {plant.period} s"
         )
+    if engine not in ("auto", "compiled", "reference"):
+        raise SimulationError(f"engine must be 'auto', 'compiled' or 'reference', found {engine!r}")
+    if engine != "reference":
+        from gimbalstab.sim import batch  # numba is imported on first use
+
+        form = fixed_gain_form_of(controller)
+        if form is not None and batch.supported(plant):
+            return batch.simulate_compiled(
+                plant,
+                form,
+                duration=duration,
+                rng=rng,
+                command=(command.amplitude, command.start),
+                record_substeps=record_substeps,
+                progress=progress,
+            )
+        if engine == "compiled":
+            raise SimulationError(
+                f"the compiled engine runs fixed-gain controllers on known friction laws; "
+                f"found {type(controller).__name__} with {type(plant.friction).__name__}"
+            )
     T, m = plant.period, plant.substeps
     N = int(round(duration / T))
     base_rng, noise_rng = rng.spawn(2)

@@ -1,0 +1,395 @@
+"""Compiled runs of the closed loop: one run as a :class:`SimResult`, or a batch of runs.
+
+A batch holds many seeds or parameter sets (plants and fixed-gain controllers) and runs
+them in parallel on numba threads. By default it keeps only the summary metrics; the
+per-sample signals and the substep history are kept only when asked for, so its memory
+is a few hundred bytes per run plus what the caller requests.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gimbalstab.design.fixed_gain import FixedGainForm
+from gimbalstab.errors import SimulationError
+from gimbalstab.model.basemotion import _draw
+from gimbalstab.model.friction import SmoothedCoulomb
+from gimbalstab.sim import kernel as K
+from gimbalstab.sim.plant import SampledPlant
+from gimbalstab.sim.results import SimResult
+
+Array = np.ndarray
+
+#: Per-sample signals a batch can keep, in the kernel's row order.
+BATCH_SIGNALS = ("los_rate", "control", "friction", "friction_estimate", "measurement", "base_rate")
+
+
+def friction_arrays(plant: SampledPlant) -> tuple[int, Array] | None:
+    """The kernel's code and parameter vector of the plant's friction law; None if unknown."""
+    law = plant.friction
+    p = np.zeros(K.FRICTION_NPARAM)
+    if law is None:
+        return K.FRICTION_NONE, p
+    if type(law) is SmoothedCoulomb:
+        p[:2] = law.coulomb_torque, law.smoothing_rate
+        return K.FRICTION_SMOOTHED_COULOMB, p
+    return None
+
+
+def supported(plant: SampledPlant) -> bool:
+    """Whether the kernel knows the plant's friction law."""
+    return friction_arrays(plant) is not None
+
+
+def _generator_addresses(rng: np.random.Generator) -> Array:
+    c = rng.bit_generator.ctypes
+    fn_u64 = ctypes.cast(c.next_uint64, ctypes.c_void_p).value
+    fn_dbl = ctypes.cast(c.next_double, ctypes.c_void_p).value
+    return np.array([fn_u64, fn_dbl, c.state_address], dtype=np.intp)
+
+
+@dataclass
+class _Run:
+    """One run's inputs and state, as the kernel takes them."""
+
+    ints: Array
+    reals: Array
+    Phi: Array
+    Gamma: Array
+    fric_p: Array
+    form: tuple[Array, ...]
+    base_c: Array
+    q: Array
+    record: Array
+    gens: Array
+    keep: tuple[np.random.Generator, ...] = field(default=())
+
+
+def _pack(
+    plant: SampledPlant,
+    form: FixedGainForm,
+    *,
+    N: int,
+    rng: np.random.Generator,
+    command: tuple[float, float],
+    discard: float,
+    record: bool,
+    record_substeps: bool,
+) -> _Run:
+    T, m = plant.period, plant.substeps
+    base_rng, noise_rng = rng.spawn(2)  # the reference's stream layout
+    mode, base_c, q, rec = K.BASE_NONE, np.zeros((6, 0)), np.zeros((2, 0)), np.zeros(0)
+    bsd = 0.0
+    bm = plant.base_motion
+    if bm is not None:
+        Phi_b, gamma, c = bm.filter.A, bm.filter.B[:, 0], bm.filter.C[0]
+        lam, V = np.linalg.eig(Phi_b)
+        if np.linalg.cond(V) > 1e8:  # defective: the reference's own record
+            mode, rec = K.BASE_RECORD, bm.generate(N * m, base_rng)
+        else:  # ShapedBaseMotion.generate in modal coordinates, step by step in the kernel
+            x0 = _draw(bm.stationary_cov, base_rng)
+            Vinv = np.linalg.inv(V)
+            q0, beta, cv = Vinv @ x0, Vinv @ gamma, c @ V
+            mode, bsd = K.BASE_MODAL, float(np.sqrt(bm.drive_variance))
+            base_c = np.array([lam.real, lam.imag, beta.real, beta.imag, cv.real, cv.imag])
+            q = np.array([q0.real, q0.imag])
+    nsd = float(np.sqrt(plant.gyro_noise.psd / T)) if plant.gyro_noise else 0.0
+    law = friction_arrays(plant)
+    if law is None:
+        raise SimulationError(f"the compiled kernel has no friction law {type(plant.friction).__name__}")
+    code, fric_p = law
+    has_diag = form.F_c is not None and form.F_d is not None
+    n = form.order
+    F_c = np.asarray(form.F_c, dtype=float) if has_diag else np.zeros(n)
+    F_d = np.asarray(form.F_d, dtype=float) if has_diag else np.zeros(2)
+    ints = np.array([m, code, mode, int(has_diag), int(record), int(record and mode != K.BASE_NONE),
+                     int(record_substeps)], dtype=np.int64)
+    reals = np.array([T, plant.torque_gain, plant.error_gain, plant.scale_factor, form.saturation,
+                      command[0], command[1], discard, bsd, nsd, T / m])
+    mats = (
+        np.ascontiguousarray(form.A_c, dtype=float).reshape(n, n),
+        np.ascontiguousarray(form.B_c, dtype=float).reshape(n, 2),
+        np.asarray(form.C_c, dtype=float).reshape(n), np.asarray(form.D_c, dtype=float).reshape(2),
+        np.asarray(form.E_c, dtype=float).reshape(n), F_c.reshape(n), F_d.reshape(2),
+    )
+    gens = np.stack([_generator_addresses(base_rng), _generator_addresses(noise_rng)])
+    return _Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), fric_p,
+                mats, base_c, q, rec, gens, keep=(base_rng, noise_rng))
+
+
+def _check_period(plant: SampledPlant, form: FixedGainForm) -> None:
+    if abs(form.period - plant.period) > 1e-12 * plant.period:
+        raise SimulationError(
+            f"controller period {form.period} s differs from the plant's sample period {plant.period} s"
+        )
+
+
+def _samples(duration: float, period: float) -> int:
+    if not duration > 0:
+        raise SimulationError(f"duration must be > 0 s, found {duration}")
+    return int(round(duration / period))
+
+
+def simulate_compiled(
+    plant: SampledPlant,
+    form: FixedGainForm,
+    *,
+    duration: float,
+    rng: np.random.Generator,
+    command: tuple[float, float] = (0.0, 0.0),
+    record_substeps: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> SimResult:
+    """One run of the compiled loop, the same as :func:`gimbalstab.sim.simulate` with ``engine="reference"``.
+
+    Parameters
+    ----------
+    plant, form
+        The truth plant and the controller in fixed-gain form.
+    duration
+        Simulated time, s.
+    rng
+        Root of the random streams, as in the reference.
+    command
+        ``(amplitude V, start s)`` of the command step.
+    record_substeps
+        Keep x1 at every substep as well.
+    progress
+        Called with the fraction done, about a hundred times per run.
+    """
+    _check_period(plant, form)
+    T, m = plant.period, plant.substeps
+    N = _samples(duration, T)
+    run = _pack(plant, form, N=N, rng=rng, command=command, discard=np.inf, record=True,
+                record_substeps=record_substeps)
+    x, x_c = np.zeros(plant.Phi.shape[0]), np.zeros(form.order)
+    status, acc = np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC)
+    out = np.full((6, N), np.nan)
+    sub = np.full(N * m if record_substeps else 0, np.nan)
+    args = (run.ints, run.reals, run.Phi, run.Gamma, run.fric_p, *run.form, run.base_c, run.record, run.gens,
+            x, x_c, run.q, np.zeros(1), status, acc, out, sub)
+    if progress is None:
+        K.advance(0, N, *args)
+    else:
+        tick = max(1, N // 100)
+        for k0 in range(0, N, tick):
+            k1 = min(N, k0 + tick)
+            K.advance(k0, k1, *args)
+            if status[0]:
+                break
+            if k1 % tick == 0:
+                progress(k1 / N)
+        if status[0]:  # the base-rate record goes on to the end, as in the reference
+            K.advance(k1, N, *args)
+    time = np.arange(N) * T
+    cmd = np.where(time >= command[1], command[0], 0.0)
+    base = out[5] if plant.base_motion is not None else np.zeros(N)
+    return SimResult(
+        time=time,
+        los_rate=out[0],
+        base_rate=base,
+        control=out[1],
+        friction=out[2],
+        friction_estimate=out[3],
+        command=cmd,
+        measurement=out[4],
+        gyro_output=cmd - out[4] / plant.error_gain,
+        substep_time=np.arange(len(sub)) * (T / m),
+        substep_los_rate=sub,
+        diverged_at=float(status[0] * T) if status[0] else None,
+        meta={"duration": float(N * T), "substeps": m, "period": T},
+    )
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Summary metrics of each run of a batch, plus the signals that were asked for.
+
+    Statistics cover the samples with ``t >= discard`` (and before divergence), as
+    :func:`gimbalstab.analysis.run_metrics` computes them; each array has shape (R,).
+
+    Attributes
+    ----------
+    los_rate_rms, los_rate_peak
+        rms and max |x1|, rad/s.
+    gyro_output_rms
+        rms of the gyro output as read, V.
+    control_rms
+        rms of the applied u, V.
+    saturation_fraction
+        Fraction of samples at the saturation level.
+    friction_estimate_rms_error, friction_estimate_correlation
+        rms of T_f hat - T_f (in-oz) and Pearson correlation; NaN without an estimate.
+    diverged, diverged_at
+        Whether and when (s; NaN if not) the run left the finite range.
+    time
+        Sample instants t_k, s, shape (N,).
+    signals
+        The requested per-sample signals of :data:`BATCH_SIGNALS`, each (R, N).
+    substep_los_rate
+        x1 at every substep, (R, N * substeps), or (R, 0) when not asked for.
+    """
+
+    los_rate_rms: Array
+    los_rate_peak: Array
+    gyro_output_rms: Array
+    control_rms: Array
+    saturation_fraction: Array
+    friction_estimate_rms_error: Array
+    friction_estimate_correlation: Array
+    diverged: Array
+    diverged_at: Array
+    time: Array
+    signals: dict[str, Array]
+    substep_los_rate: Array
+
+    @property
+    def runs(self) -> int:
+        return int(self.los_rate_rms.shape[0])
+
+
+def _broadcast(name: str, items: Sequence[object], runs: int) -> list[object]:
+    if len(items) == runs:
+        return list(items)
+    if len(items) == 1:
+        return list(items) * runs
+    raise SimulationError(f"{name} must have 1 or {runs} entries, found {len(items)}")
+
+
+def _stack(arrays: list[Array], width: int) -> Array:
+    """Stack per-run arrays, zero-padding the last axis to ``width``."""
+    out = np.zeros((len(arrays),) + arrays[0].shape[:-1] + (width,))
+    for r, a in enumerate(arrays):
+        out[r, ..., : a.shape[-1]] = a
+    return out
+
+
+def simulate_batch(
+    plants: Sequence[SampledPlant],
+    forms: Sequence[FixedGainForm],
+    *,
+    duration: float,
+    rngs: Sequence[np.random.Generator],
+    discard: float,
+    command: tuple[float, float] = (0.0, 0.0),
+    signals: Sequence[str] = (),
+    record_substeps: bool = False,
+    workers: int | None = None,
+) -> BatchResult:
+    """Run R closed loops in parallel: seeds, plants or controllers varied per run.
+
+    Run r is the run of :func:`gimbalstab.sim.simulate` with ``plants[r]``, ``forms[r]``
+    and ``rng=rngs[r]`` (a sequence of length 1 is used for every run, except ``rngs``).
+
+    Parameters
+    ----------
+    plants, forms
+        Truth plants (same state size, period and substeps) and controllers in
+        fixed-gain form (same order), one per run or one for all.
+    duration
+        Simulated time, s.
+    rngs
+        One distinct root generator per run, e.g. ``np.random.default_rng(seed).spawn(R)``.
+        They are advanced in place, so use each in one batch at a time.
+    discard
+        Start-up time left out of the statistics, s.
+    command
+        ``(amplitude V, start s)`` of the command step, shared by every run.
+    signals
+        Names from :data:`BATCH_SIGNALS` to keep per sample (memory 48 N bytes per run).
+    record_substeps
+        Keep x1 at every substep (memory 8 N substeps bytes per run).
+    workers
+        numba threads (default: all).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gimbalstab.config import load_scenario
+    >>> from gimbalstab.design import design_scenario, lqg_fixed_gain
+    >>> from gimbalstab.sim import sampled_plant
+    >>> s = load_scenario()
+    >>> b = simulate_batch([sampled_plant(s)], [lqg_fixed_gain(design_scenario(s))], duration=0.2,
+    ...                    rngs=np.random.default_rng(1).spawn(4), discard=0.1)
+    >>> b.los_rate_rms.shape
+    (4,)
+    """
+    runs = len(rngs)
+    if runs == 0 or len({id(g) for g in rngs}) != runs:
+        raise SimulationError(f"rngs must hold one distinct generator per run, found {runs} entries")
+    unknown = sorted(set(signals) - set(BATCH_SIGNALS))
+    if unknown:
+        raise SimulationError(f"unknown signals {unknown}; expected a subset of {list(BATCH_SIGNALS)}")
+    plant_list: list[SampledPlant] = _broadcast("plants", plants, runs)  # type: ignore[assignment]
+    form_list: list[FixedGainForm] = _broadcast("forms", forms, runs)  # type: ignore[assignment]
+    p0, f0 = plant_list[0], form_list[0]
+    for p, f in zip(plant_list, form_list):
+        _check_period(p, f)
+        if (p.period, p.substeps, p.Phi.shape) != (p0.period, p0.substeps, p0.Phi.shape):
+            raise SimulationError("every plant of a batch must share its period, substeps and state size")
+        if f.order != f0.order:
+            raise SimulationError(f"every controller of a batch must have order {f0.order}, found {f.order}")
+    T, m, N = p0.period, p0.substeps, _samples(duration, p0.period)
+    keep = len(signals) > 0
+    packs = [
+        _pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps)
+        for p, f, g in zip(plant_list, form_list, rngs)
+    ]
+    nb = max(r.q.shape[1] for r in packs)
+    nrec = max(r.record.shape[0] for r in packs)
+    ints = np.stack([r.ints for r in packs])
+    form_args = [np.stack([r.form[i] for r in packs]) for i in range(7)]
+    out = np.full((runs, 6, N if keep else 0), np.nan)
+    sub = np.full((runs, N * m if record_substeps else 0), np.nan)
+    status, acc = np.zeros((runs, 1), dtype=np.int64), np.zeros((runs, K.N_ACC))
+    acc[:, K.ACC_LOSMAX] = 0.0
+    import numba  # the batch is the one caller that sets the thread count
+
+    previous = numba.get_num_threads()
+    numba.set_num_threads(workers or int(getattr(numba.config, "NUMBA_NUM_THREADS")))
+    run_batch: Any = K.advance_batch
+    try:
+        run_batch(
+            0, N, ints, np.stack([r.reals for r in packs]),
+            np.stack([r.Phi for r in packs]), np.stack([r.Gamma for r in packs]),
+            np.stack([r.fric_p for r in packs]), *form_args,
+            _stack([r.base_c for r in packs], nb), _stack([r.record[None, :] for r in packs], nrec)[:, 0],
+            np.stack([r.gens for r in packs]),
+            np.zeros((runs, p0.Phi.shape[0])), np.zeros((runs, f0.order)), _stack([r.q for r in packs], nb),
+            np.zeros((runs, 1)), status, acc, out, sub,
+        )
+    finally:
+        numba.set_num_threads(previous)
+    return _batch_result(acc, status[:, 0], T=T, N=N, out=out, signals=signals, sub=sub)
+
+
+def _batch_result(
+    acc: Array, status: Array, *, T: float, N: int, out: Array, signals: Sequence[str], sub: Array
+) -> BatchResult:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.where(acc[:, K.ACC_N] > 0, acc[:, K.ACC_N], np.nan)
+        mean_h, mean_f = acc[:, K.ACC_FH] / n, acc[:, K.ACC_F] / n
+        var_h = acc[:, K.ACC_FH2] / n - mean_h**2
+        var_f = acc[:, K.ACC_F2] / n - mean_f**2
+        cov = acc[:, K.ACC_FHF] / n - mean_h * mean_f
+        ok = (var_h > 0) & (var_f > 0)
+        corr = np.where(ok, cov / np.sqrt(np.where(ok, var_h * var_f, 1.0)), np.nan)
+        return BatchResult(
+            los_rate_rms=np.sqrt(acc[:, K.ACC_LOS2] / n),
+            los_rate_peak=np.where(np.isfinite(n), acc[:, K.ACC_LOSMAX], np.nan),
+            gyro_output_rms=np.sqrt(acc[:, K.ACC_GY2] / n),
+            control_rms=np.sqrt(acc[:, K.ACC_U2] / n),
+            saturation_fraction=acc[:, K.ACC_SAT] / n,
+            friction_estimate_rms_error=np.sqrt(acc[:, K.ACC_E2] / n),
+            friction_estimate_correlation=corr,
+            diverged=status > 0,
+            diverged_at=np.where(status > 0, status * T, np.nan),
+            time=np.arange(N) * T,
+            signals={s: out[:, BATCH_SIGNALS.index(s)] for s in signals},
+            substep_los_rate=sub,
+        )
