@@ -73,3 +73,11 @@ def test_unwritable_output_directory_is_one_line_and_exit_2(tmp_path: Path, caps
     code, _, errors = run(["codegen", "--out", str(blocker / "sub")], capsys)
     assert code == 2 and len(errors) == 1
     assert re.search(r"--out: cannot write the C files to .*file/sub: Not a directory", errors[0]), errors[0]
+
+
+def test_pi_notch_is_refused_until_its_tuned_design_lands(tmp_path: Path, capsys) -> None:
+    # The library emits any PI + notch form (test_sil.py); what is missing is the tuned design to emit.
+    code, _, errors = run(["codegen", "--controller", "pi-notch", "--out", str(tmp_path / "c")], capsys)
+    assert code == 2 and len(errors) == 1
+    assert "--controller: pi-notch needs the tuned PI + notch design of issue 3" in errors[0]
+    assert not (tmp_path / "c").exists()

@@ -31,7 +31,11 @@ def controller_form(controller: CodegenController, scenario: Scenario) -> FixedG
     """The fixed-gain form of the chosen controller, designed for ``scenario``."""
     if controller is CodegenController.lqg:
         return lqg_fixed_gain(design_scenario(scenario))
-    raise ConfigError("the PI + notch design is not available yet; use --controller lqg", key="--controller")
+    raise ConfigError(
+        "pi-notch needs the tuned PI + notch design of issue 3 (gimbalstab tune), which has not landed yet; "
+        "use --controller lqg",
+        key="--controller",
+    )
 
 
 @app.command()
