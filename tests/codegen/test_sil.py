@@ -5,7 +5,8 @@ sample, i.e. 1e-12 relative to the output's full scale. The C sums left to right
 BLAS (OpenBLAS, with FMA and blocked sums that depend on the CPU) does not, so the two differ
 at the rounding level of the terms of u_lin (about 1e-14 of u_max here), and a purely
 per-sample relative test would fail wherever u crosses zero. A float build is held to the
-closed-loop LOS-rate rms of the double design, within 1 %, over 20 s.
+closed-loop LOS-rate rms of the double design, within 1 %, over 20 s. Closed loops run on
+the reference (NumPy) loop for both controllers, so that only the controllers differ.
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ def test_double_equals_python_in_closed_loop(double_build: Built, brassboard_sce
     plant = sampled_plant(brassboard_scenario)
     command = Command.rate_step(0.05, scale_factor=brassboard_scenario.gyro.scale_factor, start=0.25)
     py, c = (
-        simulate(plant, ctrl, duration=1.0, rng=np.random.default_rng(5), command=command)
+        simulate(plant, ctrl, duration=1.0, rng=np.random.default_rng(5), command=command, engine="reference")
         for ctrl in (FixedGainController(double_build.form), double_build.controller())
     )
     assert py.diverged_at is None and c.diverged_at is None
@@ -165,7 +166,7 @@ def test_float_closed_loop_rms_within_one_percent_of_double(
     assert u == float(np.float32(u)) and u != 0.0  # the arithmetic is single precision
     plant = sampled_plant(brassboard_scenario)
     runs = [
-        simulate(plant, c, duration=20.0, rng=np.random.default_rng(1))
+        simulate(plant, c, duration=20.0, rng=np.random.default_rng(1), engine="reference")
         for c in (FixedGainController(form), float_build.controller())
     ]
     assert all(r.diverged_at is None for r in runs)
