@@ -1,4 +1,4 @@
-"""Base motion: the eq. (17) shaping filter driven by white noise."""
+"""Base motion of eq. (17): the shaping filter driven by white noise (the default)."""
 
 from __future__ import annotations
 
