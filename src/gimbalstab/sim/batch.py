@@ -17,7 +17,7 @@ import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import SimulationError
-from gimbalstab.model.basemotion import _draw
+from gimbalstab.model.basemotion import ShapedBaseMotion, _draw
 from gimbalstab.model.friction import SmoothedCoulomb
 from gimbalstab.sim import kernel as K
 from gimbalstab.sim.plant import SampledPlant
@@ -87,14 +87,13 @@ def _pack(
     bsd = 0.0
     bm = plant.base_motion
     if bm is not None:
-        Phi_b, gamma, c = bm.filter.A, bm.filter.B[:, 0], bm.filter.C[0]
-        lam, V = np.linalg.eig(Phi_b)
-        if np.linalg.cond(V) > 1e8:  # defective: the reference's own record
+        modal = _modal(bm)
+        if modal is None:  # defective: the reference's own record
             mode, rec = K.BASE_RECORD, bm.generate(N * m, base_rng)
         else:  # ShapedBaseMotion.generate in modal coordinates, step by step in the kernel
+            lam, Vinv, beta, cv, keep = modal
             x0 = _draw(bm.stationary_cov, base_rng)
-            Vinv = np.linalg.inv(V)
-            q0, beta, cv = Vinv @ x0, Vinv @ gamma, c @ V
+            q0 = (Vinv @ x0)[keep]
             mode, bsd = K.BASE_MODAL, float(np.sqrt(bm.drive_variance))
             base_c = np.array([lam.real, lam.imag, beta.real, beta.imag, cv.real, cv.imag])
             q = np.array([q0.real, q0.imag])
@@ -120,6 +119,41 @@ def _pack(
     gens = np.stack([_generator_addresses(base_rng), _generator_addresses(noise_rng)])
     return _Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), fric_p,
                 mats, base_c, q, rec, gens, keep=(base_rng, noise_rng))
+
+
+def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | None:
+    """eq. (17) in the modal coordinates of ShapedBaseMotion.generate, one mode per conjugate pair.
+
+    Returns (lam, V^-1, beta, cv, kept modes), or None when the eigenvectors are
+    ill-conditioned (the reference then runs the plain recursion). Cached per filter.
+    """
+    key = id(bm)
+    hit = _MODAL_CACHE.get(key)
+    if hit is not None and hit[0] is bm:
+        return hit[1]
+    Phi_b, gamma, c = bm.filter.A, bm.filter.B[:, 0], bm.filter.C[0]
+    lam, V = np.linalg.eig(Phi_b)
+    out: tuple[Array, Array, Array, Array, Array] | None = None
+    if np.linalg.cond(V) <= 1e8:
+        Vinv = np.linalg.inv(V)
+        keep, weight = _conjugate_pairs(lam)  # one recursion per pair: 2 Re(cv q)
+        out = (lam[keep], Vinv, (Vinv @ gamma)[keep], (c @ V)[keep] * weight, keep)
+    if len(_MODAL_CACHE) > 64:
+        _MODAL_CACHE.clear()
+    _MODAL_CACHE[key] = (bm, out)
+    return out
+
+
+_MODAL_CACHE: dict[int, tuple[ShapedBaseMotion, tuple[Array, Array, Array, Array, Array] | None]] = {}
+
+
+def _conjugate_pairs(lam: Array) -> tuple[Array, Array]:
+    """Indices of the eigenvalues to keep (real ones, and the upper member of each pair) and their weights."""
+    upper, lower, real = lam.imag > 0, lam.imag < 0, lam.imag == 0
+    if upper.sum() != lower.sum():
+        return np.arange(len(lam)), np.ones(len(lam))
+    keep = np.flatnonzero(upper | real)
+    return keep, np.where(upper[keep], 2.0, 1.0)
 
 
 def _check_period(plant: SampledPlant, form: FixedGainForm) -> None:

@@ -11,7 +11,7 @@ of DESIGN.md 2:
   evaluated from ``x1 - theta_dot_B`` and held over each substep;
 * the base rate theta_dot_B from eq. (17) in the modal coordinates of
   :meth:`gimbalstab.model.basemotion.ShapedBaseMotion.generate`, one complex
-  first-order recursion per eigenvalue, in the same order of operations;
+  first-order recursion per eigenvalue (one per conjugate pair, its output doubled);
 * the normal deviates drawn inside the kernel from the very bit generators (PCG64 or
   any other NumPy BitGenerator) that the reference would use, by NumPy's ziggurat
   algorithm, so both paths see the same numbers.
@@ -94,7 +94,7 @@ _next_uint64: Any = _next_uint64_intrinsic
 _next_double: Any = _next_double_intrinsic
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)  # not inlined by numba, so that no caller's fastmath flags reach its arithmetic
 def standard_normal(fn_u64: int, fn_dbl: int, state: int) -> float:  # pragma: no cover - compiled
     """One N(0, 1) deviate, bit for bit NumPy's ``Generator.standard_normal`` (ziggurat).
 
@@ -157,10 +157,11 @@ def _substeps5(  # noqa: PLR0913, PLR0915
     Phi: np.ndarray, Gamma: np.ndarray, x: np.ndarray, q: np.ndarray, base_c: np.ndarray,
     base_record: np.ndarray, rec_sub: int, sub: np.ndarray,
 ) -> tuple[float, float, float]:  # pragma: no cover - compiled
-    """The substeps of one sample for a 5-state plant and a 4-state (or no) base filter.
+    """The substeps of one sample for a 5-state plant and a base filter of two mode pairs.
 
-    The same arithmetic as the generic loop of :func:`advance`, with every state and
-    gain in a register. Returns the friction and base rate at the first substep and the
+    Every state and gain lives in a register, and ``Phi x`` is summed as a tree (a shorter
+    dependency chain than :func:`advance`'s generic loop; the results differ from it by
+    rounding only). Returns the friction and base rate at the first substep and the
     friction law's state.
     """
     P00, P01, P02, P03, P04 = Phi[0, 0], Phi[0, 1], Phi[0, 2], Phi[0, 3], Phi[0, 4]
@@ -171,26 +172,19 @@ def _substeps5(  # noqa: PLR0913, PLR0915
     G0, G1, G2, G3, G4 = Gamma[0], Gamma[1], Gamma[2], Gamma[3], Gamma[4]
     x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
     modal = bmode == BASE_MODAL
-    c = np.zeros((6, 4))
-    qq = np.zeros((2, 4))
+    c = np.zeros((6, 2))
+    qq = np.zeros((2, 2))
     if modal:
         c[:, :] = base_c
         qq[:, :] = q
-    lr0, lr1, lr2, lr3 = c[0, 0], c[0, 1], c[0, 2], c[0, 3]
-    li0, li1, li2, li3 = c[1, 0], c[1, 1], c[1, 2], c[1, 3]
-    br0, br1, br2, br3 = c[2, 0], c[2, 1], c[2, 2], c[2, 3]
-    bi0, bi1, bi2, bi3 = c[3, 0], c[3, 1], c[3, 2], c[3, 3]
-    cr0, cr1, cr2, cr3 = c[4, 0], c[4, 1], c[4, 2], c[4, 3]
-    ci0, ci1, ci2, ci3 = c[5, 0], c[5, 1], c[5, 2], c[5, 3]
-    qr0, qr1, qr2, qr3 = qq[0, 0], qq[0, 1], qq[0, 2], qq[0, 3]
-    qi0, qi1, qi2, qi3 = qq[1, 0], qq[1, 1], qq[1, 2], qq[1, 3]
+    lr0, lr1, li0, li1, br0, br1 = c[0, 0], c[0, 1], c[1, 0], c[1, 1], c[2, 0], c[2, 1]
+    bi0, bi1, cr0, cr1, ci0, ci1 = c[3, 0], c[3, 1], c[4, 0], c[4, 1], c[5, 0], c[5, 1]
+    qr0, qr1, qi0, qi1 = qq[0, 0], qq[0, 1], qq[1, 0], qq[1, 1]
     tf0, base0 = 0.0, 0.0
     for j in range(m):
         tb = 0.0
-        if modal:
-            tb = (((tb + (cr0 * qr0 - ci0 * qi0)) + (cr1 * qr1 - ci1 * qi1)) + (cr2 * qr2 - ci2 * qi2)) + (
-                cr3 * qr3 - ci3 * qi3
-            )
+        if modal:  # theta_dot_B = Re(sum_i cv_i q_i), cv_i doubled for a conjugate pair
+            tb = (tb + (cr0 * qr0 - ci0 * qi0)) + (cr1 * qr1 - ci1 * qi1)
         elif bmode == BASE_RECORD:
             tb = base_record[k * m + j]
         tf, fs = friction_torque(fcode, fp, x0 - tb, fs, h)
@@ -199,22 +193,19 @@ def _substeps5(  # noqa: PLR0913, PLR0915
         if rec_sub:
             sub[k * m + j] = x0
         d = kckt * u - tf
-        y0 = P00 * x0 + P01 * x1 + P02 * x2 + P03 * x3 + P04 * x4 + G0 * d
-        y1 = P10 * x0 + P11 * x1 + P12 * x2 + P13 * x3 + P14 * x4 + G1 * d
-        y2 = P20 * x0 + P21 * x1 + P22 * x2 + P23 * x3 + P24 * x4 + G2 * d
-        y3 = P30 * x0 + P31 * x1 + P32 * x2 + P33 * x3 + P34 * x4 + G3 * d
-        y4 = P40 * x0 + P41 * x1 + P42 * x2 + P43 * x3 + P44 * x4 + G4 * d
+        y0 = ((P00 * x0 + P01 * x1) + (P02 * x2 + P03 * x3)) + (P04 * x4 + G0 * d)
+        y1 = ((P10 * x0 + P11 * x1) + (P12 * x2 + P13 * x3)) + (P14 * x4 + G1 * d)
+        y2 = ((P20 * x0 + P21 * x1) + (P22 * x2 + P23 * x3)) + (P24 * x4 + G2 * d)
+        y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
+        y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
         x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
         if modal:  # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
             w = bsd * standard_normal(b_u64, b_dbl, b_st)
             qr0, qi0 = (lr0 * qr0 - li0 * qi0) + br0 * w, (lr0 * qi0 + li0 * qr0) + bi0 * w
             qr1, qi1 = (lr1 * qr1 - li1 * qi1) + br1 * w, (lr1 * qi1 + li1 * qr1) + bi1 * w
-            qr2, qi2 = (lr2 * qr2 - li2 * qi2) + br2 * w, (lr2 * qi2 + li2 * qr2) + bi2 * w
-            qr3, qi3 = (lr3 * qr3 - li3 * qi3) + br3 * w, (lr3 * qi3 + li3 * qr3) + bi3 * w
     x[0], x[1], x[2], x[3], x[4] = x0, x1, x2, x3, x4
     if modal:
-        q[0, 0], q[0, 1], q[0, 2], q[0, 3] = qr0, qr1, qr2, qr3
-        q[1, 0], q[1, 1], q[1, 2], q[1, 3] = qi0, qi1, qi2, qi3
+        q[0, 0], q[0, 1], q[1, 0], q[1, 1] = qr0, qr1, qi0, qi1
     return tf0, base0, fs
 
 
@@ -275,7 +266,7 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
     n_u64, n_dbl, n_st = gens[1, 0], gens[1, 1], gens[1, 2]
     xn = np.empty(nx)
     xcn = np.empty(nc)
-    fast = nx == 5 and (bmode != BASE_MODAL or nb == 4)
+    fast = nx == 5 and (bmode != BASE_MODAL or nb == 2)
     for k in range(k0, k1):
         t = k * T
         diverged = status[0] != 0
