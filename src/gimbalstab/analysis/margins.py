@@ -117,13 +117,22 @@ class Loop:
 
 
 def _freq_resp(sys: DiscreteSS, z: Array) -> Array:
-    """C (zI - A)^-1 B + D at each complex z, for a SISO system."""
+    """C (zI - A)^-1 B + D at each complex z, for a SISO system.
+
+    Uses the modal form sum_i r_i / (z - lambda_i) when A is well diagonalisable, and a
+    batched linear solve otherwise.
+    """
     n = sys.A.shape[0]
+    d = float(sys.D[0, 0])
     if n == 0:
-        return np.full(z.shape, float(sys.D[0, 0]), dtype=complex)
+        return np.full(z.shape, d, dtype=complex)
+    lam, V = np.linalg.eig(sys.A)
+    if np.linalg.cond(V) < 1e6:
+        r = (sys.C[0] @ V) * np.linalg.solve(V, sys.B[:, 0].astype(complex))
+        return np.asarray((r[None, :] / (z[:, None] - lam[None, :])).sum(axis=1) + d)
     M = z[:, None, None] * np.eye(n)[None] - sys.A[None]
     x = np.linalg.solve(M, np.broadcast_to(sys.B[:, 0].astype(complex), (len(z), n))[..., None])[..., 0]
-    return np.asarray(x @ sys.C[0] + sys.D[0, 0])
+    return np.asarray(x @ sys.C[0] + d)
 
 
 def _zoh_pair(sys: ContinuousSS, h: float) -> tuple[Array, Array]:
@@ -174,13 +183,17 @@ def controller_loop_model(form: FixedGainForm) -> DiscreteSS:
     )
 
 
-def fixed_gain_loop(scenario: Scenario, form: FixedGainForm) -> Loop:
-    """The loop of ``form`` on the scenario's plant, broken at the plant input."""
+def fixed_gain_loop(scenario: Scenario, form: FixedGainForm, *, continuous_plant: ContinuousSS | None = None) -> Loop:
+    """The loop of ``form`` on the scenario's plant, broken at the plant input.
+
+    ``continuous_plant`` may pass in :func:`continuous_plant_model` of the scenario, computed
+    once, when many controllers are analysed on the same plant.
+    """
     if abs(form.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
         raise GimbalstabError(
             f"controller period {form.period} s differs from the plant's sample period {scenario.sampling.period} s"
         )
-    cp = continuous_plant_model(scenario)
+    cp = continuous_plant_model(scenario) if continuous_plant is None else continuous_plant
     return Loop(plant=zoh(cp, form.period), controller=controller_loop_model(form), continuous_plant=cp)
 
 
@@ -368,7 +381,9 @@ def exact_delay_margin(loop: Loop, *, max_samples: float = 20.0, steps_per_sampl
     return math.inf
 
 
-def loop_margins(loop: Loop, *, points: int = 20000, exact_delay: bool = True) -> LoopMargins:
+def loop_margins(
+    loop: Loop, *, points: int = 20000, exact_delay: bool = True, gain_span_db: float = 120.0
+) -> LoopMargins:
     """Every crossover, the stable gain interval, phase, delay and modulus margins, and the poles.
 
     Parameters
@@ -380,6 +395,9 @@ def loop_margins(loop: Loop, *, points: int = 20000, exact_delay: bool = True) -
     exact_delay
         Compute the exact delay margin when the loop knows its continuous plant (a few hundred
         eigenvalue problems); False keeps the frequency-domain estimate, for fast screening.
+    gain_span_db
+        The eigenvalue scan covers gains within ± this many dB (1 dB steps); margins beyond it
+        are reported as ±inf. A tuner that only asks "is GM >= 6 dB?" can scan ±7 dB.
 
     Examples
     --------
@@ -422,7 +440,7 @@ def loop_margins(loop: Loop, *, points: int = 20000, exact_delay: bool = True) -
     delays = [math.radians(c.value % 360.0) / (2 * math.pi * c.frequency_hz) for c in gains]
     delay_freq = float(min(delays, default=math.inf))
     exact = exact_delay and loop.continuous_plant is not None
-    lower, upper = stable_gain_interval(loop)
+    lower, upper = stable_gain_interval(loop, span_db=gain_span_db, points=2 * int(math.ceil(gain_span_db)) + 1)
     rd = np.abs(1.0 + L)
     i = int(np.argmin(rd))
     poles = np.linalg.eigvals(loop.closed_loop_matrix(1.0))

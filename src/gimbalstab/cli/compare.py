@@ -1,0 +1,127 @@
+"""``gimbalstab tune`` and ``gimbalstab compare``: the conventional baseline and the head-to-head."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from gimbalstab.cli.app import app, progress_display
+from gimbalstab.config import load_scenario
+from gimbalstab.config.designs import load_pi_design, save_pi_design
+from gimbalstab.design import pi_notch_fixed_gain
+from gimbalstab.errors import ConfigError
+from gimbalstab.params import Scenario
+from gimbalstab.report.compare import compare as run_compare
+from gimbalstab.report.compare import comparison_table, write_comparison
+from gimbalstab.tuning import TuningSpec, evaluate_seeds, tune_pi_notch
+
+CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+
+
+def _floats(text: str | None, what: str) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    try:
+        return tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise ConfigError(f"must be comma-separated numbers, found {text!r}", key=what) from None
+
+
+def _scenario(config: Path | None, *, duration: float | None = None, seed: int | None = None) -> Scenario:
+    sim: dict[str, Any] = {}
+    if duration is not None:
+        sim["duration"] = duration
+    if seed is not None:
+        sim["seed"] = seed
+    return load_scenario(config, overrides={"simulation": sim} if sim else None)
+
+
+@app.command()
+def tune(
+    config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
+    out: Path = typer.Option(Path("pi_notch.toml"), "--out", help="Where to write the tuned design (TOML)."),
+    min_gm: float = typer.Option(6.0, "--min-gm", help="Least gain margin, both ways, dB."),
+    min_pm: float = typer.Option(40.0, "--min-pm", help="Least |phase margin|, deg."),
+    gain_stabilise: bool = typer.Option(False, "--gain-stabilise", help="Also demand |L| <= -6 dB across the mode band."),
+    notch: str = typer.Option("166", "--notch", help="Notch frequencies, Hz, comma-separated."),
+    train_seed: int = typer.Option(1, "--train-seed", help="Seed of the training runs."),
+    train_duration: float = typer.Option(3.0, "--train-duration", help="Length of each training run, s."),
+    kp_grid: str | None = typer.Option(None, "--kp-grid", help="Coarse grid of Kp, comma-separated."),
+    corner_grid: str | None = typer.Option(None, "--corner-grid", help="Coarse grid of the integral corner, Hz."),
+    radius_grid: str | None = typer.Option(None, "--radius-grid", help="Coarse grid of the notch pole radius."),
+    test_seeds: int = typer.Option(8, "--test-seeds", help="Number of test seeds (101, 102, ...); 0 skips the evaluation."),
+    test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s (default: the config's)."),
+) -> None:
+    """Tune a PI + notch for least LOS-rate rms under margin limits, evaluate it on test seeds, save it."""
+    s = _scenario(config)
+    kw: dict[str, Any] = {}
+    for key, text in (("kp_grid", kp_grid), ("corner_grid_hz", corner_grid), ("radius_grid", radius_grid)):
+        values = _floats(text, key)
+        if values is not None:
+            kw[key] = values
+    tuning = TuningSpec(
+        min_gain_margin_db=min_gm,
+        min_phase_margin_deg=min_pm,
+        gain_stabilise=gain_stabilise,
+        notch_frequencies_hz=_floats(notch, "notch") or (),
+        training_seed=train_seed,
+        duration=train_duration,
+        **kw,
+    )
+    seeds = tuple(range(101, 101 + test_seeds)) if test_seeds > 0 else ()
+    if train_seed in seeds:
+        raise ConfigError(f"the training seed {train_seed} is among the test seeds 101..{100 + test_seeds}", key="train-seed")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with progress_display() as bar:
+        result = tune_pi_notch(s, tuning, progress=bar)
+        evaluation = None
+        if seeds:
+            evaluation = evaluate_seeds(pi_notch_fixed_gain(result.spec), scenario=s, seeds=seeds,
+                                        duration=test_duration, training_seed=train_seed)
+    m = result.margins
+    meta: dict[str, Any] = {
+        "training_seed": train_seed,
+        "training_duration": train_duration,
+        "training_los_rate_rms": result.training_rms,
+        "min_gain_margin_db": min_gm,
+        "min_phase_margin_deg": min_pm,
+        "gain_stabilise": gain_stabilise,
+        "candidates": len(result.candidates),
+        "margins": {k: v for k, v in m.to_dict().items() if isinstance(v, (int, float, str, list)) and k not in
+                    ("closed_loop_poles", "controller_poles")},
+    }
+    if evaluation is not None:
+        meta["test"] = evaluation.to_dict()
+    save_pi_design(out, result.spec, tuning=meta, comment="PI + notch tuned by `gimbalstab tune`")
+    sp = result.spec
+    typer.echo(f"Kp = {sp.kp:.6g}, integral corner = {sp.integral_corner_hz:.6g} Hz, notch radius = "
+               f"{', '.join(f'{n.radius:.6g}' for n in sp.notches) or '-'}")
+    typer.echo(f"margins: GM [{m.gain_margin_lower_db:+.2f}, {m.gain_margin_upper_db:+.2f}] dB, PM {m.phase_margin_deg:.2f} deg, "
+               f"delay margin {m.delay_margin_s * 1e3:.3f} ms")
+    typer.echo(f"training LOS-rate rms {result.training_rms * 1e3:.4f} mrad/s (seed {train_seed}, {train_duration:g} s)")
+    if evaluation is not None:
+        typer.echo(f"test LOS-rate rms over {len(seeds)} seeds ({evaluation.duration:g} s): mean "
+                   f"{evaluation.mean * 1e3:.4f} mrad/s, std {evaluation.std * 1e3:.4f}, "
+                   f"range [{evaluation.rms.min() * 1e3:.4f}, {evaluation.rms.max() * 1e3:.4f}]")
+    typer.echo(f"wrote {out}")
+
+
+@app.command()
+def compare(
+    config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
+    design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
+    out: Path = typer.Option(Path("results/compare"), "--out", help="Directory for the figures, table and compare.json."),
+    duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
+) -> None:
+    """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins."""
+    s = _scenario(config, duration=duration, seed=seed)
+    spec = load_pi_design(design)
+    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
+    with progress_display() as bar:
+        cmp = run_compare(s, spec, progress=bar)
+    written = write_comparison(cmp, out)
+    typer.echo(comparison_table(cmp.summary))
+    typer.echo(f"\nwrote {len(written)} files to {out}/")
