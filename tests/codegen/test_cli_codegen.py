@@ -75,9 +75,41 @@ def test_unwritable_output_directory_is_one_line_and_exit_2(tmp_path: Path, caps
     assert re.search(r"--out: cannot write the C files to .*file/sub: Not a directory", errors[0]), errors[0]
 
 
-def test_pi_notch_is_refused_until_its_tuned_design_lands(tmp_path: Path, capsys) -> None:
-    # The library emits any PI + notch form (test_sil.py); what is missing is the tuned design to emit.
-    code, _, errors = run(["codegen", "--controller", "pi-notch", "--out", str(tmp_path / "c")], capsys)
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_pi_notch_emits_the_shipped_tuned_design(tmp_path: Path, capsys, real: str) -> None:
+    from gimbalstab.config.designs import load_pi_design
+
+    code, out, errors = run(["codegen", "--controller", "pi-notch", "--real", real, "--out", str(tmp_path)], capsys)
+    assert code == 0 and errors == []
+    source = (tmp_path / "gs_pi_notch.c").read_text()
+    assert f"{load_pi_design().kp!r}" in source  # the tuned Kp, printed to round-trip precision
+    compile_c([*STRICT, "-c", "gs_pi_notch.c", "-o", "gs_pi_notch.o"], cwd=tmp_path)
+
+
+def test_pi_notch_reads_a_design_file(tmp_path: Path, capsys) -> None:
+    design = tmp_path / "pi.toml"
+    design.write_text(
+        "[pi_notch]\nkp = 2.5\nintegral_corner_hz = 8.0\nperiod = 0.0025\nsaturation = 10.0\n"
+        "[[pi_notch.notches]]\nfrequency_hz = 166.0\nradius = 0.95\n",
+        encoding="utf-8",
+    )
+    code, _, errors = run(["codegen", "--controller", "pi-notch", "--design", str(design), "--out", str(tmp_path / "c")], capsys)
+    assert code == 0 and errors == []
+    assert "2.5" in (tmp_path / "c" / "gs_pi_notch.c").read_text()
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--controller", "pi-notch", "--design", "absent.toml"], r"design file not found: .*absent\.toml"),
+        (["--controller", "pi-notch", "--config", "T.toml"], r"pi_notch\.period: the PI design's period 0\.0025 s differs"),
+        (["--controller", "lqg", "--design", "x.toml"], r"--design: --design is a PI \+ notch design file"),
+    ],
+)
+def test_pi_notch_bad_design_is_one_line_and_exit_2(tmp_path: Path, capsys, argv: list[str], match: str) -> None:
+    (tmp_path / "T.toml").write_text("[sampling]\nperiod = 0.001\n", encoding="utf-8")
+    argv = [str(tmp_path / a) if a.endswith(".toml") else a for a in argv]
+    code, _, errors = run(["codegen", *argv, "--out", str(tmp_path / "c")], capsys)
     assert code == 2 and len(errors) == 1
-    assert "--controller: pi-notch needs the tuned PI + notch design of issue 3" in errors[0]
+    assert re.search(match, errors[0]), errors[0]
     assert not (tmp_path / "c").exists()

@@ -10,7 +10,9 @@ import typer
 from gimbalstab.cli.app import app
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
+from gimbalstab.config.designs import load_pi_design
 from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
+from gimbalstab.design.pi_notch import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
@@ -27,21 +29,32 @@ class RealType(str, Enum):
     float = "float"
 
 
-def controller_form(controller: CodegenController, scenario: Scenario) -> FixedGainForm:
-    """The fixed-gain form of the chosen controller, designed for ``scenario``."""
+def controller_form(controller: CodegenController, scenario: Scenario, *, design: Path | None = None) -> FixedGainForm:
+    """The fixed-gain form of the chosen controller, designed for ``scenario``.
+
+    The LQG is designed from the scenario; the PI + notch is read from a design file
+    (``gimbalstab tune --out``; default: the shipped tuned brassboard design).
+    """
     if controller is CodegenController.lqg:
+        if design is not None:
+            raise ConfigError("--design is a PI + notch design file; the LQG is designed from --config", key="--design")
         return lqg_fixed_gain(design_scenario(scenario))
-    raise ConfigError(
-        "pi-notch needs the tuned PI + notch design of issue 3 (gimbalstab tune), which has not landed yet; "
-        "use --controller lqg",
-        key="--controller",
-    )
+    spec = load_pi_design(design)
+    if abs(spec.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
+        raise ConfigError(
+            f"the PI design's period {spec.period} s differs from sampling.period = {scenario.sampling.period} s",
+            key="pi_notch.period",
+        )
+    return pi_notch_fixed_gain(spec)
 
 
 @app.command()
 def codegen(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     controller: CodegenController = typer.Option(CodegenController.lqg, "--controller", help="Controller to emit."),
+    design: Path | None = typer.Option(
+        None, "--design", help="PI + notch design TOML from `gimbalstab tune` (default: the shipped tuned design)."
+    ),
     real: RealType = typer.Option(RealType.double, "--real", help="C type of gains, state and arithmetic."),
     name: str | None = typer.Option(
         None, "--name", help="C identifier prefixing the files and symbols (default gs_lqg or gs_pi_notch)."
@@ -55,7 +68,7 @@ def codegen(
     except ConfigError as exc:
         raise ConfigError(exc.message, key="--name") from None
     scenario = load_scenario(config)
-    form = controller_form(controller, scenario)
+    form = controller_form(controller, scenario, design=design)
     sources = generate_c(
         form,
         name=c_name,
