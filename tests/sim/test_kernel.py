@@ -159,3 +159,23 @@ def test_reproduce_is_unchanged_by_the_fast_path() -> None:
             assert got[key] == pytest.approx(value, rel=1e-9, abs=0.0), key
     assert got["lqg"]["saturation_fraction"] == 0.0 and got["lqg"]["diverged"] is False
     assert got["los_rate_within_bound_fraction"] == pytest.approx(0.9883333333333333, abs=1e-12)
+
+
+def test_friction_codes_are_the_model_librarys() -> None:
+    from gimbalstab.model.friction import SmoothedCoulomb
+
+    assert kernel.FRICTION_SMOOTHED_COULOMB == SmoothedCoulomb.code
+    assert kernel.FRICTION_NONE < 0
+
+
+def test_a_law_the_kernel_lacks_falls_back_to_the_reference(scenario: Scenario, design: LQGDesign) -> None:
+    from gimbalstab.model.friction import CoulombViscous
+
+    law = CoulombViscous(coulomb_torque=4.47, smoothing_rate=1e-3, viscous_coefficient=0.5)
+    plant = dataclasses.replace(sampled_plant(scenario), friction=law)
+    auto = simulate(plant, PaperLQG(design), duration=0.2, rng=np.random.default_rng(4))
+    ref = simulate(plant, PaperLQG(design), duration=0.2, rng=np.random.default_rng(4), engine="reference")
+    for name in SIGNALS:
+        np.testing.assert_array_equal(getattr(auto, name), getattr(ref, name), err_msg=name)
+    with pytest.raises(SimulationError, match="CoulombViscous"):
+        simulate(plant, PaperLQG(design), duration=0.2, rng=np.random.default_rng(4), engine="compiled")

@@ -36,7 +36,7 @@ def friction_arrays(plant: SampledPlant) -> tuple[int, Array] | None:
     if law is None:
         return K.FRICTION_NONE, p
     if type(law) is SmoothedCoulomb:
-        p[:2] = law.coulomb_torque, law.smoothing_rate
+        p[:2] = law.coulomb_torque, law.smoothing_rate  # the layout of SmoothedCoulomb.params
         return K.FRICTION_SMOOTHED_COULOMB, p
     return None
 

@@ -24,10 +24,12 @@ Adding a friction law
 A law is an integer code plus a float parameter vector plus an optional state vector
 (for laws with internal state, e.g. Dahl or LuGre). To add one:
 
-1. give it a code below (``FRICTION_*``);
+1. give it a code below (``FRICTION_*``), the ``code`` of its class in
+   :mod:`gimbalstab.model.friction`, whose docstring tables the parameter layouts;
 2. add its branch to :func:`friction_torque`, which returns the torque (in-oz) held over
    the next substep of length ``h`` and may update its state ``s`` in place;
-3. pack its parameters in :func:`gimbalstab.sim.batch.friction_arrays`.
+3. accept its class in :func:`gimbalstab.sim.batch.friction_arrays` (which packs
+   ``law.params``), and add it to the kernel-versus-reference tests.
 """
 
 from __future__ import annotations
@@ -41,8 +43,9 @@ from numba import types
 from numba.extending import intrinsic
 from numba.np.random import _constants as zc
 
-FRICTION_NONE = 0  # T_f = 0
-FRICTION_SMOOTHED_COULOMB = 1  # params (T_o in-oz, eps rad/s): T_f = T_o clip(dtheta / eps, -1, 1)
+# Codes are those of the model library (gimbalstab.model.friction, each law's ``code``).
+FRICTION_NONE = -1  # T_f = 0
+FRICTION_SMOOTHED_COULOMB = 0  # params (T_o in-oz, eps rad/s): T_f = T_o clip(dtheta / eps, -1, 1)
 FRICTION_NPARAM = 8  # length of every law's (zero-padded) parameter vector
 
 BASE_NONE = 0  # theta_dot_B = 0
