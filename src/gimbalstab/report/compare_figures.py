@@ -25,13 +25,17 @@ def _color(name: str) -> str:
 
 
 def psd_figure(psds: dict[str, PSD], *, title: str, mode_hz: float | None = None) -> Figure:
-    """Welch PSDs of the gyro-output error on a log scale, rms in the legend."""
+    """Welch PSDs of the gyro-output error on a log scale, their integrals in the legend.
+
+    A Welch integral scatters by a few per cent about the time-domain mean square (the
+    friction transients are not stationary); the comparison table gives the latter.
+    """
     fig = Figure(figsize=(8.0, 4.2), layout="constrained")
     ax = fig.subplots()
     for name, p in psds.items():
         keep = p.frequency_hz > 0
         ax.semilogy(p.frequency_hz[keep], p.density[keep], color=_color(name), lw=0.9,
-                    label=f"{name}: rms {p.rms:.2f} {p.unit}, mean square {p.mean_square:.2f} {p.unit}²")
+                    label=f"{name}: PSD integral {p.mean_square:.1f} {p.unit}² (rms {p.rms:.2f} {p.unit})")
     if mode_hz is not None:
         ax.axvline(mode_hz, color="k", ls=":", lw=0.8)
         ax.text(mode_hz, ax.get_ylim()[0], " bending mode", va="bottom", ha="left", fontsize=8)
@@ -48,7 +52,7 @@ def cumulative_rms_figure(psds: dict[str, PSD]) -> Figure:
     ax = fig.subplots()
     for name, p in psds.items():
         keep = p.frequency_hz > 0
-        ax.semilogx(p.frequency_hz[keep], p.cumulative_rms()[keep], color=_color(name), lw=1.2, label=f"{name} (total {p.rms:.2f} {p.unit})")
+        ax.semilogx(p.frequency_hz[keep], p.cumulative_rms()[keep], color=_color(name), lw=1.2, label=f"{name} (PSD total {p.rms:.2f} {p.unit})")
     unit = next(iter(psds.values())).unit
     ax.set(xlabel="frequency (Hz)", ylabel=f"cumulative rms ({unit})", title="Cumulative rms of the gyro-output error, 0 to f")
     ax.grid(True, which="both", alpha=0.3)
