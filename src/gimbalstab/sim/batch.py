@@ -47,6 +47,7 @@ def supported(plant: SampledPlant) -> bool:
 
 
 def _generator_addresses(rng: np.random.Generator) -> Array:
+    """``[next_uint64, next_double, state]`` addresses of the generator's bit generator."""
     c = rng.bit_generator.ctypes
     fn_u64 = ctypes.cast(c.next_uint64, ctypes.c_void_p).value
     fn_dbl = ctypes.cast(c.next_double, ctypes.c_void_p).value

@@ -174,6 +174,8 @@ def _substeps5(  # noqa: PLR0913, PLR0915
     P40, P41, P42, P43, P44 = Phi[4, 0], Phi[4, 1], Phi[4, 2], Phi[4, 3], Phi[4, 4]
     G0, G1, G2, G3, G4 = Gamma[0], Gamma[1], Gamma[2], Gamma[3], Gamma[4]
     x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
+    rigid = (P03 == 0.0 and P04 == 0.0 and P13 == 0.0 and P14 == 0.0 and P23 == 0.0 and P24 == 0.0
+             and P10 == 0.0 and P20 == 0.0)
     modal = bmode == BASE_MODAL
     c = np.zeros((6, 2))
     qq = np.zeros((2, 2))
@@ -196,9 +198,14 @@ def _substeps5(  # noqa: PLR0913, PLR0915
         if rec_sub:
             sub[k * m + j] = x0
         d = kckt * u - tf
-        y0 = ((P00 * x0 + P01 * x1) + (P02 * x2 + P03 * x3)) + (P04 * x4 + G0 * d)
-        y1 = ((P10 * x0 + P11 * x1) + (P12 * x2 + P13 * x3)) + (P14 * x4 + G1 * d)
-        y2 = ((P20 * x0 + P21 * x1) + (P22 * x2 + P23 * x3)) + (P24 * x4 + G2 * d)
+        if rigid:  # the gyro does not act on the body, and x1 does not drive the mode: skip exact zeros
+            y0 = ((P00 * x0 + P01 * x1) + P02 * x2) + G0 * d
+            y1 = (P11 * x1 + P12 * x2) + G1 * d
+            y2 = (P21 * x1 + P22 * x2) + G2 * d
+        else:
+            y0 = ((P00 * x0 + P01 * x1) + (P02 * x2 + P03 * x3)) + (P04 * x4 + G0 * d)
+            y1 = ((P10 * x0 + P11 * x1) + (P12 * x2 + P13 * x3)) + (P14 * x4 + G1 * d)
+            y2 = ((P20 * x0 + P21 * x1) + (P22 * x2 + P23 * x3)) + (P24 * x4 + G2 * d)
         y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
         y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
         x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
