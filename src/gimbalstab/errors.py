@@ -47,3 +47,7 @@ class DesignError(GimbalstabError, RuntimeError):
 
 class SimulationError(GimbalstabError, RuntimeError):
     """A simulation could not be run or diverged."""
+
+
+class SweepError(GimbalstabError, RuntimeError):
+    """A robustness sweep cannot run: its output directory, its cluster or its controllers."""

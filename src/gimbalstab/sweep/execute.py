@@ -1,0 +1,243 @@
+"""Run a sweep: serially, on a Dask LocalCluster, or on an existing Dask cluster by address.
+
+The coordinator (this process) opens the output directory, splits the runs that are
+not yet on disk into chunks, hands each chunk to :func:`~gimbalstab.sweep.runner.run_chunk`
+and writes every finished chunk as one Parquet part. Workers only compute; they never
+touch the output directory.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from gimbalstab.errors import SweepError
+from gimbalstab.sweep.runner import nominal_designs, run_chunk
+from gimbalstab.sweep.spec import SweepSpec
+from gimbalstab.sweep.store import SweepStore, check_output, open_store
+
+#: Most runs in one chunk. With the per-run NumPy simulator a 20 s run costs ~1.5 s,
+#: so a full chunk is ~100 s of work against ~1 ms of Dask overhead per task.
+MAX_CHUNK = 64
+CHUNKS_PER_WORKER = 8  # enough chunks for the workers to balance, few enough to stay cheap
+
+Progress = Callable[[int, int], None]  # (runs on disk, runs in all)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Engine:
+    """Where the runs go.
+
+    Attributes
+    ----------
+    kind
+        "serial" (this process, no Dask), "local" (a new Dask LocalCluster of worker
+        processes) or "address" (an existing Dask scheduler).
+    workers
+        Worker processes of the LocalCluster (one thread each).
+    address
+        Scheduler address for kind "address", e.g. ``tcp://10.0.0.5:8786``.
+    connect_timeout
+        Seconds to wait for the scheduler before giving up, s.
+    """
+
+    kind: Literal["serial", "local", "address"] = "local"
+    workers: int = 2
+    address: str = ""
+    connect_timeout: float = 10.0  # s
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("serial", "local", "address"):
+            raise SweepError(f"unknown engine {self.kind!r}; expected serial, local or address")
+        if self.kind == "local" and self.workers < 1:
+            raise SweepError(f"a LocalCluster needs at least 1 worker, found {self.workers}")
+        if self.kind == "address" and not self.address:
+            raise SweepError("engine 'address' needs a scheduler address")
+        if not (math.isfinite(self.connect_timeout) and self.connect_timeout > 0):
+            raise SweepError(f"connect timeout must be > 0 s, found {self.connect_timeout}")
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What a call to :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    store
+        The output directory.
+    results
+        Path of the consolidated ``results.parquet``.
+    runs
+        Runs per controller in the spec.
+    resumed
+        Runs found on disk at the start (skipped).
+    computed
+        Runs computed by this call.
+    chunk_size
+        Runs per chunk in this call.
+    elapsed
+        Wall time of this call, s.
+    """
+
+    store: SweepStore
+    results: Path
+    runs: int
+    resumed: int
+    computed: int
+    chunk_size: int
+    elapsed: float
+
+
+def auto_chunk_size(pending: int, workers: int) -> int:
+    """About ``CHUNKS_PER_WORKER`` chunks per worker, at most ``MAX_CHUNK`` runs each.
+
+    Examples
+    --------
+    >>> auto_chunk_size(10_000, 2), auto_chunk_size(40, 2), auto_chunk_size(3, 2)
+    (64, 3, 1)
+    """
+    if pending <= 0:
+        return 1
+    return max(1, min(MAX_CHUNK, math.ceil(pending / (max(workers, 1) * CHUNKS_PER_WORKER))))
+
+
+def chunks(pending: Sequence[int], size: int) -> list[list[int]]:
+    """``pending`` cut into consecutive chunks of ``size`` runs (the last may be shorter)."""
+    if size < 1:
+        raise SweepError(f"chunk size must be >= 1, found {size}")
+    return [list(pending[i : i + size]) for i in range(0, len(pending), size)]
+
+
+@contextmanager
+def _client(engine: Engine) -> Iterator[Any]:
+    """A Dask client for the engine (None for "serial"), closed on exit."""
+    if engine.kind == "serial":
+        yield None
+        return
+    import distributed
+
+    if engine.kind == "address":
+        try:
+            client = distributed.Client(engine.address, timeout=engine.connect_timeout)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(
+                f"cannot connect to the Dask scheduler at {engine.address} within {engine.connect_timeout:g} s "
+                f"({type(exc).__name__})"
+            ) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = distributed.LocalCluster(
+        n_workers=engine.workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0",
+        silence_logs=logging.ERROR,
+    )
+    try:
+        client = distributed.Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def _run_serial(store: SweepStore, pending: list[int], size: int, done: int, progress: Progress | None) -> None:
+    total = store.spec.n_runs
+    for chunk in chunks(pending, size):
+        base = done
+        tick = (lambda k: progress(base + k, total)) if progress is not None else None
+        store.write_part(run_chunk(store.spec, chunk, progress=tick))
+        done += len(chunk)
+
+
+def _run_dask(
+    client: Any, store: SweepStore, pending: list[int], size: int, done: int, progress: Progress | None
+) -> None:
+    import distributed
+
+    total = store.spec.n_runs
+    futures = {client.submit(run_chunk, store.spec, c, pure=False): len(c) for c in chunks(pending, size)}
+    try:
+        for future in distributed.as_completed(list(futures)):
+            store.write_part(future.result())  # the coordinator alone writes
+            done += futures[future]
+            if progress is not None:
+                progress(done, total)
+    finally:
+        client.cancel(list(futures))
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: Path,
+    *,
+    engine: Engine = Engine(),
+    chunk_size: int | None = None,
+    progress: Progress | None = None,
+) -> SweepOutcome:
+    """Run every run of ``spec`` that ``out`` does not hold yet, and consolidate the results.
+
+    Parameters
+    ----------
+    spec
+        From :func:`gimbalstab.config.load_sweep_spec`.
+    out
+        Output directory: created, or resumed if it holds this spec's results.
+    engine
+        Serial, LocalCluster or an existing cluster.
+    chunk_size
+        Runs per chunk; None picks :func:`auto_chunk_size`. It does not change the results.
+    progress
+        Called as ``progress(runs_done, runs_total)`` after each chunk (after each run
+        when serial).
+
+    Raises
+    ------
+    SweepError
+        For a directory holding another spec's results, an unreachable scheduler, or a
+        controller that cannot be built on the nominal plant.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_sweep_spec
+    >>> from gimbalstab.sweep import example_path
+    >>> spec = load_sweep_spec(example_path(), overrides={"samples": 2, "duration": 0.6})
+    >>> run_sweep(spec, Path("out"), engine=Engine(kind="serial")).computed  # doctest: +SKIP
+    2
+    """
+    t0 = time.perf_counter()
+    nominal_designs(spec)  # fail here, not on a worker, if a controller cannot be built
+    check_output(spec, out)  # and before starting a cluster, if the directory is another spec's
+    with _client(engine) as client:  # connect before touching the output directory
+        store = open_store(spec, out)
+        done = store.done_runs()
+        pending = [i for i in range(spec.n_runs) if i not in done]
+        if progress is not None:
+            progress(len(done), spec.n_runs)
+        workers = 1 if client is None else max(1, sum(client.nthreads().values()))
+        size = chunk_size or auto_chunk_size(len(pending), workers)
+        if pending and client is None:
+            _run_serial(store, pending, size, len(done), progress)
+        elif pending:
+            _run_dask(client, store, pending, size, len(done), progress)
+    results = store.consolidate()
+    return SweepOutcome(
+        store=store,
+        results=results,
+        runs=spec.n_runs,
+        resumed=len(done),
+        computed=len(pending),
+        chunk_size=size,
+        elapsed=time.perf_counter() - t0,
+    )

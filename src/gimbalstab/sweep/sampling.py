@@ -1,0 +1,140 @@
+"""Which plant each run tests: key paths, per-run random streams and parameter draws.
+
+Run ``i`` draws from ``SeedSequence(entropy, spawn_key=(i,))``, which is exactly the
+``i``-th child of ``SeedSequence(entropy).spawn(n)``; so its numbers do not depend on
+which worker runs it, in which chunk, or in what order.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import typing
+from typing import Any
+
+import numpy as np
+
+from gimbalstab.errors import ConfigError
+from gimbalstab.params import Scenario
+from gimbalstab.sweep.spec import Choice, Grid, LogUniform, Normal, Parameter, SweepSpec, Tolerance, Uniform
+
+
+def sweepable_keys(scenario: Scenario) -> dict[str, float]:
+    """Every float parameter of a scenario by key path, with its value.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> sweepable_keys(load_scenario())["gimbal.inertia"]
+    7.34
+    """
+    out: dict[str, float] = {}
+    for table in dataclasses.fields(scenario):
+        obj = getattr(scenario, table.name)
+        hints = typing.get_type_hints(type(obj))
+        for f in dataclasses.fields(obj):
+            if hints[f.name] is float:
+                out[f"{table.name}.{f.name}"] = float(getattr(obj, f.name))
+    return out
+
+
+def with_values(base: Scenario, values: dict[str, float]) -> Scenario:
+    """``base`` with the parameters at the given key paths replaced, validated again.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key path, when a value is outside its physical range (a negative
+        damping, a mode above Nyquist, ...).
+    """
+    tables: dict[str, dict[str, float]] = {}
+    for key, value in values.items():
+        table, _, name = key.partition(".")
+        tables.setdefault(table, {})[name] = value
+    replaced = {}
+    for table, changes in tables.items():
+        try:
+            replaced[table] = dataclasses.replace(getattr(base, table), **changes)
+        except ConfigError as exc:
+            raise exc.with_prefix(table) from None
+    return dataclasses.replace(base, **replaced)
+
+
+def run_streams(entropy: int, run: int) -> tuple[np.random.Generator, int]:
+    """The parameter generator of run ``run`` and the seed of its simulation.
+
+    The simulation of a run is ``simulate(..., rng=np.random.default_rng(seed))``; the
+    seed is the one recorded in the results table.
+    """
+    child = np.random.SeedSequence(entropy, spawn_key=(run,))
+    params_ss, sim_ss = child.spawn(2)
+    seed = int(sim_ss.generate_state(1, np.uint64)[0])
+    return np.random.default_rng(params_ss), seed
+
+
+def _draw(p: Parameter, rng: np.random.Generator) -> float:
+    d = p.distribution
+    if isinstance(d, Uniform):
+        return float(rng.uniform(d.low, d.high))
+    if isinstance(d, Normal):
+        return float(rng.normal(d.mean, d.std))
+    if isinstance(d, LogUniform):
+        return float(math.exp(rng.uniform(math.log(d.low), math.log(d.high))))
+    if isinstance(d, Tolerance):
+        return float(p.nominal * (1.0 + rng.uniform(-d.percent, d.percent) / 100.0))
+    if isinstance(d, Choice):
+        return d.values[int(rng.integers(len(d.values)))]
+    raise ConfigError(f"cannot draw from a {type(d).__name__}", key=p.key)
+
+
+def run_values(spec: SweepSpec, entropy: int, run: int) -> tuple[dict[str, float], int]:
+    """The parameter values (by key path) and the simulation seed of run ``run``.
+
+    Runs are numbered grid point major: run ``i`` is sample ``i % samples`` of grid
+    point ``i // samples`` (C order over the grid axes, in key order).
+    """
+    if not 0 <= run < spec.n_runs:
+        raise ConfigError(f"run {run} is outside 0..{spec.n_runs - 1}", key="samples")
+    rng, seed = run_streams(entropy, run)
+    values: dict[str, float] = {}
+    if spec.grid:
+        coords = np.unravel_index(run // spec.samples, spec.grid_shape)
+        for p, c in zip(spec.grid, coords):
+            if isinstance(p.distribution, Grid):
+                values[p.key] = p.distribution.values[int(c)]
+    for p in spec.random:
+        values[p.key] = _draw(p, rng)
+    return values, seed
+
+
+def _plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)
+    return value
+
+
+def spec_document(spec: SweepSpec) -> dict[str, Any]:
+    """The spec as plain JSON data: what the hash covers and the manifest records."""
+    doc: dict[str, Any] = _plain(spec)
+    return doc
+
+
+def spec_hash(spec: SweepSpec) -> str:
+    """SHA-256 of the canonical JSON of the spec (sorted keys, shortest float repr).
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> s = load_scenario()
+    >>> a = SweepSpec(base=s, parameters=(), samples=2, duration=1.0, seed=1)
+    >>> spec_hash(a) == spec_hash(SweepSpec(base=s, parameters=(), samples=3, duration=1.0, seed=1))
+    False
+    """
+    text = json.dumps(spec_document(spec), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -1,0 +1,61 @@
+"""The engines: serial, a LocalCluster and a scheduler by address give the same bytes."""
+
+from __future__ import annotations
+
+import logging
+
+import distributed
+import pyarrow.parquet as pq
+import pytest
+
+from gimbalstab.sweep import Engine, auto_chunk_size, run_sweep, summarise
+from tests.sweep._specs import SMALL, load
+
+
+def test_three_engines_write_bit_identical_results(tmp_path):
+    spec = load(tmp_path, SMALL)
+    serial = run_sweep(spec, tmp_path / "serial", engine=Engine(kind="serial"), chunk_size=1)
+    local = run_sweep(spec, tmp_path / "local", engine=Engine(kind="local", workers=2), chunk_size=2)
+    with distributed.LocalCluster(
+        host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
+        dashboard_address=":0", silence_logs=logging.ERROR,
+    ) as cluster:  # fmt: skip
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        remote = run_sweep(
+            spec, tmp_path / "remote", engine=Engine(kind="address", address=cluster.scheduler_address), chunk_size=4
+        )
+    assert serial.computed == local.computed == remote.computed == 6
+    data = [o.results.read_bytes() for o in (serial, local, remote)]
+    assert data[0] == data[1] == data[2]
+    table = pq.read_table(serial.results)
+    assert table.num_rows == 6 and table.column("run").to_pylist() == list(range(6))
+    assert len(set(table.column("seed").to_pylist())) == 6
+
+
+def test_rerun_resumes_and_adds_nothing(tmp_path):
+    spec = load(tmp_path, SMALL)
+    first = run_sweep(spec, tmp_path / "out", engine=Engine(kind="serial"), chunk_size=4)
+    again = run_sweep(spec, tmp_path / "out", engine=Engine(kind="serial"))
+    assert (first.computed, again.computed, again.resumed) == (6, 0, 6)
+    assert again.results.read_bytes() == first.results.read_bytes()
+    assert len(list((tmp_path / "out" / "parts").glob("part-*.parquet"))) == 2
+
+
+def test_summary_percentiles_and_worst_case(tmp_path):
+    spec = load(tmp_path, SMALL)
+    table = pq.read_table(run_sweep(spec, tmp_path / "out", engine=Engine(kind="serial")).results)
+    (s,) = summarise(table, metrics=spec.metrics)
+    rms = table.column("los_rate_rms").to_numpy()
+    stable = table.column("stable").to_numpy(zero_copy_only=False)
+    assert s.controller == "lqg" and s.runs == 6 and s.stable_fraction == pytest.approx(stable.mean())
+    score = [r if ok else float("inf") for r, ok in zip(rms, stable)]
+    assert s.worst_rms == max(score) and s.worst_run == score.index(max(score))
+    assert s.los_rate_rms[50] == sorted(score)[2]  # inverted CDF: the 3rd of 6
+    assert s.los_rate_rms[99] == max(score)
+    assert set(s.worst_parameters) == {"friction.coulomb_torque", "gimbal.mode_frequency_hz"}
+
+
+def test_auto_chunk_size_bounds():
+    assert auto_chunk_size(10_000, 2) == 64
+    assert auto_chunk_size(32, 2) == 2
+    assert auto_chunk_size(1, 8) == 1
