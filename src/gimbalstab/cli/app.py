@@ -97,6 +97,7 @@ def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``gimbalstab`` script."""
     from gimbalstab.cli import commands  # noqa: F401  (registers the commands)
     from gimbalstab.cli import compare  # noqa: F401  (registers `tune` and `compare`)
+    from gimbalstab.cli import sweep  # noqa: F401  (registers the sweep command)
     from gimbalstab.cli import codegen  # noqa: F401  (registers `codegen`)
 
     warnings.showwarning = _show_warning

@@ -1,0 +1,153 @@
+"""``gimbalstab sweep SPEC.toml --out DIR``: robustness sweeps on Dask, resumable."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from gimbalstab.cli.app import app
+from gimbalstab.config import load_sweep_spec
+from gimbalstab.report.figures import save_figure
+from gimbalstab.report.sweep_figures import sweep_figures
+from gimbalstab.report.tables import format_table
+from gimbalstab.sweep import ControllerSummary, Engine, read_results, run_sweep, summarise
+
+
+class SweepProgress:
+    """``runs 120/10000 [#####.....]  1.2%  0:32 elapsed, ETA 4:20:00`` on a terminal; silent otherwise."""
+
+    def __init__(self, *, enabled: bool | None = None) -> None:
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self._start = time.monotonic()
+        self._first: int | None = None
+        self._width = 0
+
+    @staticmethod
+    def _clock(seconds: float) -> str:
+        if not math.isfinite(seconds):
+            return "--:--"
+        s = int(round(seconds))
+        return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self._first is None:
+            self._first, self._start = done, time.monotonic()
+        elapsed = time.monotonic() - self._start
+        new = done - self._first
+        eta = elapsed / new * (total - done) if new > 0 else math.inf
+        filled = int(round(30 * done / total)) if total else 30
+        text = (
+            f"\rruns {done}/{total} [{'#' * filled}{'.' * (30 - filled)}] {done / max(total, 1):6.1%}  "
+            f"{self._clock(elapsed)} elapsed, ETA {self._clock(eta)}"
+        )
+        self._width = max(self._width, len(text))
+        sys.stderr.write(text.ljust(self._width))
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and self._width:
+            sys.stderr.write("\r" + " " * self._width + "\r")
+            sys.stderr.flush()
+
+
+def _mrad(value: float) -> str:
+    return "unstable" if not math.isfinite(value) else f"{value * 1e3:.4g}"
+
+
+def summary_table(summaries: list[ControllerSummary]) -> str:
+    """The per-controller table (fraction stable, LOS-rate rms percentiles), then each worst case."""
+    header = ["controller", "runs", "stable", "rms p50", "rms p90", "rms p99", "worst rms", "worst run"]
+    rows, worst = [], []
+    for s in summaries:
+        rows.append(
+            [
+                s.controller,
+                str(s.runs),
+                f"{s.stable_fraction:.2%}",
+                *(_mrad(s.los_rate_rms[q]) for q in (50, 90, 99)),
+                _mrad(s.worst_rms),
+                str(s.worst_run),
+            ]
+        )
+        params = ", ".join(f"{k} = {v:.6g}" for k, v in s.worst_parameters.items()) or "the nominal plant"
+        why = f" ({s.worst_failure})" if s.worst_failure else ""
+        worst.append(f"worst case of {s.controller}: run {s.worst_run}{why} at {params}")
+    note = "(LOS-rate rms in mrad/s over all runs; an unstable run counts as an infinite rms)"
+    return "\n".join([format_table(header, rows), note, "", *worst])
+
+
+def _summary_json(summaries: list[ControllerSummary]) -> list[dict[str, Any]]:
+    def safe(v: float) -> float | None:
+        return v if math.isfinite(v) else None
+
+    return [
+        {
+            "controller": s.controller,
+            "runs": s.runs,
+            "stable_fraction": s.stable_fraction,
+            "los_rate_rms_percentiles": {f"p{q}": safe(v) for q, v in s.los_rate_rms.items()},
+            "worst": {
+                "run": s.worst_run,
+                "los_rate_rms": safe(s.worst_rms),
+                "failure": s.worst_failure,
+                "parameters": s.worst_parameters,
+            },
+        }
+        for s in summaries
+    ]
+
+
+@app.command()
+def sweep(
+    spec_file: Path = typer.Argument(..., metavar="SPEC.toml", help="The sweep spec (see the shipped example)."),
+    out: Path = typer.Option(..., "--out", help="Output directory; re-running on it resumes."),
+    scheduler: str | None = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler."),
+    workers: int = typer.Option(2, "--workers", min=0, help="LocalCluster worker processes; 0 runs serially."),
+    serial: bool = typer.Option(False, "--serial", help="Run in this process, without Dask."),
+    connect_timeout: float = typer.Option(10.0, "--connect-timeout", help="Seconds to wait for --scheduler."),
+    chunk_size: int | None = typer.Option(None, "--chunk-size", min=1, help="Runs per chunk (default: automatic)."),
+    samples: int | None = typer.Option(None, "--samples", help="Override the spec's samples (changes its hash)."),
+    duration: float | None = typer.Option(None, "--duration", help="Override the spec's run length, s."),
+    figures: bool = typer.Option(True, "--figures/--no-figures", help="Write the figures."),
+) -> None:
+    """Run a robustness sweep: sampled plants, Monte Carlo runs, a results table, figures."""
+    overrides: dict[str, Any] = {}
+    if samples is not None:
+        overrides["samples"] = samples
+    if duration is not None:
+        overrides["duration"] = duration
+    spec = load_sweep_spec(spec_file, overrides=overrides or None)
+    if serial or workers == 0:
+        engine = Engine(kind="serial", connect_timeout=connect_timeout)
+    elif scheduler is not None:
+        engine = Engine(kind="address", address=scheduler, connect_timeout=connect_timeout)
+    else:
+        engine = Engine(kind="local", workers=workers, connect_timeout=connect_timeout)
+    bar = SweepProgress()
+    try:
+        outcome = run_sweep(spec, out, engine=engine, chunk_size=chunk_size, progress=bar)
+    finally:
+        bar.close()
+    table = read_results(out)
+    summaries = summarise(table, metrics=spec.metrics)
+    (out / "summary.json").write_text(json.dumps(_summary_json(summaries), indent=2) + "\n", encoding="utf-8")
+    text = summary_table(summaries)
+    (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
+    if figures:
+        (out / "figures").mkdir(exist_ok=True)
+        for name, fig in sweep_figures(table, metrics=spec.metrics, grid=[p.key for p in spec.grid]).items():
+            save_figure(fig, out / "figures" / name)
+    typer.echo(text)
+    per_run = f", {outcome.elapsed / outcome.computed:.3g} s per run" if outcome.computed else ""
+    typer.echo(
+        f"\n{outcome.computed} runs computed, {outcome.resumed} resumed from {out}/ "
+        f"({outcome.elapsed:.1f} s{per_run}, chunks of {outcome.chunk_size}); results in {outcome.results}"
+    )

@@ -1,0 +1,144 @@
+"""``gimbalstab sweep``: what a person sees, resuming after SIGKILL, one-line errors with exit 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from gimbalstab.cli import main
+from tests.sweep._specs import SMALL, write_spec
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    code = 0
+    try:
+        main(argv)
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def error_lines(err: str) -> list[str]:
+    return [line for line in err.splitlines() if not line.startswith("gimbalstab: warning:")]
+
+
+def test_sweep_writes_table_summary_and_figures(tmp_path, capsys):
+    spec = write_spec(tmp_path, SMALL)
+    code, out, err = run(["sweep", str(spec), "--out", str(tmp_path / "out"), "--serial"], capsys)
+    assert code == 0, err
+    assert error_lines(err) == []  # no progress bar when stderr is not a terminal
+    assert "controller" in out and "rms p99" in out and "worst case of lqg: run" in out
+    assert "6 runs computed, 0 resumed" in out
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    table = pq.read_table(tmp_path / "out" / "results.parquet")
+    stable = table.column("stable").to_pylist()
+    assert summary[0]["controller"] == "lqg" and summary[0]["stable_fraction"] == sum(stable) / 6
+    for stem in ("hist_los_rate_rms", "los_rate_rms_vs_parameters"):
+        assert (tmp_path / "out" / "figures" / f"{stem}.png").stat().st_size > 1000
+    code, out, _ = run(["sweep", str(spec), "--out", str(tmp_path / "out"), "--serial", "--no-figures"], capsys)
+    assert code == 0 and "0 runs computed, 6 resumed" in out
+
+
+def test_two_d_grid_writes_a_stability_map(tmp_path, capsys):
+    grid = """
+samples = 1
+seed = 2
+duration = 0.6
+[parameters."gimbal.mode_frequency_hz"]
+distribution = "grid"
+values = [125.0, 166.0]
+[parameters."gimbal.inertia"]
+distribution = "grid"
+values = [5.0, 7.34]
+"""
+    code, out, err = run(["sweep", str(write_spec(tmp_path, grid)), "--out", str(tmp_path / "g"), "--workers", "0"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "g" / "figures" / "stability_map_lqg.png").exists()
+    table = pq.read_table(tmp_path / "g" / "results.parquet")
+    stable = dict(zip(zip(table.column("gimbal.inertia").to_pylist(), table.column("gimbal.mode_frequency_hz").to_pylist()), table.column("stable").to_pylist()))
+    assert stable[(7.34, 166.0)] and not stable[(7.34, 125.0)]
+
+
+KILLABLE = SMALL.replace("samples = 6", "samples = 12").replace("duration = 0.6", "duration = 1.0")
+
+
+def test_sigkill_then_rerun_gives_the_uninterrupted_rows(tmp_path, capsys):
+    spec = write_spec(tmp_path, KILLABLE)
+    out = tmp_path / "killed"
+    argv = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(out), "--serial", "--chunk-size", "1", "--no-figures"]
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    parts = out / "parts"
+    try:
+        deadline = time.monotonic() + 120  # a guard against a hang, not a timing assertion
+        while not list(parts.glob("part-*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    before = len(list(parts.glob("part-*.parquet")))
+    assert 1 <= before < 12, "the kill came before the first part or after the last one"
+    assert not (out / "results.parquet").exists()
+
+    code, out_text, _ = run(argv[3:], capsys)  # the same command again, in this process
+    assert code == 0 and f"{12 - before} runs computed, {before} resumed" in out_text
+    code, _, _ = run([*argv[3:6], str(tmp_path / "fresh"), *argv[7:]], capsys)  # uninterrupted
+    assert code == 0
+    resumed = pq.read_table(out / "results.parquet")
+    assert resumed.column("run").to_pylist() == list(range(12))  # every run once: none lost, none twice
+    assert (out / "results.parquet").read_bytes() == (tmp_path / "fresh" / "results.parquet").read_bytes()
+
+
+BAD_PARAMETER = [
+    ('[parameters."gimbal.inertai"]\ndistribution = "tolerance"\npercent = 5.0', r'parameters\."gimbal\.inertai": unknown key path'),
+    ('[parameters."gimbal.inertia"]\ndistribution = "normal"\nstd = -0.5', r'parameters\."gimbal\.inertia"\.std: standard deviation must be > 0'),
+    ('[parameters."gimbal.inertia"]\ndistribution = "uniform"\nlow = 7.0\nhigh = 7.0', r'parameters\."gimbal\.inertia"\.high: empty range'),
+]
+
+
+@pytest.mark.parametrize("table, match", BAD_PARAMETER)
+def test_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, table, match):
+    spec = write_spec(tmp_path, "samples = 2\nseed = 1\nduration = 0.6\n" + table + "\n")
+    code, out, err = run(["sweep", str(spec), "--out", str(tmp_path / "out"), "--serial"], capsys)
+    lines = error_lines(err)
+    assert code == 2 and out == "" and len(lines) == 1
+    assert lines[0].startswith("gimbalstab: error: ")
+    assert re.search(match, lines[0])
+    assert not (tmp_path / "out").exists()
+
+
+def test_output_of_another_spec_is_refused(tmp_path, capsys):
+    first = write_spec(tmp_path, SMALL.replace("samples = 6", "samples = 2"), name="a.toml")
+    second = write_spec(tmp_path, SMALL.replace("samples = 6", "samples = 3"), name="b.toml")
+    assert run(["sweep", str(first), "--out", str(tmp_path / "out"), "--serial", "--no-figures"], capsys)[0] == 0
+    before = sorted(p.name for p in (tmp_path / "out" / "parts").iterdir())
+    code, _, err = run(["sweep", str(second), "--out", str(tmp_path / "out"), "--workers", "2"], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "holds the results of a different spec" in lines[0]
+    assert sorted(p.name for p in (tmp_path / "out" / "parts").iterdir()) == before
+
+
+def test_scheduler_that_does_not_answer_fails_within_the_timeout(tmp_path, capsys):
+    import socket
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens on it
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    spec = write_spec(tmp_path, SMALL)
+    argv = ["sweep", str(spec), "--out", str(tmp_path / "out"), "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "1"]
+    code, out, err = run(argv, capsys)
+    lines = error_lines(err)
+    assert code == 2 and out == "" and len(lines) == 1
+    assert f"cannot connect to the Dask scheduler at tcp://127.0.0.1:{port} within 1 s" in lines[0]
+    assert not (tmp_path / "out").exists()  # nothing written before the engine answered
