@@ -97,7 +97,7 @@ _next_uint64: Any = _next_uint64_intrinsic
 _next_double: Any = _next_double_intrinsic
 
 
-@numba.njit(cache=True)  # not inlined by numba, so that no caller's fastmath flags reach its arithmetic
+@numba.njit(cache=True, inline="always")
 def standard_normal(fn_u64: int, fn_dbl: int, state: int) -> float:  # pragma: no cover - compiled
     """One N(0, 1) deviate, bit for bit NumPy's ``Generator.standard_normal`` (ziggurat).
 
