@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from gimbalstab.errors import SweepError
+from gimbalstab.errors import GimbalstabError, SweepError
 from gimbalstab.sweep.runner import nominal_designs, run_chunk
 from gimbalstab.sweep.spec import SweepSpec
 from gimbalstab.sweep.store import SweepStore, check_output, open_store
@@ -167,11 +167,21 @@ def _run_dask(
     import distributed
 
     total = store.spec.n_runs
-    futures = {client.submit(run_chunk, store.spec, c, pure=False): len(c) for c in chunks(pending, size)}
+    futures = {client.submit(run_chunk, store.spec, c, pure=False): c for c in chunks(pending, size)}
     try:
         for future in distributed.as_completed(list(futures)):
-            store.write_part(future.result())  # the coordinator alone writes
-            done += futures[future]
+            try:
+                rows = future.result()
+            except GimbalstabError:
+                raise
+            except Exception as exc:  # a lost worker or scheduler: what is on disk stays valid
+                runs = futures[future]
+                raise SweepError(
+                    f"the chunk of runs {runs[0]}..{runs[-1]} failed on the cluster ({type(exc).__name__}: {exc}); "
+                    f"{done} runs are saved in {store.root}, re-run the same command to resume"
+                ) from exc
+            store.write_part(rows)  # the coordinator alone writes
+            done += len(futures[future])
             if progress is not None:
                 progress(done, total)
     finally:
