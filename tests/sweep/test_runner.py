@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
-import types
 
 import control
 import numpy as np
@@ -15,9 +13,9 @@ from gimbalstab.errors import SweepError
 from gimbalstab.model import build_model
 from gimbalstab.sim import sampled_plant
 from gimbalstab.sweep import run_chunk
-from gimbalstab.sweep import controllers as sweep_controllers
 from gimbalstab.sweep.controllers import closed_loop_radius, design_function
-from tests.sweep._specs import load
+from tests.conftest import quiet_scenario
+from tests.sweep._specs import SMALL, load
 
 GRID = """
 samples = 1
@@ -92,12 +90,59 @@ def test_closed_loop_radius_matches_python_control(brassboard):
     np.testing.assert_allclose(closed_loop_radius(plant, f), np.max(np.abs(poles)), rtol=1e-9)
 
 
-def test_pi_notch_without_its_tuner_is_a_clear_error(monkeypatch):
-    monkeypatch.setattr(sweep_controllers, "PI_NOTCH_MODULE", "gimbalstab.design.no_such_module")
-    with pytest.raises(SweepError, match=r"'pi-notch' is not available: gimbalstab\.design\.no_such_module"):
+def test_pi_notch_without_a_design_is_a_clear_error():
+    with pytest.raises(SweepError, match=r"'pi-notch' needs a PI \+ notch design"):
         design_function("pi-notch")
-    fake = types.ModuleType("gimbalstab_fake_pi_notch")
-    monkeypatch.setitem(sys.modules, "gimbalstab_fake_pi_notch", fake)
-    monkeypatch.setattr(sweep_controllers, "PI_NOTCH_MODULE", "gimbalstab_fake_pi_notch")
-    with pytest.raises(SweepError, match=r"has no design_pi_notch\(scenario\) -> FixedGainForm"):
-        design_function("pi-notch")
+
+
+def test_pi_notch_runs_the_shipped_design_unchanged_on_every_plant(brassboard):
+    from gimbalstab.config.designs import load_pi_design
+    from gimbalstab.design.pi_notch import pi_notch_fixed_gain
+
+    spec = load_pi_design()
+    fn = design_function("pi-notch", pi_notch=spec)
+    other = quiet_scenario(gimbal={"mode_frequency_hz": 150.0})
+    a, b = fn(brassboard).form, fn(other).form
+    np.testing.assert_array_equal(a.A_c, pi_notch_fixed_gain(spec).A_c)
+    np.testing.assert_array_equal(a.A_c, b.A_c)
+    assert closed_loop_radius(sampled_plant(brassboard), a) < 1.0
+
+
+
+PI_SPEC = 'controllers = ["lqg", "pi-notch"]\n'
+
+
+def test_pi_notch_rows_come_from_the_shipped_tuned_design(tmp_path):
+    from gimbalstab.config.designs import load_pi_design
+
+    spec = load(tmp_path, PI_SPEC + SMALL)
+    assert spec.pi_notch == load_pi_design()
+    rows = run_chunk(spec, [0, 1])
+    assert [r["controller"] for r in rows] == ["lqg", "pi-notch", "lqg", "pi-notch"]
+    pi = [r for r in rows if r["controller"] == "pi-notch"]
+    assert all(r["stable"] for r in pi) and all(0 < r["los_rate_rms"] < 0.05 for r in pi)
+    assert pi[0]["los_rate_rms"] != rows[0]["los_rate_rms"]
+
+
+def test_pi_notch_design_file_is_read_relative_to_the_spec(tmp_path):
+    (tmp_path / "pi.toml").write_text(
+        "[pi_notch]\nkp = 2.5\nintegral_corner_hz = 8.0\nperiod = 0.0025\nsaturation = 10.0\n", encoding="utf-8"
+    )
+    spec = load(tmp_path, PI_SPEC + 'pi_notch_design = "pi.toml"\n' + SMALL)
+    assert spec.pi_notch is not None and spec.pi_notch.kp == 2.5 and spec.pi_notch.notches == ()
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        ('pi_notch_design = "absent.toml"\n', r"^pi_notch_design: design file not found: .*absent\.toml"),
+        ('mode = "redesign"\n', r"^mode: mode 'redesign' re-designs .* use mode = 'nominal'"),
+        ('[scenario.overrides.sampling]\nperiod = 0.001\n', r"^pi_notch_design: the PI design's period 0\.0025 s"),
+    ],
+)
+def test_bad_pi_notch_specs_name_their_key(tmp_path, extra, match):
+    from gimbalstab.errors import ConfigError
+
+    text = PI_SPEC + extra if not extra.startswith("[") else PI_SPEC + SMALL + extra
+    with pytest.raises(ConfigError, match=match):
+        load(tmp_path, text if extra.startswith("[") else text + SMALL)

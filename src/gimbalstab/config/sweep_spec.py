@@ -17,7 +17,9 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from gimbalstab.config.designs import load_pi_design
 from gimbalstab.config.loader import load_scenario
+from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 from gimbalstab.sweep.sampling import sweepable_keys
@@ -91,6 +93,7 @@ class _SpecFile(_Table):
     seed: int | None = None
     mode: Literal["nominal", "redesign"] = "nominal"
     controllers: list[str] = Field(default_factory=lambda: ["lqg"])
+    pi_notch_design: str | None = None
     metrics: list[str] = Field(default_factory=lambda: list(DEFAULT_METRICS))
     duration: float | None = None
     scenario: _ScenarioRef = Field(default_factory=_ScenarioRef)
@@ -245,4 +248,13 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
         metrics=tuple(doc.metrics),
         duration=base.simulation.duration if doc.duration is None else doc.duration,
         seed=doc.seed,
+        pi_notch=_pi_design(doc.pi_notch_design, folder=path.parent) if "pi-notch" in doc.controllers else None,
     )
+
+
+def _pi_design(ref: str | None, *, folder: Path) -> PINotchSpec:
+    """The PI + notch design a spec names (relative to the spec's folder), or the shipped one."""
+    try:
+        return load_pi_design(None if ref is None else folder / ref)
+    except ConfigError as exc:
+        raise ConfigError(exc.message if exc.key is None else str(exc), key="pi_notch_design") from None

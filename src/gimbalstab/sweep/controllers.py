@@ -1,14 +1,12 @@
 """The controllers a sweep tests, by name, and the linear stability check of a run.
 
-Each name resolves to a design function ``scenario -> SweepController``. "lqg" is the
-paper's design. "pi-notch" comes from ``gimbalstab.design.pi_notch``, which must provide
-``design_pi_notch(scenario) -> FixedGainForm`` (the PI + notch tuner of issue 3); until
-it does, asking for it is a :class:`~gimbalstab.errors.SweepError`, raised before any run.
+"lqg" is the paper's design, made on the plant the mode says. "pi-notch" is the tuned
+PI + notch design the spec carries (``gimbalstab tune``; by default the shipped one),
+tested unchanged on every sampled plant.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -16,12 +14,10 @@ import numpy as np
 
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fixed_gain
+from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
 from gimbalstab.errors import SweepError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import SampledPlant
-
-PI_NOTCH_MODULE = "gimbalstab.design.pi_notch"
-PI_NOTCH_FUNCTION = "design_pi_notch"
 
 
 @dataclass(frozen=True)
@@ -44,36 +40,21 @@ def _lqg(scenario: Scenario) -> SweepController:
     return SweepController(name="lqg", form=lqg_fixed_gain(d, friction_estimate=True), lqg=d)
 
 
-def _pi_notch_function() -> Callable[[Scenario], FixedGainForm]:
-    try:
-        module = importlib.import_module(PI_NOTCH_MODULE)
-    except ModuleNotFoundError:
-        raise SweepError(
-            f"controller 'pi-notch' is not available: {PI_NOTCH_MODULE} is not installed (issue 3)"
-        ) from None
-    fn = getattr(module, PI_NOTCH_FUNCTION, None)
-    if not callable(fn):
-        raise SweepError(
-            f"controller 'pi-notch' is not available yet: {PI_NOTCH_MODULE} has no "
-            f"{PI_NOTCH_FUNCTION}(scenario) -> FixedGainForm (the PI + notch tuner of issue 3)"
-        )
-    return fn
+def design_function(name: str, *, pi_notch: PINotchSpec | None = None) -> Callable[[Scenario], SweepController]:
+    """The design function of a controller name: ``scenario -> SweepController``.
 
-
-def _pi_notch(scenario: Scenario) -> SweepController:
-    form = _pi_notch_function()(scenario)
-    if not isinstance(form, FixedGainForm):
-        raise SweepError(f"{PI_NOTCH_MODULE}.{PI_NOTCH_FUNCTION} returned {type(form).__name__}, not a FixedGainForm")
-    return SweepController(name="pi-notch", form=form)
-
-
-def design_function(name: str) -> Callable[[Scenario], SweepController]:
-    """The design function of a controller name; checks that it can be built at all."""
+    Raises
+    ------
+    SweepError
+        For an unknown name, or "pi-notch" without a design.
+    """
     if name == "lqg":
         return _lqg
     if name == "pi-notch":
-        _pi_notch_function()
-        return _pi_notch
+        if pi_notch is None:
+            raise SweepError("controller 'pi-notch' needs a PI + notch design (gimbalstab tune)")
+        form = pi_notch_fixed_gain(pi_notch)
+        return lambda scenario: SweepController(name="pi-notch", form=form)
     raise SweepError(f"unknown controller {name!r}; expected lqg or pi-notch")
 
 

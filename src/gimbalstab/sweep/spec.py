@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Literal, Union
 
+from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
@@ -166,6 +167,9 @@ class SweepSpec:
     seed
         Entropy of the root ``SeedSequence``; None draws fresh entropy, which the
         output manifest then records so the sweep can resume.
+    pi_notch
+        The tuned PI + notch design that "pi-notch" runs (required when it is listed).
+        It is a fixed design, so it is tested as it is on every sampled plant.
     """
 
     base: Scenario
@@ -176,6 +180,7 @@ class SweepSpec:
     metrics: tuple[str, ...] = DEFAULT_METRICS
     duration: float  # s
     seed: int | None = field(default=None)
+    pi_notch: PINotchSpec | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
@@ -192,6 +197,21 @@ class SweepSpec:
         _members("metrics", self.metrics, METRICS)
         if self.mode not in MODES:
             raise ConfigError(f"must be one of {', '.join(MODES)}, found {self.mode!r}", key="mode")
+        if "pi-notch" in self.controllers:
+            if self.pi_notch is None:
+                raise ConfigError("controller 'pi-notch' needs a PI + notch design", key="pi_notch_design")
+            if self.mode == "redesign":
+                raise ConfigError(
+                    "mode 'redesign' re-designs each controller on each sampled plant, but the PI + notch is a "
+                    "fixed tuned design (gimbalstab tune); use mode = 'nominal'",
+                    key="mode",
+                )
+            period = self.base.sampling.period
+            if abs(self.pi_notch.period - period) > 1e-12 * period:
+                raise ConfigError(
+                    f"the PI design's period {self.pi_notch.period} s differs from sampling.period = {period} s",
+                    key="pi_notch_design",
+                )
         _finite("duration", self.duration)
         discard = self.base.simulation.discard
         if not self.duration > discard:
