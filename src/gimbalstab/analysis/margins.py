@@ -1,9 +1,7 @@
 """Loop analysis of any fixed-gain controller, with the loop broken at the plant input.
 
-The plant P is the ZOH model of the truth plant from u (V) to z (V) at the sample period,
-without friction; the controller K is the fixed-gain form's map from z to u_lin in its linear
-region (cmd = 0). The loop is ``L(z) = -K(z) P(z)`` and the closed loop is stable when
-``1 + L`` has no zeros outside the unit circle.
+The loop ``L(z) = -K(z) P(z)`` is built in :mod:`gimbalstab.analysis.loop`; the closed loop
+is stable when ``1 + L`` has no zeros outside the unit circle.
 
 The routine of record (DESIGN.md 3) is a dense frequency grid, with every crossing refined by
 root finding, and an eigenvalue check of the closed loop over the gain range: the stable gain
@@ -19,182 +17,31 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from gimbalstab.design.fixed_gain import FixedGainForm
-from gimbalstab.errors import GimbalstabError
-from gimbalstab.model.lti import ContinuousSS, DiscreteSS, zoh
-from gimbalstab.model.plant import build_model
-from gimbalstab.params import Scenario
+from gimbalstab.analysis.loop import (
+    Loop,
+    continuous_plant_model,
+    controller_loop_model,
+    delayed_plant_model,
+    fixed_gain_loop,
+    plant_loop_model,
+)
 
 Array = np.ndarray
 
-
-@dataclass(frozen=True)
-class Loop:
-    """A discrete SISO loop ``L = -K P`` as its two state-space halves.
-
-    Attributes
-    ----------
-    plant
-        P, from u (V) to z (V), strictly proper.
-    controller
-        K, from z (V) to u (V).
-    continuous_plant
-        The continuous plant that ``plant`` samples with a ZOH, if known: it makes the delay
-        margin exact (a delay inside the sample changes the sampled plant, not only its phase).
-    """
-
-    plant: DiscreteSS
-    controller: DiscreteSS
-    continuous_plant: ContinuousSS | None = None
-
-    @property
-    def period(self) -> float:
-        """Sample period T, s."""
-        return self.plant.dt
-
-    def response(self, freq_hz: Array) -> Array:
-        """L(e^{j 2 pi f T}) at each frequency (Hz), complex."""
-        z = np.exp(2j * np.pi * np.asarray(freq_hz, dtype=float) * self.period)
-        return -_freq_resp(self.controller, z) * _freq_resp(self.plant, z)
-
-    def closed_loop_matrix(self, gain: float = 1.0) -> Array:
-        """State matrix of the loop with a gain ``gain`` inserted at the plant input."""
-        P, K = self.plant, self.controller
-        Ap, Bp, Cp = P.A, P.B[:, 0], P.C[0]
-        Ac, Bc, Cc, Dc = K.A, K.B[:, 0], K.C[0], float(K.D[0, 0])
-        n, m = Ap.shape[0], Ac.shape[0]
-        M = np.zeros((n + m, n + m))
-        M[:n, :n] = Ap + gain * Dc * np.outer(Bp, Cp)  # u = gain (C_c x_c + D_c z), z = C_p x
-        M[:n, n:] = gain * np.outer(Bp, Cc)
-        M[n:, :n] = np.outer(Bc, Cp)
-        M[n:, n:] = Ac
-        return M
-
-    def spectral_radius(self, gain: float = 1.0) -> float:
-        """Largest closed-loop |pole| at ``gain``."""
-        return float(max(abs(np.linalg.eigvals(self.closed_loop_matrix(gain)))))
-
-    def delayed_closed_loop_matrix(self, delay: float) -> Array:
-        """State matrix of the loop with a continuous delay (s) between the hold and the plant.
-
-        With delay = m T + d, 0 <= d < T, the plant sees u_{k-m-1} for the first d of each
-        sample and u_{k-m} for the rest: x' = Phi x + e^{A (T-d)} Gamma(d) u_{k-m-1} +
-        Gamma(T-d) u_{k-m}, Gamma(h) = int_0^h e^{A s} ds B. Past controls are extra states.
-        """
-        if self.continuous_plant is None:
-            raise GimbalstabError("an exact delay margin needs the loop's continuous plant")
-        cp, K, T = self.continuous_plant, self.controller, self.period
-        m = int(math.floor(delay / T + 1e-12))
-        d = max(0.0, delay - m * T)
-        Phi, G_rest = _zoh_pair(cp, T - d)
-        _, G_first = _zoh_pair(cp, d)
-        G1 = Phi @ G_first  # e^{A (T-d)} Gamma(d)
-        Phi_T, _ = _zoh_pair(cp, T)
-        Cp = cp.C[0]
-        Ac, Bc, Cc, Dc = K.A, K.B[:, 0], K.C[0], float(K.D[0, 0])
-        n, nc, nb = Phi_T.shape[0], Ac.shape[0], m + 1
-        N = n + nc + nb
-        u_now = np.zeros(N)
-        u_now[:n] = Dc * Cp
-        u_now[n : n + nc] = Cc
-
-        def lag(j: int) -> Array:
-            if j == 0:
-                return u_now
-            row = np.zeros(N)
-            row[n + nc + j - 1] = 1.0
-            return row
-
-        M = np.zeros((N, N))
-        M[:n, :n] = Phi_T
-        M[:n] += np.outer(G1, lag(m + 1)) + np.outer(G_rest, lag(m))
-        M[n : n + nc, :n] = np.outer(Bc, Cp)
-        M[n : n + nc, n : n + nc] = Ac
-        M[n + nc] = u_now
-        for j in range(1, nb):
-            M[n + nc + j] = lag(j)
-        return M
-
-
-def _freq_resp(sys: DiscreteSS, z: Array) -> Array:
-    """C (zI - A)^-1 B + D at each complex z, for a SISO system.
-
-    Uses the modal form sum_i r_i / (z - lambda_i) when A is well diagonalisable, and a
-    batched linear solve otherwise.
-    """
-    n = sys.A.shape[0]
-    d = float(sys.D[0, 0])
-    if n == 0:
-        return np.full(z.shape, d, dtype=complex)
-    lam, V = np.linalg.eig(sys.A)
-    if np.linalg.cond(V) < 1e6:
-        r = (sys.C[0] @ V) * np.linalg.solve(V, sys.B[:, 0].astype(complex))
-        return np.asarray((r[None, :] / (z[:, None] - lam[None, :])).sum(axis=1) + d)
-    M = z[:, None, None] * np.eye(n)[None] - sys.A[None]
-    x = np.linalg.solve(M, np.broadcast_to(sys.B[:, 0].astype(complex), (len(z), n))[..., None])[..., 0]
-    return np.asarray(x @ sys.C[0] + d)
-
-
-def _zoh_pair(sys: ContinuousSS, h: float) -> tuple[Array, Array]:
-    """(e^{A h}, int_0^h e^{A s} ds B) for a single-input system; identity and 0 at h = 0."""
-    n = sys.A.shape[0]
-    if h <= 0.0:
-        return np.eye(n), np.zeros(n)
-    d = zoh(sys, h)
-    return d.A, d.B[:, 0]
-
-
-def continuous_plant_model(scenario: Scenario) -> ContinuousSS:
-    """The truth plant from u (V) to z (V), continuous and frictionless."""
-    m = build_model(gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator)
-    return ContinuousSS(
-        A=m.truth.A,
-        B=m.truth.B * m.torque_gain,  # torque = K_c K_T u
-        C=-m.error_gain * m.scale_factor * m.truth.C[1:2],  # z = -10 K_G x4 at cmd = 0
-        D=np.zeros((1, 1)),
-    )
-
-
-def plant_loop_model(scenario: Scenario) -> DiscreteSS:
-    """The ZOH model of the truth plant from u (V) to z (V) at the sample period, frictionless.
-
-    Examples
-    --------
-    >>> import warnings
-    >>> from gimbalstab.config import load_scenario
-    >>> with warnings.catch_warnings():
-    ...     warnings.simplefilter("ignore")
-    ...     p = plant_loop_model(load_scenario())
-    >>> p.A.shape, p.dt
-    ((5, 5), 0.0025)
-    """
-    return zoh(continuous_plant_model(scenario), scenario.sampling.period)
-
-
-def controller_loop_model(form: FixedGainForm) -> DiscreteSS:
-    """The fixed-gain form's linear map from z to u_lin (cmd = 0, no saturation)."""
-    n = form.order
-    return DiscreteSS(
-        A=form.A_c.reshape(n, n),
-        B=form.B_c[:, :1].reshape(n, 1),
-        C=form.C_c.reshape(1, n),
-        D=np.array([[form.D_c[0]]]),
-        dt=form.period,
-    )
-
-
-def fixed_gain_loop(scenario: Scenario, form: FixedGainForm, *, continuous_plant: ContinuousSS | None = None) -> Loop:
-    """The loop of ``form`` on the scenario's plant, broken at the plant input.
-
-    ``continuous_plant`` may pass in :func:`continuous_plant_model` of the scenario, computed
-    once, when many controllers are analysed on the same plant.
-    """
-    if abs(form.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
-        raise GimbalstabError(
-            f"controller period {form.period} s differs from the plant's sample period {scenario.sampling.period} s"
-        )
-    cp = continuous_plant_model(scenario) if continuous_plant is None else continuous_plant
-    return Loop(plant=zoh(cp, form.period), controller=controller_loop_model(form), continuous_plant=cp)
+__all__ = [  # the loop model is re-exported: callers import it from here
+    "Crossover",
+    "Loop",
+    "LoopMargins",
+    "continuous_plant_model",
+    "controller_loop_model",
+    "delayed_plant_model",
+    "exact_delay_margin",
+    "fixed_gain_loop",
+    "frequency_grid",
+    "loop_margins",
+    "plant_loop_model",
+    "stable_gain_interval",
+]
 
 
 @dataclass(frozen=True)
