@@ -223,14 +223,20 @@ class RegulatorParams:
 
 @dataclass(frozen=True, kw_only=True)
 class SamplingParams:
-    """Controller sample period and plant substeps per sample."""
+    """Controller sample period, plant substeps per sample, and the computation delay.
+
+    The control computed from the measurement at t_k reaches the plant at t_k + delay.
+    """
 
     period: float  # T, s
     substeps: int  # exact ZOH substeps of the continuous plant per sample
+    delay: float = 0.0  # delta, s, in [0, T]; the paper's simulation has none
 
     def __post_init__(self) -> None:
         _check_finite(self)
         _positive(self, "period", "substeps")
+        if not 0.0 <= self.delay <= self.period:
+            raise ConfigError(f"must lie in [0, T] = [0, {self.period}] s, found {self.delay!r}", key="delay")
 
     @property
     def nyquist_hz(self) -> float:

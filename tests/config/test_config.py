@@ -106,3 +106,14 @@ def test_unknown_preset():
 def test_finite_friction_time_constant_is_accepted():
     s = quiet_scenario(estimator={"friction_time_constant": 2.0})
     assert s.estimator.friction_time_constant == 2.0
+
+
+@pytest.mark.parametrize("delay", [-1e-4, 0.003])
+def test_delay_outside_the_sample_is_rejected(tmp_path, delay):
+    with pytest.raises(ConfigError, match=r"^sampling\.delay: must lie in \[0, T\] = \[0, 0\.0025\] s"):
+        quiet_scenario(sampling={"delay": delay})
+
+
+def test_delay_defaults_to_zero_and_may_be_a_whole_sample(brassboard):
+    assert brassboard.sampling.delay == 0.0
+    assert quiet_scenario(sampling={"delay": 0.0025}).sampling.delay == 0.0025

@@ -140,6 +140,7 @@ class Regulator(_Table):
 class Sampling(_Table):
     period: float
     substeps: int
+    delay: float = 0.0
 
 
 class Simulation(_Table):

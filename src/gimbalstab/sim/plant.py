@@ -11,6 +11,7 @@ from gimbalstab.model.friction import SmoothedCoulomb
 from gimbalstab.model.lti import zoh
 from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.model.plant import build_model
+from gimbalstab.errors import SimulationError
 from gimbalstab.params import Scenario
 
 Array = np.ndarray
@@ -63,6 +64,10 @@ def sampled_plant(
         gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
     )
     T, n = scenario.sampling.period, scenario.sampling.substeps
+    if scenario.sampling.delay != 0.0:  # until the loop applies u_k at t_k + delta (issue 6)
+        raise SimulationError(
+            f"sampling.delay = {scenario.sampling.delay} s: the simulator does not apply a computation delay yet"
+        )
     h = T / n
     d = zoh(model.truth, h)
     return SampledPlant(
