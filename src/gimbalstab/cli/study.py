@@ -1,0 +1,52 @@
+"""``gimbalstab study ...``: studies that answer one of the paper's claims with numbers.
+
+``study`` is a command group so that later studies join it as sub-commands; its first
+is ``study friction`` (issue 4, part 4).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from gimbalstab.cli.app import app, progress_display
+from gimbalstab.config import load_scenario
+from gimbalstab.config.designs import load_pi_design
+from gimbalstab.report.study import friction_study, parse_laws, study_table, write_study
+
+CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+
+study_app = typer.Typer(
+    help="Studies of the paper's claims across the model library.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
+)
+app.add_typer(study_app, name="study")
+
+
+@study_app.command("friction")
+def friction(
+    config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
+    out: Path = typer.Option(Path("results/study_friction"), "--out", help="Directory for the figures, study.json and the table."),
+    duration: float | None = typer.Option(None, "--duration", help="Simulated time of each run, s (default 20)."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
+    laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),
+    design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
+) -> None:
+    """Run the paper's LQG, no control and the PI + notch under every friction law, and tabulate."""
+    chosen = parse_laws(laws)
+    sim: dict[str, Any] = {}
+    if duration is not None:
+        sim["duration"] = duration
+    if seed is not None:
+        sim["seed"] = seed
+    s = load_scenario(config, overrides={"simulation": sim} if sim else None)
+    spec = load_pi_design(design)
+    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
+    with progress_display() as bar:
+        study = friction_study(s, spec, laws=chosen, progress=bar)
+    written = write_study(study, out)
+    typer.echo(study_table(study.rows))
+    typer.echo(f"\nwrote {len(written)} files to {out}/")
