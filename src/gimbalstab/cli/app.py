@@ -99,6 +99,7 @@ def main(argv: list[str] | None = None) -> None:
     from gimbalstab.cli import compare  # noqa: F401  (registers `tune` and `compare`)
     from gimbalstab.cli import sweep  # noqa: F401  (registers the sweep command)
     from gimbalstab.cli import codegen  # noqa: F401  (registers `codegen`)
+    from gimbalstab.cli import tradeoff  # noqa: F401  (registers `tradeoff`)
     from gimbalstab.cli import study  # noqa: F401  (registers the `study` group: `study friction`)
 
     warnings.showwarning = _show_warning

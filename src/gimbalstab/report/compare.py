@@ -100,7 +100,7 @@ def compare(
             for n, r in runs.items()}
     loops = {}
     for n, f in forms.items():
-        loop = fixed_gain_loop(scenario, f)
+        loop = fixed_gain_loop(scenario, f, delay=scenario.sampling.delay)
         loops[n] = (loop, loop_margins(loop))
     summary = _summary(scenario, pi_spec, runs, psds, loops)
     return Comparison(scenario=scenario, pi_spec=pi_spec, runs=runs, psds=psds, loops=loops, summary=summary)

@@ -166,7 +166,7 @@ class _Search:
     def screen(self, kp: float, fi: float, r: float) -> tuple[bool, LoopMargins, float]:
         t = self.tuning
         form = pi_notch_fixed_gain(make_spec(self.scenario, t, kp=kp, corner_hz=fi, radius=r))
-        loop = fixed_gain_loop(self.scenario, form, continuous_plant=self.continuous)
+        loop = fixed_gain_loop(self.scenario, form, continuous_plant=self.continuous, delay=self.scenario.sampling.delay)
         m = loop_margins(loop, points=4000, exact_delay=False, gain_span_db=t.min_gain_margin_db + 6.0)
         band = np.linspace(*t.mode_band_hz, 400)
         mode_db = float(20 * np.log10(np.max(np.abs(loop.response(band)))))
@@ -303,5 +303,5 @@ def tune_pi_notch(scenario: Scenario, tuning: TuningSpec = TuningSpec(), *, prog
             done = 1.0 - (budget - search.simulated) / tuning.max_evaluations
             progress("refine", min(1.0, max(halvings / max(tuning.refine_halvings, 1), done)))
     spec = make_spec(scenario, tuning, kp=best.kp, corner_hz=best.corner_hz, radius=best.radius)
-    margins = loop_margins(fixed_gain_loop(scenario, pi_notch_fixed_gain(spec)))
+    margins = loop_margins(fixed_gain_loop(scenario, pi_notch_fixed_gain(spec), delay=scenario.sampling.delay))
     return TuningResult(spec=spec, margins=margins, training_rms=best.rms, tuning=tuning, candidates=tuple(search.cache.values()))

@@ -1,0 +1,53 @@
+"""``gimbalstab tradeoff``: error against margin for the LQG and the PI + notch, at delta = 0 and T."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.compare import _floats
+from gimbalstab.config import load_scenario
+from gimbalstab.errors import ConfigError
+from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
+from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
+from gimbalstab.tuning.tradeoff import GAIN_MARGINS_DB, TradeoffSpec, tradeoff as run_tradeoff
+
+CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+
+
+@app.command()
+def tradeoff(
+    config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
+    out: Path = typer.Option(Path("tradeoff"), "--out", help="Directory for the figure, tradeoff.json and the table."),
+    gm: str = typer.Option(",".join(f"{g:g}" for g in GAIN_MARGINS_DB), "--gm", help="Demanded gain margins, dB."),
+    pm: float = typer.Option(40.0, "--pm", help="Demanded phase margin, deg."),
+    delays: str | None = typer.Option(None, "--delays", help="Delays, s, comma-separated (default: 0 and T)."),
+    test_seeds: int = typer.Option(4, "--test-seeds", help="Number of test seeds (101, 102, ...)."),
+    test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s."),
+    refine: bool = typer.Option(True, "--refine/--no-refine", help="Pattern-search each grid best."),
+) -> None:
+    """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""
+    s = load_scenario(config)
+    margins = _floats(gm, "--gm") or ()
+    chosen = _floats(delays, "--delays") or (0.0, s.sampling.period)
+    if not 1 <= test_seeds <= len(DEFAULT_TEST_SEEDS):
+        raise ConfigError(f"must lie in [1, {len(DEFAULT_TEST_SEEDS)}], found {test_seeds}", key="--test-seeds")
+    for d in chosen:
+        if not 0.0 <= d <= s.sampling.period:
+            raise ConfigError(f"each must lie in [0, T] = [0, {s.sampling.period}] s, found {d!r}", key="--delays")
+    spec = TradeoffSpec(
+        delays=tuple(chosen),
+        gain_margins_db=tuple(margins),
+        min_phase_margin_deg=pm,
+        test_seeds=DEFAULT_TEST_SEEDS[:test_seeds],
+        test_duration=test_duration,
+        refine=refine,
+    )
+    out.mkdir(parents=True, exist_ok=True)  # fail before the survey, not after it
+    with progress_display() as bar:
+        points = run_tradeoff(s, spec, progress=bar)
+    written = write_tradeoff(points, spec, s, out)
+    typer.echo(tradeoff_table(points))
+    typer.echo(f"\nwrote {len(written)} files to {out}/")

@@ -1,0 +1,109 @@
+"""``gimbalstab tradeoff``: the best LOS-rate rms of the LQG and the PI + notch against gain margin."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from gimbalstab import __version__
+from gimbalstab.params import Scenario
+from gimbalstab.report.figures import save_figure
+from gimbalstab.report.tables import format_table
+from gimbalstab.tuning.tradeoff import FAMILIES, TradeoffPoint, TradeoffSpec
+
+MRAD = 1e3
+STYLE = {"lqg": ("#1f5aa6", "o", "LQG (delay-aware, tuned weights)"), "pi-notch": ("#c0392b", "s", "PI + notch (tuned)")}
+
+
+def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: float = 4.94 / 3.42) -> Figure:
+    """Best test-seed LOS-rate rms against the demanded gain margin (top), and PI/LQG (bottom).
+
+    One column per delay. Both families run on the same test seeds, so the seed-to-seed
+    spread (error bars) is largely common to both; the ratio panel is the paired comparison.
+    """
+    delays = sorted({p.delay for p in points})
+    fig = Figure(figsize=(5.0 * len(delays), 6.4), layout="constrained")
+    axes = fig.subplots(2, len(delays), squeeze=False, sharex=True, height_ratios=[3, 2])
+    for j, delay in enumerate(delays):
+        top, bottom = axes[0, j], axes[1, j]
+        found: dict[str, dict[float, TradeoffPoint]] = {}
+        for fam in FAMILIES:
+            pts = {p.gain_margin_db: p for p in points if p.family == fam and p.delay == delay and p.found}
+            found[fam] = pts
+            gm = np.array(sorted(pts))
+            rms = np.array([pts[g].test_mean for g in gm]) * MRAD
+            err = np.array([pts[g].test_std for g in gm]) * MRAD
+            color, marker, label = STYLE[fam]
+            top.errorbar(gm, rms, yerr=err, color=color, marker=marker, capsize=3, lw=1.2, label=label)
+        common = sorted(set(found["lqg"]) & set(found["pi-notch"]))
+        ratio = [found["pi-notch"][g].test_mean / found["lqg"][g].test_mean for g in common]
+        bottom.plot(common, ratio, "k-o", ms=4, label="PI + notch / LQG (paired seeds)")
+        bottom.axhline(1.0, color="grey", lw=0.8)
+        bottom.axhline(paper_ratio, color="green", ls="--", lw=0.8, label=f"paper's hardware ratio {paper_ratio:.2f}")
+        top.set(title=f"delay {delay * 1e3:g} ms ({delay / period:g} T), PM >= 40 deg")
+        bottom.set(xlabel="demanded gain margin, both ways (dB)")
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].set_ylabel("best LOS-rate rms,\nmean over test seeds (mrad/s)")
+    axes[1, 0].set_ylabel("rms ratio (-)")
+    axes[0, 0].legend(loc="upper left", fontsize=8)
+    axes[1, 0].legend(loc="best", fontsize=8)
+    return fig
+
+
+def tradeoff_table(points: list[TradeoffPoint]) -> str:
+    """One row per delay and margin demand: each family's best rms and the PI/LQG ratio."""
+    rows = []
+    for delay in sorted({p.delay for p in points}):
+        for g in sorted({p.gain_margin_db for p in points}):
+            cells = {p.family: p for p in points if p.delay == delay and p.gain_margin_db == g}
+            lqg, pi = cells.get("lqg"), cells.get("pi-notch")
+
+            def fmt(p: TradeoffPoint | None) -> str:
+                return f"{p.test_mean * MRAD:.3f} ± {p.test_std * MRAD:.3f}" if p is not None and p.found else "none"
+
+            ratio = (
+                f"{pi.test_mean / lqg.test_mean:.3f}"
+                if lqg is not None and pi is not None and lqg.found and pi.found
+                else "-"
+            )
+            rows.append([f"{delay * 1e3:g}", f"{g:g}", fmt(lqg), fmt(pi), ratio])
+    return format_table(["delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "PI / LQG"], rows)
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_clean(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value
+
+
+def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Scenario, out: Path) -> list[Path]:
+    """Write ``tradeoff.png``/``.svg``, ``tradeoff.json`` and ``tradeoff_table.txt`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    written = save_figure(tradeoff_figure(points, period=scenario.sampling.period), out / "tradeoff")
+    doc = {
+        "points": [p.to_dict() for p in points],
+        "settings": {
+            "delays": list(spec.delays),
+            "gain_margins_db": list(spec.gain_margins_db),
+            "min_phase_margin_deg": spec.min_phase_margin_deg,
+            "test_seeds": list(spec.test_seeds),
+            "test_duration": spec.test_duration if spec.test_duration is not None else scenario.simulation.duration,
+            "training_seed": spec.lqg.training_seed,
+            "training_duration": spec.lqg.duration,
+            "refine": spec.refine,
+            "version": __version__,
+        },
+    }
+    (out / "tradeoff.json").write_text(json.dumps(_clean(doc), indent=2) + "\n", encoding="utf-8")
+    (out / "tradeoff_table.txt").write_text(tradeoff_table(points) + "\n", encoding="utf-8")
+    return written + [out / "tradeoff.json", out / "tradeoff_table.txt"]

@@ -1,0 +1,27 @@
+"""``gimbalstab tradeoff``: bad input is one line and exit 2."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from tests.cli.test_cli import error_lines, run
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--delays", "0,0.003"], r"--delays: each must lie in \[0, T\] = \[0, 0\.0025\] s"),
+        (["--delays", "-0.001"], r"--delays: each must lie in \[0, T\]"),
+        (["--gm", "6,x"], r"--gm: must be comma-separated numbers"),
+        (["--gm", "-3"], r"gain_margins_db: must be a non-empty list of numbers >= 0 dB"),
+        (["--test-seeds", "0"], r"--test-seeds: must lie in \[1, 8\]"),
+    ],
+)
+def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):
+    code, _, err = run(["tradeoff", *argv, "--out", str(tmp_path / "o")], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, lines
+    assert re.search(match, lines[0]), lines[0]
+    assert not (tmp_path / "o").exists()

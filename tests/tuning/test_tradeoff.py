@@ -1,0 +1,70 @@
+"""The error-versus-margin trade-off, at reduced size."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
+from gimbalstab.tuning import TuningSpec
+from gimbalstab.tuning.lqg import LQGTuningSpec
+from gimbalstab.tuning.tradeoff import TradeoffSpec, best_by, refine, tradeoff
+from tests.conftest import quiet_scenario
+
+SPEC = TradeoffSpec(
+    delays=(0.0,),
+    gain_margins_db=(4.0, 8.0),
+    lqg=LQGTuningSpec(control_weight_grid=(1e-5, 3e-5, 1e-4), process_noise_grid=(10.0, 50.0), input_noise_grid=(0.0,), duration=1.0),
+    pi=TuningSpec(kp_grid=(2.0, 4.0, 6.0), corner_grid_hz=(8.0, 12.0), radius_grid=(0.99,), duration=1.0),
+    test_seeds=(101,),
+    test_duration=1.0,
+    refine=False,
+)
+
+
+@pytest.fixture(scope="module")
+def points():
+    return tradeoff(quiet_scenario(), SPEC)
+
+
+def test_one_point_per_family_and_margin(points):
+    assert sorted((p.family, p.gain_margin_db) for p in points) == [
+        ("lqg", 4.0), ("lqg", 8.0), ("pi-notch", 4.0), ("pi-notch", 8.0)
+    ]
+
+
+def test_each_point_meets_its_demand(points):
+    for p in points:
+        assert p.found
+        m = p.margins
+        assert m["gain_margin_upper_db"] == "inf" or m["gain_margin_upper_db"] >= p.gain_margin_db
+        assert m["gain_margin_lower_db"] == "-inf" or m["gain_margin_lower_db"] <= -p.gain_margin_db
+        assert m["phase_margin_deg"] >= 40.0
+
+
+def test_a_stricter_demand_never_does_better_in_training(points):
+    for fam in ("lqg", "pi-notch"):
+        loose = best_by(points, family=fam, delay=0.0, gain_margin_db=4.0)
+        strict = best_by(points, family=fam, delay=0.0, gain_margin_db=8.0)
+        assert strict.training_rms >= loose.training_rms
+
+
+def test_outputs(points, tmp_path):
+    written = write_tradeoff(points, SPEC, quiet_scenario(), tmp_path)
+    assert {p.name for p in written} == {"tradeoff.png", "tradeoff.svg", "tradeoff.json", "tradeoff_table.txt"}
+    doc = json.loads((tmp_path / "tradeoff.json").read_text())
+    assert len(doc["points"]) == 4 and doc["settings"]["gain_margins_db"] == [4.0, 8.0]
+    table = tradeoff_table(points)
+    assert "PI / LQG" in table and len(table.splitlines()) == 2 + 2
+
+
+def test_refine_finds_the_minimum_of_a_bowl():
+    x, r = refine(lambda x: (x[0] - 0.3) ** 2 + (x[1] + 0.2) ** 2, (0.0, 0.0), step=0.25, halvings=6, budget=200)
+    assert r < 1e-4 and math.isclose(x[0], 0.3, abs_tol=0.02) and math.isclose(x[1], -0.2, abs_tol=0.02)
+
+
+def test_refine_never_leaves_the_feasible_set():
+    x, r = refine(lambda x: x[0] if x[0] >= 0 else math.inf, (1.0,), step=0.25, halvings=3, budget=50)
+    assert x[0] >= 0 and r == x[0]
