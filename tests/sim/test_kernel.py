@@ -20,11 +20,20 @@ REL = 1e-12  # the kernel equals the reference to this, relative to each signal'
 SIGNALS = ("los_rate", "control", "friction", "friction_estimate", "measurement", "base_rate", "gyro_output")
 
 
-def assert_close(fast: SimResult, ref: SimResult, *, names: tuple[str, ...] = SIGNALS) -> None:
+def assert_close(
+    fast: SimResult, ref: SimResult, *, names: tuple[str, ...] = SIGNALS, friction_slope: float = 0.0
+) -> None:
+    """Each signal equal to :data:`REL` of its peak.
+
+    ``friction_slope`` (in-oz per rad/s, e.g. T_o / eps) scales the friction's tolerance up to
+    what a rounding-level difference of the LOS rate makes of it inside the smoothing band.
+    """
     for name in names:
         a, b = getattr(fast, name), getattr(ref, name)
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
         scale = max(float(np.nanmax(np.abs(b))), 1e-300)
+        if name == "friction":
+            scale = max(scale, friction_slope * float(np.nanmax(np.abs(ref.los_rate))))
         np.testing.assert_allclose(a, b, rtol=0.0, atol=REL * scale, equal_nan=True, err_msg=name)
     assert fast.diverged_at == ref.diverged_at
     assert fast.meta == ref.meta

@@ -62,6 +62,8 @@ class _Run:
     reals: Array
     Phi: Array
     Gamma: Array
+    Phi_s: Array
+    Gamma_s: Array
     fric_p: Array
     form: tuple[Array, ...]
     base_c: Array
@@ -108,7 +110,12 @@ def _pack(
     F_c = np.asarray(form.F_c, dtype=float) if has_diag else np.zeros(n)
     F_d = np.asarray(form.F_d, dtype=float) if has_diag else np.zeros(2)
     ints = np.array([m, code, mode, int(has_diag), int(record), int(record and mode != K.BASE_NONE),
-                     int(record_substeps)], dtype=np.int64)
+                     int(record_substeps), plant.switch_substep, int(plant.split is not None)], dtype=np.int64)
+    nx = plant.Phi.shape[0]
+    Phi_s, Gamma_s = np.zeros((2, nx, nx)), np.zeros((2, nx))
+    if plant.split is not None:
+        Phi_s[0], Phi_s[1] = plant.split.Phi_before, plant.split.Phi_after
+        Gamma_s[0], Gamma_s[1] = plant.split.Gamma_before, plant.split.Gamma_after
     reals = np.array([T, plant.torque_gain, plant.error_gain, plant.scale_factor, form.saturation,
                       command[0], command[1], discard, bsd, nsd, T / m])
     mats = (
@@ -118,8 +125,8 @@ def _pack(
         np.asarray(form.E_c, dtype=float).reshape(n), F_c.reshape(n), F_d.reshape(2),
     )
     gens = np.stack([_generator_addresses(base_rng), _generator_addresses(noise_rng)])
-    return _Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), fric_p,
-                mats, base_c, q, rec, gens, keep=(base_rng, noise_rng))
+    return _Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), Phi_s, Gamma_s,
+                fric_p, mats, base_c, q, rec, gens, keep=(base_rng, noise_rng))
 
 
 def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | None:
@@ -206,8 +213,8 @@ def simulate_compiled(
     status, acc = np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC)
     out = np.full((6, N), np.nan)
     sub = np.full(N * m if record_substeps else 0, np.nan)
-    args = (run.ints, run.reals, run.Phi, run.Gamma, run.fric_p, *run.form, run.base_c, run.record, run.gens,
-            x, x_c, run.q, np.zeros(1), status, acc, out, sub)
+    args = (run.ints, run.reals, run.Phi, run.Gamma, run.Phi_s, run.Gamma_s, run.fric_p, *run.form, run.base_c,
+            run.record, run.gens, x, x_c, run.q, np.zeros(1), np.zeros(1), status, acc, out, sub)
     if progress is None:
         K.advance(0, N, *args)
     else:
@@ -237,7 +244,7 @@ def simulate_compiled(
         substep_time=np.arange(len(sub)) * (T / m),
         substep_los_rate=sub,
         diverged_at=float(status[0] * T) if status[0] else None,
-        meta={"duration": float(N * T), "substeps": m, "period": T},
+        meta={"duration": float(N * T), "substeps": m, "period": T, "delay": plant.delay},
     )
 
 
@@ -392,11 +399,12 @@ def simulate_batch(
         run_batch(
             0, N, ints, np.stack([r.reals for r in packs]),
             np.stack([r.Phi for r in packs]), np.stack([r.Gamma for r in packs]),
+            np.stack([r.Phi_s for r in packs]), np.stack([r.Gamma_s for r in packs]),
             np.stack([r.fric_p for r in packs]), *form_args,
             _stack([r.base_c for r in packs], nb), _stack([r.record[None, :] for r in packs], nrec)[:, 0],
             np.stack([r.gens for r in packs]),
             np.zeros((runs, p0.Phi.shape[0])), np.zeros((runs, f0.order)), _stack([r.q for r in packs], nb),
-            np.zeros((runs, 1)), status, acc, out, sub,
+            np.zeros((runs, 1)), np.zeros((runs, 1)), status, acc, out, sub,
         )
     finally:
         numba.set_num_threads(previous)

@@ -8,7 +8,9 @@ of DESIGN.md 2:
   ``u = clip(u_lin)``; the diagnostic ``F_c x_c + F_d [z, cmd]``; then
   ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)``;
 * ``substeps`` exact ZOH steps ``x <- Phi x + Gamma (K_c K_T u - T_f)``, with the friction
-  evaluated from ``x1 - theta_dot_B`` and held over each substep;
+  evaluated from ``x1 - theta_dot_B`` and held over each substep; with a computation delay
+  delta, the substeps before t_k + delta see the previous sample's u, and a substep that
+  contains t_k + delta is advanced in two exact ZOH pieces (``Phi_s``, ``Gamma_s``);
 * the base rate theta_dot_B from eq. (17) in the modal coordinates of
   :meth:`gimbalstab.model.basemotion.ShapedBaseMotion.generate`, one complex
   first-order recursion per eigenvalue (one per conjugate pair, its output doubled);
@@ -153,19 +155,40 @@ def friction_torque(
     return 0.0, s
 
 
+@numba.njit(cache=True, inline="always")
+def _split_step(
+    Phi_s: np.ndarray, Gamma_s: np.ndarray, x: np.ndarray, d_before: float, d_after: float, xm: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """One split substep in place: x <- Phi_a (Phi_b x + Gamma_b d_before) + Gamma_a d_after."""
+    nx = x.shape[0]
+    for i in range(nx):
+        acc_i = 0.0
+        for jj in range(nx):
+            acc_i += Phi_s[0, i, jj] * x[jj]
+        xm[i] = acc_i + Gamma_s[0, i] * d_before
+    for i in range(nx):
+        acc_i = 0.0
+        for jj in range(nx):
+            acc_i += Phi_s[1, i, jj] * xm[jj]
+        x[i] = acc_i + Gamma_s[1, i] * d_after
+
+
 @numba.njit(cache=True)
 def _substeps5(  # noqa: PLR0913, PLR0915
-    k: int, m: int, u: float, kckt: float, fcode: int, fp: tuple[float, ...], fs: float, h: float,
+    k: int, m: int, u: float, u_prev: float, js: int, split: int, kckt: float,
+    fcode: int, fp: tuple[float, ...], fs: float, h: float,
     bmode: int, bsd: float, b_u64: int, b_dbl: int, b_st: int,
-    Phi: np.ndarray, Gamma: np.ndarray, x: np.ndarray, q: np.ndarray, base_c: np.ndarray,
+    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray,
+    x: np.ndarray, q: np.ndarray, base_c: np.ndarray,
     base_record: np.ndarray, rec_sub: int, sub: np.ndarray,
 ) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """The substeps of one sample for a 5-state plant and a base filter of two mode pairs.
 
     Every state and gain lives in a register, and ``Phi x`` is summed as a tree (a shorter
     dependency chain than :func:`advance`'s generic loop; the results differ from it by
-    rounding only). Returns the friction and base rate at the first substep and the
-    friction law's state.
+    rounding only). Substeps ``j < js`` see ``u_prev``; with ``split``, substep ``js`` is
+    advanced in the two pieces of ``Phi_s``, ``Gamma_s``. Returns the friction and base
+    rate at the first substep and the friction law's state.
     """
     P00, P01, P02, P03, P04 = Phi[0, 0], Phi[0, 1], Phi[0, 2], Phi[0, 3], Phi[0, 4]
     P10, P11, P12, P13, P14 = Phi[1, 0], Phi[1, 1], Phi[1, 2], Phi[1, 3], Phi[1, 4]
@@ -186,6 +209,7 @@ def _substeps5(  # noqa: PLR0913, PLR0915
     bi0, bi1, cr0, cr1, ci0, ci1 = c[3, 0], c[3, 1], c[4, 0], c[4, 1], c[5, 0], c[5, 1]
     qr0, qr1, qi0, qi1 = qq[0, 0], qq[0, 1], qq[1, 0], qq[1, 1]
     tf0, base0 = 0.0, 0.0
+    xs, xm = np.empty(5), np.empty(5)
     for j in range(m):
         tb = 0.0
         if modal:  # theta_dot_B = Re(sum_i cv_i q_i), cv_i doubled for a conjugate pair
@@ -197,8 +221,12 @@ def _substeps5(  # noqa: PLR0913, PLR0915
             tf0, base0 = tf, tb
         if rec_sub:
             sub[k * m + j] = x0
-        d = kckt * u - tf
-        if rigid:  # the gyro does not act on the body, and x1 does not drive the mode: skip exact zeros
+        d = kckt * (u if j >= js else u_prev) - tf
+        if split and j == js:  # u_prev over the first piece, u over the second
+            xs[0], xs[1], xs[2], xs[3], xs[4] = x0, x1, x2, x3, x4
+            _split_step(Phi_s, Gamma_s, xs, kckt * u_prev - tf, kckt * u - tf, xm)
+            y0, y1, y2, y3, y4 = xs[0], xs[1], xs[2], xs[3], xs[4]
+        elif rigid:  # the gyro does not act on the body, and x1 does not drive the mode: skip exact zeros
             y0 = ((P00 * x0 + P01 * x1) + P02 * x2) + G0 * d
             y1 = (P11 * x1 + P12 * x2) + G1 * d
             y2 = (P21 * x1 + P22 * x2) + G2 * d
@@ -206,8 +234,9 @@ def _substeps5(  # noqa: PLR0913, PLR0915
             y0 = ((P00 * x0 + P01 * x1) + (P02 * x2 + P03 * x3)) + (P04 * x4 + G0 * d)
             y1 = ((P10 * x0 + P11 * x1) + (P12 * x2 + P13 * x3)) + (P14 * x4 + G1 * d)
             y2 = ((P20 * x0 + P21 * x1) + (P22 * x2 + P23 * x3)) + (P24 * x4 + G2 * d)
-        y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
-        y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
+        if not (split and j == js):
+            y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
+            y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
         x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
         if modal:  # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
             w = bsd * standard_normal(b_u64, b_dbl, b_st)
@@ -222,12 +251,12 @@ def _substeps5(  # noqa: PLR0913, PLR0915
 @numba.njit(cache=True)
 def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled once
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
-    Phi: np.ndarray, Gamma: np.ndarray, fric_p: np.ndarray,
+    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
     base_c: np.ndarray, base_record: np.ndarray, gens: np.ndarray,
-    x: np.ndarray, x_c: np.ndarray, q: np.ndarray, fric_s: np.ndarray, status: np.ndarray, acc: np.ndarray,
-    out: np.ndarray, sub: np.ndarray,
+    x: np.ndarray, x_c: np.ndarray, q: np.ndarray, fric_s: np.ndarray, hold: np.ndarray,
+    status: np.ndarray, acc: np.ndarray, out: np.ndarray, sub: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Advance one run over samples ``k0 <= k < k1``, updating its state arrays in place.
 
@@ -235,12 +264,16 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
     ----------
     ints
         ``[substeps, friction code, base mode, has diagnostic, record outputs, record base,
-        record substeps]``.
+        record substeps, switch substep j_s, split]``: substeps ``j < j_s`` see the previous
+        sample's u; with ``split`` != 0, substep j_s is advanced in two pieces.
     reals
         ``[T, K_c K_T, error_gain, K_G, u_max, cmd amplitude (V), cmd start (s), discard (s),
         base drive sd, gyro noise sd (V), substep h (s)]``.
     Phi, Gamma
         Substep ZOH of the truth plant, (n_x, n_x) and (n_x,).
+    Phi_s, Gamma_s
+        (2, n_x, n_x) and (2, n_x): ZOH over the two pieces of the split substep (before
+        and after t_k + delta); zeros when there is none.
     fric_p
         Friction law parameters, zero-padded to :data:`FRICTION_NPARAM`.
     A_c, B_c, C_c, D_c, E_c, F_c, F_d
@@ -253,6 +286,8 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
         (2, 3) int: function and state addresses of the base and gyro-noise bit generators.
     x, x_c, q, fric_s
         Plant, controller, modal base (2, n_b: Re, Im) and friction (1,) states.
+    hold
+        ``[u_{k-1}]``: the control still applied until t_k + delta.
     status
         ``[diverged_at sample + 1 (0 if not)]``.
     acc
@@ -264,7 +299,7 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
         x1 at every substep, or empty.
     """
     m, fcode, bmode, has_diag = ints[0], ints[1], ints[2], ints[3]
-    rec, rec_base, rec_sub = ints[4], ints[5], ints[6]
+    rec, rec_base, rec_sub, js, split = ints[4], ints[5], ints[6], ints[7], ints[8]
     T, kckt, eg, kg, umax = reals[0], reals[1], reals[2], reals[3], reals[4]
     amp, start, discard, bsd, nsd, h = reals[5], reals[6], reals[7], reals[8], reals[9], reals[10]
     nx, nc, nb = x.shape[0], x_c.shape[0], q.shape[1]
@@ -275,7 +310,9 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
     b_u64, b_dbl, b_st = gens[0, 0], gens[0, 1], gens[0, 2]
     n_u64, n_dbl, n_st = gens[1, 0], gens[1, 1], gens[1, 2]
     xn = np.empty(nx)
+    xm = np.empty(nx)
     xcn = np.empty(nc)
+    u_prev = hold[0]
     fast = nx == 5 and (bmode != BASE_MODAL or nb == 2)
     for k in range(k0, k1):
         t = k * T
@@ -304,8 +341,9 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
                 x_c[i] = xcn[i]
             los = x[0]
         if fast and not diverged:
-            tf0, base0, fs = _substeps5(k, m, u, kckt, fcode, fp, fs, h, bmode, bsd, b_u64, b_dbl, b_st,
-                                        Phi, Gamma, x, q, base_c, base_record, rec_sub, sub)
+            tf0, base0, fs = _substeps5(k, m, u, u_prev, js, split, kckt, fcode, fp, fs, h,
+                                        bmode, bsd, b_u64, b_dbl, b_st, Phi, Gamma, Phi_s, Gamma_s,
+                                        x, q, base_c, base_record, rec_sub, sub)
         for j in range(0 if fast and not diverged else m):
             # base rate: theta_dot_B = Re(sum_i cv_i q_i), in the reference's order
             tb = 0.0
@@ -322,14 +360,17 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
                     tf0 = tf
                 if rec_sub:
                     sub[k * m + j] = x[0]
-                drive = kckt * u - tf
-                for i in range(nx):  # x <- Phi x + Gamma (K_c K_T u - T_f)
-                    acc_i = 0.0
-                    for jj in range(nx):
-                        acc_i += Phi[i, jj] * x[jj]
-                    xn[i] = acc_i + Gamma[i] * drive
-                for i in range(nx):
-                    x[i] = xn[i]
+                if split and j == js:
+                    _split_step(Phi_s, Gamma_s, x, kckt * u_prev - tf, kckt * u - tf, xm)
+                else:
+                    drive = kckt * (u if j >= js else u_prev) - tf
+                    for i in range(nx):  # x <- Phi x + Gamma (K_c K_T u - T_f)
+                        acc_i = 0.0
+                        for jj in range(nx):
+                            acc_i += Phi[i, jj] * x[jj]
+                        xn[i] = acc_i + Gamma[i] * drive
+                    for i in range(nx):
+                        x[i] = xn[i]
             if bmode == BASE_MODAL:  # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
                 w = bsd * standard_normal(b_u64, b_dbl, b_st)
                 for i in range(nb):
@@ -341,6 +382,8 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
                 break
         if rec_base:
             out[5, k] = base0
+        if not diverged:
+            u_prev = u
         if diverged:
             if not rec_base or bmode == BASE_NONE:
                 break
@@ -370,23 +413,24 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
         if not (finite and abs(x[0]) < DIVERGENCE_RATE):
             status[0] = k + 1
     fric_s[0] = fs
+    hold[0] = u_prev
 
 
 @numba.njit(cache=True, parallel=True)
 def advance_batch(  # noqa: PLR0913
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
-    Phi: np.ndarray, Gamma: np.ndarray, fric_p: np.ndarray,
+    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
     base_c: np.ndarray, base_record: np.ndarray, gens: np.ndarray,
-    x: np.ndarray, x_c: np.ndarray, q: np.ndarray, fric_s: np.ndarray, status: np.ndarray, acc: np.ndarray,
-    out: np.ndarray, sub: np.ndarray,
+    x: np.ndarray, x_c: np.ndarray, q: np.ndarray, fric_s: np.ndarray, hold: np.ndarray,
+    status: np.ndarray, acc: np.ndarray, out: np.ndarray, sub: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """:func:`advance` for every run r of a batch, in parallel; each argument gains a leading run axis."""
     for r in numba.prange(x.shape[0]):
         advance(
-            k0, k1, ints[r], reals[r], Phi[r], Gamma[r], fric_p[r],
+            k0, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], fric_p[r],
             A_c[r], B_c[r], C_c[r], D_c[r], E_c[r], F_c[r], F_d[r],
             base_c[r], base_record[r], gens[r],
-            x[r], x_c[r], q[r], fric_s[r], status[r], acc[r], out[r], sub[r],
+            x[r], x_c[r], q[r], fric_s[r], hold[r], status[r], acc[r], out[r], sub[r],
         )

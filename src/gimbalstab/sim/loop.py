@@ -1,8 +1,12 @@
 """The sampled-data closed loop: the readable NumPy reference path (DESIGN.md 1.8).
 
 At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G x4) + v_k``; the
-controller returns u_k, which is held over the sample. The plant advances by
-``substeps`` exact ZOH steps, with the friction evaluated and held per substep.
+controller returns u_k, which reaches the plant at t_k + delta (the plant's computation
+delay, 0 by default) and is held until t_{k+1} + delta; before t_k + delta the plant
+still sees u_{k-1} (u_{-1} = 0). The plant advances by ``substeps`` exact ZOH steps,
+with the friction evaluated at the start of each substep and held over it. A switch
+t_k + delta inside a substep cuts that substep into two exact ZOH pieces
+(:class:`gimbalstab.sim.plant.DelaySplit`), with the friction still held over both.
 """
 
 from __future__ import annotations
@@ -140,7 +144,9 @@ def simulate(
 
     Phi, Gamma, kckt = plant.Phi, plant.Gamma, plant.torque_gain
     law = plant.friction
+    js, split = plant.switch_substep, plant.split
     x = np.zeros(5)
+    u_prev = 0.0  # u_{k-1}, applied until t_k + delta
     controller.reset()
     diverged_at = None
     tick = max(1, N // 100)
@@ -156,7 +162,12 @@ def simulate(
                 fric[k] = tf
             if record_substeps:
                 sub[j0 + j] = x[0]
-            x = Phi @ x + Gamma * (kckt * u - tf)
+            if split is not None and j == split.index:  # u_{k-1} for r s, then u_k for h - r s
+                x_mid = split.Phi_before @ x + split.Gamma_before * (kckt * u_prev - tf)
+                x = split.Phi_after @ x_mid + split.Gamma_after * (kckt * u - tf)
+            else:
+                x = Phi @ x + Gamma * (kckt * (u if j >= js else u_prev) - tf)
+        u_prev = u
         if not (np.all(np.isfinite(x)) and abs(x[0]) < DIVERGENCE_RATE):
             diverged_at = float((k + 1) * T)
             break
@@ -175,5 +186,5 @@ def simulate(
         substep_time=np.arange(len(sub)) * (T / m),
         substep_los_rate=sub,
         diverged_at=diverged_at,
-        meta={"duration": float(N * T), "substeps": m, "period": T},
+        meta={"duration": float(N * T), "substeps": m, "period": T, "delay": plant.delay},
     )

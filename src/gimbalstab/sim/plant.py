@@ -2,19 +2,97 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.errors import SimulationError
 from gimbalstab.model.basemotion import ShapedBaseMotion
 from gimbalstab.model.friction import SmoothedCoulomb
-from gimbalstab.model.lti import zoh
+from gimbalstab.model.lti import ContinuousSS, zoh
 from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.model.plant import build_model
-from gimbalstab.errors import SimulationError
 from gimbalstab.params import Scenario
 
 Array = np.ndarray
+
+#: A delay within this fraction of a substep of a substep boundary switches on that boundary.
+SWITCH_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class DelaySplit:
+    """The substep that holds the control switch at t_k + delta, cut into two exact ZOH pieces.
+
+    Over substep ``index`` (of length h) the plant sees u_{k-1} for the first r s and u_k
+    for the remaining h - r s: x' = Phi_after (Phi_before x + Gamma_before (K_c K_T u_{k-1} - T_f))
+    + Gamma_after (K_c K_T u_k - T_f), with T_f held over the whole substep.
+
+    Attributes
+    ----------
+    index
+        The substep (0 <= index < substeps) that contains t_k + delta.
+    before
+        r, s: the length of the first piece (0 < r < h).
+    Phi_before, Gamma_before
+        ZOH of the truth plant over r s.
+    Phi_after, Gamma_after
+        ZOH of the truth plant over h - r s.
+    """
+
+    index: int
+    before: float  # s
+    Phi_before: Array
+    Gamma_before: Array
+    Phi_after: Array
+    Gamma_after: Array
+
+
+def delay_switch(delay: float, *, period: float, substeps: int) -> tuple[int, float]:
+    """Where the control switch t_k + delta falls in the substep grid: (substep j_s, offset r in s).
+
+    Substeps j < j_s see u_{k-1} and substeps j > j_s see u_k; r = 0 means the switch is on
+    the boundary at the start of substep j_s (which then sees u_k), so j_s = substeps at
+    delta = T. A delay within :data:`SWITCH_TOLERANCE` substeps of a boundary is on it.
+
+    Examples
+    --------
+    >>> delay_switch(0.0025, period=0.0025, substeps=64)
+    (64, 0.0)
+    >>> j, r = delay_switch(0.001, period=0.0025, substeps=64)
+    >>> j, round(r / (0.0025 / 64), 6)
+    (25, 0.6)
+    """
+    if not 0.0 <= delay <= period:
+        raise SimulationError(f"sampling.delay must lie in [0, T] = [0, {period}] s, found {delay!r}")
+    h = period / substeps
+    q = delay / h
+    nearest = round(q)
+    if abs(q - nearest) <= SWITCH_TOLERANCE:
+        return min(int(nearest), substeps), 0.0
+    j = int(math.floor(q))
+    return j, delay - j * h
+
+
+def delay_split(truth: ContinuousSS, *, delay: float, period: float, substeps: int) -> DelaySplit | None:
+    """The split substep for a computation delay, or None when the switch is on a substep boundary.
+
+    Both pieces are exact ZOH maps from :func:`gimbalstab.model.lti.zoh`.
+    """
+    j, r = delay_switch(delay, period=period, substeps=substeps)
+    if r == 0.0:
+        return None
+    h = period / substeps
+    a, b = zoh(truth, r), zoh(truth, h - r)
+    return DelaySplit(
+        index=j,
+        before=r,
+        Phi_before=a.A.copy(),
+        Gamma_before=a.B[:, 0].copy(),
+        Phi_after=b.A.copy(),
+        Gamma_after=b.B[:, 0].copy(),
+    )
 
 
 @dataclass(frozen=True)
@@ -35,6 +113,14 @@ class SampledPlant:
         The friction law, or None for a frictionless plant.
     base_motion, gyro_noise
         Disturbance generators, or None to switch them off.
+    delay
+        Computation delay delta, s (0 <= delta <= T): u_k, computed at t_k, reaches the
+        plant at t_k + delta; before that u_{k-1} is still applied (u_{-1} = 0).
+    switch_substep
+        j_s of :func:`delay_switch`: substeps j < j_s see u_{k-1}, substeps j >= j_s see u_k
+        (except a split substep j_s, which sees both).
+    split
+        The split substep when t_k + delta is not on a substep boundary, else None.
     """
 
     Phi: Array
@@ -47,12 +133,27 @@ class SampledPlant:
     friction: SmoothedCoulomb | None
     base_motion: ShapedBaseMotion | None
     gyro_noise: WhiteGyroNoise | None
+    delay: float = 0.0  # s
+    switch_substep: int = 0
+    split: DelaySplit | None = None
+
+    def __post_init__(self) -> None:
+        j, r = delay_switch(self.delay, period=self.period, substeps=self.substeps)
+        if j != self.switch_substep or (r == 0.0) != (self.split is None):
+            raise SimulationError(
+                f"SampledPlant: delay = {self.delay} s needs switch_substep = {j} and "
+                f"{'no split' if r == 0.0 else 'a split substep'}; build the plant with sampled_plant()"
+            )
+        if self.split is not None and self.split.index != j:
+            raise SimulationError(f"SampledPlant: the split substep must be {j}, found {self.split.index}")
 
 
 def sampled_plant(
     scenario: Scenario, *, friction: bool = True, base_motion: bool = True, gyro_noise: bool = True
 ) -> SampledPlant:
     """The scenario's truth plant at its substep length, with the chosen disturbances on.
+
+    The computation delay ``scenario.sampling.delay`` is built in (see :class:`SampledPlant`).
 
     Examples
     --------
@@ -63,11 +164,7 @@ def sampled_plant(
     model = build_model(
         gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
     )
-    T, n = scenario.sampling.period, scenario.sampling.substeps
-    if scenario.sampling.delay != 0.0:  # until the loop applies u_k at t_k + delta (issue 6)
-        raise SimulationError(
-            f"sampling.delay = {scenario.sampling.delay} s: the simulator does not apply a computation delay yet"
-        )
+    T, n, delay = scenario.sampling.period, scenario.sampling.substeps, scenario.sampling.delay
     h = T / n
     d = zoh(model.truth, h)
     return SampledPlant(
@@ -81,4 +178,7 @@ def sampled_plant(
         friction=SmoothedCoulomb.from_params(scenario.friction) if friction else None,
         base_motion=ShapedBaseMotion.build(scenario.base_motion, substep=h) if base_motion else None,
         gyro_noise=WhiteGyroNoise.from_params(scenario.gyro_noise) if gyro_noise else None,
+        delay=delay,
+        switch_substep=delay_switch(delay, period=T, substeps=n)[0],
+        split=delay_split(model.truth, delay=delay, period=T, substeps=n),
     )

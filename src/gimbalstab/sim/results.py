@@ -39,7 +39,8 @@ class SimResult:
     base_rate
         theta_dot_B at t_k, rad/s (0 without base motion).
     control
-        Applied u_k, V.
+        u_k as the controller returned it at t_k (saturated), V; it reaches the plant at
+        t_k + delta, with delta the plant's computation delay.
     friction
         Actual friction torque at t_k, in-oz.
     friction_estimate
