@@ -31,7 +31,9 @@ def test_design_json_contract(capsys):
     code, out, _ = run(["design", "--json"], capsys)
     assert code == 0
     d = json.loads(out)
-    assert set(d) == {"Ad", "Bd", "C", "K", "G", "command_gain", "estimator_poles", "regulator_poles"}
+    assert set(d) == {
+        "Ad", "Bd", "C", "K", "G", "command_gain", "estimator_poles", "regulator_poles", "delay", "margins"
+    }
     assert np.shape(d["Ad"]) == (6, 6)
     for key in ("Bd", "C", "K", "G"):
         assert np.shape(d[key]) == (6,)
@@ -157,3 +159,34 @@ def test_progress_is_silent_off_a_terminal(capsys):
 def test_simulate_is_quiet_when_not_on_a_terminal(capsys):
     code, _, err = run(["simulate", "--duration", "1"], capsys)
     assert code == 0 and "[" not in err
+
+
+def test_design_reports_the_paper_designs_fragile_margins(capsys):
+    code, out, _ = run(["design", "--json"], capsys)
+    m = json.loads(out)["margins"]
+    assert code == 0 and m["stable"]
+    np.testing.assert_allclose(m["gain_margin_upper_db"], 2.72, atol=0.01)
+    np.testing.assert_allclose(m["gain_margin_lower_db"], -23.38, atol=0.01)
+    np.testing.assert_allclose(m["phase_margin_deg"], 24.56, atol=0.01)
+    np.testing.assert_allclose(m["delay_margin_s"], 1.137e-3, rtol=2e-3)
+    assert m["max_controller_pole_radius"] > 1.0  # the paper's controller is itself unstable
+    code, out, _ = run(["design"], capsys)
+    assert "less than one sample of extra computation delay destabilises this design" in out
+
+
+def test_design_delay_aware_at_a_full_sample(tmp_path, capsys):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text("[sampling]\ndelay = 0.0025\n[regulator]\ncontrol_weight = 1e-5\n", encoding="utf-8")
+    code, out, _ = run(["design", "--config", str(cfg), "--delay-aware", "--ltr", "100", "--json"], capsys)
+    d = json.loads(out)
+    assert code == 0 and d["delay"] == 0.0025
+    assert np.allclose(d["B0"], 0.0) and d["previous_control_gain"] != 0.0
+    assert d["margins"]["stable"] and d["margins"]["phase_margin_deg"] >= 40.0
+    assert d["margins"]["gain_margin_upper_db"] >= 6.0
+    code, out, _ = run(["design", "--config", str(cfg)], capsys)  # the paper's design at that delay
+    assert code == 0 and "UNSTABLE" in out
+
+
+def test_ltr_needs_delay_aware(capsys):
+    code, _, err = run(["design", "--ltr", "10"], capsys)
+    assert code == 2 and "--ltr: loop-transfer recovery needs --delay-aware" in error_lines(err)[0]

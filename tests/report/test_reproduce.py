@@ -103,3 +103,11 @@ def test_other_parameters_flow_through(table, key, value):
     base = reproduce(quiet_scenario(simulation={"duration": 1.0}))
     changed = reproduce(quiet_scenario(**{table: {key: value}}, simulation={"duration": 1.0}))
     assert changed.summary["lqg"]["los_rate_rms"] != base.summary["lqg"]["los_rate_rms"]
+
+
+def test_summary_carries_the_paper_designs_margins(rep):
+    m = rep.summary["margins"]
+    assert m["stable"] and m["delay_margin_s"] < 2.5e-3  # fragile: under one sample of delay
+    from gimbalstab.report.tables import claims_table
+
+    assert "FRAGILE" in claims_table(rep.summary)

@@ -13,7 +13,10 @@ import typer
 from gimbalstab.cli.app import app, progress_display
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import NoControl, PaperLQG
-from gimbalstab.design import LQGDesign, design_scenario
+from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
+from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
+from gimbalstab.design.delayed_lqg import DelayedLQGDesign, delayed_lqg_fixed_gain, design_delay_aware
+from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
@@ -42,10 +45,13 @@ def _poles(values: np.ndarray) -> list[list[float]]:
     return [[float(p.real), float(p.imag)] for p in values]
 
 
-def design_json(design: LQGDesign) -> dict[str, Any]:
-    """The ``design --json`` contract: Ad, Bd, C, K, G, command_gain and the poles."""
+def design_json(design: LQGDesign | DelayedLQGDesign, margins: LoopMargins, *, delay: float) -> dict[str, Any]:
+    """The ``design --json`` contract: Ad, Bd, C, K, G, command_gain, the poles and the margins.
+
+    A delay-aware design adds B0, B1 and previous_control_gain (Bd is then B0 + B1).
+    """
     p = design.plant
-    return {
+    out: dict[str, Any] = {
         "Ad": p.Ad.tolist(),
         "Bd": p.Bd.tolist(),
         "C": p.C.tolist(),
@@ -54,26 +60,74 @@ def design_json(design: LQGDesign) -> dict[str, Any]:
         "command_gain": design.command_gain,
         "estimator_poles": _poles(design.estimator_poles),
         "regulator_poles": _poles(design.regulator_poles),
+        "delay": delay,
+        "margins": margins.to_dict(),
     }
+    if isinstance(design, DelayedLQGDesign):
+        out |= {
+            "B0": design.plant.B0.tolist(),
+            "B1": design.plant.B1.tolist(),
+            "previous_control_gain": design.previous_control_gain,
+        }
+    return out
+
+
+def margin_lines(m: LoopMargins, *, delay: float) -> list[str]:
+    """The loop margins of a design, as a reader wants them, one line each."""
+    if not m.stable:
+        radius = max(abs(m.closed_loop_poles))
+        return [
+            f"loop at the plant input, delay {delay * 1e3:g} ms: UNSTABLE (closed-loop spectral radius {radius:.4f});"
+            " this design does not tolerate this delay: try --delay-aware"
+        ]
+    pms = ", ".join(f"{c.value:+.1f} deg at {c.frequency_hz:.1f} Hz" for c in m.gain_crossovers)
+    lines = [
+        f"loop at the plant input, delay {delay * 1e3:g} ms: {'stable' if m.stable else 'UNSTABLE'}",
+        f"  stable gain interval [{m.gain_margin_lower_db:+.2f}, {m.gain_margin_upper_db:+.2f}] dB",
+        f"  phase margins {pms} (smallest |PM| {m.phase_margin_deg:.1f} deg)",
+        f"  delay margin {m.delay_margin_s * 1e3:.3f} ms on top of the {delay * 1e3:g} ms delay; min |1 + L| = {m.min_return_difference:.3f}",
+    ]
+    if m.stable and m.delay_margin_s < 2.5e-3:
+        lines.append("  warning: less than one sample of extra computation delay destabilises this design")
+    return lines
 
 
 @app.command()
 def design(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the design as one JSON object."),
+    delay_aware: bool = typer.Option(
+        False, "--delay-aware", help="Design for the config's sampling.delay (u_{k-1} in the model) instead of the paper's zero-delay LQG."
+    ),
+    ltr: float = typer.Option(0.0, "--ltr", help="Loop-transfer recovery: input torque noise PSD, (in-oz)^2/Hz (with --delay-aware)."),
 ) -> None:
-    """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16)."""
-    d = design_scenario(_scenario(config))
+    """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16), with its margins."""
+    s = _scenario(config)
+    delay = s.sampling.delay
+    d: LQGDesign | DelayedLQGDesign
+    if delay_aware:
+        d = design_delay_aware(s, input_noise_psd=ltr)
+        form = delayed_lqg_fixed_gain(d)
+    else:
+        if ltr != 0.0:
+            raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
+        d = design_scenario(s)
+        form = lqg_fixed_gain(d)
+    margins = loop_margins(fixed_gain_loop(s, form, delay=delay))
     if as_json:
-        typer.echo(json.dumps(design_json(d)))
+        typer.echo(json.dumps(design_json(d, margins, delay=delay)))
         return
     names = ["x1 LOS rate", "x2 mode", "x3 mode", "x4 gyro", "x5 gyro", "x6 friction"]
     rows = [[n, f"{k:+.6e}", f"{g:+.6e}"] for n, k, g in zip(names, d.K, d.G)]
     typer.echo(format_table(["state", "K (current form)", "G"], rows))
     typer.echo(f"command gain g1/K_G = {d.command_gain:.6g}")
+    if isinstance(d, DelayedLQGDesign):
+        typer.echo(f"gain on the previous control g_u = {d.previous_control_gain:.6g}")
     est = max(abs(d.estimator_poles))
     reg = max(abs(d.regulator_poles))
     typer.echo(f"largest |pole|: estimator {est:.6f}, regulator {reg:.6f}")
+    for line in margin_lines(margins, delay=delay):
+        typer.echo(line)
 
 
 @app.command()

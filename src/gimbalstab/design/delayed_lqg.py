@@ -25,8 +25,8 @@ from gimbalstab.design.lqg import DiscretePlantModel
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.errors import ConfigError
 from gimbalstab.model.lti import ContinuousSS, zoh
-from gimbalstab.model.plant import STATE_NAMES, GimbalModel
-from gimbalstab.params import EstimatorParams, RegulatorParams
+from gimbalstab.model.plant import STATE_NAMES, GimbalModel, build_model
+from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
 Array = np.ndarray
 
@@ -228,3 +228,27 @@ def delayed_lqg_fixed_gain(design: DelayedLQGDesign) -> FixedGainForm:
     A_c += np.outer(E_c, C_c)  # x_c' gets E_c u = E_c (u_lin + (u - u_lin))
     B_c += np.outer(E_c, D_c)
     return FixedGainForm(A_c=A_c, B_c=B_c, C_c=C_c, D_c=D_c, E_c=E_c, saturation=design.saturation, period=p.period)
+
+
+def design_delay_aware(scenario: Scenario, *, input_noise_psd: float = 0.0) -> DelayedLQGDesign:
+    """The delay-aware LQG of a scenario, at its ``sampling.delay`` and weights.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> d = design_delay_aware(load_scenario(overrides={"sampling": {"delay": 0.0025}}))
+    >>> d.plant.delay, bool(d.previous_control_gain != 0.0)
+    (0.0025, True)
+    """
+    model = build_model(
+        gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
+    )
+    return design_delayed_lqg(
+        model,
+        estimator=scenario.estimator,
+        regulator=scenario.regulator,
+        period=scenario.sampling.period,
+        delay=scenario.sampling.delay,
+        saturation=scenario.actuator.saturation,
+        input_noise_psd=input_noise_psd,
+    )

@@ -14,8 +14,9 @@ from matplotlib.figure import Figure
 
 from gimbalstab import __version__
 from gimbalstab.analysis import StepMetrics, friction_estimate_metrics, run_metrics, step_metrics
+from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
 from gimbalstab.controllers import NoControl, PaperLQG
-from gimbalstab.design import LQGDesign, design_scenario
+from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.params import Scenario
 from gimbalstab.report import figures
 from gimbalstab.report.tables import claims_table
@@ -94,6 +95,9 @@ def reproduce(scenario: Scenario, *, progress: Progress | None = None) -> Reprod
         progress=_staged(progress, "step"),
     )
     summary = _summary(scenario, lqg=lqg, none=none, step=step, command=command)
+    # Not a claim of the paper, but what a user deploying its design must know (DESIGN.md 3).
+    loop = fixed_gain_loop(scenario, lqg_fixed_gain(design), delay=scenario.sampling.delay)
+    summary["margins"] = loop_margins(loop).to_dict()
     return Reproduction(scenario=scenario, design=design, lqg=lqg, no_control=none, step=step, summary=summary)
 
 

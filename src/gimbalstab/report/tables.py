@@ -72,4 +72,19 @@ def claims_table(summary: dict[str, Any]) -> str:
             _verdict(st["settling_time"] <= 0.05 and st["overshoot"] < 0.15),
         ],
     ]
+    m = summary.get("margins")
+    if m is not None:
+        if m["stable"]:
+            found = (
+                f"GM [{_db(m['gain_margin_lower_db'])}, {_db(m['gain_margin_upper_db'])}] dB, "
+                f"PM {m['phase_margin_deg']:.1f} deg, delay margin {m['delay_margin_s'] * 1e3:.2f} ms"
+            )
+            fragile = m["delay_margin_s"] < summary["settings"]["period"] or m["phase_margin_deg"] < 30
+        else:
+            found, fragile = "closed loop unstable", True
+        rows.append(["-", "robustness", "not reported", found, "FRAGILE: see compare" if fragile else "adequate"])
     return format_table(["figure", "quantity", "paper", "gimbalstab", "verdict"], rows)
+
+
+def _db(value: object) -> str:
+    return str(value) if isinstance(value, str) else f"{value:+.1f}"
