@@ -68,3 +68,15 @@ def test_refine_finds_the_minimum_of_a_bowl():
 def test_refine_never_leaves_the_feasible_set():
     x, r = refine(lambda x: x[0] if x[0] >= 0 else math.inf, (1.0,), step=0.25, halvings=3, budget=50)
     assert x[0] >= 0 and r == x[0]
+
+
+def test_envelope_takes_a_stricter_demands_better_design():
+    from gimbalstab.tuning.tradeoff import TradeoffPoint, envelope
+
+    loose = TradeoffPoint("lqg", 0.0, 3.0, True, training_rms=2.0, test_mean=2.1, parameters={"a": 1.0})
+    strict = TradeoffPoint("lqg", 0.0, 6.0, True, training_rms=1.5, test_mean=1.6, parameters={"a": 2.0})
+    none = TradeoffPoint("lqg", 0.0, 9.0, False)
+    out = envelope([loose, strict, none])
+    assert [p.gain_margin_db for p in out] == [3.0, 6.0, 9.0]
+    assert out[0].parameters == {"a": 2.0} and out[0].test_mean == 1.6
+    assert out[1] == strict and not out[2].found

@@ -228,8 +228,25 @@ def tradeoff(scenario: Scenario, spec: TradeoffSpec, *, progress: Progress | Non
     for delay in spec.delays:
         s = dataclasses.replace(scenario, sampling=dataclasses.replace(scenario.sampling, delay=float(delay)))
         tag = f"delta={delay * 1e3:g}ms"
-        out += _lqg_points(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f))
-        out += _pi_points(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f))
+        out += envelope(_lqg_points(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f)))
+        out += envelope(_pi_points(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f)))
+    return out
+
+
+def envelope(points: Sequence[TradeoffPoint]) -> list[TradeoffPoint]:
+    """Each demand's point is the best found (least training rms) at that demand or a stricter one.
+
+    A design that holds a stricter margin holds the looser one too, so a local search that
+    stalled at a loose demand must not report worse than one run at a stricter demand.
+    """
+    out = []
+    for p in points:
+        stricter = [q for q in points if q.found and q.gain_margin_db >= p.gain_margin_db]
+        if not stricter:
+            out.append(p)
+            continue
+        best = min(stricter, key=lambda q: q.training_rms)
+        out.append(dataclasses.replace(best, gain_margin_db=p.gain_margin_db))
     return out
 
 
