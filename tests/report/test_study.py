@@ -139,7 +139,6 @@ def test_a_pi_design_at_another_period_is_refused():
         friction_study(quiet_scenario(simulation={"duration": 1.0}), spec, laws=["coulomb"])
 
 
-@pytest.mark.xfail(strict=True, reason="simulator does not honour friction.law yet")
 def test_the_simulated_friction_follows_the_configured_law():
     """Guard: with a large viscous term, the friction past ±T_o must show up in the record.
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from gimbalstab.errors import SimulationError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import Command, SimResult, sampled_plant, simulate
 from gimbalstab.sim import kernel
-from gimbalstab.sim.batch import _generator_addresses
+from gimbalstab.sim.packing import generator_addresses
 from tests._helpers import load
 
 REL = 1e-12  # the kernel equals the reference to this, relative to each signal's peak
@@ -49,7 +50,7 @@ def test_standard_normal_is_numpys_bit_for_bit() -> None:
     n = 300_000  # enough to visit the ziggurat's wedges and its tail many times
     g = np.random.default_rng(123)
     out = np.empty(n)
-    kernel.fill_normal(_generator_addresses(g), out)
+    kernel.fill_normal(generator_addresses(g), out)
     expected = np.random.default_rng(123).standard_normal(n)
     np.testing.assert_array_equal(out, expected)
     assert np.max(np.abs(out)) > 3.6  # the tail branch was taken
@@ -177,14 +178,32 @@ def test_friction_codes_are_the_model_librarys() -> None:
     assert kernel.FRICTION_NONE < 0
 
 
-def test_a_law_the_kernel_lacks_falls_back_to_the_reference(scenario: Scenario, design: LQGDesign) -> None:
-    from gimbalstab.model.friction import CoulombViscous
+@dataclasses.dataclass(frozen=True)
+class CubicFriction:
+    """A law the kernel does not know (code 99): T_f = a v^3, in-oz."""
 
-    law = CoulombViscous(coulomb_torque=4.47, smoothing_rate=1e-3, viscous_coefficient=0.5)
-    plant = dataclasses.replace(sampled_plant(scenario), friction=law)
+    a: float
+    code: ClassVar[int] = 99
+    state_size: ClassVar[int] = 0
+    needs_external_torque: ClassVar[bool] = False
+
+    @property
+    def params(self) -> np.ndarray:
+        return np.array([self.a])
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def step(self, state: np.ndarray, rel_rate: float, h: float, external_torque: float) -> tuple[float, np.ndarray]:
+        return self.a * rel_rate**3, state
+
+
+def test_a_law_the_kernel_lacks_falls_back_to_the_reference(scenario: Scenario, design: LQGDesign) -> None:
+    plant = dataclasses.replace(sampled_plant(scenario), friction=CubicFriction(a=1e4))
     auto = simulate(plant, PaperLQG(design), duration=0.2, rng=np.random.default_rng(4))
     ref = simulate(plant, PaperLQG(design), duration=0.2, rng=np.random.default_rng(4), engine="reference")
     for name in SIGNALS:
         np.testing.assert_array_equal(getattr(auto, name), getattr(ref, name), err_msg=name)
-    with pytest.raises(SimulationError, match="CoulombViscous"):
+    assert np.max(np.abs(ref.friction)) > 0.0
+    with pytest.raises(SimulationError, match="CubicFriction"):
         simulate(plant, PaperLQG(design), duration=0.2, rng=np.random.default_rng(4), engine="compiled")

@@ -108,7 +108,7 @@ def test_base_motion_generator_matches_state_recursion(scenario: Scenario) -> No
     n = 20_000
     y = gen.generate(n, np.random.default_rng(11))
     rng = np.random.default_rng(11)
-    x = basemotion._draw(gen.stationary_cov, rng)
+    x = basemotion.draw_stationary(gen.stationary_cov, rng)
     w = np.sqrt(gen.drive_variance) * rng.standard_normal(n)
     Phi, gamma, c = gen.filter.A, gen.filter.B[:, 0], gen.filter.C[0]
     ref = np.empty(n)

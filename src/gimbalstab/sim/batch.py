@@ -8,18 +8,16 @@ is a few hundred bytes per run plus what the caller requests.
 
 from __future__ import annotations
 
-import ctypes
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import SimulationError
-from gimbalstab.model.basemotion import ShapedBaseMotion, _draw
-from gimbalstab.model.friction import SmoothedCoulomb
 from gimbalstab.sim import kernel as K
+from gimbalstab.sim.packing import Run, friction_arrays, pack, supported  # noqa: F401 - part of this API
 from gimbalstab.sim.plant import SampledPlant
 from gimbalstab.sim.results import SimResult
 
@@ -27,141 +25,6 @@ Array = np.ndarray
 
 #: Per-sample signals a batch can keep, in the kernel's row order.
 BATCH_SIGNALS = ("los_rate", "control", "friction", "friction_estimate", "measurement", "base_rate")
-
-
-def friction_arrays(plant: SampledPlant) -> tuple[int, Array] | None:
-    """The kernel's code and parameter vector of the plant's friction law; None if unknown."""
-    law = plant.friction
-    p = np.zeros(K.FRICTION_NPARAM)
-    if law is None:
-        return K.FRICTION_NONE, p
-    if type(law) is SmoothedCoulomb:
-        p[:2] = law.coulomb_torque, law.smoothing_rate  # the layout of SmoothedCoulomb.params
-        return K.FRICTION_SMOOTHED_COULOMB, p
-    return None
-
-
-def supported(plant: SampledPlant) -> bool:
-    """Whether the kernel knows the plant's friction law."""
-    return friction_arrays(plant) is not None
-
-
-def _generator_addresses(rng: np.random.Generator) -> Array:
-    """``[next_uint64, next_double, state]`` addresses of the generator's bit generator."""
-    c = rng.bit_generator.ctypes
-    fn_u64 = ctypes.cast(c.next_uint64, ctypes.c_void_p).value
-    fn_dbl = ctypes.cast(c.next_double, ctypes.c_void_p).value
-    return np.array([fn_u64, fn_dbl, c.state_address], dtype=np.intp)
-
-
-@dataclass
-class _Run:
-    """One run's inputs and state, as the kernel takes them."""
-
-    ints: Array
-    reals: Array
-    Phi: Array
-    Gamma: Array
-    Phi_s: Array
-    Gamma_s: Array
-    fric_p: Array
-    form: tuple[Array, ...]
-    base_c: Array
-    q: Array
-    record: Array
-    gens: Array
-    keep: tuple[np.random.Generator, ...] = field(default=())
-
-
-def _pack(
-    plant: SampledPlant,
-    form: FixedGainForm,
-    *,
-    N: int,
-    rng: np.random.Generator,
-    command: tuple[float, float],
-    discard: float,
-    record: bool,
-    record_substeps: bool,
-) -> _Run:
-    T, m = plant.period, plant.substeps
-    base_rng, noise_rng = rng.spawn(2)  # the reference's stream layout
-    mode, base_c, q, rec = K.BASE_NONE, np.zeros((6, 0)), np.zeros((2, 0)), np.zeros(0)
-    bsd = 0.0
-    bm = plant.base_motion
-    if bm is not None:
-        modal = _modal(bm)
-        if modal is None:  # defective: the reference's own record
-            mode, rec = K.BASE_RECORD, bm.generate(N * m, base_rng)
-        else:  # ShapedBaseMotion.generate in modal coordinates, step by step in the kernel
-            lam, Vinv, beta, cv, keep = modal
-            x0 = _draw(bm.stationary_cov, base_rng)
-            q0 = (Vinv @ x0)[keep]
-            mode, bsd = K.BASE_MODAL, float(np.sqrt(bm.drive_variance))
-            base_c = np.array([lam.real, lam.imag, beta.real, beta.imag, cv.real, cv.imag])
-            q = np.array([q0.real, q0.imag])
-    nsd = float(np.sqrt(plant.gyro_noise.psd / T)) if plant.gyro_noise else 0.0
-    law = friction_arrays(plant)
-    if law is None:
-        raise SimulationError(f"the compiled kernel has no friction law {type(plant.friction).__name__}")
-    code, fric_p = law
-    has_diag = form.F_c is not None and form.F_d is not None
-    n = form.order
-    F_c = np.asarray(form.F_c, dtype=float) if has_diag else np.zeros(n)
-    F_d = np.asarray(form.F_d, dtype=float) if has_diag else np.zeros(2)
-    ints = np.array([m, code, mode, int(has_diag), int(record), int(record and mode != K.BASE_NONE),
-                     int(record_substeps), plant.switch_substep, int(plant.split is not None)], dtype=np.int64)
-    nx = plant.Phi.shape[0]
-    Phi_s, Gamma_s = np.zeros((2, nx, nx)), np.zeros((2, nx))
-    if plant.split is not None:
-        Phi_s[0], Phi_s[1] = plant.split.Phi_before, plant.split.Phi_after
-        Gamma_s[0], Gamma_s[1] = plant.split.Gamma_before, plant.split.Gamma_after
-    reals = np.array([T, plant.torque_gain, plant.error_gain, plant.scale_factor, form.saturation,
-                      command[0], command[1], discard, bsd, nsd, T / m])
-    mats = (
-        np.ascontiguousarray(form.A_c, dtype=float).reshape(n, n),
-        np.ascontiguousarray(form.B_c, dtype=float).reshape(n, 2),
-        np.asarray(form.C_c, dtype=float).reshape(n), np.asarray(form.D_c, dtype=float).reshape(2),
-        np.asarray(form.E_c, dtype=float).reshape(n), F_c.reshape(n), F_d.reshape(2),
-    )
-    gens = np.stack([_generator_addresses(base_rng), _generator_addresses(noise_rng)])
-    return _Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), Phi_s, Gamma_s,
-                fric_p, mats, base_c, q, rec, gens, keep=(base_rng, noise_rng))
-
-
-def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | None:
-    """eq. (17) in the modal coordinates of ShapedBaseMotion.generate, one mode per conjugate pair.
-
-    Returns (lam, V^-1, beta, cv, kept modes), or None when the eigenvectors are
-    ill-conditioned (the reference then runs the plain recursion). Cached per filter.
-    """
-    key = id(bm)
-    hit = _MODAL_CACHE.get(key)
-    if hit is not None and hit[0] is bm:
-        return hit[1]
-    Phi_b, gamma, c = bm.filter.A, bm.filter.B[:, 0], bm.filter.C[0]
-    lam, V = np.linalg.eig(Phi_b)
-    out: tuple[Array, Array, Array, Array, Array] | None = None
-    if np.linalg.cond(V) <= 1e8:
-        Vinv = np.linalg.inv(V)
-        keep, weight = _conjugate_pairs(lam)  # one recursion per pair: 2 Re(cv q)
-        out = (lam[keep], Vinv, (Vinv @ gamma)[keep], (c @ V)[keep] * weight, keep)
-    if len(_MODAL_CACHE) > 64:
-        _MODAL_CACHE.clear()
-    _MODAL_CACHE[key] = (bm, out)
-    return out
-
-
-_MODAL_CACHE: dict[int, tuple[ShapedBaseMotion, tuple[Array, Array, Array, Array, Array] | None]] = {}
-
-
-def _conjugate_pairs(lam: Array) -> tuple[Array, Array]:
-    """Indices of the eigenvalues to keep (real ones, and the upper member of each pair) and their weights."""
-    upper, lower, real = lam.imag > 0, lam.imag < 0, lam.imag == 0
-    if upper.sum() != lower.sum():
-        return np.arange(len(lam)), np.ones(len(lam))
-    keep = np.flatnonzero(upper | real)
-    return keep, np.where(upper[keep], 2.0, 1.0)
 
 
 def _check_period(plant: SampledPlant, form: FixedGainForm) -> None:
@@ -200,21 +63,22 @@ def simulate_compiled(
     command
         ``(amplitude V, start s)`` of the command step.
     record_substeps
-        Keep x1 at every substep as well.
+        Keep x1, the friction's relative rate and its torque at every substep as well.
     progress
         Called with the fraction done, about a hundred times per run.
     """
     _check_period(plant, form)
     T, m = plant.period, plant.substeps
     N = _samples(duration, T)
-    run = _pack(plant, form, N=N, rng=rng, command=command, discard=np.inf, record=True,
-                record_substeps=record_substeps)
+    run = pack(plant, form, N=N, rng=rng, command=command, discard=np.inf, record=True,
+               record_substeps=record_substeps)
     x, x_c = np.zeros(plant.Phi.shape[0]), np.zeros(form.order)
     status, acc = np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC)
     out = np.full((6, N), np.nan)
-    sub = np.full(N * m if record_substeps else 0, np.nan)
-    args = (run.ints, run.reals, run.Phi, run.Gamma, run.Phi_s, run.Gamma_s, run.fric_p, *run.form, run.base_c,
-            run.record, run.gens, x, x_c, run.q, np.zeros(1), np.zeros(1), status, acc, out, sub)
+    sub = np.full((3, N * m if record_substeps else 0), np.nan)
+    args = (run.ints, run.reals, run.Phi, run.Gamma, run.Phi_s, run.Gamma_s, run.rel_rows, run.fric_p, *run.form,
+            run.base_c, run.record, run.gyro_record, run.gens, x, x_c, run.q, run.fric_s, np.zeros(1), status, acc,
+            out, sub)
     if progress is None:
         K.advance(0, N, *args)
     else:
@@ -241,8 +105,10 @@ def simulate_compiled(
         command=cmd,
         measurement=out[4],
         gyro_output=cmd - out[4] / plant.error_gain,
-        substep_time=np.arange(len(sub)) * (T / m),
-        substep_los_rate=sub,
+        substep_time=np.arange(sub.shape[1]) * (T / m),
+        substep_los_rate=sub[0],
+        substep_relative_rate=sub[1] if plant.friction is not None else np.empty(0),
+        substep_friction=sub[2] if plant.friction is not None else np.empty(0),
         diverged_at=float(status[0] * T) if status[0] else None,
         meta={"duration": float(N * T), "substeps": m, "period": T, "delay": plant.delay},
     )
@@ -379,15 +245,16 @@ def simulate_batch(
     T, m, N = p0.period, p0.substeps, _samples(duration, p0.period)
     keep = len(signals) > 0
     packs = [
-        _pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps)
+        pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps)
         for p, f, g in zip(plant_list, form_list, rngs)
     ]
     nb = max(r.q.shape[1] for r in packs)
     nrec = max(r.record.shape[0] for r in packs)
+    ngy = max(r.gyro_record.shape[1] for r in packs)
     ints = np.stack([r.ints for r in packs])
     form_args = [np.stack([r.form[i] for r in packs]) for i in range(7)]
     out = np.full((runs, 6, N if keep else 0), np.nan)
-    sub = np.full((runs, N * m if record_substeps else 0), np.nan)
+    sub = np.full((runs, 1, N * m if record_substeps else 0), np.nan)
     status, acc = np.zeros((runs, 1), dtype=np.int64), np.zeros((runs, K.N_ACC))
     acc[:, K.ACC_LOSMAX] = 0.0
     import numba  # the batch is the one caller that sets the thread count
@@ -400,15 +267,15 @@ def simulate_batch(
             0, N, ints, np.stack([r.reals for r in packs]),
             np.stack([r.Phi for r in packs]), np.stack([r.Gamma for r in packs]),
             np.stack([r.Phi_s for r in packs]), np.stack([r.Gamma_s for r in packs]),
-            np.stack([r.fric_p for r in packs]), *form_args,
+            np.stack([r.rel_rows for r in packs]), np.stack([r.fric_p for r in packs]), *form_args,
             _stack([r.base_c for r in packs], nb), _stack([r.record[None, :] for r in packs], nrec)[:, 0],
-            np.stack([r.gens for r in packs]),
+            _stack([r.gyro_record for r in packs], ngy), np.stack([r.gens for r in packs]),
             np.zeros((runs, p0.Phi.shape[0])), np.zeros((runs, f0.order)), _stack([r.q for r in packs], nb),
-            np.zeros((runs, 1)), np.zeros((runs, 1)), status, acc, out, sub,
+            np.stack([r.fric_s for r in packs]), np.zeros((runs, 1)), status, acc, out, sub,
         )
     finally:
         numba.set_num_threads(previous)
-    return _batch_result(acc, status[:, 0], T=T, N=N, out=out, signals=signals, sub=sub)
+    return _batch_result(acc, status[:, 0], T=T, N=N, out=out, signals=signals, sub=sub[:, 0])
 
 
 def _batch_result(

@@ -4,55 +4,69 @@ It runs the same sampled-data loop as the NumPy reference, with the same convent
 (DESIGN.md 1.8) and the same random numbers, for any controller in the fixed-gain form
 of DESIGN.md 2:
 
-* at t_k: ``z = error_gain (cmd - K_G x4) + v_k``; ``u_lin = C_c x_c + D_c [z, cmd]``;
+* at t_k: ``z = error_gain (cmd - K_G measure(x4)) + v_k``, with the gyro's reading
+  ``measure(x4) = x4`` (white gyro: v_k drawn in the kernel) or
+  ``Q((1 + s) x4 + rate_error_k)`` (inertial gyro: v_k and rate_error_k drawn up front by
+  the model, Q rounding to the rate quantum); ``u_lin = C_c x_c + D_c [z, cmd]``;
   ``u = clip(u_lin)``; the diagnostic ``F_c x_c + F_d [z, cmd]``; then
   ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)``;
 * ``substeps`` exact ZOH steps ``x <- Phi x + Gamma (K_c K_T u - T_f)``, with the friction
-  evaluated from ``x1 - theta_dot_B`` and held over each substep; with a computation delay
+  law (:mod:`gimbalstab.sim.kernel_friction`) stepped on the relative rate
+  ``c . x - theta_dot_B`` and its torque held over each substep (Karnopp reads the stick
+  torque of :func:`gimbalstab.model.friction.stick_torque`); with a computation delay
   delta, the substeps before t_k + delta see the previous sample's u, and a substep that
   contains t_k + delta is advanced in two exact ZOH pieces (``Phi_s``, ``Gamma_s``);
 * the base rate theta_dot_B from eq. (17) in the modal coordinates of
   :meth:`gimbalstab.model.basemotion.ShapedBaseMotion.generate`, one complex
-  first-order recursion per eigenvalue (one per conjugate pair, its output doubled);
-* the normal deviates drawn inside the kernel from the very bit generators (PCG64 or
-  any other NumPy BitGenerator) that the reference would use, by NumPy's ziggurat
-  algorithm, so both paths see the same numbers.
+  first-order recursion per eigenvalue (one per conjugate pair, its output doubled), or
+  any other base-motion model's record, given per substep boundary;
+* the normal deviates drawn inside the kernel from the very bit generators that the
+  reference would use (:mod:`gimbalstab.sim.kernel_rng`), so both paths see the same numbers.
 
 A run is resumable: its whole state lives in arrays (see :data:`N_ACC`), so a long run
 can be advanced in chunks (for progress reports) with results identical to one call.
 
 Adding a friction law
 ---------------------
-A law is an integer code plus a float parameter vector plus an optional state vector
+A law is an integer code plus a float parameter vector plus an optional scalar state
 (for laws with internal state, e.g. Dahl or LuGre). To add one:
 
-1. give it a code below (``FRICTION_*``), the ``code`` of its class in
-   :mod:`gimbalstab.model.friction`, whose docstring tables the parameter layouts;
-2. add its branch to :func:`friction_torque`, which returns the torque (in-oz) held over
-   the next substep of length ``h`` and may update its state ``s`` in place;
-3. accept its class in :func:`gimbalstab.sim.batch.friction_arrays` (which packs
-   ``law.params``), and add it to the kernel-versus-reference tests.
+1. give it a code in :mod:`gimbalstab.sim.kernel_friction` (``FRICTION_*`` and
+   ``FRICTION_CODES``), the ``code`` of its class in :mod:`gimbalstab.model.friction`,
+   whose docstring tables the parameter layouts;
+2. add its branch to :func:`~gimbalstab.sim.kernel_friction.friction_torque`, which
+   returns the torque (in-oz) held over the next substep of length ``h`` and the state;
+3. add it to the kernel-versus-reference tests (the packing reads ``law.code`` and
+   ``law.params``, :func:`gimbalstab.sim.packing.friction_arrays`).
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 import numba
 import numpy as np
-from llvmlite import ir
-from numba import types
-from numba.extending import intrinsic
-from numba.np.random import _constants as zc
 
-# Codes are those of the model library (gimbalstab.model.friction, each law's ``code``).
-FRICTION_NONE = -1  # T_f = 0
-FRICTION_SMOOTHED_COULOMB = 0  # params (T_o in-oz, eps rad/s): T_f = T_o clip(dtheta / eps, -1, 1)
-FRICTION_NPARAM = 8  # length of every law's (zero-padded) parameter vector
+from gimbalstab.sim.kernel_friction import (  # noqa: F401 - the codes are part of this module's interface
+    FRICTION_CODES,
+    FRICTION_NONE,
+    FRICTION_NPARAM,
+    FRICTION_SMOOTHED_COULOMB,
+    friction_torque,
+)
+from gimbalstab.sim.kernel_rng import fill_normal, standard_normal  # noqa: F401
 
 BASE_NONE = 0  # theta_dot_B = 0
 BASE_MODAL = 1  # eq. (17) recursion in the kernel
-BASE_RECORD = 2  # a given record of theta_dot_B per substep
+BASE_RECORD = 2  # a given record of theta_dot_B per substep boundary (N substeps + 1)
+
+GYRO_DRAW = 0  # z = eg (cmd - K_G x4) + v, v ~ N(0, nsd^2) drawn in the kernel (nsd = 0: none)
+GYRO_RECORD = 1  # z = eg (cmd - K_G Q(gain x4 + rate_error_k)) + voltage_k, from a record
+
+# Layout of ints and reals (see advance).
+I_M, I_FCODE, I_BMODE, I_DIAG, I_REC, I_REC_BASE, I_REC_SUB, I_JS, I_SPLIT, I_GMODE, I_LOS, I_STICK = range(12)
+N_INTS = 12
+R_T, R_KCKT, R_EG, R_KG, R_UMAX, R_AMP, R_START, R_DISCARD, R_BSD, R_NSD, R_H = range(11)
+R_GGAIN, R_GQUANT, R_CG, R_WB, R_WA = range(11, 16)
+N_REALS = 16
 
 # Layout of the per-run accumulator row (statistics over t >= discard, t < diverged_at).
 ACC_N, ACC_LOS2, ACC_LOSMAX, ACC_GY2, ACC_U2, ACC_SAT = 0, 1, 2, 3, 4, 5
@@ -60,99 +74,6 @@ ACC_E2, ACC_FH, ACC_F, ACC_FH2, ACC_F2, ACC_FHF = 6, 7, 8, 9, 10, 11
 N_ACC = 12
 
 DIVERGENCE_RATE = 1e3  # rad/s, as in the reference loop
-
-_KI = zc.ki_double
-_WI = zc.wi_double
-_FI = zc.fi_double
-_ZIG_R = zc.ziggurat_nor_r
-_ZIG_INV_R = zc.ziggurat_nor_inv_r
-
-
-@intrinsic
-def _next_uint64_intrinsic(typingctx, fn_addr, state_addr):  # type: ignore[no-untyped-def]
-    """Call a BitGenerator's ``next_uint64(void *state)`` through its C function pointer."""
-    sig = types.uint64(types.intp, types.intp)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        fnty = ir.FunctionType(ir.IntType(64), [ir.IntType(8).as_pointer()])
-        fn = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(fn, [builder.inttoptr(args[1], ir.IntType(8).as_pointer())])
-
-    return sig, codegen
-
-
-@intrinsic
-def _next_double_intrinsic(typingctx, fn_addr, state_addr):  # type: ignore[no-untyped-def]
-    """Call a BitGenerator's ``next_double(void *state)`` through its C function pointer."""
-    sig = types.float64(types.intp, types.intp)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        fnty = ir.FunctionType(ir.DoubleType(), [ir.IntType(8).as_pointer()])
-        fn = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(fn, [builder.inttoptr(args[1], ir.IntType(8).as_pointer())])
-
-    return sig, codegen
-
-
-# Typed as Any for mypy, which sees the intrinsics' typing signatures, not their call signatures.
-_next_uint64: Any = _next_uint64_intrinsic
-_next_double: Any = _next_double_intrinsic
-
-
-@numba.njit(cache=True, inline="always")
-def standard_normal(fn_u64: int, fn_dbl: int, state: int) -> float:  # pragma: no cover - compiled
-    """One N(0, 1) deviate, bit for bit NumPy's ``Generator.standard_normal`` (ziggurat).
-
-    The arguments are the addresses of the bit generator's ``next_uint64`` and
-    ``next_double`` functions and of its state. (Scalars, not an array: array arguments
-    cost reference counting on every call in the hot loop.)
-    """
-    while True:
-        r = _next_uint64(fn_u64, state)
-        idx = r & np.uint64(0xFF)
-        r = r >> np.uint64(8)
-        sign = r & np.uint64(1)
-        rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
-        x = float(rabs) * _WI[idx]
-        if sign == np.uint64(1):
-            x = -x
-        if rabs < _KI[idx]:
-            return x
-        if idx == 0:
-            while True:
-                xx = -_ZIG_INV_R * np.log1p(-_next_double(fn_dbl, state))
-                yy = -np.log1p(-_next_double(fn_dbl, state))
-                if yy + yy > xx * xx:
-                    if (rabs >> np.uint64(8)) & np.uint64(1):
-                        return -(_ZIG_R + xx)
-                    return _ZIG_R + xx
-        else:
-            if (_FI[idx - 1] - _FI[idx]) * _next_double(fn_dbl, state) + _FI[idx] < np.exp(-0.5 * x * x):
-                return x
-
-
-@numba.njit(cache=True)
-def fill_normal(gen: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """Fill ``out`` with deviates of :func:`standard_normal` (used by the tests)."""
-    for i in range(out.shape[0]):
-        out[i] = standard_normal(gen[0], gen[1], gen[2])
-
-
-@numba.njit(cache=True, inline="always")
-def friction_torque(
-    code: int, p: tuple[float, ...], rel: float, s: float, h: float
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    """Friction torque (in-oz) held over the next substep, and the law's next state.
-
-    ``p`` holds the law's :data:`FRICTION_NPARAM` parameters, ``rel`` is the relative
-    rate x1 - theta_dot_B (rad/s), ``s`` the law's scalar state (for Dahl or LuGre; the
-    others pass it through) and ``h`` the substep length (s). See the module docstring
-    for how to add a law.
-    """
-    if code == FRICTION_SMOOTHED_COULOMB:
-        q = rel / p[1]
-        return p[0] * (1.0 if q > 1.0 else -1.0 if q < -1.0 else q), s
-    return 0.0, s
 
 
 @numba.njit(cache=True, inline="always")
@@ -175,12 +96,10 @@ def _split_step(
 
 @numba.njit(cache=True)
 def _substeps5(  # noqa: PLR0913, PLR0915
-    k: int, m: int, u: float, u_prev: float, js: int, split: int, kckt: float,
-    fcode: int, fp: tuple[float, ...], fs: float, h: float,
-    bmode: int, bsd: float, b_u64: int, b_dbl: int, b_st: int,
-    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray,
-    x: np.ndarray, q: np.ndarray, base_c: np.ndarray,
-    base_record: np.ndarray, rec_sub: int, sub: np.ndarray,
+    k: int, u: float, u_prev: float, ints: np.ndarray, reals: np.ndarray, fp: tuple[float, ...], fs: float,
+    b_u64: int, b_dbl: int, b_st: int,
+    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
+    x: np.ndarray, q: np.ndarray, base_c: np.ndarray, base_record: np.ndarray, sub: np.ndarray,
 ) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """The substeps of one sample for a 5-state plant and a base filter of two mode pairs.
 
@@ -190,12 +109,20 @@ def _substeps5(  # noqa: PLR0913, PLR0915
     advanced in the two pieces of ``Phi_s``, ``Gamma_s``. Returns the friction and base
     rate at the first substep and the friction law's state.
     """
+    m, fcode, bmode, rec_sub = ints[I_M], ints[I_FCODE], ints[I_BMODE], ints[I_REC_SUB]
+    js, split = ints[I_JS], ints[I_SPLIT]
+    los_row, sticks = ints[I_LOS], ints[I_STICK]
+    rel_sub = rec_sub and sub.shape[0] > 1
+    kckt, bsd, h = reals[R_KCKT], reals[R_BSD], reals[R_H]
+    cg, wb, wa = reals[R_CG], reals[R_WB], reals[R_WA]
     P00, P01, P02, P03, P04 = Phi[0, 0], Phi[0, 1], Phi[0, 2], Phi[0, 3], Phi[0, 4]
     P10, P11, P12, P13, P14 = Phi[1, 0], Phi[1, 1], Phi[1, 2], Phi[1, 3], Phi[1, 4]
     P20, P21, P22, P23, P24 = Phi[2, 0], Phi[2, 1], Phi[2, 2], Phi[2, 3], Phi[2, 4]
     P30, P31, P32, P33, P34 = Phi[3, 0], Phi[3, 1], Phi[3, 2], Phi[3, 3], Phi[3, 4]
     P40, P41, P42, P43, P44 = Phi[4, 0], Phi[4, 1], Phi[4, 2], Phi[4, 3], Phi[4, 4]
     G0, G1, G2, G3, G4 = Gamma[0], Gamma[1], Gamma[2], Gamma[3], Gamma[4]
+    c0, c1, c2, c3, c4 = rel_rows[0, 0], rel_rows[0, 1], rel_rows[0, 2], rel_rows[0, 3], rel_rows[0, 4]
+    s0, s1, s2, s3, s4 = rel_rows[1, 0], rel_rows[1, 1], rel_rows[1, 2], rel_rows[1, 3], rel_rows[1, 4]
     x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
     rigid = (P03 == 0.0 and P04 == 0.0 and P13 == 0.0 and P14 == 0.0 and P23 == 0.0 and P24 == 0.0
              and P10 == 0.0 and P20 == 0.0)
@@ -211,16 +138,35 @@ def _substeps5(  # noqa: PLR0913, PLR0915
     tf0, base0 = 0.0, 0.0
     xs, xm = np.empty(5), np.empty(5)
     for j in range(m):
-        tb = 0.0
+        tb, tb_next = 0.0, 0.0
         if modal:  # theta_dot_B = Re(sum_i cv_i q_i), cv_i doubled for a conjugate pair
             tb = (tb + (cr0 * qr0 - ci0 * qi0)) + (cr1 * qr1 - ci1 * qi1)
+            # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
+            w = bsd * standard_normal(b_u64, b_dbl, b_st)
+            nr0, ni0 = (lr0 * qr0 - li0 * qi0) + br0 * w, (lr0 * qi0 + li0 * qr0) + bi0 * w
+            nr1, ni1 = (lr1 * qr1 - li1 * qi1) + br1 * w, (lr1 * qi1 + li1 * qr1) + bi1 * w
+            if sticks:
+                tb_next = (0.0 + (cr0 * nr0 - ci0 * ni0)) + (cr1 * nr1 - ci1 * ni1)
+            qr0, qi0, qr1, qi1 = nr0, ni0, nr1, ni1
         elif bmode == BASE_RECORD:
-            tb = base_record[k * m + j]
-        tf, fs = friction_torque(fcode, fp, x0 - tb, fs, h)
+            tb, tb_next = base_record[k * m + j], base_record[k * m + j + 1]
+        tf = 0.0
+        if fcode != FRICTION_NONE:
+            if los_row:
+                rel = x0 - tb
+            else:
+                rel = ((((c0 * x0 + c1 * x1) + c2 * x2) + c3 * x3) + c4 * x4) - tb
+            stick = 0.0
+            if sticks:
+                drive = kckt * (wb * u_prev + wa * u) if split and j == js else kckt * (u if j >= js else u_prev)
+                stick = drive + (((((s0 * x0 + s1 * x1) + s2 * x2) + s3 * x3) + s4 * x4) - tb_next) / cg
+            tf, fs = friction_torque(fcode, fp, rel, fs, h, stick)
+            if rel_sub:
+                sub[1, k * m + j], sub[2, k * m + j] = rel, tf
         if j == 0:
             tf0, base0 = tf, tb
         if rec_sub:
-            sub[k * m + j] = x0
+            sub[0, k * m + j] = x0
         d = kckt * (u if j >= js else u_prev) - tf
         if split and j == js:  # u_prev over the first piece, u over the second
             xs[0], xs[1], xs[2], xs[3], xs[4] = x0, x1, x2, x3, x4
@@ -238,10 +184,6 @@ def _substeps5(  # noqa: PLR0913, PLR0915
             y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
             y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
         x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
-        if modal:  # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
-            w = bsd * standard_normal(b_u64, b_dbl, b_st)
-            qr0, qi0 = (lr0 * qr0 - li0 * qi0) + br0 * w, (lr0 * qi0 + li0 * qr0) + bi0 * w
-            qr1, qi1 = (lr1 * qr1 - li1 * qi1) + br1 * w, (lr1 * qi1 + li1 * qr1) + bi1 * w
     x[0], x[1], x[2], x[3], x[4] = x0, x1, x2, x3, x4
     if modal:
         q[0, 0], q[0, 1], q[1, 0], q[1, 1] = qr0, qr1, qi0, qi1
@@ -249,12 +191,13 @@ def _substeps5(  # noqa: PLR0913, PLR0915
 
 
 @numba.njit(cache=True)
-def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled once
+def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel compiled once
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
-    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, fric_p: np.ndarray,
+    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
+    fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
-    base_c: np.ndarray, base_record: np.ndarray, gens: np.ndarray,
+    base_c: np.ndarray, base_record: np.ndarray, gyro_record: np.ndarray, gens: np.ndarray,
     x: np.ndarray, x_c: np.ndarray, q: np.ndarray, fric_s: np.ndarray, hold: np.ndarray,
     status: np.ndarray, acc: np.ndarray, out: np.ndarray, sub: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
@@ -263,17 +206,22 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
     Parameters
     ----------
     ints
-        ``[substeps, friction code, base mode, has diagnostic, record outputs, record base,
-        record substeps, switch substep j_s, split]``: substeps ``j < j_s`` see the previous
-        sample's u; with ``split`` != 0, substep j_s is advanced in two pieces.
+        :data:`N_INTS` flags (``I_*``): substeps, friction code, base mode, has diagnostic,
+        record outputs, record base, record substeps, switch substep j_s (substeps
+        ``j < j_s`` see the previous sample's u), split (substep j_s is advanced in two
+        pieces), gyro mode, relative rate is x1, friction reads the stick torque.
     reals
-        ``[T, K_c K_T, error_gain, K_G, u_max, cmd amplitude (V), cmd start (s), discard (s),
-        base drive sd, gyro noise sd (V), substep h (s)]``.
+        :data:`N_REALS` values (``R_*``): T, K_c K_T, error_gain, K_G, u_max, cmd amplitude (V),
+        cmd start (s), discard (s), base drive sd, gyro noise sd (V), substep h (s), gyro
+        scale (1 + s), gyro rate quantum (rad/s), c . Gamma, and the stick drive's weights
+        of u_{k-1} and u_k over a split substep.
     Phi, Gamma
         Substep ZOH of the truth plant, (n_x, n_x) and (n_x,).
     Phi_s, Gamma_s
         (2, n_x, n_x) and (2, n_x): ZOH over the two pieces of the split substep (before
         and after t_k + delta); zeros when there is none.
+    rel_rows
+        (2, n_x): the relative-rate row c and c Phi (for the stick torque).
     fric_p
         Friction law parameters, zero-padded to :data:`FRICTION_NPARAM`.
     A_c, B_c, C_c, D_c, E_c, F_c, F_d
@@ -281,7 +229,9 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
     base_c
         (6, n_b): Re/Im of the modal eigenvalues lam, input gains beta and output gains cv.
     base_record
-        theta_dot_B per substep for ``BASE_RECORD`` (else empty).
+        theta_dot_B at every substep boundary for ``BASE_RECORD`` (N substeps + 1; else empty).
+    gyro_record
+        (2, N) voltage (V) and rate error (rad/s) per sample for ``GYRO_RECORD``, else (2, 0).
     gens
         (2, 3) int: function and state addresses of the base and gyro-noise bit generators.
     x, x_c, q, fric_s
@@ -296,12 +246,16 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
         (6, N) per-sample los_rate, control, friction, friction estimate, z, base rate; or
         (6, 0) when not recorded.
     sub
-        x1 at every substep, or empty.
+        (1 or 3, N substeps): x1, and the friction's relative rate and torque if 3 rows, at
+        every substep; or (., 0).
     """
-    m, fcode, bmode, has_diag = ints[0], ints[1], ints[2], ints[3]
-    rec, rec_base, rec_sub, js, split = ints[4], ints[5], ints[6], ints[7], ints[8]
-    T, kckt, eg, kg, umax = reals[0], reals[1], reals[2], reals[3], reals[4]
-    amp, start, discard, bsd, nsd, h = reals[5], reals[6], reals[7], reals[8], reals[9], reals[10]
+    m, fcode, bmode, has_diag = ints[I_M], ints[I_FCODE], ints[I_BMODE], ints[I_DIAG]
+    rec, rec_base, rec_sub, js, split = ints[I_REC], ints[I_REC_BASE], ints[I_REC_SUB], ints[I_JS], ints[I_SPLIT]
+    gmode, los_row, sticks = ints[I_GMODE], ints[I_LOS], ints[I_STICK]
+    T, kckt, eg, kg, umax = reals[R_T], reals[R_KCKT], reals[R_EG], reals[R_KG], reals[R_UMAX]
+    amp, start, discard = reals[R_AMP], reals[R_START], reals[R_DISCARD]
+    bsd, nsd, h = reals[R_BSD], reals[R_NSD], reals[R_H]
+    ggain, gquant, cg, wb, wa = reals[R_GGAIN], reals[R_GQUANT], reals[R_CG], reals[R_WB], reals[R_WA]
     nx, nc, nb = x.shape[0], x_c.shape[0], q.shape[1]
     fp = (fric_p[0], fric_p[1], fric_p[2], fric_p[3], fric_p[4], fric_p[5], fric_p[6], fric_p[7])
     fs = fric_s[0]
@@ -309,6 +263,7 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
     qr, qi = q[0], q[1]
     b_u64, b_dbl, b_st = gens[0, 0], gens[0, 1], gens[0, 2]
     n_u64, n_dbl, n_st = gens[1, 0], gens[1, 1], gens[1, 2]
+    rel_sub = rec_sub and sub.shape[0] > 1
     xn = np.empty(nx)
     xm = np.empty(nx)
     xcn = np.empty(nc)
@@ -320,8 +275,14 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
         cmd, z, u, u_lin, fhat, los, tf0, base0 = 0.0, 0.0, 0.0, 0.0, np.nan, 0.0, 0.0, 0.0
         if not diverged:
             cmd = amp if t >= start else 0.0
-            v = nsd * standard_normal(n_u64, n_dbl, n_st) if nsd != 0.0 else 0.0
-            z = eg * (cmd - kg * x[3]) + v
+            if gmode == GYRO_RECORD:  # the gyro's reading Q((1 + s) x4 + rate error), plus v on z
+                reading = ggain * x[3] + gyro_record[1, k]
+                if gquant != 0.0:
+                    reading = gquant * np.rint(reading / gquant)
+                z = eg * (cmd - kg * reading) + gyro_record[0, k]
+            else:
+                v = nsd * standard_normal(n_u64, n_dbl, n_st) if nsd != 0.0 else 0.0
+                z = eg * (cmd - kg * x[3]) + v
             # controller: u_lin = C_c x_c + D_c e; u = clip; x_c <- A_c x_c + B_c e + E_c (u - u_lin)
             for i in range(nc):
                 u_lin += C_c[i] * x_c[i]
@@ -341,45 +302,68 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
                 x_c[i] = xcn[i]
             los = x[0]
         if fast and not diverged:
-            tf0, base0, fs = _substeps5(k, m, u, u_prev, js, split, kckt, fcode, fp, fs, h,
-                                        bmode, bsd, b_u64, b_dbl, b_st, Phi, Gamma, Phi_s, Gamma_s,
-                                        x, q, base_c, base_record, rec_sub, sub)
+            tf0, base0, fs = _substeps5(k, u, u_prev, ints, reals, fp, fs, b_u64, b_dbl, b_st,
+                                        Phi, Gamma, Phi_s, Gamma_s, rel_rows, x, q, base_c, base_record, sub)
         for j in range(0 if fast and not diverged else m):
             # base rate: theta_dot_B = Re(sum_i cv_i q_i), in the reference's order
-            tb = 0.0
+            tb, tb_next = 0.0, 0.0
             if bmode == BASE_MODAL:
                 for i in range(nb):
                     tb = tb + (cr[i] * qr[i] - ci[i] * qi[i])
-            elif bmode == BASE_RECORD:
-                tb = base_record[k * m + j]
-            if j == 0:
-                base0 = tb
-            if not diverged:
-                tf, fs = friction_torque(fcode, fp, x[0] - tb, fs, h)
-                if j == 0:
-                    tf0 = tf
-                if rec_sub:
-                    sub[k * m + j] = x[0]
-                if split and j == js:
-                    _split_step(Phi_s, Gamma_s, x, kckt * u_prev - tf, kckt * u - tf, xm)
-                else:
-                    drive = kckt * (u if j >= js else u_prev) - tf
-                    for i in range(nx):  # x <- Phi x + Gamma (K_c K_T u - T_f)
-                        acc_i = 0.0
-                        for jj in range(nx):
-                            acc_i += Phi[i, jj] * x[jj]
-                        xn[i] = acc_i + Gamma[i] * drive
-                    for i in range(nx):
-                        x[i] = xn[i]
-            if bmode == BASE_MODAL:  # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
                 w = bsd * standard_normal(b_u64, b_dbl, b_st)
-                for i in range(nb):
+                for i in range(nb):  # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
                     zr = lr[i] * qr[i] - li[i] * qi[i]
                     zi = lr[i] * qi[i] + li[i] * qr[i]
                     qr[i] = zr + br[i] * w
                     qi[i] = zi + bi[i] * w
-            elif diverged:
-                break
+                if sticks:
+                    for i in range(nb):
+                        tb_next = tb_next + (cr[i] * qr[i] - ci[i] * qi[i])
+            elif bmode == BASE_RECORD:
+                tb, tb_next = base_record[k * m + j], base_record[k * m + j + 1]
+            if j == 0:
+                base0 = tb
+            if diverged:
+                if bmode != BASE_MODAL:
+                    break
+                continue
+            tf = 0.0
+            if fcode != FRICTION_NONE:
+                if los_row:
+                    rel = x[0] - tb
+                else:
+                    rel = 0.0
+                    for i in range(nx):
+                        rel += rel_rows[0, i] * x[i]
+                    rel = rel - tb
+                stick = 0.0
+                if sticks:
+                    if split and j == js:
+                        drive = kckt * (wb * u_prev + wa * u)
+                    else:
+                        drive = kckt * (u if j >= js else u_prev)
+                    cpx = 0.0
+                    for i in range(nx):
+                        cpx += rel_rows[1, i] * x[i]
+                    stick = drive + (cpx - tb_next) / cg
+                tf, fs = friction_torque(fcode, fp, rel, fs, h, stick)
+                if rel_sub:
+                    sub[1, k * m + j], sub[2, k * m + j] = rel, tf
+            if j == 0:
+                tf0 = tf
+            if rec_sub:
+                sub[0, k * m + j] = x[0]
+            if split and j == js:
+                _split_step(Phi_s, Gamma_s, x, kckt * u_prev - tf, kckt * u - tf, xm)
+            else:
+                drive = kckt * (u if j >= js else u_prev) - tf
+                for i in range(nx):  # x <- Phi x + Gamma (K_c K_T u - T_f)
+                    acc_i = 0.0
+                    for jj in range(nx):
+                        acc_i += Phi[i, jj] * x[jj]
+                    xn[i] = acc_i + Gamma[i] * drive
+                for i in range(nx):
+                    x[i] = xn[i]
         if rec_base:
             out[5, k] = base0
         if not diverged:
@@ -419,18 +403,19 @@ def advance(  # noqa: PLR0913 - one flat signature keeps the kernel compiled onc
 @numba.njit(cache=True, parallel=True)
 def advance_batch(  # noqa: PLR0913
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
-    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, fric_p: np.ndarray,
+    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
+    fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
-    base_c: np.ndarray, base_record: np.ndarray, gens: np.ndarray,
+    base_c: np.ndarray, base_record: np.ndarray, gyro_record: np.ndarray, gens: np.ndarray,
     x: np.ndarray, x_c: np.ndarray, q: np.ndarray, fric_s: np.ndarray, hold: np.ndarray,
     status: np.ndarray, acc: np.ndarray, out: np.ndarray, sub: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """:func:`advance` for every run r of a batch, in parallel; each argument gains a leading run axis."""
     for r in numba.prange(x.shape[0]):
         advance(
-            k0, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], fric_p[r],
+            k0, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], rel_rows[r], fric_p[r],
             A_c[r], B_c[r], C_c[r], D_c[r], E_c[r], F_c[r], F_d[r],
-            base_c[r], base_record[r], gens[r],
+            base_c[r], base_record[r], gyro_record[r], gens[r],
             x[r], x_c[r], q[r], fric_s[r], hold[r], status[r], acc[r], out[r], sub[r],
         )

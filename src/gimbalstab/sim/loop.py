@@ -4,7 +4,8 @@ At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G x4) + v_k``; the
 controller returns u_k, which reaches the plant at t_k + delta (the plant's computation
 delay, 0 by default) and is held until t_{k+1} + delta; before t_k + delta the plant
 still sees u_{k-1} (u_{-1} = 0). The plant advances by ``substeps`` exact ZOH steps,
-with the friction evaluated at the start of each substep and held over it. A switch
+with the friction law stepped at the start of each substep, on the relative rate
+``c . x - theta_dot_B`` of that instant, and its torque held over the substep. A switch
 t_k + delta inside a substep cuts that substep into two exact ZOH pieces
 (:class:`gimbalstab.sim.plant.DelaySplit`), with the friction still held over both.
 """
@@ -20,7 +21,9 @@ import numpy as np
 from gimbalstab.controllers.base import Controller
 from gimbalstab.controllers.fixed_gain import fixed_gain_form_of
 from gimbalstab.errors import SimulationError
-from gimbalstab.sim.plant import SampledPlant
+from gimbalstab.model.friction import stick_torque
+from gimbalstab.model.noise import GyroSamples
+from gimbalstab.sim.plant import SampledPlant, split_drive_weights
 from gimbalstab.sim.results import SimResult
 
 DIVERGENCE_RATE = 1e3  # rad/s: a LOS rate past this means the loop has gone unstable
@@ -64,7 +67,7 @@ def simulate(
     """Run the closed loop for ``duration`` seconds.
 
     A controller with a fixed-gain form (:func:`~gimbalstab.controllers.fixed_gain_form_of`)
-    on a plant whose friction law the kernel knows runs on the compiled kernel of
+    on a plant whose models the kernel knows runs on the compiled kernel of
     :mod:`gimbalstab.sim.kernel`; the result equals the reference loop's to rounding
     (about 1e-14 relative). The compiled path leaves the controller object untouched.
 
@@ -82,7 +85,7 @@ def simulate(
     command
         The command profile.
     record_substeps
-        Keep x1 at every substep as well.
+        Keep x1, the friction's relative rate and its torque at every substep as well.
     progress
         Called with the fraction done, about a hundred times per run.
     engine
@@ -130,8 +133,10 @@ def simulate(
     T, m = plant.period, plant.substeps
     N = int(round(duration / T))
     base_rng, noise_rng = rng.spawn(2)
-    base = plant.base_motion.generate(N * m, base_rng) if plant.base_motion else np.zeros(N * m)
-    noise = plant.gyro_noise.generate(N, T, noise_rng) if plant.gyro_noise else np.zeros(N)
+    # the base rate at every substep boundary, the run's end included (a stick torque needs the next one)
+    base = plant.base_motion.generate(N * m + 1, base_rng) if plant.base_motion else np.zeros(N * m + 1)
+    gyro = plant.gyro_noise
+    noise = gyro.sample(N, T, noise_rng) if gyro else GyroSamples(voltage=np.zeros(N), rate_error=np.zeros(N))
     time = np.arange(N) * T
     cmd = command.sample(time)
 
@@ -141,23 +146,44 @@ def simulate(
     fhat = np.full(N, np.nan)
     meas = np.full(N, np.nan)
     sub = np.full(N * m if record_substeps else 0, np.nan)
+    sub_rel = np.full(N * m if record_substeps and plant.friction is not None else 0, np.nan)
+    sub_fric = np.full(len(sub_rel), np.nan)
 
     Phi, Gamma, kckt = plant.Phi, plant.Gamma, plant.torque_gain
     law = plant.friction
+    state = law.initial_state() if law else np.zeros(0)
+    c, los_row = plant.relative_rate, plant.relative_rate_is_los
+    sticks = law is not None and law.needs_external_torque
+    h = T / m
     js, split = plant.switch_substep, plant.split
+    w_before, w_after = split_drive_weights(plant) if split is not None else (0.0, 1.0)
     x = np.zeros(5)
     u_prev = 0.0  # u_{k-1}, applied until t_k + delta
     controller.reset()
     diverged_at = None
     tick = max(1, N // 100)
     for k in range(N):
-        z = plant.error_gain * (cmd[k] - plant.scale_factor * x[3]) + noise[k]
+        x4 = gyro.measure(x[3], noise.rate_error[k]) if gyro else x[3]
+        z = plant.error_gain * (cmd[k] - plant.scale_factor * x4) + noise.voltage[k]
         u = controller.step(float(z), float(cmd[k]))
         los[k], ctrl[k], meas[k] = x[0], u, z
         fhat[k] = getattr(controller, "friction_estimate", np.nan)
         j0 = k * m
         for j in range(m):
-            tf = law.torque(x[0] - base[j0 + j]) if law else 0.0
+            tf = 0.0
+            if law is not None:
+                rel = (x[0] if los_row else float(c @ x)) - base[j0 + j]
+                stick = 0.0
+                if sticks:  # the torque that would hold the relative rate at zero over this substep
+                    if split is not None and j == split.index:
+                        drive = kckt * (w_before * u_prev + w_after * u)
+                    else:
+                        drive = kckt * (u if j >= js else u_prev)
+                    stick = stick_torque(c=c, Phi=Phi, Gamma=Gamma, x=x, drive_torque=drive,
+                                         next_base_rate=base[j0 + j + 1])
+                tf, state = law.step(state, rel, h, stick)
+                if record_substeps:
+                    sub_rel[j0 + j], sub_fric[j0 + j] = rel, tf
             if j == 0:
                 fric[k] = tf
             if record_substeps:
@@ -176,7 +202,7 @@ def simulate(
     return SimResult(
         time=time,
         los_rate=los,
-        base_rate=base[::m].copy(),
+        base_rate=base[: N * m : m].copy(),
         control=ctrl,
         friction=fric,
         friction_estimate=fhat,
@@ -185,6 +211,8 @@ def simulate(
         gyro_output=cmd - meas / plant.error_gain,
         substep_time=np.arange(len(sub)) * (T / m),
         substep_los_rate=sub,
+        substep_relative_rate=sub_rel,
+        substep_friction=sub_fric,
         diverged_at=diverged_at,
         meta={"duration": float(N * T), "substeps": m, "period": T, "delay": plant.delay},
     )

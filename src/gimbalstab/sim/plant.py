@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from gimbalstab.errors import SimulationError
-from gimbalstab.model.basemotion import ShapedBaseMotion
-from gimbalstab.model.friction import SmoothedCoulomb
+from gimbalstab.model.basemotion import BaseMotionModel, base_motion_model
+from gimbalstab.model.friction import FrictionLaw, friction_law, relative_rate_row
+from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
 from gimbalstab.model.lti import ContinuousSS, zoh
 from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.model.plant import build_model
@@ -95,6 +96,24 @@ def delay_split(truth: ContinuousSS, *, delay: float, period: float, substeps: i
     )
 
 
+def split_drive_weights(plant: SampledPlant) -> tuple[float, float]:
+    """Weights (w_b, w_a) of u_{k-1} and u_k in the drive a stick torque sees over the split substep.
+
+    Over the split substep x' = Phi x + G_b (b u_{k-1} - T_f) + G_a (b u_k - T_f), with
+    G_b = Phi_after Gamma_before and G_a = Gamma_after (G_b + G_a = Gamma). The stick torque
+    of :func:`gimbalstab.model.friction.stick_torque` is exact for the drive torque
+    b (w_b u_{k-1} + w_a u_k), w = c . G / c . Gamma, with c the relative-rate row.
+    """
+    sp = plant.split
+    if sp is None:
+        raise SimulationError("split_drive_weights: the plant has no split substep")
+    c = plant.relative_rate
+    cg = float(c @ plant.Gamma)
+    if cg == 0.0:
+        return 0.0, 1.0
+    return float(c @ (sp.Phi_after @ sp.Gamma_before)) / cg, float(c @ sp.Gamma_after) / cg
+
+
 @dataclass(frozen=True)
 class SampledPlant:
     """Everything the loop needs to advance the gimbal between controller samples.
@@ -110,9 +129,14 @@ class SampledPlant:
     period, substeps
         Controller sample period T (s) and plant substeps per sample.
     friction
-        The friction law, or None for a frictionless plant.
-    base_motion, gyro_noise
-        Disturbance generators, or None to switch them off.
+        The friction law (:mod:`gimbalstab.model.friction`), or None for a frictionless plant.
+        It is stepped once per substep with the relative rate held over it.
+    base_motion
+        The base-rate generator (:mod:`gimbalstab.model.basemotion`; ``generate(n, rng)``
+        gives the base rate at the substep starts), or None for a still base.
+    gyro_noise
+        The gyro model (:mod:`gimbalstab.model.gyro`): z_k = error_gain (cmd_k - scale_factor
+        measure(x4_k, rate_error_k)) + voltage_k; None for an ideal, noiseless gyro.
     delay
         Computation delay delta, s (0 <= delta <= T): u_k, computed at t_k, reaches the
         plant at t_k + delta; before that u_{k-1} is still applied (u_{-1} = 0).
@@ -121,6 +145,9 @@ class SampledPlant:
         (except a split substep j_s, which sees both).
     split
         The split substep when t_k + delta is not on a substep boundary, else None.
+    relative_rate
+        Row c over the 5 truth states: the friction sees c . x - base rate (rad/s), from
+        :func:`gimbalstab.model.friction.relative_rate_row` (default: the LOS rate x1).
     """
 
     Phi: Array
@@ -130,14 +157,25 @@ class SampledPlant:
     scale_factor: float
     period: float
     substeps: int
-    friction: SmoothedCoulomb | None
-    base_motion: ShapedBaseMotion | None
-    gyro_noise: WhiteGyroNoise | None
+    friction: FrictionLaw | None
+    base_motion: BaseMotionModel | None
+    gyro_noise: WhiteGyroNoise | InertialGyro | None
     delay: float = 0.0  # s
     switch_substep: int = 0
     split: DelaySplit | None = None
+    relative_rate: Array = field(default_factory=lambda: relative_rate_row("los", mode_frequency=1.0))
+
+    @property
+    def relative_rate_is_los(self) -> bool:
+        """Whether c is the LOS rate x1 alone (the loop then reads x1 itself)."""
+        c = self.relative_rate
+        return bool(c[0] == 1.0 and not np.any(c[1:]))
 
     def __post_init__(self) -> None:
+        if np.shape(self.relative_rate) != (self.Phi.shape[0],):
+            raise SimulationError(
+                f"SampledPlant.relative_rate must have shape ({self.Phi.shape[0]},), found {np.shape(self.relative_rate)}"
+            )
         j, r = delay_switch(self.delay, period=self.period, substeps=self.substeps)
         if j != self.switch_substep or (r == 0.0) != (self.split is None):
             raise SimulationError(
@@ -153,7 +191,10 @@ def sampled_plant(
 ) -> SampledPlant:
     """The scenario's truth plant at its substep length, with the chosen disturbances on.
 
-    The computation delay ``scenario.sampling.delay`` is built in (see :class:`SampledPlant`).
+    It carries the configured friction law (``[friction] law``) on the configured relative
+    rate (``relative_rate``), the configured base-motion model (``[base_motion] model``),
+    the configured gyro model (``[gyro_noise] model``) and the computation delay
+    ``sampling.delay`` (see :class:`SampledPlant`).
 
     Examples
     --------
@@ -175,10 +216,11 @@ def sampled_plant(
         scale_factor=model.scale_factor,
         period=T,
         substeps=n,
-        friction=SmoothedCoulomb.from_params(scenario.friction) if friction else None,
-        base_motion=ShapedBaseMotion.build(scenario.base_motion, substep=h) if base_motion else None,
-        gyro_noise=WhiteGyroNoise.from_params(scenario.gyro_noise) if gyro_noise else None,
+        friction=friction_law(scenario.friction) if friction else None,
+        base_motion=base_motion_model(scenario.base_motion, substep=h) if base_motion else None,
+        gyro_noise=gyro_noise_model(scenario.gyro_noise) if gyro_noise else None,
         delay=delay,
         switch_substep=delay_switch(delay, period=T, substeps=n)[0],
         split=delay_split(model.truth, delay=delay, period=T, substeps=n),
+        relative_rate=relative_rate_row(scenario.friction.relative_rate, mode_frequency=scenario.gimbal.mode_frequency),
     )

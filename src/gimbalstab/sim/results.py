@@ -53,6 +53,9 @@ class SimResult:
         The gyro's output as read, K_G x4 plus gyro noise (cmd - z_k / 10), V.
     substep_time, substep_los_rate
         x1 at every substep (shape (N * substeps,)), only when asked for; else empty.
+    substep_relative_rate, substep_friction
+        The friction law's relative rate (rad/s) and its torque (in-oz), held over each
+        substep, when substeps were asked for and the plant has friction; else empty.
     diverged_at
         Time (s) at which the state left the finite range, or None.
     meta
@@ -70,6 +73,8 @@ class SimResult:
     gyro_output: Array
     substep_time: Array = field(default_factory=lambda: np.empty(0))
     substep_los_rate: Array = field(default_factory=lambda: np.empty(0))
+    substep_relative_rate: Array = field(default_factory=lambda: np.empty(0))
+    substep_friction: Array = field(default_factory=lambda: np.empty(0))
     diverged_at: float | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -86,10 +91,12 @@ class SimResult:
         data = np.column_stack([getattr(self, s) for s in SIGNALS])
         np.savetxt(directory / "signals.csv", data, delimiter=",", header=",".join(SIGNALS), comments="", fmt="%.17g")
         if len(self.substep_time):
-            sub = np.column_stack([self.substep_time, self.substep_los_rate])
-            np.savetxt(
-                directory / "substeps.csv", sub, delimiter=",", header="time,los_rate", comments="", fmt="%.17g"
-            )
+            n = len(self.substep_time)
+            rel = self.substep_relative_rate if len(self.substep_relative_rate) == n else np.full(n, np.nan)
+            fric = self.substep_friction if len(self.substep_friction) == n else np.full(n, np.nan)
+            sub = np.column_stack([self.substep_time, self.substep_los_rate, rel, fric])
+            np.savetxt(directory / "substeps.csv", sub, delimiter=",", header="time,los_rate,relative_rate,friction",
+                       comments="", fmt="%.17g")
         (directory / "run.json").write_text(
             json.dumps({"diverged_at": self.diverged_at, "meta": self.meta}, indent=2), encoding="utf-8"
         )
@@ -103,12 +110,17 @@ class SimResult:
         except (OSError, ValueError) as exc:
             raise GimbalstabError(f"cannot load a simulation result from {directory}: {exc}") from None
         sub_path = directory / "substeps.csv"
-        sub = np.loadtxt(sub_path, delimiter=",", skiprows=1, ndmin=2) if sub_path.exists() else np.empty((0, 2))
+        sub = np.loadtxt(sub_path, delimiter=",", skiprows=1, ndmin=2) if sub_path.exists() else np.empty((0, 4))
+        rel, fric = (sub[:, 2].copy(), sub[:, 3].copy()) if sub.shape[1] >= 4 else (np.empty(0), np.empty(0))
+        if np.all(np.isnan(rel)) and np.all(np.isnan(fric)):
+            rel, fric = np.empty(0), np.empty(0)
         signals = {name: data[:, i].copy() for i, name in enumerate(SIGNALS)}
         return cls(
             **signals,
             substep_time=sub[:, 0].copy(),
             substep_los_rate=sub[:, 1].copy(),
+            substep_relative_rate=rel,
+            substep_friction=fric,
             diverged_at=info["diverged_at"],
             meta=info["meta"],
         )

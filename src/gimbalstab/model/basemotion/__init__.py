@@ -21,7 +21,13 @@ from typing import Protocol
 import numpy as np
 
 from gimbalstab.model.basemotion.deterministic import RecordedBaseMotion, SinusoidalBaseMotion
-from gimbalstab.model.basemotion.shaped import ShapedBaseMotion, _draw, _plain, shaping_filter  # noqa: F401
+from gimbalstab.model.basemotion.shaped import (  # noqa: F401
+    ShapedBaseMotion,
+    _draw,
+    _plain,
+    draw_stationary,
+    shaping_filter,
+)
 from gimbalstab.model.basemotion.spectral import PsdTableBaseMotion, interpolate_psd
 from gimbalstab.params import BaseMotionParams
 
@@ -61,6 +67,7 @@ __all__ = [
     "ShapedBaseMotion",
     "SinusoidalBaseMotion",
     "base_motion_model",
+    "draw_stationary",
     "interpolate_psd",
     "shaping_filter",
 ]

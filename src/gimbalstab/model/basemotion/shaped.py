@@ -58,7 +58,7 @@ class ShapedBaseMotion:
         """
         Phi, gamma, c = self.filter.A, self.filter.B[:, 0], self.filter.C[0]
         nx = Phi.shape[0]
-        x0 = _draw(self.stationary_cov, rng)
+        x0 = draw_stationary(self.stationary_cov, rng)
         w = np.sqrt(self.drive_variance) * rng.standard_normal(n)
         lam, V = np.linalg.eig(Phi)
         if np.linalg.cond(V) > 1e8:  # defective: fall back to the plain recursion
@@ -75,9 +75,17 @@ class ShapedBaseMotion:
         return y.real.copy()
 
 
-def _draw(cov: Array, rng: np.random.Generator) -> Array:
+def draw_stationary(cov: Array, rng: np.random.Generator) -> Array:
+    """One draw of N(0, cov) for a symmetric positive semi-definite ``cov``, by its eigendecomposition.
+
+    It draws ``len(cov)`` standard normals from ``rng``; :meth:`ShapedBaseMotion.generate`
+    starts the filter with it, and a compiled simulator that runs the same filter must too.
+    """
     vals, vecs = np.linalg.eigh(cov)
     return np.asarray(vecs @ (np.sqrt(np.clip(vals, 0.0, None)) * rng.standard_normal(len(vals))))
+
+
+_draw = draw_stationary  # the private name the simulator and its tests used before
 
 
 def _plain(Phi: Array, gamma: Array, c: Array, x0: Array, w: Array) -> Array:
