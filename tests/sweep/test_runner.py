@@ -87,7 +87,7 @@ def test_closed_loop_radius_matches_python_control(brassboard):
     f = ctrl.form
     K = control.ss(f.A_c, f.B_c[:, :1], f.C_c[None, :], f.D_c[:1][None, :], T)
     poles = control.poles(control.feedback(P, K, sign=+1))
-    np.testing.assert_allclose(closed_loop_radius(plant, f), np.max(np.abs(poles)), rtol=1e-9)
+    np.testing.assert_allclose(closed_loop_radius(brassboard, f), np.max(np.abs(poles)), rtol=1e-9)
 
 
 def test_pi_notch_without_a_design_is_a_clear_error():
@@ -105,7 +105,7 @@ def test_pi_notch_runs_the_shipped_design_unchanged_on_every_plant(brassboard):
     a, b = fn(brassboard).form, fn(other).form
     np.testing.assert_array_equal(a.A_c, pi_notch_fixed_gain(spec).A_c)
     np.testing.assert_array_equal(a.A_c, b.A_c)
-    assert closed_loop_radius(sampled_plant(brassboard), a) < 1.0
+    assert closed_loop_radius(brassboard, a) < 1.0
 
 
 
@@ -146,3 +146,9 @@ def test_bad_pi_notch_specs_name_their_key(tmp_path, extra, match):
     text = PI_SPEC + extra if not extra.startswith("[") else PI_SPEC + SMALL + extra
     with pytest.raises(ConfigError, match=match):
         load(tmp_path, text if extra.startswith("[") else text + SMALL)
+
+
+def test_closed_loop_radius_sees_the_computation_delay():
+    late = quiet_scenario(sampling={"delay": 0.0025})
+    ctrl = design_function("lqg")(late)
+    assert closed_loop_radius(late, ctrl.form) > 1.2  # the paper's design does not survive a sample of delay

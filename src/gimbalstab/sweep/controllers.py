@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.analysis.loop import fixed_gain_loop
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
 from gimbalstab.errors import SweepError
 from gimbalstab.params import Scenario
-from gimbalstab.sim import SampledPlant
 
 
 @dataclass(frozen=True)
@@ -58,36 +58,22 @@ def design_function(name: str, *, pi_notch: PINotchSpec | None = None) -> Callab
     raise SweepError(f"unknown controller {name!r}; expected lqg or pi-notch")
 
 
-def closed_loop_radius(plant: SampledPlant, form: FixedGainForm) -> float:
+def closed_loop_radius(scenario: Scenario, form: FixedGainForm) -> float:
     """Spectral radius of the linear sampled closed loop: no friction, no saturation, cmd = 0.
 
-    The truth plant over one sample is x' = Phi_T x + Gamma_T K_c K_T u, with
-    Phi_T = Phi^m and Gamma_T = sum_j Phi^j Gamma over the m substeps; the gyro reads
-    z = -10 K_G x4. A radius at or above 1 means the loop is unstable whatever the
-    disturbance; below 1, the run is simulated.
+    The loop is the one the margins are computed on (:func:`gimbalstab.analysis.loop.fixed_gain_loop`),
+    with the scenario's computation delay in the sampled plant. A radius at or above 1 means
+    the loop is unstable whatever the disturbance; below 1, the run is simulated.
 
     Examples
     --------
     >>> from gimbalstab.config import load_scenario
-    >>> from gimbalstab.sim import sampled_plant
     >>> s = load_scenario()
-    >>> r = closed_loop_radius(sampled_plant(s), _lqg(s).form)
-    >>> bool(r < 1.0)
+    >>> bool(closed_loop_radius(s, _lqg(s).form) < 1.0)
     True
+    >>> d = load_scenario(overrides={"sampling": {"delay": 0.0025}})
+    >>> round(closed_loop_radius(d, _lqg(d).form), 3)  # the paper's design, one sample late
+    1.218
     """
-    Phi, Gamma = plant.Phi, plant.Gamma
-    n = Phi.shape[0]
-    Phi_T, Gamma_T, power = np.eye(n), np.zeros(n), np.eye(n)
-    for _ in range(plant.substeps):
-        Gamma_T = Gamma_T + power @ Gamma
-        power = power @ Phi
-    Phi_T = power
-    Cz = np.zeros(n)
-    Cz[3] = -plant.error_gain * plant.scale_factor  # z = 10 (cmd - K_G x4) at cmd = 0
-    g = Gamma_T * plant.torque_gain
-    d, b = form.D_c[0], form.B_c[:, 0]
-    top = np.hstack([Phi_T + d * np.outer(g, Cz), np.outer(g, form.C_c)])
-    bottom = np.hstack([np.outer(b, Cz), form.A_c])
     with np.errstate(all="ignore"):
-        eig = np.linalg.eigvals(np.vstack([top, bottom]))
-    return float(np.max(np.abs(eig)))
+        return fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()

@@ -114,7 +114,7 @@ def _prepare(spec: SweepSpec, run: int, designs: dict[str, SweepController] | No
             continue
         try:
             ctrl = designs[name] if designs is not None else design_function(name, pi_notch=spec.pi_notch)(scenario)
-            row["closed_loop_radius"] = radius = closed_loop_radius(plant, ctrl.form)
+            row["closed_loop_radius"] = radius = closed_loop_radius(scenario, ctrl.form)
         except DesignError as exc:
             row["failure"] = f"design failed: {exc}"
             continue
