@@ -71,6 +71,22 @@ def test_ratios_and_estimate_metrics_are_those_of_the_runs(study):
         np.testing.assert_array_equal(b, base[0])
 
 
+def test_each_row_runs_its_own_law(study):
+    by_law = {r.law: r for r in study.laws}
+    To = study.scenario.friction.coulomb_torque
+    peak = {law: float(np.nanmax(np.abs(r.runs["lqg"].friction))) for law, r in by_law.items()}
+    np.testing.assert_allclose(peak["coulomb"], To, rtol=1e-12)  # smoothed Coulomb never leaves ±T_o
+    for law in ("coulomb_viscous", "stribeck", "lugre", "karnopp"):  # viscous terms or breakaway above T_o
+        assert peak[law] > 1.02 * To, law
+    assert peak["dahl"] <= To * (1 + 1e-12)  # Dahl's torque is bounded by T_c
+    k = by_law["karnopp"]
+    Ts = k.scenario.friction.karnopp.breakaway_torque
+    lqg = k.runs["lqg"]
+    band = np.abs(lqg.substep_relative_rate) < k.scenario.friction.karnopp.zero_rate_band
+    assert np.any(band) and np.all(np.abs(lqg.substep_friction[band]) <= Ts * (1 + 1e-12))
+    assert np.max(np.abs(lqg.substep_friction)) > To
+
+
 def test_the_table_has_a_line_per_law(study):
     text = study_table(study.rows)
     lines = text.splitlines()

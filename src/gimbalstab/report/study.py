@@ -61,7 +61,8 @@ class LawResult:
         The scenario the runs used: the base one with ``friction.law`` (and, for Karnopp,
         ``friction.relative_rate``) replaced.
     runs
-        ``{"no_control" | "pi_notch" | "lqg": SimResult}``.
+        ``{"no_control" | "pi_notch" | "lqg": SimResult}``; the LQG run keeps its substep
+        records (the law's relative rate and torque), for the figure of the law.
     row
         The metrics of :func:`law_row`, JSON-ready.
     """
@@ -246,7 +247,8 @@ def friction_study(
         for key, ctrl in _controllers(design, pi_spec, period=plant.period).items():
             stage = f"{law}: {CONTROLLERS[key]}"
             report = (lambda f, st=stage: progress(st, f)) if progress is not None else None
-            runs[key] = simulate(plant, ctrl, duration=sim.duration, rng=np.random.default_rng(sim.seed), progress=report)
+            runs[key] = simulate(plant, ctrl, duration=sim.duration, rng=np.random.default_rng(sim.seed),
+                                 record_substeps=key == "lqg", progress=report)  # the LQG's law trace, per substep
         results.append(LawResult(law=law, scenario=s, runs=runs, row=law_row(s, runs)))
     settings = {
         "duration": sim.duration,

@@ -51,6 +51,22 @@ def zoom_window(result: SimResult, *, discard: float, length: float) -> tuple[fl
     return start, start + length
 
 
+def _law_trace(result: SimResult, *, discard: float, points: int = 60_000) -> tuple[np.ndarray, np.ndarray, str]:
+    """Relative rate (rad/s) and friction (in-oz) of a run after ``discard``, thinned to about ``points``.
+
+    The substep record (the rate the law is driven by) when the run kept one; else the
+    samples' LOS relative rate x1 - base, which is the driving rate only for ``los``.
+    """
+    if len(result.substep_relative_rate) and len(result.substep_relative_rate) == len(result.substep_friction):
+        t, rel, torque, what = (result.substep_time, result.substep_relative_rate, result.substep_friction,
+                                "every substep")
+    else:
+        t, rel, torque, what = result.time, result.los_rate - result.base_rate, result.friction, "samples, x1 - base"
+    keep = np.nonzero((t >= discard - 1e-12) & np.isfinite(rel) & np.isfinite(torque))[0]
+    step = max(1, len(keep) // points)
+    return rel[keep[::step]], torque[keep[::step]], what if step == 1 else f"{what}, 1 in {step} shown"
+
+
 def law_figure(
     runs: dict[str, SimResult], *, law: str, relative_rate: str, discard: float, zoom: float = 0.25
 ) -> Figure:
@@ -98,13 +114,12 @@ def law_figure(
     fric.legend(loc="best", fontsize=8, framealpha=0.9)
     fric.set(xlabel="time (s)", ylabel="friction (in-oz)", title="the same window: friction against the LQG's estimate")
 
-    keep = (lqg.time >= discard - 1e-12) & np.isfinite(lqg.friction)
-    rel = (lqg.los_rate[keep] - lqg.base_rate[keep]) * MRAD
-    curve.plot(rel, lqg.friction[keep], ".", color=TRUTH_COLOR, ms=1.5, alpha=0.5)
+    rel, torque, what = _law_trace(lqg, discard=discard)
+    curve.plot(rel * MRAD, torque, ".", color=TRUTH_COLOR, ms=1.5, alpha=0.5, rasterized=True)
     curve.set_xscale("symlog", linthresh=1.0)
-    driven = "" if relative_rate == "los" else " (the law is driven by the bearing rate, which adds x3/w_r^2)"
-    curve.set(xlabel="x1 - base rate (mrad/s, linear within ±1)", ylabel="T_f (in-oz)",
-              title=f"actual friction against the LOS relative rate under the LQG{driven}")
+    name = "x1 + x3/w_r^2 - base" if relative_rate == "bearing" and what.startswith("every") else "x1 - base"
+    curve.set(xlabel=f"relative rate {name} (mrad/s; linear within ±1)", ylabel="T_f (in-oz)",
+              title=f"friction against the law's relative rate under the LQG ({what})")
     return fig
 
 
