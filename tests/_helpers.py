@@ -23,3 +23,21 @@ def model_of(scenario: Scenario) -> GimbalModel:
     return build_model(
         gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
     )
+
+
+def run_cli(argv: list[str], capsys: Any) -> tuple[int, str, str]:
+    """Run the ``gimbalstab`` entry point in-process: (exit code, stdout, stderr)."""
+    from gimbalstab.cli import main
+
+    code = 0
+    try:
+        main(argv)
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def error_lines(err: str) -> list[str]:
+    """The stderr lines that are not the expected near-Nyquist (or other) warnings."""
+    return [line for line in err.splitlines() if not line.startswith("gimbalstab: warning:")]

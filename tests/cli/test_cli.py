@@ -10,21 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gimbalstab.cli import main
-
-
-def run(argv: list[str], capsys) -> tuple[int, str, str]:
-    code = 0
-    try:
-        main(argv)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def error_lines(err: str) -> list[str]:
-    return [line for line in err.splitlines() if not line.startswith("gimbalstab: warning:")]
+from tests._helpers import error_lines, run_cli as run
 
 
 def test_design_json_contract(capsys):

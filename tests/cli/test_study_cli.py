@@ -7,21 +7,7 @@ import re
 
 import pytest
 
-from gimbalstab.cli import main
-
-
-def run(argv: list[str], capsys) -> tuple[int, str, str]:
-    code = 0
-    try:
-        main(argv)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def errors(err: str) -> list[str]:
-    return [line for line in err.splitlines() if not line.startswith("gimbalstab: warning:")]
+from tests._helpers import error_lines as errors, run_cli as run
 
 
 def test_study_friction_prints_the_table_and_writes_the_files(tmp_path, capsys):

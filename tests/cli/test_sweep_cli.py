@@ -14,22 +14,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from gimbalstab.cli import main
+from tests._helpers import error_lines, run_cli as run
 from tests.sweep._specs import SMALL, write_spec
-
-
-def run(argv: list[str], capsys) -> tuple[int, str, str]:
-    code = 0
-    try:
-        main(argv)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def error_lines(err: str) -> list[str]:
-    return [line for line in err.splitlines() if not line.startswith("gimbalstab: warning:")]
 
 
 def test_sweep_writes_table_summary_and_figures(tmp_path, capsys):

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from tests.cli.test_cli import error_lines, run
+from tests._helpers import error_lines, run_cli as run
 
 
 @pytest.mark.parametrize(

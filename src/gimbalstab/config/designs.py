@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from gimbalstab.design.pi_notch import Notch, PINotchSpec
+from gimbalstab.config.loader import read_toml
 from gimbalstab.errors import ConfigError
 
 _SPEC_KEYS = {"kp", "integral_corner_hz", "period", "saturation", "tracking_time", "notches"}
@@ -150,17 +151,7 @@ def load_pi_design(path: Path | None = None) -> PINotchSpec:
     166.0
     """
     path = default_pi_design_path() if path is None else Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"design file not found: {path}") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read design file {path}: {exc.__class__.__name__}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
-    return pi_design_from_dict(data)
+    return pi_design_from_dict(read_toml(path, what="design file"))
 
 
 def load_tuning_metadata(path: Path | None = None) -> dict[str, Any]:

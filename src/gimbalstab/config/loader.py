@@ -24,13 +24,14 @@ def preset_path(name: str = "brassboard") -> Path:
     return Path(str(resources.files("gimbalstab.config") / "presets" / f"{name}.toml"))
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
+def read_toml(path: Path, *, what: str = "config file") -> dict[str, Any]:
+    """A TOML file as a dict; a missing, unreadable or malformed file is a one-line ConfigError."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"config file not found: {path}") from None
+        raise ConfigError(f"{what} not found: {path}") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.__class__.__name__}") from None
+        raise ConfigError(f"cannot read {what} {path}: {exc.__class__.__name__}") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -98,9 +99,9 @@ def load_scenario(
     >>> s.gimbal.mode_frequency_hz
     150.0
     """
-    data = _read_toml(preset_path(preset))
+    data = read_toml(preset_path(preset))
     if config is not None:
-        data = _overlay(data, _resolve_files(_read_toml(Path(config)), Path(config).parent))
+        data = _overlay(data, _resolve_files(read_toml(Path(config)), Path(config).parent))
     if overrides:
         data = _overlay(data, overrides)
     return build_scenario(data)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import copy
 import difflib
-import tomllib
 import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -18,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from gimbalstab.config.designs import load_pi_design
-from gimbalstab.config.loader import load_scenario
+from gimbalstab.config.loader import load_scenario, read_toml
 from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
@@ -191,19 +190,6 @@ def _parameter(key: str, d: Any, known: dict[str, float]) -> Parameter:
     return Parameter(key=key, nominal=known[key], distribution=dist)
 
 
-def _read(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"sweep spec not found: {path}") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read sweep spec {path}: {exc.__class__.__name__}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
-
-
 def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> SweepSpec:
     """Read and validate a sweep spec.
 
@@ -229,7 +215,7 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
     (4, ['friction.coulomb_torque', 'gimbal.inertia'])
     """
     path = Path(path)
-    data = _read(path)
+    data = read_toml(path, what="sweep spec")
     if overrides:
         data = _merge(data, overrides)
     try:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
-from gimbalstab.design.lqg import DiscretePlantModel
+from gimbalstab.design.lqg import estimator_poles, steady_state_kalman
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.errors import ConfigError
 from gimbalstab.model.lti import ContinuousSS, zoh
@@ -135,8 +135,8 @@ class DelayedLQGDesign:
 
     @property
     def estimator_poles(self) -> Array:
-        p = self.plant
-        return np.linalg.eigvals((np.eye(6) - np.outer(self.K, p.C)) @ p.Ad)
+        """Eigenvalues of the estimation error dynamics (I - K C) A_d."""
+        return estimator_poles(self.plant.Ad, self.plant.C, self.K)
 
     @property
     def regulator_poles(self) -> Array:
@@ -177,9 +177,7 @@ def design_delayed_lqg(
     (418.935, 0.0)
     """
     p = discretize_delayed(model, estimator, period=period, delay=delay, input_noise_psd=input_noise_psd)
-    C = p.C[None, :]
-    P = solve_dare(p.Ad.T, C.T, p.Qd, np.array([[p.Rd]]), what="Kalman filter", state_names=STATE_NAMES)
-    K = P @ p.C / (p.C @ P @ p.C + p.Rd)  # eq. (10)
+    K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd)  # eq. (10); the delay leaves it unchanged
 
     A4, B4 = _augmented(p)
     Q4 = np.diag([1.0, 0.0, 0.0, 0.0])  # x1^2 + R_u u^2, eq. (14)
@@ -195,7 +193,7 @@ def design_delayed_lqg(
     return DelayedLQGDesign(
         plant=p,
         K=K,
-        P=0.5 * (P + P.T),
+        P=P,
         G=G,
         previous_control_gain=g_u,
         command_gain=float(L[0] / model.scale_factor),

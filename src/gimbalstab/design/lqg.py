@@ -75,14 +75,28 @@ class LQGDesign:
     @property
     def estimator_poles(self) -> Array:
         """Eigenvalues of the estimation error dynamics (I - K C) A_d."""
-        p = self.plant
-        return np.linalg.eigvals((np.eye(6) - np.outer(self.K, p.C)) @ p.Ad)
+        return estimator_poles(self.plant.Ad, self.plant.C, self.K)
 
     @property
     def regulator_poles(self) -> Array:
         """Eigenvalues of A_d - B_d G on the gimbal states x1..x3."""
         p = self.plant
         return np.linalg.eigvals(p.Ad[:3, :3] - np.outer(p.Bd[:3], self.G[:3]))
+
+
+def steady_state_kalman(Ad: Array, C: Array, Qd: Array, Rd: float) -> tuple[Array, Array]:
+    """Current-form gain K (eq. 10) and prior covariance P of the steady-state Kalman filter.
+
+    P solves the filtering DARE (the dual of the LQR); K = P C^T (C P C^T + R_d)^-1.
+    """
+    P = solve_dare(Ad.T, C[:, None], Qd, np.array([[Rd]]), what="Kalman filter", state_names=STATE_NAMES)
+    K = P @ C / (C @ P @ C + Rd)
+    return K, 0.5 * (P + P.T)
+
+
+def estimator_poles(Ad: Array, C: Array, K: Array) -> Array:
+    """Eigenvalues of the current-form estimation error dynamics (I - K C) A_d."""
+    return np.linalg.eigvals((np.eye(len(K)) - np.outer(K, C)) @ Ad)
 
 
 def design_lqg(
@@ -124,11 +138,8 @@ def design_lqg(
     418.935
     """
     p = discretize_model(model, estimator, period=period)
-    Ad, C = p.Ad, p.C[None, :]
-
-    # Kalman filter: the prior covariance solves the filtering DARE (dual of the LQR).
-    P = solve_dare(Ad.T, C.T, p.Qd, np.array([[p.Rd]]), what="Kalman filter", state_names=STATE_NAMES)
-    K = P @ p.C / (p.C @ P @ p.C + p.Rd)  # K = P C^T (C P C^T + R/T)^-1, eq. (10)
+    Ad = p.Ad
+    K, P = steady_state_kalman(Ad, p.C, p.Qd, p.Rd)  # eq. (10)
 
     # LQR on x1..x3 with cost x1^2 + R_u u^2 (eq. 14, DESIGN.md 1.7).
     A3, B3 = Ad[:3, :3], p.Bd[:3, None]
@@ -144,7 +155,7 @@ def design_lqg(
     return LQGDesign(
         plant=p,
         K=K,
-        P=0.5 * (P + P.T),
+        P=P,
         G=G,
         command_gain=float(command_gain),
         S=S,
