@@ -23,6 +23,12 @@ of DESIGN.md 2:
 * the normal deviates drawn inside the kernel from the very bit generators that the
   reference would use (:mod:`gimbalstab.sim.kernel_rng`), so both paths see the same numbers.
 
+The default configuration (smoothed Coulomb friction on the LOS rate, no computation
+delay, eq. (17) base motion, white gyro noise, the rigid 5-state plant) runs a substep
+loop of its own, :func:`_substeps_default`, selected once per call, so it carries no
+branch for the other laws or the split substep: its one dependency chain per substep
+(relative rate, the division by eps, the torque, the next LOS rate) then sets the pace.
+
 A run is resumable: its whole state lives in arrays (see :data:`N_ACC`), so a long run
 can be advanced in chunks (for progress reports) with results identical to one call.
 
@@ -191,6 +197,54 @@ def _substeps5(  # noqa: PLR0913, PLR0915
 
 
 @numba.njit(cache=True)
+def _substeps_default(  # noqa: PLR0913
+    u: float, reals: np.ndarray, fp: tuple[float, ...], b_u64: int, b_dbl: int, b_st: int,
+    Phi: np.ndarray, Gamma: np.ndarray, x: np.ndarray, q: np.ndarray, base_c: np.ndarray, m: int,
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """:func:`_substeps5` for the default configuration only, with no branch for any other.
+
+    Smoothed Coulomb friction on the LOS rate x1, no computation delay (every substep sees
+    u), eq. (17) base motion with two mode pairs, the rigid pattern of zeros in Phi and no
+    substep record. The operations and their order are those of :func:`_substeps5`, so
+    the results are the same bit for bit. Returns the friction and base rate at the first
+    substep.
+    """
+    bsd = reals[R_BSD]
+    t_o, eps = fp[0], fp[1]
+    P00, P01, P02 = Phi[0, 0], Phi[0, 1], Phi[0, 2]
+    P11, P12, P21, P22 = Phi[1, 1], Phi[1, 2], Phi[2, 1], Phi[2, 2]
+    P30, P31, P32, P33, P34 = Phi[3, 0], Phi[3, 1], Phi[3, 2], Phi[3, 3], Phi[3, 4]
+    P40, P41, P42, P43, P44 = Phi[4, 0], Phi[4, 1], Phi[4, 2], Phi[4, 3], Phi[4, 4]
+    G0, G1, G2, G3, G4 = Gamma[0], Gamma[1], Gamma[2], Gamma[3], Gamma[4]
+    lr0, lr1, li0, li1, br0, br1 = base_c[0, 0], base_c[0, 1], base_c[1, 0], base_c[1, 1], base_c[2, 0], base_c[2, 1]
+    bi0, bi1, cr0, cr1, ci0, ci1 = base_c[3, 0], base_c[3, 1], base_c[4, 0], base_c[4, 1], base_c[5, 0], base_c[5, 1]
+    qr0, qr1, qi0, qi1 = q[0, 0], q[0, 1], q[1, 0], q[1, 1]
+    x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
+    drive = reals[R_KCKT] * u
+    tf0, base0 = 0.0, 0.0
+    for j in range(m):
+        tb = (0.0 + (cr0 * qr0 - ci0 * qi0)) + (cr1 * qr1 - ci1 * qi1)
+        w = bsd * standard_normal(b_u64, b_dbl, b_st)
+        nr0, ni0 = (lr0 * qr0 - li0 * qi0) + br0 * w, (lr0 * qi0 + li0 * qr0) + bi0 * w
+        nr1, ni1 = (lr1 * qr1 - li1 * qi1) + br1 * w, (lr1 * qi1 + li1 * qr1) + bi1 * w
+        qr0, qi0, qr1, qi1 = nr0, ni0, nr1, ni1
+        s = (x0 - tb) / eps
+        tf = t_o * (1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+        if j == 0:
+            tf0, base0 = tf, tb
+        d = drive - tf
+        y0 = ((P00 * x0 + P01 * x1) + P02 * x2) + G0 * d
+        y1 = (P11 * x1 + P12 * x2) + G1 * d
+        y2 = (P21 * x1 + P22 * x2) + G2 * d
+        y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
+        y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
+        x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
+    x[0], x[1], x[2], x[3], x[4] = x0, x1, x2, x3, x4
+    q[0, 0], q[0, 1], q[1, 0], q[1, 1] = qr0, qr1, qi0, qi1
+    return tf0, base0
+
+
+@numba.njit(cache=True)
 def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel compiled once
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
     Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
@@ -269,6 +323,10 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
     xcn = np.empty(nc)
     u_prev = hold[0]
     fast = nx == 5 and (bmode != BASE_MODAL or nb == 2)
+    default = (fast and fcode == FRICTION_SMOOTHED_COULOMB and los_row and not sticks and bmode == BASE_MODAL
+               and js == 0 and not split and not rec_sub and Phi[0, 3] == 0.0 and Phi[0, 4] == 0.0
+               and Phi[1, 0] == 0.0 and Phi[1, 3] == 0.0 and Phi[1, 4] == 0.0 and Phi[2, 0] == 0.0
+               and Phi[2, 3] == 0.0 and Phi[2, 4] == 0.0)
     for k in range(k0, k1):
         t = k * T
         diverged = status[0] != 0
@@ -301,7 +359,9 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
             for i in range(nc):
                 x_c[i] = xcn[i]
             los = x[0]
-        if fast and not diverged:
+        if default and not diverged:
+            tf0, base0 = _substeps_default(u, reals, fp, b_u64, b_dbl, b_st, Phi, Gamma, x, q, base_c, m)
+        elif fast and not diverged:
             tf0, base0, fs = _substeps5(k, u, u_prev, ints, reals, fp, fs, b_u64, b_dbl, b_st,
                                         Phi, Gamma, Phi_s, Gamma_s, rel_rows, x, q, base_c, base_record, sub)
         for j in range(0 if fast and not diverged else m):
