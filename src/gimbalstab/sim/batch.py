@@ -1,7 +1,9 @@
 """Compiled runs of the closed loop: one run as a :class:`SimResult`, or a batch of runs.
 
 A batch holds many seeds or parameter sets (plants and fixed-gain controllers) and runs
-them in parallel on numba threads. By default it keeps only the summary metrics; the
+them in parallel on numba threads; runs in the default configuration go
+:data:`~gimbalstab.sim.kernel_block.LANES` at a time, vectorised across runs
+(:mod:`gimbalstab.sim.kernel_block`). By default it keeps only the summary metrics; the
 per-sample signals and the substep history are kept only when asked for, so its memory
 is a few hundred bytes per run plus what the caller requests.
 """
@@ -17,6 +19,7 @@ import numpy as np
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import SimulationError
 from gimbalstab.sim import kernel as K
+from gimbalstab.sim import kernel_block as KB
 from gimbalstab.sim.packing import Run, friction_arrays, pack, supported  # noqa: F401 - part of this API
 from gimbalstab.sim.plant import SampledPlant
 from gimbalstab.sim.results import SimResult
@@ -261,7 +264,7 @@ def simulate_batch(
 
     previous = numba.get_num_threads()
     numba.set_num_threads(workers or int(getattr(numba.config, "NUMBA_NUM_THREADS")))
-    run_batch: Any = K.advance_batch
+    run_batch: Any = KB.advance_batch
     try:
         run_batch(
             0, N, ints, np.stack([r.reals for r in packs]),
