@@ -25,7 +25,7 @@ of DESIGN.md 2:
 
 The default configuration (smoothed Coulomb friction on the LOS rate, no computation
 delay, eq. (17) base motion, white gyro noise, the rigid 5-state plant) runs a substep
-loop of its own, :func:`_substeps_default`, selected once per call, so it carries no
+loop of its own, :func:`~gimbalstab.sim.kernel_substeps._substeps_default`, selected once per call, so it carries no
 branch for the other laws or the split substep: its one dependency chain per substep
 (relative rate, the division by eps, the torque, the next LOS rate) then sets the pace.
 
@@ -60,188 +60,59 @@ from gimbalstab.sim.kernel_friction import (  # noqa: F401 - the codes are part 
 )
 from gimbalstab.sim.kernel_rng import fill_normal, standard_normal  # noqa: F401
 
-BASE_NONE = 0  # theta_dot_B = 0
-BASE_MODAL = 1  # eq. (17) recursion in the kernel
-BASE_RECORD = 2  # a given record of theta_dot_B per substep boundary (N substeps + 1)
-
-GYRO_DRAW = 0  # z = eg (cmd - K_G x4) + v, v ~ N(0, nsd^2) drawn in the kernel (nsd = 0: none)
-GYRO_RECORD = 1  # z = eg (cmd - K_G Q(gain x4 + rate_error_k)) + voltage_k, from a record
-
-# Layout of ints and reals (see advance).
-I_M, I_FCODE, I_BMODE, I_DIAG, I_REC, I_REC_BASE, I_REC_SUB, I_JS, I_SPLIT, I_GMODE, I_LOS, I_STICK = range(12)
-N_INTS = 12
-R_T, R_KCKT, R_EG, R_KG, R_UMAX, R_AMP, R_START, R_DISCARD, R_BSD, R_NSD, R_H = range(11)
-R_GGAIN, R_GQUANT, R_CG, R_WB, R_WA = range(11, 16)
-N_REALS = 16
-
-# Layout of the per-run accumulator row (statistics over t >= discard, t < diverged_at).
-ACC_N, ACC_LOS2, ACC_LOSMAX, ACC_GY2, ACC_U2, ACC_SAT = 0, 1, 2, 3, 4, 5
-ACC_E2, ACC_FH, ACC_F, ACC_FH2, ACC_F2, ACC_FHF = 6, 7, 8, 9, 10, 11
-N_ACC = 12
+from gimbalstab.sim.kernel_layout import (  # noqa: F401 - the layout is part of this module's interface
+    ACC_E2,
+    ACC_F,
+    ACC_F2,
+    ACC_FH,
+    ACC_FH2,
+    ACC_FHF,
+    ACC_GY2,
+    ACC_LOS2,
+    ACC_LOSMAX,
+    ACC_N,
+    ACC_SAT,
+    ACC_U2,
+    BASE_MODAL,
+    BASE_NONE,
+    BASE_RECORD,
+    GYRO_DRAW,
+    GYRO_RECORD,
+    I_BMODE,
+    I_DIAG,
+    I_FCODE,
+    I_GMODE,
+    I_JS,
+    I_LOS,
+    I_M,
+    I_REC,
+    I_REC_BASE,
+    I_REC_SUB,
+    I_SPLIT,
+    I_STICK,
+    N_ACC,
+    N_INTS,
+    N_REALS,
+    R_AMP,
+    R_BSD,
+    R_CG,
+    R_DISCARD,
+    R_EG,
+    R_GGAIN,
+    R_GQUANT,
+    R_H,
+    R_KCKT,
+    R_KG,
+    R_NSD,
+    R_START,
+    R_T,
+    R_UMAX,
+    R_WA,
+    R_WB,
+)
+from gimbalstab.sim.kernel_substeps import _split_step, _substeps5, _substeps_default
 
 DIVERGENCE_RATE = 1e3  # rad/s, as in the reference loop
-
-
-@numba.njit(cache=True, inline="always")
-def _split_step(
-    Phi_s: np.ndarray, Gamma_s: np.ndarray, x: np.ndarray, d_before: float, d_after: float, xm: np.ndarray
-) -> None:  # pragma: no cover - compiled
-    """One split substep in place: x <- Phi_a (Phi_b x + Gamma_b d_before) + Gamma_a d_after."""
-    nx = x.shape[0]
-    for i in range(nx):
-        acc_i = 0.0
-        for jj in range(nx):
-            acc_i += Phi_s[0, i, jj] * x[jj]
-        xm[i] = acc_i + Gamma_s[0, i] * d_before
-    for i in range(nx):
-        acc_i = 0.0
-        for jj in range(nx):
-            acc_i += Phi_s[1, i, jj] * xm[jj]
-        x[i] = acc_i + Gamma_s[1, i] * d_after
-
-
-@numba.njit(cache=True)
-def _substeps5(  # noqa: PLR0913, PLR0915
-    k: int, u: float, u_prev: float, ints: np.ndarray, reals: np.ndarray, fp: tuple[float, ...], fs: float,
-    b_u64: int, b_dbl: int, b_st: int,
-    Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
-    x: np.ndarray, q: np.ndarray, base_c: np.ndarray, base_record: np.ndarray, sub: np.ndarray,
-) -> tuple[float, float, float]:  # pragma: no cover - compiled
-    """The substeps of one sample for a 5-state plant and a base filter of two mode pairs.
-
-    Every state and gain lives in a register, and ``Phi x`` is summed as a tree (a shorter
-    dependency chain than :func:`advance`'s generic loop; the results differ from it by
-    rounding only). Substeps ``j < js`` see ``u_prev``; with ``split``, substep ``js`` is
-    advanced in the two pieces of ``Phi_s``, ``Gamma_s``. Returns the friction and base
-    rate at the first substep and the friction law's state.
-    """
-    m, fcode, bmode, rec_sub = ints[I_M], ints[I_FCODE], ints[I_BMODE], ints[I_REC_SUB]
-    js, split = ints[I_JS], ints[I_SPLIT]
-    los_row, sticks = ints[I_LOS], ints[I_STICK]
-    rel_sub = rec_sub and sub.shape[0] > 1
-    kckt, bsd, h = reals[R_KCKT], reals[R_BSD], reals[R_H]
-    cg, wb, wa = reals[R_CG], reals[R_WB], reals[R_WA]
-    P00, P01, P02, P03, P04 = Phi[0, 0], Phi[0, 1], Phi[0, 2], Phi[0, 3], Phi[0, 4]
-    P10, P11, P12, P13, P14 = Phi[1, 0], Phi[1, 1], Phi[1, 2], Phi[1, 3], Phi[1, 4]
-    P20, P21, P22, P23, P24 = Phi[2, 0], Phi[2, 1], Phi[2, 2], Phi[2, 3], Phi[2, 4]
-    P30, P31, P32, P33, P34 = Phi[3, 0], Phi[3, 1], Phi[3, 2], Phi[3, 3], Phi[3, 4]
-    P40, P41, P42, P43, P44 = Phi[4, 0], Phi[4, 1], Phi[4, 2], Phi[4, 3], Phi[4, 4]
-    G0, G1, G2, G3, G4 = Gamma[0], Gamma[1], Gamma[2], Gamma[3], Gamma[4]
-    c0, c1, c2, c3, c4 = rel_rows[0, 0], rel_rows[0, 1], rel_rows[0, 2], rel_rows[0, 3], rel_rows[0, 4]
-    s0, s1, s2, s3, s4 = rel_rows[1, 0], rel_rows[1, 1], rel_rows[1, 2], rel_rows[1, 3], rel_rows[1, 4]
-    x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
-    rigid = (P03 == 0.0 and P04 == 0.0 and P13 == 0.0 and P14 == 0.0 and P23 == 0.0 and P24 == 0.0
-             and P10 == 0.0 and P20 == 0.0)
-    modal = bmode == BASE_MODAL
-    c = np.zeros((6, 2))
-    qq = np.zeros((2, 2))
-    if modal:
-        c[:, :] = base_c
-        qq[:, :] = q
-    lr0, lr1, li0, li1, br0, br1 = c[0, 0], c[0, 1], c[1, 0], c[1, 1], c[2, 0], c[2, 1]
-    bi0, bi1, cr0, cr1, ci0, ci1 = c[3, 0], c[3, 1], c[4, 0], c[4, 1], c[5, 0], c[5, 1]
-    qr0, qr1, qi0, qi1 = qq[0, 0], qq[0, 1], qq[1, 0], qq[1, 1]
-    tf0, base0 = 0.0, 0.0
-    xs, xm = np.empty(5), np.empty(5)
-    for j in range(m):
-        tb, tb_next = 0.0, 0.0
-        if modal:  # theta_dot_B = Re(sum_i cv_i q_i), cv_i doubled for a conjugate pair
-            tb = (tb + (cr0 * qr0 - ci0 * qi0)) + (cr1 * qr1 - ci1 * qi1)
-            # q <- lam q + beta w, as scipy.signal.lfilter evaluates it
-            w = bsd * standard_normal(b_u64, b_dbl, b_st)
-            nr0, ni0 = (lr0 * qr0 - li0 * qi0) + br0 * w, (lr0 * qi0 + li0 * qr0) + bi0 * w
-            nr1, ni1 = (lr1 * qr1 - li1 * qi1) + br1 * w, (lr1 * qi1 + li1 * qr1) + bi1 * w
-            if sticks:
-                tb_next = (0.0 + (cr0 * nr0 - ci0 * ni0)) + (cr1 * nr1 - ci1 * ni1)
-            qr0, qi0, qr1, qi1 = nr0, ni0, nr1, ni1
-        elif bmode == BASE_RECORD:
-            tb, tb_next = base_record[k * m + j], base_record[k * m + j + 1]
-        tf = 0.0
-        if fcode != FRICTION_NONE:
-            if los_row:
-                rel = x0 - tb
-            else:
-                rel = ((((c0 * x0 + c1 * x1) + c2 * x2) + c3 * x3) + c4 * x4) - tb
-            stick = 0.0
-            if sticks:
-                drive = kckt * (wb * u_prev + wa * u) if split and j == js else kckt * (u if j >= js else u_prev)
-                stick = drive + (((((s0 * x0 + s1 * x1) + s2 * x2) + s3 * x3) + s4 * x4) - tb_next) / cg
-            tf, fs = friction_torque(fcode, fp, rel, fs, h, stick)
-            if rel_sub:
-                sub[1, k * m + j], sub[2, k * m + j] = rel, tf
-        if j == 0:
-            tf0, base0 = tf, tb
-        if rec_sub:
-            sub[0, k * m + j] = x0
-        d = kckt * (u if j >= js else u_prev) - tf
-        if split and j == js:  # u_prev over the first piece, u over the second
-            xs[0], xs[1], xs[2], xs[3], xs[4] = x0, x1, x2, x3, x4
-            _split_step(Phi_s, Gamma_s, xs, kckt * u_prev - tf, kckt * u - tf, xm)
-            y0, y1, y2, y3, y4 = xs[0], xs[1], xs[2], xs[3], xs[4]
-        elif rigid:  # the gyro does not act on the body, and x1 does not drive the mode: skip exact zeros
-            y0 = ((P00 * x0 + P01 * x1) + P02 * x2) + G0 * d
-            y1 = (P11 * x1 + P12 * x2) + G1 * d
-            y2 = (P21 * x1 + P22 * x2) + G2 * d
-        else:
-            y0 = ((P00 * x0 + P01 * x1) + (P02 * x2 + P03 * x3)) + (P04 * x4 + G0 * d)
-            y1 = ((P10 * x0 + P11 * x1) + (P12 * x2 + P13 * x3)) + (P14 * x4 + G1 * d)
-            y2 = ((P20 * x0 + P21 * x1) + (P22 * x2 + P23 * x3)) + (P24 * x4 + G2 * d)
-        if not (split and j == js):
-            y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
-            y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
-        x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
-    x[0], x[1], x[2], x[3], x[4] = x0, x1, x2, x3, x4
-    if modal:
-        q[0, 0], q[0, 1], q[1, 0], q[1, 1] = qr0, qr1, qi0, qi1
-    return tf0, base0, fs
-
-
-@numba.njit(cache=True)
-def _substeps_default(  # noqa: PLR0913
-    u: float, reals: np.ndarray, fp: tuple[float, ...], b_u64: int, b_dbl: int, b_st: int,
-    Phi: np.ndarray, Gamma: np.ndarray, x: np.ndarray, q: np.ndarray, base_c: np.ndarray, m: int,
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    """:func:`_substeps5` for the default configuration only, with no branch for any other.
-
-    Smoothed Coulomb friction on the LOS rate x1, no computation delay (every substep sees
-    u), eq. (17) base motion with two mode pairs, the rigid pattern of zeros in Phi and no
-    substep record. The operations and their order are those of :func:`_substeps5`, so
-    the results are the same bit for bit. Returns the friction and base rate at the first
-    substep.
-    """
-    bsd = reals[R_BSD]
-    t_o, eps = fp[0], fp[1]
-    P00, P01, P02 = Phi[0, 0], Phi[0, 1], Phi[0, 2]
-    P11, P12, P21, P22 = Phi[1, 1], Phi[1, 2], Phi[2, 1], Phi[2, 2]
-    P30, P31, P32, P33, P34 = Phi[3, 0], Phi[3, 1], Phi[3, 2], Phi[3, 3], Phi[3, 4]
-    P40, P41, P42, P43, P44 = Phi[4, 0], Phi[4, 1], Phi[4, 2], Phi[4, 3], Phi[4, 4]
-    G0, G1, G2, G3, G4 = Gamma[0], Gamma[1], Gamma[2], Gamma[3], Gamma[4]
-    lr0, lr1, li0, li1, br0, br1 = base_c[0, 0], base_c[0, 1], base_c[1, 0], base_c[1, 1], base_c[2, 0], base_c[2, 1]
-    bi0, bi1, cr0, cr1, ci0, ci1 = base_c[3, 0], base_c[3, 1], base_c[4, 0], base_c[4, 1], base_c[5, 0], base_c[5, 1]
-    qr0, qr1, qi0, qi1 = q[0, 0], q[0, 1], q[1, 0], q[1, 1]
-    x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
-    drive = reals[R_KCKT] * u
-    tf0, base0 = 0.0, 0.0
-    for j in range(m):
-        tb = (0.0 + (cr0 * qr0 - ci0 * qi0)) + (cr1 * qr1 - ci1 * qi1)
-        w = bsd * standard_normal(b_u64, b_dbl, b_st)
-        nr0, ni0 = (lr0 * qr0 - li0 * qi0) + br0 * w, (lr0 * qi0 + li0 * qr0) + bi0 * w
-        nr1, ni1 = (lr1 * qr1 - li1 * qi1) + br1 * w, (lr1 * qi1 + li1 * qr1) + bi1 * w
-        qr0, qi0, qr1, qi1 = nr0, ni0, nr1, ni1
-        s = (x0 - tb) / eps
-        tf = t_o * (1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-        if j == 0:
-            tf0, base0 = tf, tb
-        d = drive - tf
-        y0 = ((P00 * x0 + P01 * x1) + P02 * x2) + G0 * d
-        y1 = (P11 * x1 + P12 * x2) + G1 * d
-        y2 = (P21 * x1 + P22 * x2) + G2 * d
-        y3 = ((P30 * x0 + P31 * x1) + (P32 * x2 + P33 * x3)) + (P34 * x4 + G3 * d)
-        y4 = ((P40 * x0 + P41 * x1) + (P42 * x2 + P43 * x3)) + (P44 * x4 + G4 * d)
-        x0, x1, x2, x3, x4 = y0, y1, y2, y3, y4
-    x[0], x[1], x[2], x[3], x[4] = x0, x1, x2, x3, x4
-    q[0, 0], q[0, 1], q[1, 0], q[1, 1] = qr0, qr1, qi0, qi1
-    return tf0, base0
 
 
 @numba.njit(cache=True)

@@ -1,6 +1,6 @@
 """Batches of default-configuration runs, :data:`LANES` at a time, vectorised across runs.
 
-A batch run in the default configuration (the one :func:`gimbalstab.sim.kernel._substeps_default`
+A batch run in the default configuration (the one :func:`gimbalstab.sim.kernel_substeps._substeps_default`
 serves: smoothed Coulomb friction on the LOS rate, no computation delay, eq. (17) base
 motion with two mode pairs, white gyro noise, the rigid 5-state plant, no substep
 record) is advanced here together with :data:`LANES` - 1 others: their states and
