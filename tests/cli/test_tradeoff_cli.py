@@ -17,6 +17,7 @@ from tests._helpers import error_lines, run_cli as run
         (["--gm", "6,x"], r"--gm: must be comma-separated numbers"),
         (["--gm", "-3"], r"gain_margins_db: must be a non-empty list of numbers >= 0 dB"),
         (["--test-seeds", "0"], r"--test-seeds: must lie in \[1, 8\]"),
+        (["--pm", "500"], r"min_phase_margin_deg: must lie in \[0, 180\) deg"),
     ],
 )
 def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):

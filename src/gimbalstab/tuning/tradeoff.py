@@ -89,6 +89,8 @@ class TradeoffSpec:
             raise ConfigError(f"must be a non-empty list of numbers >= 0 dB, found {self.gain_margins_db!r}", key="gain_margins_db")
         if not self.delays:
             raise ConfigError("need at least one delay", key="delays")
+        if not 0 <= self.min_phase_margin_deg < 180:
+            raise ConfigError(f"must lie in [0, 180) deg, found {self.min_phase_margin_deg!r}", key="min_phase_margin_deg")
 
 
 Evaluate = Callable[[tuple[float, ...]], float]  # log-parameters -> training rms, inf if the margins fail
