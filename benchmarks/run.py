@@ -5,7 +5,8 @@ Every ratio is against a baseline measured in the same run, on the same machine.
 
     make bench                      # or: python benchmarks/run.py [--quick]
 
-(a) compiled single run, ms per simulated second, 64 substeps (brassboard LQG, full disturbances)
+(a) compiled single run, ms per simulated second, 64 substeps (brassboard LQG, full disturbances),
+    as ``simulate`` runs it (saturated samples in closed form), and with every substep stepped
 (b) python-control nlsys + input_output_response of the same loop, fed the same base rate
     and gyro noise, checked to agree with (a) in LOS-rate rms; ratio (b)/(a)
 (c) the NumPy reference loop; ratio (c)/(a)
@@ -36,7 +37,7 @@ from gimbalstab.config import load_scenario  # noqa: E402
 from gimbalstab.controllers import FixedGainController, PaperLQG  # noqa: E402
 from gimbalstab.design import design_scenario, lqg_fixed_gain  # noqa: E402
 from gimbalstab.sim import sampled_plant, simulate  # noqa: E402
-from gimbalstab.sim.batch import simulate_batch  # noqa: E402
+from gimbalstab.sim.batch import simulate_batch, simulate_compiled  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 BUDGET = 2.5e-3  # s, one sample at 400 Hz
@@ -58,9 +59,16 @@ def setup() -> tuple[Any, Any, Any]:
 
 
 def bench_single(plant: Any, design: Any, *, duration: float, repeat: int) -> dict[str, float]:
+    """``simulate`` as every caller runs it, and the same run with every substep stepped (no closed form)."""
+    form = lqg_fixed_gain(design, friction_estimate=True)
+    stepped = lambda: simulate_compiled(plant, form, duration=duration, rng=np.random.default_rng(1),  # noqa: E731
+                                        closed_form=False)
     simulate(plant, PaperLQG(design), duration=0.1, rng=np.random.default_rng(0))  # load the compile cache
+    stepped()
     lo, med = best(lambda: simulate(plant, PaperLQG(design), duration=duration, rng=np.random.default_rng(1)), repeat)
-    return {"ms_per_sim_s_min": 1e3 * lo / duration, "ms_per_sim_s_median": 1e3 * med / duration, "duration_s": duration}
+    lo_s, _ = best(stepped, repeat)
+    return {"ms_per_sim_s_min": 1e3 * lo / duration, "ms_per_sim_s_median": 1e3 * med / duration,
+            "ms_per_sim_s_min_every_substep_stepped": 1e3 * lo_s / duration, "duration_s": duration}
 
 
 def python_control_loop(plant: Any, design: Any, *, duration: float, seed: int) -> tuple[float, float]:
@@ -231,9 +239,10 @@ def main() -> None:
     q = args.quick
     _, plant, design = setup()
     res: dict[str, Any] = {"machine": machine()}
-    res["a_single_run"] = a = bench_single(plant, design, duration=20.0, repeat=3 if q else 7)
+    res["a_single_run"] = a = bench_single(plant, design, duration=20.0, repeat=5 if q else 15)
     print(f"(a) compiled single run: {a['ms_per_sim_s_min']:.3f} ms per simulated s "
-          f"(median {a['ms_per_sim_s_median']:.3f}), 64 substeps", flush=True)
+          f"(median {a['ms_per_sim_s_median']:.3f}), 64 substeps; every substep stepped: "
+          f"{a['ms_per_sim_s_min_every_substep_stepped']:.3f}", flush=True)
     res["b_python_control"] = b = bench_python_control(plant, design, duration=0.1 if q else 0.25)
     b["ratio_b_over_a"] = b["ms_per_sim_s"] / a["ms_per_sim_s_min"]
     print(f"(b) python-control nlsys + input_output_response: {b['ms_per_sim_s']:.1f} ms per simulated s; "

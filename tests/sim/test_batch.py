@@ -13,7 +13,8 @@ from gimbalstab.design import LQGDesign, lqg_fixed_gain
 from gimbalstab.errors import ConfigWarning, SimulationError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant, simulate
-from gimbalstab.sim.batch import BATCH_SIGNALS, simulate_batch
+from gimbalstab.sim.batch import BATCH_SIGNALS, simulate_batch, simulate_compiled
+from tests.sim.test_kernel import SIGNALS, SLOPE, assert_close
 
 DISCARD = 0.2
 
@@ -26,10 +27,14 @@ def test_each_run_is_its_single_run_and_metrics_match(scenario: Scenario, design
         signals=BATCH_SIGNALS, workers=2,
     )
     assert b.runs == 3 and b.time.shape == (600,)
-    for r, g in enumerate(np.random.default_rng(11).spawn(3)):
-        one = simulate(plant, PaperLQG(design), duration=1.5, rng=g, engine="compiled")
+    for r, (g, h) in enumerate(zip(np.random.default_rng(11).spawn(3), np.random.default_rng(11).spawn(3))):
+        # a batch steps every substep: bit for bit the single run stepped so, and to rounding
+        # the single run as `simulate` makes it (saturated samples in closed form)
+        stepped = simulate_compiled(plant, form, duration=1.5, rng=g, closed_form=False)
+        one = simulate(plant, PaperLQG(design), duration=1.5, rng=h, engine="compiled")
         for name in BATCH_SIGNALS:
-            np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
+            np.testing.assert_array_equal(b.signals[name][r], getattr(stepped, name), err_msg=name)
+        assert_close(one, stepped, names=SIGNALS, friction_slope=SLOPE)
         m = run_metrics(one, discard=DISCARD, saturation=design.saturation)
         fe = friction_estimate_metrics(one, discard=DISCARD)
         for name, expected in [

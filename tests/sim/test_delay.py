@@ -17,7 +17,7 @@ from gimbalstab.model import GimbalModel
 from gimbalstab.model.lti import zoh
 from gimbalstab.params import RegulatorParams, Scenario
 from gimbalstab.sim import Command, SampledPlant, SimResult, sampled_plant, simulate
-from gimbalstab.sim.batch import BATCH_SIGNALS, simulate_batch
+from gimbalstab.sim.batch import BATCH_SIGNALS, simulate_batch, simulate_compiled
 from gimbalstab.sim.plant import delay_switch
 from tests.sim.test_kernel import SIGNALS, assert_close, both
 
@@ -85,12 +85,30 @@ def test_zero_delay_is_bit_for_bit_the_previous_simulator(scenario: Scenario, de
     plant = delayed(scenario, 0.0)
     assert plant.delay == 0.0 and plant.switch_substep == 0 and plant.split is None
     cmd = Command.rate_step(0.05, scale_factor=scenario.gyro.scale_factor, start=0.1)
-    r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine=engine,  # type: ignore[arg-type]
-                 command=cmd)
+    if engine == "compiled":  # the compiled engine stepping every substep, as it did then
+        r = simulate_compiled(plant, lqg_fixed_gain(design, friction_estimate=True), duration=0.5,
+                              rng=np.random.default_rng(21), command=(cmd.amplitude, cmd.start), closed_form=False)
+    else:
+        r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine="reference",
+                     command=cmd)
     for name, expected in GOLDEN[engine].items():
         x = getattr(r, name)
         got = [float(x[i]).hex() for i in (1, 57, 199)] + [float(np.sum(x)).hex()]
         assert got == expected, name  # tolerance 0: bit for bit
+
+
+def test_zero_delay_closed_form_is_the_previous_simulator_to_rounding(scenario: Scenario, design: LQGDesign) -> None:
+    # `simulate` takes saturated samples in closed form since: the pinned values to 1e-12 of each peak
+    plant = delayed(scenario, 0.0)
+    cmd = Command.rate_step(0.05, scale_factor=scenario.gyro.scale_factor, start=0.1)
+    r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine="compiled", command=cmd)
+    for name, expected in GOLDEN["compiled"].items():
+        x = getattr(r, name)
+        peak = float(np.max(np.abs(x)))
+        got = [float(x[i]) for i in (1, 57, 199)]
+        np.testing.assert_allclose(got, [float.fromhex(v) for v in expected[:3]], rtol=0.0, atol=1e-12 * peak,
+                                   err_msg=name)
+        assert float(np.sum(x)) == pytest.approx(float.fromhex(expected[3]), rel=0.0, abs=1e-12 * peak * x.size)
 
 
 def test_delay_of_one_sample_is_the_one_sample_late_controller(scenario: Scenario, design: LQGDesign) -> None:
@@ -155,8 +173,8 @@ def test_batch_runs_mixed_delays_as_their_single_runs(scenario: Scenario, design
     form = lqg_fixed_gain(design, friction_estimate=True)
     b = simulate_batch(plants, [form], duration=0.5, rngs=np.random.default_rng(4).spawn(3), discard=0.1,
                        signals=BATCH_SIGNALS, workers=2)
-    for r, g in enumerate(np.random.default_rng(4).spawn(3)):
-        one = simulate(plants[r], FixedGainController(form), duration=0.5, rng=g, engine="compiled")
+    for r, g in enumerate(np.random.default_rng(4).spawn(3)):  # a batch steps every substep (test_batch)
+        one = simulate_compiled(plants[r], form, duration=0.5, rng=g, closed_form=False)
         for name in BATCH_SIGNALS:
             np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
 

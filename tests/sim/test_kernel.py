@@ -18,6 +18,7 @@ from gimbalstab.sim.packing import generator_addresses
 from tests._helpers import load
 
 REL = 1e-12  # the kernel equals the reference to this, relative to each signal's peak
+SLOPE = 4.47 / 1e-3  # T_o / eps of the brassboard, in-oz per rad/s (see assert_close)
 SIGNALS = ("los_rate", "control", "friction", "friction_estimate", "measurement", "base_rate", "gyro_output")
 
 
@@ -70,7 +71,7 @@ def test_kernel_equals_reference_under_full_disturbances(scenario: Scenario, des
     }[kind]
     fast, ref = both(plant, ctrl, duration=1.5)
     names = SIGNALS if kind != "none" else tuple(s for s in SIGNALS if s != "friction_estimate")
-    assert_close(fast, ref, names=names)
+    assert_close(fast, ref, names=names, friction_slope=SLOPE)
     if kind == "none":
         assert np.all(np.isnan(fast.friction_estimate))
     else:

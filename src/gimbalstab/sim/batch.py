@@ -52,6 +52,7 @@ def simulate_compiled(
     command: tuple[float, float] = (0.0, 0.0),
     record_substeps: bool = False,
     progress: Callable[[float], None] | None = None,
+    closed_form: bool = True,
 ) -> SimResult:
     """One run of the compiled loop, the same as :func:`gimbalstab.sim.simulate` with ``engine="reference"``.
 
@@ -69,17 +70,22 @@ def simulate_compiled(
         Keep x1, the friction's relative rate and its torque at every substep as well.
     progress
         Called with the fraction done, about a hundred times per run.
+    closed_form
+        Step a sample in closed form when its friction stays saturated throughout
+        (default configuration only; :mod:`gimbalstab.sim.kernel_substeps`). The results
+        differ from stepping every substep by rounding only; ``False`` steps every
+        substep, with the operations of a batch run, bit for bit.
     """
     _check_period(plant, form)
     T, m = plant.period, plant.substeps
     N = _samples(duration, T)
     run = pack(plant, form, N=N, rng=rng, command=command, discard=np.inf, record=True,
-               record_substeps=record_substeps)
+               record_substeps=record_substeps, closed_form=closed_form)
     x, x_c = np.zeros(plant.Phi.shape[0]), np.zeros(form.order)
     status, acc = np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC)
     out = np.full((6, N), np.nan)
     sub = np.full((3, N * m if record_substeps else 0), np.nan)
-    args = (run.ints, run.reals, run.Phi, run.Gamma, run.Phi_s, run.Gamma_s, run.rel_rows, run.fric_p, *run.form,
+    args = (run.ints, run.reals, run.Phi, run.Gamma, run.Phi_s, run.Gamma_s, run.rel_rows, run.blk, run.fric_p, *run.form,
             run.base_c, run.record, run.gyro_record, run.gens, x, x_c, run.q, run.fric_s, np.zeros(1), status, acc,
             out, sub)
     if progress is None:
@@ -248,7 +254,8 @@ def simulate_batch(
     T, m, N = p0.period, p0.substeps, _samples(duration, p0.period)
     keep = len(signals) > 0
     packs = [
-        pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps)
+        pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps,
+             closed_form=False)  # every run stepped substep by substep, as a block of lanes steps it
         for p, f, g in zip(plant_list, form_list, rngs)
     ]
     nb = max(r.q.shape[1] for r in packs)
@@ -270,7 +277,8 @@ def simulate_batch(
             0, N, ints, np.stack([r.reals for r in packs]),
             np.stack([r.Phi for r in packs]), np.stack([r.Gamma for r in packs]),
             np.stack([r.Phi_s for r in packs]), np.stack([r.Gamma_s for r in packs]),
-            np.stack([r.rel_rows for r in packs]), np.stack([r.fric_p for r in packs]), *form_args,
+            np.stack([r.rel_rows for r in packs]), np.stack([r.blk for r in packs]), np.stack([r.fric_p for r in packs]),
+            *form_args,
             _stack([r.base_c for r in packs], nb), _stack([r.record[None, :] for r in packs], nrec)[:, 0],
             _stack([r.gyro_record for r in packs], ngy), np.stack([r.gens for r in packs]),
             np.zeros((runs, p0.Phi.shape[0])), np.zeros((runs, f0.order)), _stack([r.q for r in packs], nb),

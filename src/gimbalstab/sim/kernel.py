@@ -28,6 +28,10 @@ delay, eq. (17) base motion, white gyro noise, the rigid 5-state plant) runs a s
 loop of its own, :func:`~gimbalstab.sim.kernel_substeps._substeps_default`, selected once per call, so it carries no
 branch for the other laws or the split substep: its one dependency chain per substep
 (relative rate, the division by eps, the torque, the next LOS rate) then sets the pace.
+A single run (``I_CLOSED``, set by :func:`gimbalstab.sim.batch.simulate_compiled`) goes
+further: each sample's base rates come first, from :mod:`gimbalstab.sim.kernel_base` (bit
+for bit the same), and a sample whose friction stays saturated is one closed-form step
+(:func:`~gimbalstab.sim.kernel_substeps._substeps_closed`); batches step every substep.
 
 A run is resumable: its whole state lives in arrays (see :data:`N_ACC`), so a long run
 can be advanced in chunks (for progress reports) with results identical to one call.
@@ -79,6 +83,7 @@ from gimbalstab.sim.kernel_layout import (  # noqa: F401 - the layout is part of
     GYRO_DRAW,
     GYRO_RECORD,
     I_BMODE,
+    I_CLOSED,
     I_DIAG,
     I_FCODE,
     I_GMODE,
@@ -110,7 +115,8 @@ from gimbalstab.sim.kernel_layout import (  # noqa: F401 - the layout is part of
     R_WA,
     R_WB,
 )
-from gimbalstab.sim.kernel_substeps import _split_step, _substeps5, _substeps_default
+from gimbalstab.sim.kernel_base import base_block_pcg64
+from gimbalstab.sim.kernel_substeps import _base_block, _split_step, _substeps5, _substeps_closed, _substeps_default
 
 DIVERGENCE_RATE = 1e3  # rad/s, as in the reference loop
 
@@ -119,7 +125,7 @@ DIVERGENCE_RATE = 1e3  # rad/s, as in the reference loop
 def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel compiled once
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
     Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
-    fric_p: np.ndarray,
+    blk: np.ndarray, fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
     base_c: np.ndarray, base_record: np.ndarray, gyro_record: np.ndarray, gens: np.ndarray,
@@ -134,7 +140,8 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
         :data:`N_INTS` flags (``I_*``): substeps, friction code, base mode, has diagnostic,
         record outputs, record base, record substeps, switch substep j_s (substeps
         ``j < j_s`` see the previous sample's u), split (substep j_s is advanced in two
-        pieces), gyro mode, relative rate is x1, friction reads the stick torque.
+        pieces), gyro mode, relative rate is x1, friction reads the stick torque, closed-form
+        samples allowed (default configuration only).
     reals
         :data:`N_REALS` values (``R_*``): T, K_c K_T, error_gain, K_G, u_max, cmd amplitude (V),
         cmd start (s), discard (s), base drive sd, gyro noise sd (V), substep h (s), gyro
@@ -147,6 +154,9 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
         and after t_k + delta); zeros when there is none.
     rel_rows
         (2, n_x): the relative-rate row c and c Phi (for the stick torque).
+    blk
+        (n_x + 1, substeps + n_x): a sample's closed form under a constant drive
+        (:func:`gimbalstab.sim.packing.closed_form_blocks`), used when ``I_CLOSED`` is set.
     fric_p
         Friction law parameters, zero-padded to :data:`FRICTION_NPARAM`.
     A_c, B_c, C_c, D_c, E_c, F_c, F_d
@@ -193,6 +203,14 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
     xm = np.empty(nx)
     xcn = np.empty(nc)
     u_prev = hold[0]
+    closed = ints[I_CLOSED] != 0
+    tbuf = np.empty(m)
+    coef = np.zeros(16)  # the IR base loop's modal coefficients (kernel_base.modal_coefficients)
+    if nb == 2:
+        coef[0], coef[1], coef[2], coef[3] = lr[0], lr[0], lr[1], lr[1]
+        coef[4], coef[5], coef[6], coef[7] = -li[0], li[0], -li[1], li[1]
+        coef[8], coef[9], coef[10], coef[11] = br[0], bi[0], br[1], bi[1]
+        coef[12], coef[13], coef[14], coef[15] = cr[0], -ci[0], cr[1], -ci[1]
     fast = nx == 5 and (bmode != BASE_MODAL or nb == 2)
     default = (fast and fcode == FRICTION_SMOOTHED_COULOMB and los_row and not sticks and bmode == BASE_MODAL
                and js == 0 and not split and not rec_sub and Phi[0, 3] == 0.0 and Phi[0, 4] == 0.0
@@ -230,8 +248,14 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
             for i in range(nc):
                 x_c[i] = xcn[i]
             los = x[0]
-        if default and not diverged:
-            tf0, base0 = _substeps_default(u, reals, fp, b_u64, b_dbl, b_st, Phi, Gamma, x, q, base_c, m)
+        if default and closed and not diverged:
+            if gens[0, 3] != 0:
+                base_block_pcg64(m, bsd, coef, q, gens[0, 3], gens[0, 4], tbuf)
+            else:
+                _base_block(m, bsd, base_c, q, gens[0], tbuf)
+            tf0, base0, _ = _substeps_closed(u, reals, fp, Phi, Gamma, blk, x, tbuf, m)
+        elif default and not diverged:
+            tf0, base0 = _substeps_default(u, reals, fp, gens[0], Phi, Gamma, x, q, base_c, m, tbuf)
         elif fast and not diverged:
             tf0, base0, fs = _substeps5(k, u, u_prev, ints, reals, fp, fs, b_u64, b_dbl, b_st,
                                         Phi, Gamma, Phi_s, Gamma_s, rel_rows, x, q, base_c, base_record, sub)
@@ -335,7 +359,7 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
 def advance_batch(  # noqa: PLR0913
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
     Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
-    fric_p: np.ndarray,
+    blk: np.ndarray, fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
     base_c: np.ndarray, base_record: np.ndarray, gyro_record: np.ndarray, gens: np.ndarray,
@@ -345,7 +369,7 @@ def advance_batch(  # noqa: PLR0913
     """:func:`advance` for every run r of a batch, in parallel; each argument gains a leading run axis."""
     for r in numba.prange(x.shape[0]):
         advance(
-            k0, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], rel_rows[r], fric_p[r],
+            k0, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], rel_rows[r], blk[r], fric_p[r],
             A_c[r], B_c[r], C_c[r], D_c[r], E_c[r], F_c[r], F_d[r],
             base_c[r], base_record[r], gyro_record[r], gens[r],
             x[r], x_c[r], q[r], fric_s[r], hold[r], status[r], acc[r], out[r], sub[r],

@@ -253,7 +253,7 @@ def _advance_block(  # noqa: PLR0913, PLR0915
 def advance_batch(  # noqa: PLR0913
     k0: int, k1: int, ints: np.ndarray, reals: np.ndarray,
     Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rel_rows: np.ndarray,
-    fric_p: np.ndarray,
+    blk: np.ndarray, fric_p: np.ndarray,
     A_c: np.ndarray, B_c: np.ndarray, C_c: np.ndarray, D_c: np.ndarray, E_c: np.ndarray,
     F_c: np.ndarray, F_d: np.ndarray,
     base_c: np.ndarray, base_record: np.ndarray, gyro_record: np.ndarray, gens: np.ndarray,
@@ -290,7 +290,7 @@ def advance_batch(  # noqa: PLR0913
             todo = singles[item - nblocks:item - nblocks + 1]
         for r in todo:
             advance(
-                kk, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], rel_rows[r], fric_p[r],
+                kk, k1, ints[r], reals[r], Phi[r], Gamma[r], Phi_s[r], Gamma_s[r], rel_rows[r], blk[r], fric_p[r],
                 A_c[r], B_c[r], C_c[r], D_c[r], E_c[r], F_c[r], F_d[r],
                 base_c[r], base_record[r], gyro_record[r], gens[r],
                 x[r], x_c[r], q[r], fric_s[r], hold[r], status[r], acc[r], out[r], sub[r],

@@ -4,6 +4,13 @@ The kernel draws from the very bit generator (PCG64 or any other NumPy BitGenera
 that the reference loop would use, through its C function pointers, and turns the bits
 into N(0, 1) deviates by NumPy's ziggurat algorithm, so both paths see the same numbers.
 
+For PCG64, NumPy's default, the hot loop can instead step the generator itself
+(:func:`pcg64_normal`): the 128-bit state lives in two registers, the LCG step is one
+128-bit multiply-add, and the output is PCG64's XSL-RR, exactly as NumPy's C code does
+it. That saves the call through a function pointer per deviate (and the spills of the
+loop's registers around it). :func:`pcg64_address` checks the state's memory layout
+against the generator's own account of its state before the kernel may use it.
+
 numba caches each compiled function under its own file's time stamp only: after
 editing this module, clear the cache of :mod:`gimbalstab.sim.kernel` (its
 ``__pycache__/*.nbi`` and ``*.nbc`` files) too, or it keeps the old code inlined.
@@ -11,6 +18,7 @@ editing this module, clear the cache of :mod:`gimbalstab.sim.kernel` (its
 
 from __future__ import annotations
 
+import ctypes
 from typing import Any
 
 import numba
@@ -95,3 +103,146 @@ def fill_normal(gen: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover -
     """Fill ``out`` with deviates of :func:`standard_normal` (used by the tests)."""
     for i in range(out.shape[0]):
         out[i] = standard_normal(gen[0], gen[1], gen[2])
+
+
+# PCG64 (NumPy's pcg64.h): state <- state * MULT + inc (mod 2^128); output XSL-RR of the new state.
+_PCG_MULT = (2549297995355413924 << 64) + 4865540595714422341
+_TO_DOUBLE = 1.0 / 9007199254740992.0  # next_double = (next_uint64 >> 11) * 2^-53
+
+
+@intrinsic
+def _pcg_step_intrinsic(typingctx, hi, lo, inc_hi, inc_lo):  # type: ignore[no-untyped-def]
+    """(hi, lo) of ``state * MULT + inc`` in 128-bit arithmetic (LLVM i128: three multiplies)."""
+    u64 = types.uint64
+    sig = types.UniTuple(u64, 2)(u64, u64, u64, u64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        i128, i64 = ir.IntType(128), ir.IntType(64)
+
+        def join(h, l):  # type: ignore[no-untyped-def]
+            return builder.or_(builder.shl(builder.zext(h, i128), ir.Constant(i128, 64)), builder.zext(l, i128))
+
+        s = builder.add(builder.mul(join(args[0], args[1]), ir.Constant(i128, _PCG_MULT)), join(args[2], args[3]))
+        hi_ = builder.trunc(builder.lshr(s, ir.Constant(i128, 64)), i64)
+        return context.make_tuple(builder, signature.return_type, [hi_, builder.trunc(s, i64)])
+
+    return sig, codegen
+
+
+@intrinsic
+def _load_u64_intrinsic(typingctx, addr):  # type: ignore[no-untyped-def]
+    """The uint64 at address ``addr``."""
+    sig = types.uint64(types.intp)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.load(builder.inttoptr(args[0], ir.IntType(64).as_pointer()))
+
+    return sig, codegen
+
+
+@intrinsic
+def _store_u64_intrinsic(typingctx, addr, value):  # type: ignore[no-untyped-def]
+    """Store the uint64 ``value`` at address ``addr``."""
+    sig = types.void(types.intp, types.uint64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        builder.store(args[1], builder.inttoptr(args[0], ir.IntType(64).as_pointer()))
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+_pcg_step: Any = _pcg_step_intrinsic
+load_u64: Any = _load_u64_intrinsic
+store_u64: Any = _store_u64_intrinsic
+
+
+def pcg64_address(rng: np.random.Generator) -> int:
+    """Address of the (state lo, state hi, inc lo, inc hi) words of a PCG64 generator, else 0.
+
+    0 (use the function pointers) for any other bit generator, or if the words at that
+    address are not the state the generator reports (a NumPy built another way).
+    """
+    bg = rng.bit_generator
+    if type(bg) is not np.random.PCG64:
+        return 0
+    addr = ctypes.c_void_p.from_address(bg.ctypes.state_address).value  # pcg64_state.pcg_state
+    if not addr:
+        return 0
+    words = [ctypes.c_uint64.from_address(addr + 8 * i).value for i in range(4)]
+    st = bg.state["state"]
+    mask = (1 << 64) - 1
+    expected = [st["state"] & mask, st["state"] >> 64, st["inc"] & mask, st["inc"] >> 64]
+    return int(addr) if words == expected else 0
+
+
+@numba.njit(cache=True, inline="always")
+def _pcg_next(hi: Any, lo: Any, ih: Any, il: Any) -> tuple[Any, Any, Any]:  # pragma: no cover - compiled
+    """PCG64's next_uint64, and the new state (hi, lo)."""
+    hi, lo = _pcg_step(hi, lo, ih, il)
+    x = hi ^ lo
+    r = hi >> np.uint64(58)
+    return (x >> r) | (x << ((np.uint64(64) - r) & np.uint64(63))), hi, lo
+
+
+@numba.njit(cache=True, inline="always")
+def _ziggurat_box(r: Any) -> tuple[Any, Any, float]:  # pragma: no cover - compiled
+    """The ziggurat's box index, the mantissa bits and the candidate deviate of one uint64."""
+    idx = r & np.uint64(0xFF)
+    r = r >> np.uint64(8)
+    rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
+    x = float(rabs) * _WI[idx]
+    if r & np.uint64(1):
+        x = -x
+    return idx, rabs, x
+
+
+@numba.njit(cache=True)
+def _pcg64_normal_slow(idx: Any, rabs: Any, x: float, hi: Any, lo: Any, ih: Any, il: Any
+                       ) -> tuple[float, Any, Any]:  # pragma: no cover - compiled
+    """The ziggurat's rare branches (tail, wedge, and the retries after a rejection).
+
+    Kept out of line so that the hot loop has no call in it but this one, on a cold path.
+    """
+    while True:
+        if idx == 0:
+            while True:
+                r1, hi, lo = _pcg_next(hi, lo, ih, il)
+                xx = -_ZIG_INV_R * np.log1p(-(float(r1 >> np.uint64(11)) * _TO_DOUBLE))
+                r2, hi, lo = _pcg_next(hi, lo, ih, il)
+                yy = -np.log1p(-(float(r2 >> np.uint64(11)) * _TO_DOUBLE))
+                if yy + yy > xx * xx:
+                    if (rabs >> np.uint64(8)) & np.uint64(1):
+                        return -(_ZIG_R + xx), hi, lo
+                    return _ZIG_R + xx, hi, lo
+        r1, hi, lo = _pcg_next(hi, lo, ih, il)
+        if (_FI[idx - 1] - _FI[idx]) * (float(r1 >> np.uint64(11)) * _TO_DOUBLE) + _FI[idx] < np.exp(-0.5 * x * x):
+            return x, hi, lo
+        r, hi, lo = _pcg_next(hi, lo, ih, il)  # rejected: start again
+        idx, rabs, x = _ziggurat_box(r)
+        if rabs < _KI[idx]:
+            return x, hi, lo
+
+
+@numba.njit(cache=True, inline="always")
+def pcg64_normal(hi: Any, lo: Any, ih: Any, il: Any) -> tuple[float, Any, Any]:  # pragma: no cover - compiled
+    """:func:`standard_normal` for a PCG64 held in registers: (deviate, new state hi, lo).
+
+    ``ih``, ``il`` are the generator's increment. The same ziggurat as :func:`standard_normal`,
+    so the same deviates as NumPy, bit for bit.
+    """
+    r, hi, lo = _pcg_next(hi, lo, ih, il)
+    idx, rabs, x = _ziggurat_box(r)
+    if rabs < _KI[idx]:
+        return x, hi, lo
+    return _pcg64_normal_slow(idx, rabs, x, hi, lo, ih, il)
+
+
+@numba.njit(cache=True)
+def fill_normal_pcg64(addr: int, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Fill ``out`` with :func:`pcg64_normal` deviates of the PCG64 at ``addr`` (used by the tests)."""
+    lo, hi, il, ih = load_u64(addr), load_u64(addr + 8), load_u64(addr + 16), load_u64(addr + 24)
+    for i in range(out.shape[0]):
+        out[i], hi, lo = pcg64_normal(hi, lo, ih, il)
+    store_u64(addr, lo)
+    store_u64(addr + 8, hi)

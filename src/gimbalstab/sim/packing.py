@@ -19,6 +19,8 @@ from gimbalstab.model.basemotion import ShapedBaseMotion, draw_stationary
 from gimbalstab.model.gyro import InertialGyro
 from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.sim import kernel as K
+from gimbalstab.sim.kernel_base import ziggurat_rest_address
+from gimbalstab.sim.kernel_rng import pcg64_address
 from gimbalstab.sim.plant import SampledPlant, split_drive_weights
 
 Array = np.ndarray
@@ -54,11 +56,44 @@ def supported(plant: SampledPlant) -> bool:
 
 
 def generator_addresses(rng: np.random.Generator) -> Array:
-    """``[next_uint64, next_double, state]`` addresses of the generator's bit generator."""
+    """``[next_uint64, next_double, state, PCG64 words, ziggurat rest]`` addresses for the kernel.
+
+    The first three are the bit generator's; the fourth is
+    :func:`~gimbalstab.sim.kernel_rng.pcg64_address` (0 unless PCG64), the fifth
+    :func:`~gimbalstab.sim.kernel_base.ziggurat_rest_address` (used with the fourth).
+    """
     c = rng.bit_generator.ctypes
     fn_u64 = ctypes.cast(c.next_uint64, ctypes.c_void_p).value
     fn_dbl = ctypes.cast(c.next_double, ctypes.c_void_p).value
-    return np.array([fn_u64, fn_dbl, c.state_address], dtype=np.intp)
+    return np.array([fn_u64, fn_dbl, c.state_address, pcg64_address(rng), ziggurat_rest_address()], dtype=np.intp)
+
+
+def closed_form_blocks(Phi: Array, Gamma: Array, m: int) -> Array:
+    """The constants of one sample's closed-form step under a constant drive d: (6, m + 5).
+
+    Column j < m holds row 0 of ``Phi^j`` (rows 0-4) and of ``S_j Gamma`` (row 5), with
+    ``S_j = I + Phi + ... + Phi^(j-1)``: the LOS rate at substep j is
+    ``blk[:5, j] . x + blk[5, j] d``. Column m + r holds row r of ``Phi^m`` and of
+    ``S_m Gamma``: the state at the end of the sample is ``blk[:5, m:].T x + blk[5, m:] d``.
+    """
+    key = (Phi.tobytes(), Gamma.tobytes(), m)
+    hit = _BLOCK_CACHE.get(key)
+    if hit is not None:
+        return hit
+    nx = Phi.shape[0]
+    blk = np.zeros((nx + 1, m + nx))
+    P, g = np.eye(nx), np.zeros(nx)
+    for j in range(m):
+        blk[:nx, j], blk[nx, j] = P[0], g[0]
+        P, g = Phi @ P, Phi @ g + Gamma
+    blk[:nx, m:], blk[nx, m:] = P.T, g
+    if len(_BLOCK_CACHE) > 64:
+        _BLOCK_CACHE.clear()
+    _BLOCK_CACHE[key] = blk
+    return blk
+
+
+_BLOCK_CACHE: dict[tuple[bytes, bytes, int], Array] = {}
 
 
 @dataclass
@@ -72,6 +107,7 @@ class Run:
     Phi_s: Array
     Gamma_s: Array
     rel_rows: Array
+    blk: Array
     fric_p: Array
     form: tuple[Array, ...]
     base_c: Array
@@ -93,8 +129,14 @@ def pack(  # noqa: PLR0913
     discard: float,
     record: bool,
     record_substeps: bool,
+    closed_form: bool = True,
 ) -> Run:
-    """The kernel's inputs for ``N`` samples of ``plant`` under ``form``, with the reference's streams."""
+    """The kernel's inputs for ``N`` samples of ``plant`` under ``form``, with the reference's streams.
+
+    ``closed_form`` lets the default configuration step a sample whose friction stays
+    saturated in one piece (:func:`~gimbalstab.sim.kernel_substeps._substeps_closed`);
+    without it every substep is stepped, with the reference's operations.
+    """
     T, m = plant.period, plant.substeps
     base_rng, noise_rng = rng.spawn(2)  # the reference's stream layout
     mode, base_c, q, rec = K.BASE_NONE, np.zeros((6, 0)), np.zeros((2, 0)), np.zeros(0)
@@ -140,7 +182,7 @@ def pack(  # noqa: PLR0913
     F_d = np.asarray(form.F_d, dtype=float) if has_diag else np.zeros(2)
     ints = np.array([m, code, mode, int(has_diag), int(record), int(record and mode != K.BASE_NONE),
                      int(record_substeps), plant.switch_substep, int(plant.split is not None), gmode,
-                     int(plant.relative_rate_is_los), int(sticks)], dtype=np.int64)
+                     int(plant.relative_rate_is_los), int(sticks), int(closed_form)], dtype=np.int64)
     reals = np.array([T, plant.torque_gain, plant.error_gain, plant.scale_factor, form.saturation,
                       command[0], command[1], discard, bsd, nsd, T / m, gparams[0], gparams[1], cg, wb, wa])
     nx = plant.Phi.shape[0]
@@ -159,7 +201,8 @@ def pack(  # noqa: PLR0913
         fric_s[:] = plant.friction.initial_state()
     gens = np.stack([generator_addresses(base_rng), generator_addresses(noise_rng)])
     return Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), Phi_s, Gamma_s,
-               np.array([c, c @ plant.Phi]), fric_p, mats, base_c, q, rec, gyro_record, gens, fric_s,
+               np.array([c, c @ plant.Phi]), closed_form_blocks(plant.Phi, plant.Gamma, m),
+               fric_p, mats, base_c, q, rec, gyro_record, gens, fric_s,
                keep=(base_rng, noise_rng))
 
 
