@@ -12,7 +12,7 @@ from gimbalstab.sim import sampled_plant
 from gimbalstab.sim.batch import simulate_compiled
 from gimbalstab.sim.kernel_base import base_block_pcg64, modal_coefficients, ziggurat_rest_address
 from gimbalstab.sim.kernel_layout import R_BSD
-from gimbalstab.sim.kernel_rng import fill_normal_pcg64, pcg64_address
+from gimbalstab.sim.kernel_rng import fill_normal_pcg64, fill_scaled_normal, pcg64_address
 from gimbalstab.sim.kernel_substeps import _base_block, _substeps_closed
 from gimbalstab.sim.packing import closed_form_blocks, generator_addresses, pack
 from tests.sim.test_kernel import SIGNALS, SLOPE, assert_close
@@ -145,3 +145,12 @@ def test_most_samples_of_an_open_loop_run_are_closed_form(scenario: Scenario, de
     taken = _count_closed(n, plant.substeps, float(run.reals[R_BSD]), run.base_c, run.q.copy(), run.gens[0],
                           run.reals, tuple(float(v) for v in run.fric_p), run.Phi, run.Gamma, run.blk, np.zeros(5))
     assert 0.5 < taken / n < 1.0
+
+
+@pytest.mark.parametrize("make", [np.random.default_rng, lambda s: np.random.Generator(np.random.MT19937(s))])
+def test_scaled_normals_are_numpys_for_any_bit_generator(make) -> None:  # type: ignore[no-untyped-def]
+    g, ref = make(5), make(5)
+    out = np.empty((3000, 2))
+    fill_scaled_normal(generator_addresses(g), 0.25, out[:, 1])  # a strided column, as a batch block fills it
+    np.testing.assert_array_equal(out[:, 1], 0.25 * ref.standard_normal(3000))
+    assert g.random() == ref.random()

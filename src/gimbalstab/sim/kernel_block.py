@@ -62,7 +62,7 @@ from gimbalstab.sim.kernel import (
     R_UMAX,
     advance,
 )
-from gimbalstab.sim.kernel_rng import standard_normal
+from gimbalstab.sim.kernel_rng import fill_scaled_normal, standard_normal
 
 LANES = 16  # runs per block: enough for the loop vectoriser (four AVX2 registers of doubles)
 
@@ -200,8 +200,7 @@ def _advance_block(  # noqa: PLR0913, PLR0915
                 x_c[i, a] = xcn[a]
             us[r], cmds[r], zs[r], fhats[r], loss[r] = u, cmd, z, fhat, st[_X0 + r]
             drive[r] = reals[i, R_KCKT] * u
-            for j in range(m):
-                w[j, r] = cf[_BSD + r] * standard_normal(gens[i, 0, 0], gens[i, 0, 1], gens[i, 0, 2])
+            fill_scaled_normal(gens[i, 0], cf[_BSD + r], w[:, r])
         _substeps_block(m, cf, drive, st, w, first)
         diverged = False
         for r in range(LANES):  # the end of the sample, as advance records it

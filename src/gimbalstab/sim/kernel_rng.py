@@ -238,6 +238,26 @@ def pcg64_normal(hi: Any, lo: Any, ih: Any, il: Any) -> tuple[float, Any, Any]: 
     return _pcg64_normal_slow(idx, rabs, x, hi, lo, ih, il)
 
 
+@numba.njit(cache=True, inline="always")
+def fill_scaled_normal(gen: np.ndarray, scale: float, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out[j] = scale * N(0, 1)`` in turn, from the generator whose kernel addresses are ``gen``.
+
+    (:func:`gimbalstab.sim.packing.generator_addresses`.) A PCG64 is stepped in registers, any
+    other bit generator through its function pointers; the deviates are NumPy's either way.
+    """
+    pcg = gen[3]
+    if pcg != 0:
+        lo, hi, il, ih = load_u64(pcg), load_u64(pcg + 8), load_u64(pcg + 16), load_u64(pcg + 24)
+        for j in range(out.shape[0]):
+            g, hi, lo = pcg64_normal(hi, lo, ih, il)
+            out[j] = scale * g
+        store_u64(pcg, lo)
+        store_u64(pcg + 8, hi)
+    else:
+        for j in range(out.shape[0]):
+            out[j] = scale * standard_normal(gen[0], gen[1], gen[2])
+
+
 @numba.njit(cache=True)
 def fill_normal_pcg64(addr: int, out: np.ndarray) -> None:  # pragma: no cover - compiled
     """Fill ``out`` with :func:`pcg64_normal` deviates of the PCG64 at ``addr`` (used by the tests)."""
