@@ -106,8 +106,12 @@ def python_control_loop(plant: Any, design: Any, *, duration: float, seed: int) 
     return wall, float(np.sqrt(np.mean(los[keep] ** 2)))
 
 
-def bench_python_control(plant: Any, design: Any, *, duration: float) -> dict[str, float]:
-    wall, rms_pc = python_control_loop(plant, design, duration=duration, seed=3)
+def bench_python_control(plant: Any, design: Any, *, duration: float, repeat: int) -> dict[str, float]:
+    walls, rms_pc = [], 0.0
+    for _ in range(repeat):  # the best of a few, as for (a)
+        wall, rms_pc = python_control_loop(plant, design, duration=duration, seed=3)
+        walls.append(wall)
+    wall = min(walls)
     ours = simulate(plant, PaperLQG(design), duration=duration, rng=np.random.default_rng(3))
     keep = ours.time >= 0.25 * duration - 1e-12
     rms_ours = float(np.sqrt(np.mean(ours.los_rate[keep] ** 2)))
@@ -239,11 +243,21 @@ def main() -> None:
     q = args.quick
     _, plant, design = setup()
     res: dict[str, Any] = {"machine": machine()}
-    res["a_single_run"] = a = bench_single(plant, design, duration=20.0, repeat=5 if q else 15)
+    # (a) before and after (b), so that a passing disturbance of this shared machine spoils neither
+    a = bench_single(plant, design, duration=20.0, repeat=5 if q else 15)
+    res["b_python_control"] = b = bench_python_control(plant, design, duration=0.1 if q else 0.25,
+                                                       repeat=1 if q else 3)
+    a2 = bench_single(plant, design, duration=20.0, repeat=5 if q else 15)
+    res["a_single_run"] = a = {
+        "ms_per_sim_s_min": min(a["ms_per_sim_s_min"], a2["ms_per_sim_s_min"]),
+        "ms_per_sim_s_median": float(np.median([a["ms_per_sim_s_median"], a2["ms_per_sim_s_median"]])),
+        "ms_per_sim_s_min_every_substep_stepped": min(a["ms_per_sim_s_min_every_substep_stepped"],
+                                                      a2["ms_per_sim_s_min_every_substep_stepped"]),
+        "duration_s": a["duration_s"], "rounds": [a, a2],
+    }
     print(f"(a) compiled single run: {a['ms_per_sim_s_min']:.3f} ms per simulated s "
           f"(median {a['ms_per_sim_s_median']:.3f}), 64 substeps; every substep stepped: "
           f"{a['ms_per_sim_s_min_every_substep_stepped']:.3f}", flush=True)
-    res["b_python_control"] = b = bench_python_control(plant, design, duration=0.1 if q else 0.25)
     b["ratio_b_over_a"] = b["ms_per_sim_s"] / a["ms_per_sim_s_min"]
     print(f"(b) python-control nlsys + input_output_response: {b['ms_per_sim_s']:.1f} ms per simulated s; "
           f"LOS-rate rms differs by {b['los_rate_rms_relative_difference']:.1e} (relative); "
