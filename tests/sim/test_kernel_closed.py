@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from gimbalstab.design import LQGDesign, lqg_fixed_gain
+from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
 from gimbalstab.sim.batch import simulate_compiled
@@ -15,6 +15,7 @@ from gimbalstab.sim.kernel_layout import R_BSD
 from gimbalstab.sim.kernel_rng import fill_normal_pcg64, fill_scaled_normal, pcg64_address
 from gimbalstab.sim.kernel_substeps import _base_block, _substeps_closed
 from gimbalstab.sim.packing import closed_form_blocks, generator_addresses, pack
+from tests._helpers import load
 from tests.sim.test_kernel import SIGNALS, SLOPE, assert_close
 
 
@@ -58,7 +59,9 @@ def test_ir_base_loop_is_the_numba_loop_bit_for_bit(scenario: Scenario, design: 
     a, b = np.random.default_rng(8), np.random.default_rng(8)
     qa, qb, ta, tb = run.q.copy(), run.q.copy(), np.empty(n * m), np.empty(n * m)
     _run_ir(n, m, bsd, modal_coefficients(run.base_c), qa, pcg64_address(a), ziggurat_rest_address(), np.empty(m), ta)
-    _run_numba(n, m, bsd, run.base_c, qb, generator_addresses(b), np.empty(m), tb)
+    gb = generator_addresses(b)
+    gb[3] = 0  # the numba loop through NumPy's own function pointers, not PCG64 in registers
+    _run_numba(n, m, bsd, run.base_c, qb, gb, np.empty(m), tb)
     np.testing.assert_array_equal(ta, tb)
     np.testing.assert_array_equal(qa, qb)
     assert a.random() == b.random()
@@ -115,12 +118,16 @@ def test_a_saturated_sample_is_taken_in_closed_form_and_a_crossing_is_stepped(sc
         assert base0 == tb[0] and abs(tf0) == pytest.approx(min(abs(x0[0] - tb[0]) / fp[1], 1.0) * fp[0])
 
 
-def test_closed_form_run_is_the_stepped_run_to_rounding(scenario: Scenario, design: LQGDesign) -> None:
+@pytest.mark.parametrize("substeps", [7, 64])
+def test_closed_form_run_is_the_stepped_run_to_rounding(substeps: int) -> None:
+    scenario = load({"sampling": {"substeps": substeps}})
     plant = sampled_plant(scenario)
-    form = lqg_fixed_gain(design, friction_estimate=True)
+    form = lqg_fixed_gain(design_scenario(scenario), friction_estimate=True)
     for make in (np.random.default_rng, lambda s: np.random.Generator(np.random.MT19937(s))):
-        closed = simulate_compiled(plant, form, duration=5.0, rng=make(7))
+        seen: list[float] = []
+        closed = simulate_compiled(plant, form, duration=5.0, rng=make(7), progress=seen.append)  # in chunks
         stepped = simulate_compiled(plant, form, duration=5.0, rng=make(7), closed_form=False)
+        assert len(seen) == 100
         np.testing.assert_array_equal(closed.base_rate, stepped.base_rate)  # the same draws, the same filter
         assert_close(closed, stepped, names=SIGNALS, friction_slope=SLOPE)
         rms = [float(np.sqrt(np.mean(r.los_rate[500:] ** 2))) for r in (closed, stepped)]

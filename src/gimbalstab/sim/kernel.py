@@ -62,7 +62,7 @@ from gimbalstab.sim.kernel_friction import (  # noqa: F401 - the codes are part 
     FRICTION_SMOOTHED_COULOMB,
     friction_torque,
 )
-from gimbalstab.sim.kernel_rng import fill_normal, standard_normal  # noqa: F401
+from gimbalstab.sim.kernel_rng import fill_normal, fill_scaled_normal, standard_normal  # noqa: F401
 
 from gimbalstab.sim.kernel_layout import (  # noqa: F401 - the layout is part of this module's interface
     ACC_E2,
@@ -197,7 +197,6 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
     lr, li, br, bi, cr, ci = base_c[0], base_c[1], base_c[2], base_c[3], base_c[4], base_c[5]
     qr, qi = q[0], q[1]
     b_u64, b_dbl, b_st = gens[0, 0], gens[0, 1], gens[0, 2]
-    n_u64, n_dbl, n_st = gens[1, 0], gens[1, 1], gens[1, 2]
     rel_sub = rec_sub and sub.shape[0] > 1
     xn = np.empty(nx)
     xm = np.empty(nx)
@@ -205,6 +204,10 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
     u_prev = hold[0]
     closed = ints[I_CLOSED] != 0
     tbuf = np.empty(m)
+    # the white gyro noise of these samples, drawn up front as the reference draws it (nsd * N(0, 1))
+    vbuf = np.empty(k1 - k0 if gmode == GYRO_DRAW and nsd != 0.0 and k1 > k0 else 0)
+    if vbuf.shape[0] > 0:
+        fill_scaled_normal(gens[1], nsd, vbuf)
     coef = np.zeros(16)  # the IR base loop's modal coefficients (kernel_base.modal_coefficients)
     if nb == 2:
         coef[0], coef[1], coef[2], coef[3] = lr[0], lr[0], lr[1], lr[1]
@@ -228,7 +231,7 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
                     reading = gquant * np.rint(reading / gquant)
                 z = eg * (cmd - kg * reading) + gyro_record[0, k]
             else:
-                v = nsd * standard_normal(n_u64, n_dbl, n_st) if nsd != 0.0 else 0.0
+                v = vbuf[k - k0] if nsd != 0.0 else 0.0
                 z = eg * (cmd - kg * x[3]) + v
             # controller: u_lin = C_c x_c + D_c e; u = clip; x_c <- A_c x_c + B_c e + E_c (u - u_lin)
             for i in range(nc):

@@ -69,7 +69,7 @@ def generator_addresses(rng: np.random.Generator) -> Array:
 
 
 def closed_form_blocks(Phi: Array, Gamma: Array, m: int) -> Array:
-    """The constants of one sample's closed-form step under a constant drive d: (6, m + 5).
+    """The constants of one sample's closed-form step under a constant drive d: (n_x + 1, m + n_x).
 
     Column j < m holds row 0 of ``Phi^j`` (rows 0-4) and of ``S_j Gamma`` (row 5), with
     ``S_j = I + Phi + ... + Phi^(j-1)``: the LOS rate at substep j is
