@@ -153,8 +153,13 @@ def make_spec(scenario: Scenario, tuning: TuningSpec, *, kp: float, corner_hz: f
     )
 
 
-class _Search:
-    """Evaluations with a cache, shared by the grid and the refinement."""
+class CandidateEvaluator:
+    """PI + notch candidates screened by their margins and simulated on the training seed, with a cache.
+
+    Shared by the grid, the refinement and the error-versus-margin tradeoff
+    (:mod:`gimbalstab.tuning.tradeoff`): ``screen`` checks a design's margins against the
+    tuning spec, ``evaluate`` also simulates a feasible one (once per point).
+    """
 
     def __init__(self, scenario: Scenario, tuning: TuningSpec) -> None:
         self.scenario, self.tuning = scenario, tuning
@@ -206,12 +211,12 @@ def grid_search(
     stage: str = "grid",
 ) -> tuple[Candidate | None, list[Candidate]]:
     """Screen every grid point by its margins, simulate the feasible ones, return the best and all."""
-    search = _Search(scenario, tuning)
+    search = CandidateEvaluator(scenario, tuning)
     return _grid(search, kp, corner_hz, radius, progress, stage)
 
 
 def _grid(
-    search: _Search, kp: Sequence[float], fi: Sequence[float], r: Sequence[float], progress: Progress | None, stage: str
+    search: CandidateEvaluator, kp: Sequence[float], fi: Sequence[float], r: Sequence[float], progress: Progress | None, stage: str
 ) -> tuple[Candidate | None, list[Candidate]]:
     points = list(itertools.product(kp, fi, r))
     screened = []
@@ -273,7 +278,7 @@ def tune_pi_notch(scenario: Scenario, tuning: TuningSpec = TuningSpec(), *, prog
     3.0
     """
     make_spec(scenario, tuning, kp=1.0, corner_hz=1.0, radius=0.5)  # notch frequencies checked first
-    search = _Search(scenario, tuning)
+    search = CandidateEvaluator(scenario, tuning)
     best, cands = _grid(search, tuning.kp_grid, tuning.corner_grid_hz, tuning.radius_grid, progress, "grid")
     if best is None:
         raise DesignError(

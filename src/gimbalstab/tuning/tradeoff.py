@@ -24,7 +24,7 @@ from gimbalstab.sim import sampled_plant
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS, evaluate_seeds, los_rate_rms
 from gimbalstab.design.delayed_lqg import delayed_lqg_fixed_gain
 from gimbalstab.tuning.lqg import LQGTuningSpec, best_candidate, design_with_weights, survey_lqg
-from gimbalstab.tuning.search import Candidate, TuningSpec, _Search, grid_search, make_spec
+from gimbalstab.tuning.search import Candidate, TuningSpec, CandidateEvaluator, grid_search, make_spec
 
 Progress = Callable[[str, float], None]
 
@@ -177,13 +177,13 @@ def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> li
             out.append(TradeoffPoint("pi-notch", s.sampling.delay, g, False))
             continue
         best = min(ok, key=lambda c: c.rms)
-        search = _Search(s, dataclasses.replace(tuning, min_gain_margin_db=g))
+        search = CandidateEvaluator(s, dataclasses.replace(tuning, min_gain_margin_db=g))
 
         def gains(x: tuple[float, ...]) -> tuple[float, float, float]:
             radius = min(max(1.0 - math.exp(x[2]), 0.05), tuning.radius_max)
             return math.exp(x[0]), math.exp(x[1]), radius
 
-        def evaluate(x: tuple[float, ...], search: _Search = search) -> float:
+        def evaluate(x: tuple[float, ...], search: CandidateEvaluator = search) -> float:
             c = search.evaluate(*gains(x))
             return c.rms if c.feasible and math.isfinite(c.rms) else math.inf
 
