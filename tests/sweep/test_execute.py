@@ -59,3 +59,24 @@ def test_auto_chunk_size_bounds():
     assert auto_chunk_size(10_000, 2) == 64
     assert auto_chunk_size(32, 2) == 2
     assert auto_chunk_size(1, 8) == 1
+
+
+
+def test_a_worker_with_other_versions_is_refused(tmp_path, monkeypatch):
+    from gimbalstab.errors import SweepError
+    from gimbalstab.sweep import execute
+
+    here = execute.package_versions()
+    execute.check_worker_versions({"tcp://a:1": dict(here), "tcp://b:2": dict(here)}, "tcp://s:8786")  # all alike
+    with pytest.raises(SweepError, match=r"worker tcp://b:2 .* runs numpy 1\.0\.0 \(here "):
+        execute.check_worker_versions({"tcp://a:1": dict(here), "tcp://b:2": dict(here, numpy="1.0.0")}, "tcp://s:8786")
+    # end to end: the workers (threads of this process here) report another gimbalstab
+    monkeypatch.setattr(execute, "worker_versions", lambda: dict(execute.package_versions(), gimbalstab="0.0.0"))
+    spec = load(tmp_path, SMALL)
+    with distributed.LocalCluster(
+        host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
+        dashboard_address=":0", silence_logs=logging.ERROR,
+    ) as cluster:  # fmt: skip
+        with pytest.raises(SweepError, match=r"runs gimbalstab 0\.0\.0 .*install the same versions"):
+            run_sweep(spec, tmp_path / "remote", engine=Engine(kind="address", address=cluster.scheduler_address))
+    assert not (tmp_path / "remote" / "results.parquet").exists()

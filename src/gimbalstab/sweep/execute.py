@@ -114,6 +114,35 @@ def chunks(pending: Sequence[int], size: int) -> list[list[int]]:
     return [list(pending[i : i + size]) for i in range(0, len(pending), size)]
 
 
+#: The packages whose versions decide a run's numbers, bit for bit: ours, the random
+#: streams' and the compiled kernel's.
+VERSIONED = ("gimbalstab", "numpy", "numba", "llvmlite")
+
+
+def package_versions() -> dict[str, str]:
+    """This process's versions of :data:`VERSIONED` (run on each worker of a remote cluster)."""
+    from importlib.metadata import version
+
+    return {p: version(p) for p in VERSIONED}
+
+
+worker_versions = package_versions  # what each worker of a remote cluster runs (a seam for the tests)
+
+
+def check_worker_versions(workers: dict[str, dict[str, str]], address: str) -> None:
+    """Refuse a cluster whose workers would not compute what this process computes.
+
+    ``workers`` maps each worker to its :func:`package_versions`. A mismatch would make the
+    results depend on which worker ran which chunk, and a resumed sweep mix two versions.
+    """
+    mine = package_versions()
+    for worker, theirs in sorted(workers.items()):
+        diff = [f"{p} {theirs.get(p, 'missing')} (here {mine[p]})" for p in VERSIONED if theirs.get(p) != mine[p]]
+        if diff:
+            raise SweepError(f"worker {worker} of the Dask cluster at {address} runs {', '.join(diff)}; "
+                             "install the same versions on every worker")
+
+
 @contextmanager
 def _client(engine: Engine) -> Iterator[Any]:
     """A Dask client for the engine (None for "serial"), closed on exit."""
@@ -131,6 +160,7 @@ def _client(engine: Engine) -> Iterator[Any]:
                 f"({type(exc).__name__})"
             ) from None
         try:
+            check_worker_versions(client.run(worker_versions), engine.address)
             yield client
         finally:
             client.close()
