@@ -16,6 +16,11 @@ samples. It checks this with the LOS rate at each substep, ``(row 0 of Phi^j) x 
 (row 0 of S_j Gamma) d``, a loop with no dependency between its iterations, so it
 vectorises. Any other sample is stepped substep by substep, as before. The closed form
 is exact: the results differ from stepping each substep by rounding only.
+
+numba caches each compiled function under its own file's time stamp only: after
+editing this module, clear the cache of :mod:`gimbalstab.sim.kernel` and
+:mod:`gimbalstab.sim.kernel_block` (their ``__pycache__/*.nbi`` and ``*.nbc`` files) too,
+or they keep the old code inlined.
 """
 
 from __future__ import annotations
