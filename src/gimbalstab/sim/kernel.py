@@ -115,7 +115,7 @@ from gimbalstab.sim.kernel_layout import (  # noqa: F401 - the layout is part of
     R_WA,
     R_WB,
 )
-from gimbalstab.sim.kernel_base import base_block_pcg64
+from gimbalstab.sim.kernel_base import base_block_pcg64, modal_coefficients
 from gimbalstab.sim.kernel_substeps import _base_block, _split_step, _substeps5, _substeps_closed, _substeps_default
 
 DIVERGENCE_RATE = 1e3  # rad/s, as in the reference loop
@@ -208,12 +208,7 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
     vbuf = np.empty(k1 - k0 if gmode == GYRO_DRAW and nsd != 0.0 and k1 > k0 else 0)
     if vbuf.shape[0] > 0:
         fill_scaled_normal(gens[1], nsd, vbuf)
-    coef = np.zeros(16)  # the IR base loop's modal coefficients (kernel_base.modal_coefficients)
-    if nb == 2:
-        coef[0], coef[1], coef[2], coef[3] = lr[0], lr[0], lr[1], lr[1]
-        coef[4], coef[5], coef[6], coef[7] = -li[0], li[0], -li[1], li[1]
-        coef[8], coef[9], coef[10], coef[11] = br[0], bi[0], br[1], bi[1]
-        coef[12], coef[13], coef[14], coef[15] = cr[0], -ci[0], cr[1], -ci[1]
+    coef = modal_coefficients(base_c)  # for the IR base loop
     fast = nx == 5 and (bmode != BASE_MODAL or nb == 2)
     default = (fast and fcode == FRICTION_SMOOTHED_COULOMB and los_row and not sticks and bmode == BASE_MODAL
                and js == 0 and not split and not rec_sub and Phi[0, 3] == 0.0 and Phi[0, 4] == 0.0

@@ -170,11 +170,21 @@ def _base_loop_intrinsic(typingctx, m, bsd, coef, q, pcg, tb, ki, wi, rest):  # 
 _base_loop: Any = _base_loop_intrinsic
 
 
-def modal_coefficients(base_c: np.ndarray) -> np.ndarray:
-    """The loop's ``coef`` for two modal recursions (``base_c`` of :func:`gimbalstab.sim.packing.pack`, (6, 2))."""
-    lr, li, br, bi, cr, ci = base_c
-    return np.array([lr[0], lr[0], lr[1], lr[1], -li[0], li[0], -li[1], li[1],
-                     br[0], bi[0], br[1], bi[1], cr[0], -ci[0], cr[1], -ci[1]])
+@numba.njit(cache=True)
+def modal_coefficients(base_c: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """The loop's ``coef`` for two modal recursions (``base_c`` of :func:`gimbalstab.sim.packing.pack`, (6, 2)).
+
+    a1 = (lr0, lr0, lr1, lr1), a2 = (-li0, li0, -li1, li1), b = (br0, bi0, br1, bi1) and
+    c = (cr0, -ci0, cr1, -ci1), in the order of z; zeros for any other shape.
+    """
+    coef = np.zeros(16)
+    if base_c.shape[0] == 6 and base_c.shape[1] == 2:
+        lr, li, br, bi, cr, ci = base_c[0], base_c[1], base_c[2], base_c[3], base_c[4], base_c[5]
+        coef[0], coef[1], coef[2], coef[3] = lr[0], lr[0], lr[1], lr[1]
+        coef[4], coef[5], coef[6], coef[7] = -li[0], li[0], -li[1], li[1]
+        coef[8], coef[9], coef[10], coef[11] = br[0], bi[0], br[1], bi[1]
+        coef[12], coef[13], coef[14], coef[15] = cr[0], -ci[0], cr[1], -ci[1]
+    return coef
 
 
 @numba.njit(cache=True, inline="always")
