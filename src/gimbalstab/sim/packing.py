@@ -200,9 +200,9 @@ def pack(  # noqa: PLR0913
     if plant.friction is not None and plant.friction.state_size:
         fric_s[:] = plant.friction.initial_state()
     gens = np.stack([generator_addresses(base_rng), generator_addresses(noise_rng)])
+    blk = closed_form_blocks(plant.Phi, plant.Gamma, m) if closed_form else np.zeros((nx + 1, m + nx))
     return Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), Phi_s, Gamma_s,
-               np.array([c, c @ plant.Phi]), closed_form_blocks(plant.Phi, plant.Gamma, m),
-               fric_p, mats, base_c, q, rec, gyro_record, gens, fric_s,
+               np.array([c, c @ plant.Phi]), blk, fric_p, mats, base_c, q, rec, gyro_record, gens, fric_s,
                keep=(base_rng, noise_rng))
 
 
