@@ -67,6 +67,18 @@ _next_double: Any = _next_double_intrinsic
 
 
 @numba.njit(cache=True, inline="always")
+def _ziggurat_box(r: Any) -> tuple[Any, Any, float]:  # pragma: no cover - compiled
+    """The ziggurat's box index, the mantissa bits and the candidate deviate of one uint64."""
+    idx = r & np.uint64(0xFF)
+    r = r >> np.uint64(8)
+    rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
+    x = float(rabs) * _WI[idx]
+    if r & np.uint64(1):
+        x = -x
+    return idx, rabs, x
+
+
+@numba.njit(cache=True, inline="always")
 def standard_normal(fn_u64: int, fn_dbl: int, state: int) -> float:  # pragma: no cover - compiled
     """One N(0, 1) deviate, bit for bit NumPy's ``Generator.standard_normal`` (ziggurat).
 
@@ -75,14 +87,7 @@ def standard_normal(fn_u64: int, fn_dbl: int, state: int) -> float:  # pragma: n
     cost reference counting on every call in the hot loop.)
     """
     while True:
-        r = _next_uint64(fn_u64, state)
-        idx = r & np.uint64(0xFF)
-        r = r >> np.uint64(8)
-        sign = r & np.uint64(1)
-        rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
-        x = float(rabs) * _WI[idx]
-        if sign == np.uint64(1):
-            x = -x
+        idx, rabs, x = _ziggurat_box(_next_uint64(fn_u64, state))
         if rabs < _KI[idx]:
             return x
         if idx == 0:
@@ -183,18 +188,6 @@ def _pcg_next(hi: Any, lo: Any, ih: Any, il: Any) -> tuple[Any, Any, Any]:  # pr
     x = hi ^ lo
     r = hi >> np.uint64(58)
     return (x >> r) | (x << ((np.uint64(64) - r) & np.uint64(63))), hi, lo
-
-
-@numba.njit(cache=True, inline="always")
-def _ziggurat_box(r: Any) -> tuple[Any, Any, float]:  # pragma: no cover - compiled
-    """The ziggurat's box index, the mantissa bits and the candidate deviate of one uint64."""
-    idx = r & np.uint64(0xFF)
-    r = r >> np.uint64(8)
-    rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
-    x = float(rabs) * _WI[idx]
-    if r & np.uint64(1):
-        x = -x
-    return idx, rabs, x
 
 
 @numba.njit(cache=True)
