@@ -12,7 +12,7 @@ from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
-from gimbalstab.design.pi_notch import pi_notch_fixed_gain
+from gimbalstab.design.pi_notch import check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
@@ -40,11 +40,7 @@ def controller_form(controller: CodegenController, scenario: Scenario, *, design
             raise ConfigError("--design is a PI + notch design file; the LQG is designed from --config", key="--design")
         return lqg_fixed_gain(design_scenario(scenario))
     spec = load_pi_design(design)
-    if abs(spec.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
-        raise ConfigError(
-            f"the PI design's period {spec.period} s differs from sampling.period = {scenario.sampling.period} s",
-            key="pi_notch.period",
-        )
+    check_design_period(spec, scenario.sampling.period)
     return pi_notch_fixed_gain(spec)
 
 

@@ -190,3 +190,19 @@ def pi_notch_fixed_gain(spec: PINotchSpec) -> FixedGainForm:
         saturation=spec.saturation,
         period=T,
     )
+
+
+def check_design_period(spec: PINotchSpec, period: float, *, key: str = "pi_notch.period") -> None:
+    """Refuse a PI + notch design made for another sample period than ``period`` (s).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``key``, with the way to get a design for this gimbal.
+    """
+    if abs(spec.period - period) > 1e-12 * period:
+        raise ConfigError(
+            f"the PI design's period {spec.period} s differs from sampling.period = {period} s; tune one for "
+            "this gimbal with 'gimbalstab tune --config ...' and pass its file with --design",
+            key=key,
+        )

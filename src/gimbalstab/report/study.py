@@ -31,7 +31,7 @@ from gimbalstab import __version__
 from gimbalstab.analysis.metrics import friction_estimate_metrics, run_metrics
 from gimbalstab.controllers import Controller, FixedGainController, NoControl, PaperLQG
 from gimbalstab.design import LQGDesign, design_scenario
-from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
+from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 from gimbalstab.params_library import FRICTION_LAWS
@@ -232,11 +232,7 @@ def friction_study(
     True
     """
     laws = check_laws(laws)
-    if abs(pi_spec.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
-        raise ConfigError(
-            f"the PI design's period {pi_spec.period} s differs from sampling.period = {scenario.sampling.period} s",
-            key="pi_notch.period",
-        )
+    check_design_period(pi_spec, scenario.sampling.period)
     sim = scenario.simulation
     design = design_scenario(scenario)  # eq. (1) with the estimator's tau: the same for every law
     results = []

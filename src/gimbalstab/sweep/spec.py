@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Literal, Union
 
-from gimbalstab.design.pi_notch import PINotchSpec
+from gimbalstab.design.pi_notch import PINotchSpec, check_design_period
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
@@ -206,12 +206,7 @@ class SweepSpec:
                     "fixed tuned design (gimbalstab tune); use mode = 'nominal'",
                     key="mode",
                 )
-            period = self.base.sampling.period
-            if abs(self.pi_notch.period - period) > 1e-12 * period:
-                raise ConfigError(
-                    f"the PI design's period {self.pi_notch.period} s differs from sampling.period = {period} s",
-                    key="pi_notch_design",
-                )
+            check_design_period(self.pi_notch, self.base.sampling.period, key="pi_notch_design")
         _finite("duration", self.duration)
         discard = self.base.simulation.discard
         if not self.duration > discard:
