@@ -20,7 +20,7 @@ from tests._helpers import model_of
 
 @pytest.fixture(scope="session")
 def scenario() -> Scenario:
-    with pytest.warns(ConfigWarning, match=r"gimbal\.mode_frequency_hz = 166 Hz .*Nyquist"):
+    with pytest.warns(ConfigWarning, match=r"gimbal\.modes\[0\]\.frequency_hz = 166 Hz .*Nyquist"):
         return load_scenario()
 
 

@@ -31,6 +31,10 @@ from gimbalstab.params_library import (
 )
 
 
+#: Rate gyro models of :class:`GyroParams`.
+GYRO_MODELS = ("second_order", "ideal")
+
+
 def _check_finite(obj: object, *, allow_inf: frozenset[str] = frozenset()) -> None:
     for f in fields(obj):  # type: ignore[arg-type]
         value = getattr(obj, f.name)
@@ -57,37 +61,68 @@ def _nonnegative(obj: object, *names: str) -> None:
 
 
 @dataclass(frozen=True, kw_only=True)
-class GimbalParams:
-    """Rigid body plus one bending mode: G(s) = 1/(J s) + alpha s / (s^2 + 2 zeta w s + w^2)."""
+class ModeParams:
+    """One flexible mode of the torque-to-LOS-rate path: alpha s / (s^2 + 2 zeta w s + w^2)."""
 
-    inertia: float  # J, in-oz-s^2
-    mode_gain: float  # alpha, (rad/s)/(in-oz s); negative on the brassboard (non-collocated)
-    mode_frequency_hz: float  # w_r / (2 pi), Hz
-    mode_damping: float  # zeta_r, dimensionless
+    frequency_hz: float  # w / (2 pi), Hz
+    damping: float  # zeta, dimensionless
+    modal_gain: float  # alpha, (rad/s)/(in-oz s); negative on the brassboard (non-collocated)
 
     def __post_init__(self) -> None:
         _check_finite(self)
-        _positive(self, "inertia", "mode_frequency_hz")
-        _nonnegative(self, "mode_damping")
+        _positive(self, "frequency_hz")
+        _nonnegative(self, "damping")
 
     @property
-    def mode_frequency(self) -> float:
-        """w_r, rad/s."""
-        return 2.0 * math.pi * self.mode_frequency_hz
+    def frequency(self) -> float:
+        """w, rad/s."""
+        return 2.0 * math.pi * self.frequency_hz
+
+
+@dataclass(frozen=True, kw_only=True)
+class GimbalParams:
+    """Rigid body plus N >= 0 flexible modes: G(s) = 1/(J s) + sum_i alpha_i s / (s^2 + 2 zeta_i w_i s + w_i^2).
+
+    The brassboard has one mode (Table I); ``modes = ()`` is a rigid body.
+    """
+
+    inertia: float  # J, in-oz-s^2
+    modes: tuple[ModeParams, ...] = ()
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "inertia")
+        if not isinstance(self.modes, tuple) or not all(isinstance(m, ModeParams) for m in self.modes):
+            raise ConfigError(f"must be a tuple of ModeParams, found {self.modes!r}", key="modes")
+
+    @property
+    def instant_gain(self) -> float:
+        """1/J + sum_i alpha_i, (rad/s)/(in-oz s): how the LOS rate first responds to a torque step."""
+        gain = 1.0 / self.inertia
+        for mode in self.modes:
+            gain += mode.modal_gain
+        return gain
 
 
 @dataclass(frozen=True, kw_only=True)
 class GyroParams:
-    """Second-order rate gyro with scale factor K_G, read through the x10 error amplifier."""
+    """Rate gyro with scale factor K_G, read through the x10 error amplifier.
+
+    ``model = "second_order"`` (the brassboard): w_g^2 / (s^2 + 2 zeta_g w_g s + w_g^2) from the
+    LOS rate to the gyro's rate; ``"ideal"``: the gyro reads the LOS rate itself, and
+    ``frequency_hz`` and ``damping`` are not used.
+    """
 
     frequency_hz: float  # w_g / (2 pi), Hz
     damping: float  # zeta_g, dimensionless
     scale_factor: float  # K_G, V/(rad/s)
     error_gain: float  # the 10 of eq. (3), V/V
+    model: str = "second_order"  # one of GYRO_MODELS
 
     def __post_init__(self) -> None:
         _check_finite(self)
         _positive(self, "frequency_hz", "damping", "scale_factor", "error_gain")
+        one_of(self, "model", GYRO_MODELS)
 
     @property
     def frequency(self) -> float:
@@ -126,7 +161,7 @@ class FrictionParams:
     coulomb_torque: float  # T_o, in-oz
     smoothing_rate: float  # eps, rad/s
     law: str = "coulomb"  # one of FRICTION_LAWS
-    relative_rate: str = "los"  # "los": x1 - base (Fig. 1); "bearing": x1 + x3/w_r^2 - base
+    relative_rate: str = "los"  # "los": LOS rate - base (Fig. 1); "bearing": rigid-body rate - base
     coulomb_viscous: ViscousFrictionParams = field(default_factory=ViscousFrictionParams)
     stribeck: StribeckParams = field(default_factory=StribeckParams)
     dahl: DahlParams = field(default_factory=DahlParams)
@@ -287,10 +322,9 @@ class Scenario:
     def __post_init__(self) -> None:
         self._check_model_library()
         nyquist = self.sampling.nyquist_hz
-        modes = {
-            "gimbal.mode_frequency_hz": self.gimbal.mode_frequency_hz,
-            "gyro.frequency_hz": self.gyro.frequency_hz,
-        }
+        modes = {f"gimbal.modes[{i}].frequency_hz": m.frequency_hz for i, m in enumerate(self.gimbal.modes)}
+        if self.gyro.model == "second_order":
+            modes["gyro.frequency_hz"] = self.gyro.frequency_hz
         for key, freq in modes.items():
             if freq >= nyquist:
                 raise ConfigError(
@@ -309,10 +343,10 @@ class Scenario:
     def _check_model_library(self) -> None:
         """Checks that need two tables: the friction, base-motion and gyro blocks against the plant and run."""
         f, b = self.friction, self.base_motion
-        if f.law == "karnopp" and f.relative_rate == "los" and 1.0 / self.gimbal.inertia + self.gimbal.mode_gain <= 0:
+        if f.law == "karnopp" and f.relative_rate == "los" and self.gimbal.instant_gain <= 0:
             raise ConfigError(
                 "law = 'karnopp' needs relative_rate = 'bearing': the LOS rate responds to bearing torque "
-                f"as 1/J + alpha = {1.0 / self.gimbal.inertia + self.gimbal.mode_gain:.3g} < 0 over a short "
+                f"as 1/J + sum of alpha = {self.gimbal.instant_gain:.3g} < 0 over a short "
                 "substep (the mode is non-collocated), so no friction torque can stick it",
                 key="friction.relative_rate",
             )

@@ -18,7 +18,7 @@ def test_design_json_contract(capsys):
     assert code == 0
     d = json.loads(out)
     assert set(d) == {
-        "Ad", "Bd", "C", "K", "G", "command_gain", "estimator_poles", "regulator_poles", "delay", "margins"
+        "Ad", "Bd", "C", "K", "G", "command_gain", "states", "estimator_poles", "regulator_poles", "delay", "margins"
     }
     assert np.shape(d["Ad"]) == (6, 6)
     for key in ("Bd", "C", "K", "G"):
@@ -144,7 +144,7 @@ def test_progress_is_silent_off_a_terminal(capsys):
 
 def test_simulate_is_quiet_when_not_on_a_terminal(capsys):
     code, _, err = run(["simulate", "--duration", "1"], capsys)
-    assert code == 0 and "[" not in err
+    assert code == 0 and "[" not in "\n".join(error_lines(err))  # no progress bar; the warning names modes[0]
 
 
 def test_design_reports_the_paper_designs_fragile_margins(capsys):

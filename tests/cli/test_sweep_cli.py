@@ -40,7 +40,7 @@ def test_two_d_grid_writes_a_stability_map(tmp_path, capsys):
 samples = 1
 seed = 2
 duration = 0.6
-[parameters."gimbal.mode_frequency_hz"]
+[parameters."gimbal.modes[0].frequency_hz"]
 distribution = "grid"
 values = [125.0, 166.0]
 [parameters."gimbal.inertia"]
@@ -51,7 +51,7 @@ values = [5.0, 7.34]
     assert code == 0, err
     assert (tmp_path / "g" / "figures" / "stability_map_lqg.png").exists()
     table = pq.read_table(tmp_path / "g" / "results.parquet")
-    stable = dict(zip(zip(table.column("gimbal.inertia").to_pylist(), table.column("gimbal.mode_frequency_hz").to_pylist()), table.column("stable").to_pylist()))
+    stable = dict(zip(zip(table.column("gimbal.inertia").to_pylist(), table.column("gimbal.modes[0].frequency_hz").to_pylist()), table.column("stable").to_pylist()))
     assert stable[(7.34, 166.0)] and not stable[(7.34, 125.0)]
 
 

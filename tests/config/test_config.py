@@ -21,8 +21,8 @@ def write(tmp_path: Path, text: str) -> Path:
 
 def test_preset_holds_table_one(brassboard):
     s = brassboard
-    assert (s.gimbal.inertia, s.gimbal.mode_gain, s.gimbal.mode_damping) == (7.34, -0.16, 0.01)
-    assert (s.gimbal.mode_frequency_hz, s.gyro.frequency_hz, s.gyro.damping) == (166.0, 159.0, 0.5)
+    assert (s.gimbal.inertia, s.gimbal.modes[0].modal_gain, s.gimbal.modes[0].damping) == (7.34, -0.16, 0.01)
+    assert (s.gimbal.modes[0].frequency_hz, s.gyro.frequency_hz, s.gyro.damping) == (166.0, 159.0, 0.5)
     assert (s.actuator.amplifier_gain, s.actuator.torque_constant, s.gyro.scale_factor) == (0.1, 38.0, 8.73)
     assert (s.friction.coulomb_torque, s.estimator.process_noise_psd, s.regulator.control_weight) == (4.47, 250.0, 1e-7)
     assert s.estimator.measurement_noise_psd == 5e-7 and s.gyro_noise.psd == 5e-7  # DESIGN.md 1.3
@@ -33,7 +33,7 @@ def test_preset_holds_table_one(brassboard):
 
 
 def test_preset_warns_that_the_mode_is_near_nyquist():
-    with pytest.warns(ConfigWarning, match=r"gimbal.mode_frequency_hz = 166 Hz.*within 20 %"):
+    with pytest.warns(ConfigWarning, match=r"gimbal.modes\[0\].frequency_hz = 166 Hz.*within 20 %"):
         load_scenario()
 
 
@@ -48,7 +48,7 @@ def test_user_file_overrides_a_subset(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConfigWarning)
         s = load_scenario(path)
-    assert s.gimbal.mode_frequency_hz == 150.0 and s.simulation.seed == 7
+    assert s.gimbal.modes[0].frequency_hz == 150.0 and s.simulation.seed == 7
     assert s.gimbal.inertia == 7.34  # untouched keys keep the preset's values
 
 
@@ -73,7 +73,7 @@ def test_scenario_round_trips_through_dict(brassboard):
         ("[gimbal]\ninertia = -7.34\n", r"^gimbal\.inertia: must be > 0, found -7\.34$"),
         ("[estimator]\nmeasurement_noise_psd = 0.0\n", r"^estimator\.measurement_noise_psd: must be > 0"),
         ("[regulator]\ncontrol_weight = 0.0\n", r"^regulator\.control_weight: must be > 0"),
-        ("[gimbal]\nmode_damping = -0.01\n", r"^gimbal\.mode_damping: must be >= 0"),
+        ("[gimbal]\nmode_damping = -0.01\n", r"^gimbal\.modes\[0\]\.damping: must be >= 0"),
         ("[sampling]\nsubsteps = 0\n", r"^sampling\.substeps: must be > 0"),
         ("[sampling]\nsubsteps = 6.5\n", r"^sampling\.substeps: "),
         ("[sampling]\nperiod = 'fast'\n", r"^sampling\.period: .*valid number"),

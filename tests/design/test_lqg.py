@@ -9,7 +9,7 @@ import pytest
 from gimbalstab.design import LQGDesign, design_lqg, design_scenario, solve_dare
 from gimbalstab.errors import DesignError
 from gimbalstab.model import GimbalModel
-from gimbalstab.model.plant import STATE_NAMES
+
 from gimbalstab.params import Scenario
 from tests._helpers import load, model_of
 
@@ -87,7 +87,7 @@ def test_full_state_lqr_with_random_walk_friction_raises(design: LQGDesign, scen
     Q6 = np.diag([1.0, 0, 0, 0, 0, 0])
     Ru = np.array([[scenario.regulator.control_weight]])
     with pytest.raises(DesignError, match=r"random-walk|eq\. \(16\)") as info:
-        solve_dare(p.Ad, p.Bd[:, None], Q6, Ru, what="full 6-state LQR", state_names=STATE_NAMES)
+        solve_dare(p.Ad, p.Bd[:, None], Q6, Ru, what="full 6-state LQR", state_names=p.states.names)
     assert str(info.value).startswith("full 6-state LQR: ")
     assert "eq. (16)" in str(info.value) and "random-walk" in str(info.value)
 
@@ -96,7 +96,7 @@ def test_full_state_lqr_error_names_the_friction_state(design: LQGDesign, scenar
     p = design.plant
     Ru = np.array([[scenario.regulator.control_weight]])
     with pytest.raises(DesignError, match="'friction'"):
-        solve_dare(p.Ad, p.Bd[:, None], np.diag([1.0, 0, 0, 0, 0, 0]), Ru, what="LQR", state_names=STATE_NAMES)
+        solve_dare(p.Ad, p.Bd[:, None], np.diag([1.0, 0, 0, 0, 0, 0]), Ru, what="LQR", state_names=p.states.names)
 
 
 def test_solve_dare_scalar_closed_form() -> None:
@@ -139,5 +139,5 @@ def test_finite_friction_time_constant(design: LQGDesign) -> None:
     # With tau finite, the 6-state DARE has a stabilising solution for any Q that sees x6.
     Ru = np.array([[s.regulator.control_weight]])
     p = d.plant
-    S6 = solve_dare(p.Ad, p.Bd[:, None], np.diag([1.0, 0, 0, 0, 0, 0]), Ru, what="full LQR", state_names=STATE_NAMES)
+    S6 = solve_dare(p.Ad, p.Bd[:, None], np.diag([1.0, 0, 0, 0, 0, 0]), Ru, what="full LQR", state_names=p.states.names)
     assert S6.shape == (6, 6) and np.all(np.isfinite(S6))

@@ -16,7 +16,6 @@ from gimbalstab.model.friction import (
     SmoothedCoulomb,
     Stribeck,
     friction_law,
-    relative_rate_row,
     stick_torque,
 )
 from gimbalstab.params import FRICTION_LAWS, FrictionParams
@@ -177,10 +176,10 @@ def test_karnopp_captures_a_slowing_body_and_holds_it():
     assert np.all(torques[stuck[0] + 1:] == 0.0)
 
 
-def test_relative_rate_rows_and_the_bearing_rate_gain():
+def test_relative_rate_rows_and_the_bearing_rate_gain(model):
     w = 2 * np.pi * 166.0
-    np.testing.assert_array_equal(relative_rate_row("los", mode_frequency=w), [1, 0, 0, 0, 0])
-    np.testing.assert_allclose(relative_rate_row("bearing", mode_frequency=w), [1, 0, w**-2, 0, 0], rtol=1e-15)
+    np.testing.assert_array_equal(model.states.relative_rate("los"), [1, 0, 0, 0, 0])
+    np.testing.assert_allclose(model.states.relative_rate("bearing"), [1, 0, w**-2, 0, 0], rtol=1e-15)
     with pytest.raises(Exception, match="c.Gamma = -1 <= 0"):
         stick_torque(c=np.array([1.0]), Phi=np.eye(1), Gamma=np.array([-1.0]), x=np.zeros(1),
                      drive_torque=0.0, next_base_rate=0.0)
@@ -191,7 +190,7 @@ def test_bearing_rate_responds_to_torque_as_one_over_j(model):
 
     h = 0.0025 / 64
     Gamma = zoh(model.truth, h).B[:, 0]
-    c_b = relative_rate_row("bearing", mode_frequency=model.mode_frequency)
-    c_l = relative_rate_row("los", mode_frequency=model.mode_frequency)
+    c_b = model.states.relative_rate("bearing")
+    c_l = model.states.relative_rate("los")
     assert c_b @ Gamma == pytest.approx(h / 7.34, rel=1e-3)
     assert c_l @ Gamma < 0  # 1/J + alpha < 0: why Karnopp needs the bearing rate

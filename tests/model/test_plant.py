@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg
 
 from gimbalstab.model import ContinuousSS, GimbalModel
-from gimbalstab.model.plant import rate_gyro, rigid_body_with_mode
+from gimbalstab.model.plant import rate_gyro, rigid_body_with_modes
 from gimbalstab.params import Scenario
 
 FREQS_HZ = np.logspace(-1, 3, 61)  # 0.1 Hz .. 1 kHz, through the 159 Hz gyro and 166 Hz mode
@@ -33,7 +33,7 @@ def invariant_zeros(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) 
 def body_tf(scenario: Scenario, s: np.ndarray) -> np.ndarray:
     """G(s) = 1/(J s) + alpha s / (s^2 + 2 zeta_r w_r s + w_r^2), rad/s per in-oz."""
     g = scenario.gimbal
-    J, alpha, w, zeta = g.inertia, g.mode_gain, 2 * np.pi * g.mode_frequency_hz, g.mode_damping
+    J, alpha, w, zeta = g.inertia, g.modes[0].modal_gain, 2 * np.pi * g.modes[0].frequency_hz, g.modes[0].damping
     return 1.0 / (J * s) + alpha * s / (s**2 + 2 * zeta * w * s + w**2)
 
 
@@ -75,7 +75,7 @@ def test_design_control_column_and_measurement(scenario: Scenario, model: Gimbal
 
 
 def test_rigid_body_block_matches_formula(scenario: Scenario) -> None:
-    body = rigid_body_with_mode(scenario.gimbal)
+    body = rigid_body_with_modes(scenario.gimbal)
     got = frequency_response(body.A, body.B[:, 0], body.C[0], S)
     np.testing.assert_allclose(got, body_tf(scenario, S), rtol=1e-9, atol=0.0)
 
@@ -99,20 +99,20 @@ def test_truth_x1_to_x4_is_the_gyro(scenario: Scenario, model: GimbalModel) -> N
 def test_right_half_plane_zero_near_407_hz(scenario: Scenario, model: GimbalModel) -> None:
     # Non-collocated mode: 1/J + alpha < 0, so G has a real RHP zero (DESIGN.md 1.2).
     g = scenario.gimbal
-    assert 1.0 / g.inertia + g.mode_gain < 0.0
+    assert 1.0 / g.inertia + g.modes[0].modal_gain < 0.0
     zeros = invariant_zeros(model.truth.A, model.truth.B, model.truth.C[:1], model.truth.D[:1])
     rhp = zeros[(zeros.real > 0) & (np.abs(zeros.imag) < 1e-9 * np.abs(zeros))].real
     assert rhp.size == 1
     assert 400.0 <= rhp[0] / (2 * np.pi) <= 415.0
     # It is the root of (1 + alpha J) s^2 + 2 zeta w s + w^2, and the truth plant's G vanishes there.
-    w, zeta = g.mode_frequency, g.mode_damping
-    roots = np.roots([1.0 + g.mode_gain * g.inertia, 2 * zeta * w, w**2])
+    w, zeta = g.modes[0].frequency, g.modes[0].damping
+    roots = np.roots([1.0 + g.modes[0].modal_gain * g.inertia, 2 * zeta * w, w**2])
     np.testing.assert_allclose(rhp[0], roots.real.max(), rtol=1e-9, atol=0.0)
     t = model.truth
     at_zero = frequency_response(t.A, t.B[:, 0], t.C[0], np.array([rhp[0]]))[0]
     assert abs(at_zero) < 1e-9 * abs(1.0 / (g.inertia * rhp[0]))
     # The same zero from the 3-state body alone, whose poles are the integrator and the mode.
-    body = rigid_body_with_mode(g)
+    body = rigid_body_with_modes(g)
     body_zeros = invariant_zeros(body.A, body.B, body.C, body.D)
     np.testing.assert_allclose(np.sort(body_zeros.real), np.sort(roots.real), rtol=1e-9, atol=0.0)
     poles = np.linalg.eigvals(body.A)
@@ -121,7 +121,7 @@ def test_right_half_plane_zero_near_407_hz(scenario: Scenario, model: GimbalMode
 
 def test_design_B_and_friction_column(scenario: Scenario, model: GimbalModel) -> None:
     g, kckt = scenario.gimbal, scenario.actuator.torque_gain
-    J, alpha, w, zeta = g.inertia, g.mode_gain, g.mode_frequency, g.mode_damping
+    J, alpha, w, zeta = g.inertia, g.modes[0].modal_gain, g.modes[0].frequency, g.modes[0].damping
     B = model.design.B
     expected_u = kckt * np.array([alpha + 1 / J, -2 * zeta * w * alpha, -(w**2) * alpha, 0.0, 0.0, 0.0])
     np.testing.assert_allclose(B[:, 0], expected_u, rtol=1e-12, atol=0.0)

@@ -12,7 +12,7 @@ import pytest
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.design import LQGDesign, lqg_fixed_gain
 from gimbalstab.model.basemotion import PsdTableBaseMotion, RecordedBaseMotion, SinusoidalBaseMotion
-from gimbalstab.model.friction import Karnopp, relative_rate_row
+from gimbalstab.model.friction import Karnopp
 from gimbalstab.model.gyro import InertialGyro
 from gimbalstab.params import Scenario
 from gimbalstab.params_library import FRICTION_LAWS, PsdTableParams, RecordedParams, SinusoidsParams
@@ -69,8 +69,8 @@ def test_each_law_kernel_equals_reference(scenario: Scenario, design: LQGDesign,
 def test_laws_on_the_bearing_rate_with_a_split_delay(scenario: Scenario, design: LQGDesign, law: str) -> None:
     plant = sampled_plant(law_scenario(scenario, law, relative_rate="bearing", delay=0.3 * scenario.sampling.period))
     assert plant.split is not None and not plant.relative_rate_is_los
-    np.testing.assert_array_equal(plant.relative_rate,
-                                  relative_rate_row("bearing", mode_frequency=scenario.gimbal.mode_frequency))
+    w = scenario.gimbal.modes[0].frequency
+    np.testing.assert_array_equal(plant.relative_rate, [1.0, 0.0, 1.0 / w**2, 0.0, 0.0])
     fast, ref = both(plant, design, duration=1.0, record_substeps=True)
     assert_close(fast, ref, friction_slope=stick_slope(plant))
 

@@ -16,7 +16,7 @@ seed = 7
 duration = 0.6
 metrics = ["los_rate_rms", "los_rate_peak", "control_rms", "saturation_fraction"]
 
-[parameters."gimbal.mode_frequency_hz"]
+[parameters."gimbal.modes[0].frequency_hz"]
 distribution = "uniform"
 low = 120.0
 high = 190.0

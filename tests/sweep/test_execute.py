@@ -52,7 +52,7 @@ def test_summary_percentiles_and_worst_case(tmp_path):
     assert s.worst_rms == max(score) and s.worst_run == score.index(max(score))
     assert s.los_rate_rms[50] == sorted(score)[2]  # inverted CDF: the 3rd of 6
     assert s.los_rate_rms[99] == max(score)
-    assert set(s.worst_parameters) == {"friction.coulomb_torque", "gimbal.mode_frequency_hz"}
+    assert set(s.worst_parameters) == {"friction.coulomb_torque", "gimbal.modes[0].frequency_hz"}
 
 
 def test_auto_chunk_size_bounds():

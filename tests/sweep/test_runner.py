@@ -22,10 +22,10 @@ samples = 1
 seed = 5
 duration = 0.6
 metrics = ["los_rate_rms", "friction_estimate_rms_error"]
-[parameters."gimbal.mode_frequency_hz"]
+[parameters."gimbal.modes[0].frequency_hz"]
 distribution = "list"
 values = [166.0]
-[parameters."gimbal.mode_damping"]
+[parameters."gimbal.modes[0].damping"]
 distribution = "grid"
 values = [0.01, -0.01]
 [parameters."gimbal.inertia"]
@@ -53,12 +53,12 @@ def test_rows_do_not_depend_on_the_chunk(tmp_path):
 
 def test_invalid_and_unstable_plants_are_flagged_rows(tmp_path):
     spec = load(tmp_path, GRID)
-    rows = {(r["gimbal.inertia"], r["gimbal.mode_damping"]): r for r in run_chunk(spec, range(spec.n_runs))}
+    rows = {(r["gimbal.inertia"], r["gimbal.modes[0].damping"]): r for r in run_chunk(spec, range(spec.n_runs))}
     ok = rows[(7.34, 0.01)]
     assert ok["stable"] and ok["failure"] == "" and 0 < ok["los_rate_rms"] < 5e-3
     assert ok["closed_loop_radius"] < 1 and 0 < ok["friction_estimate_rms_error"] < 4.47
     bad = rows[(7.34, -0.01)]
-    assert not bad["stable"] and bad["failure"].startswith("invalid plant: gimbal.mode_damping: must be >= 0")
+    assert not bad["stable"] and bad["failure"].startswith("invalid plant: gimbal.modes[0].damping: must be >= 0")
     assert math.isnan(bad["los_rate_rms"])
     light = rows[(3.0, 0.01)]  # J far below the design's: the loop gain is 2.4x too high
     assert not light["stable"] and light["failure"].startswith("linear closed loop unstable: spectral radius")

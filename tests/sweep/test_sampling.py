@@ -16,7 +16,7 @@ seed = 11
 [parameters."gimbal.inertia"]
 distribution = "tolerance"
 percent = 10.0
-[parameters."gimbal.mode_gain"]
+[parameters."gimbal.modes[0].modal_gain"]
 distribution = "uniform"
 low = -0.2
 high = -0.1
@@ -27,7 +27,7 @@ high = 1000.0
 [parameters."friction.coulomb_torque"]
 distribution = "list"
 values = [2.0, 4.47, 9.0]
-[parameters."gimbal.mode_damping"]
+[parameters."gimbal.modes[0].damping"]
 distribution = "normal"
 mean = 0.01
 std = 0.001
@@ -58,13 +58,13 @@ def test_draws_follow_their_distributions(tmp_path):
     col = {k: np.array([d[k] for d in draws]) for k in draws[0]}
     j = col["gimbal.inertia"]
     assert np.all(np.abs(j / 7.34 - 1.0) <= 0.1) and np.ptp(j) > 0.15 * 7.34
-    a = col["gimbal.mode_gain"]
+    a = col["gimbal.modes[0].modal_gain"]
     assert np.all((a >= -0.2) & (a < -0.1))
     q = np.log10(col["estimator.process_noise_psd"])
     assert np.all((q >= 1.0) & (q < 3.0))
     np.testing.assert_allclose(np.mean(q), 2.0, atol=0.1)  # uniform in log: mean of log10 is 2
     assert set(col["friction.coulomb_torque"]) == {2.0, 4.47, 9.0}
-    z = col["gimbal.mode_damping"]
+    z = col["gimbal.modes[0].damping"]
     np.testing.assert_allclose([np.mean(z), np.std(z)], [0.01, 0.001], rtol=0.15)
 
 
@@ -74,7 +74,7 @@ def test_grid_runs_are_grid_point_major_in_key_order(tmp_path):
         """
 samples = 2
 seed = 3
-[parameters."gimbal.mode_frequency_hz"]
+[parameters."gimbal.modes[0].frequency_hz"]
 distribution = "grid"
 values = [150.0, 170.0]
 [parameters."gimbal.inertia"]
@@ -85,7 +85,7 @@ values = [7.0, 7.5, 8.0]
     assert spec.grid_shape == (3, 2) and spec.n_runs == 12
     points = [run_values(spec, 3, i)[0] for i in range(spec.n_runs)]
     expected = [
-        {"gimbal.inertia": j, "gimbal.mode_frequency_hz": f} for j in (7.0, 7.5, 8.0) for f in (150.0, 170.0) for _ in range(2)
+        {"gimbal.inertia": j, "gimbal.modes[0].frequency_hz": f} for j in (7.0, 7.5, 8.0) for f in (150.0, 170.0) for _ in range(2)
     ]
     assert points == expected
 
@@ -94,14 +94,14 @@ values = [7.0, 7.5, 8.0]
 def test_with_values_replaces_and_revalidates(brassboard):
     s = with_values(brassboard, {"gimbal.inertia": 8.0, "friction.coulomb_torque": 1.0})
     assert s.gimbal.inertia == 8.0 and s.friction.coulomb_torque == 1.0
-    assert s.gimbal.mode_gain == brassboard.gimbal.mode_gain
-    with pytest.raises(ConfigError, match=r"gimbal\.mode_damping: must be >= 0"):
-        with_values(brassboard, {"gimbal.mode_damping": -0.01})
+    assert s.gimbal.modes[0].modal_gain == brassboard.gimbal.modes[0].modal_gain
+    with pytest.raises(ConfigError, match=r"gimbal\.modes\[0\]\.damping: must be >= 0"):
+        with_values(brassboard, {"gimbal.modes[0].damping": -0.01})
     with pytest.raises(ConfigError, match=r"sampling\.period: Nyquist frequency"):
-        with_values(brassboard, {"gimbal.mode_frequency_hz": 250.0})
+        with_values(brassboard, {"gimbal.modes[0].frequency_hz": 250.0})
 
 
 def test_sweepable_keys_are_the_float_parameters(brassboard):
     keys = sweepable_keys(brassboard)
-    assert keys["gimbal.mode_frequency_hz"] == 166.0 and keys["estimator.friction_time_constant"] == np.inf
+    assert keys["gimbal.modes[0].frequency_hz"] == 166.0 and keys["estimator.friction_time_constant"] == np.inf
     assert "sampling.substeps" not in keys and "simulation.seed" not in keys

@@ -21,9 +21,9 @@ def test_shipped_example_is_the_issue_tolerance_study():
     keys = {p.key: p for p in spec.parameters}
     assert set(keys) == {
         "gimbal.inertia",
-        "gimbal.mode_frequency_hz",
-        "gimbal.mode_damping",
-        "gimbal.mode_gain",
+        "gimbal.modes[0].frequency_hz",
+        "gimbal.modes[0].damping",
+        "gimbal.modes[0].modal_gain",
         "friction.coulomb_torque",
     }
     assert all(p.distribution == Tolerance(percent=10.0) for p in spec.parameters)
@@ -36,10 +36,10 @@ def test_normal_mean_defaults_to_nominal_and_grid_ranges_expand(tmp_path):
         """
 samples = 2
 seed = 1
-[parameters."gimbal.mode_damping"]
+[parameters."gimbal.modes[0].damping"]
 distribution = "normal"
 std = 0.002
-[parameters."gimbal.mode_frequency_hz"]
+[parameters."gimbal.modes[0].frequency_hz"]
 distribution = "grid"
 start = 150.0
 stop = 180.0
@@ -47,8 +47,8 @@ num = 4
 """,
     )
     p = {q.key: q for q in spec.parameters}
-    assert p["gimbal.mode_damping"].distribution == Normal(mean=0.01, std=0.002)
-    assert p["gimbal.mode_frequency_hz"].distribution == Grid(values=(150.0, 160.0, 170.0, 180.0))
+    assert p["gimbal.modes[0].damping"].distribution == Normal(mean=0.01, std=0.002)
+    assert p["gimbal.modes[0].frequency_hz"].distribution == Grid(values=(150.0, 160.0, 170.0, 180.0))
     assert spec.n_runs == 8 and spec.duration == spec.base.simulation.duration
 
 
@@ -109,7 +109,7 @@ def test_bad_top_level_values(tmp_path, head, match):
 def test_three_grid_axes_are_refused(tmp_path):
     grids = "".join(
         f'[parameters."{k}"]\ndistribution = "grid"\nvalues = [1.0, 2.0]\n'
-        for k in ("gimbal.inertia", "gimbal.mode_gain", "friction.coulomb_torque")
+        for k in ("gimbal.inertia", "gimbal.modes[0].modal_gain", "friction.coulomb_torque")
     )
     with pytest.raises(ConfigError, match=r"parameters: at most two grid parameters"):
         load(tmp_path, "samples = 1\n" + grids)

@@ -65,7 +65,7 @@ def test_results_table_schema(tmp_path):
     store.write_part(run_chunk(store.spec, [0, 1]))
     t = store.read()
     assert t.column_names == [
-        "run", "controller", "seed", "friction.coulomb_torque", "gimbal.mode_frequency_hz",
+        "run", "controller", "seed", "friction.coulomb_torque", "gimbal.modes[0].frequency_hz",
         "stable", "failure", "closed_loop_radius", "los_rate_rms", "los_rate_peak", "control_rms",
         "saturation_fraction",
     ]  # fmt: skip

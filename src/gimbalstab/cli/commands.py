@@ -58,6 +58,7 @@ def design_json(design: LQGDesign | DelayedLQGDesign, margins: LoopMargins, *, d
         "K": design.K.tolist(),
         "G": design.G.tolist(),
         "command_gain": design.command_gain,
+        "states": list(design.plant.states.names),
         "estimator_poles": _poles(design.estimator_poles),
         "regulator_poles": _poles(design.regulator_poles),
         "delay": delay,
@@ -117,7 +118,7 @@ def design(
     if as_json:
         typer.echo(json.dumps(design_json(d, margins, delay=delay)))
         return
-    names = ["x1 LOS rate", "x2 mode", "x3 mode", "x4 gyro", "x5 gyro", "x6 friction"]
+    names = [f"x{i + 1} {name}" for i, name in enumerate(d.plant.states.names)]
     rows = [[n, f"{k:+.6e}", f"{g:+.6e}"] for n, k, g in zip(names, d.K, d.G)]
     typer.echo(format_table(["state", "K (current form)", "G"], rows))
     typer.echo(f"command gain g1/K_G = {d.command_gain:.6g}")

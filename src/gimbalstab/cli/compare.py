@@ -45,7 +45,9 @@ def tune(
     min_gm: float = typer.Option(6.0, "--min-gm", help="Least gain margin, both ways, dB."),
     min_pm: float = typer.Option(40.0, "--min-pm", help="Least |phase margin|, deg."),
     gain_stabilise: bool = typer.Option(False, "--gain-stabilise", help="Also demand |L| <= -6 dB across the mode band."),
-    notch: str = typer.Option("166", "--notch", help="Notch frequencies, Hz, comma-separated."),
+    notch: str | None = typer.Option(
+        None, "--notch", help="Notch frequencies, Hz, comma-separated (default: one at each of the config's modes)."
+    ),
     train_seed: int = typer.Option(1, "--train-seed", help="Seed of the training runs."),
     train_duration: float = typer.Option(3.0, "--train-duration", help="Length of each training run, s."),
     kp_grid: str | None = typer.Option(None, "--kp-grid", help="Coarse grid of Kp, comma-separated."),
@@ -65,7 +67,7 @@ def tune(
         min_gain_margin_db=min_gm,
         min_phase_margin_deg=min_pm,
         gain_stabilise=gain_stabilise,
-        notch_frequencies_hz=_floats(notch, "notch") or (),
+        notch_frequencies_hz=_floats(notch, "--notch") or () if notch is not None else tuple(m.frequency_hz for m in s.gimbal.modes),
         training_seed=train_seed,
         duration=train_duration,
         **kw,

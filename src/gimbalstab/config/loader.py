@@ -67,6 +67,38 @@ def _overlay(base: dict[str, Any], override: dict[str, Any], path: str = "") -> 
     return merged
 
 
+#: The single-mode keys of ``[gimbal]`` that earlier files use, and the mode key each sets.
+SINGLE_MODE_KEYS = {"mode_frequency_hz": "frequency_hz", "mode_damping": "damping", "mode_gain": "modal_gain"}
+
+
+def _split_single_mode(doc: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``doc`` without the single-mode ``[gimbal]`` keys, and those keys as mode keys."""
+    gimbal = doc.get("gimbal")
+    if not isinstance(gimbal, dict) or not SINGLE_MODE_KEYS.keys() & gimbal.keys():
+        return doc, {}
+    if "modes" in gimbal:
+        old = next(k for k in SINGLE_MODE_KEYS if k in gimbal)
+        raise ConfigError(f"give the modes as [[gimbal.modes]] or the single-mode key gimbal.{old}, not both",
+                          key="gimbal.modes")
+    rest = {k: v for k, v in gimbal.items() if k not in SINGLE_MODE_KEYS}
+    mode = {SINGLE_MODE_KEYS[k]: v for k, v in gimbal.items() if k in SINGLE_MODE_KEYS}
+    return {**doc, "gimbal": rest}, mode
+
+
+def _overlay_doc(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """:func:`_overlay`, with single-mode ``[gimbal]`` keys applied to the one mode of ``base``."""
+    override, mode = _split_single_mode(override)
+    merged = _overlay(base, override)
+    if mode:
+        modes = merged["gimbal"]["modes"]
+        if len(modes) != 1:
+            key = f"gimbal.{next(k for k, v in SINGLE_MODE_KEYS.items() if v in mode)}"
+            raise ConfigError(f"a single-mode key needs exactly one [[gimbal.modes]] entry, found {len(modes)}",
+                              key=key)
+        modes[0] = _overlay(modes[0], mode, "gimbal.modes[0]")
+    return merged
+
+
 def load_scenario(
     config: Path | None = None,
     *,
@@ -95,15 +127,16 @@ def load_scenario(
 
     Examples
     --------
-    >>> s = load_scenario(overrides={"gimbal": {"mode_frequency_hz": 150.0}})
-    >>> s.gimbal.mode_frequency_hz
+    >>> s = load_scenario(overrides={"gimbal": {"modes": [{"frequency_hz": 150.0, "damping": 0.01,
+    ...                                                      "modal_gain": -0.16}]}})
+    >>> s.gimbal.modes[0].frequency_hz
     150.0
     """
     data = read_toml(preset_path(preset))
     if config is not None:
-        data = _overlay(data, _resolve_files(read_toml(Path(config)), Path(config).parent))
+        data = _overlay_doc(data, _resolve_files(read_toml(Path(config)), Path(config).parent))
     if overrides:
-        data = _overlay(data, overrides)
+        data = _overlay_doc(data, overrides)
     return build_scenario(data)
 
 
@@ -125,7 +158,7 @@ def _table_to_dict(table: Any) -> dict[str, Any]:
         if dataclasses.is_dataclass(v):
             out[f.name] = _table_to_dict(v)
         elif isinstance(v, tuple):
-            out[f.name] = list(v)
+            out[f.name] = [_table_to_dict(e) if dataclasses.is_dataclass(e) else e for e in v]
         else:
             out[f.name] = "inf" if isinstance(v, float) and math.isinf(v) else v
     return out

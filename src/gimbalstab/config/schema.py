@@ -21,14 +21,19 @@ class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=True)
 
 
+class Mode(_Table):
+    frequency_hz: float
+    damping: float
+    modal_gain: float
+
+
 class Gimbal(_Table):
     inertia: float
-    mode_gain: float
-    mode_frequency_hz: float
-    mode_damping: float
+    modes: list[Mode]
 
 
 class Gyro(_Table):
+    model: Literal["second_order", "ideal"] = "second_order"
     frequency_hz: float
     damping: float
     scale_factor: float
@@ -178,9 +183,17 @@ _TARGETS: dict[str, type] = {
 }
 
 
+def key_path(loc: typing.Sequence[str | int]) -> str:
+    """A TOML key path from its parts, with array indices as ``[i]``: ``gimbal.modes[1].damping``."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
 def _first_error(exc: ValidationError) -> ConfigError:
     err = exc.errors()[0]
-    key = ".".join(str(part) for part in err["loc"])
+    key = key_path(err["loc"])
     kind = err["type"]
     if kind == "extra_forbidden":
         return ConfigError("unknown key", key=key)
@@ -218,7 +231,10 @@ def _construct(target: type, data: dict[str, Any], key: str) -> Any:
     kwargs: dict[str, Any] = {}
     for name, value in data.items():
         where = f"{key}.{name}"
-        if isinstance(value, dict) and dataclasses.is_dataclass(hints[name]):
+        item = _tuple_item(hints[name])
+        if isinstance(value, list) and item is not None:  # an array of tables, e.g. [[gimbal.modes]]
+            kwargs[name] = tuple(_construct(item, dict(v), f"{where}[{i}]") for i, v in enumerate(value))
+        elif isinstance(value, dict) and dataclasses.is_dataclass(hints[name]):
             value = dict(value)
             spec = DATA_FILES.get((key, name))
             if spec is not None and data.get("model") == name:
@@ -231,6 +247,14 @@ def _construct(target: type, data: dict[str, Any], key: str) -> Any:
         return target(**kwargs)
     except ConfigError as exc:
         raise _file_key(exc, target, kwargs).with_prefix(key) from None
+
+
+def _tuple_item(hint: Any) -> type | None:
+    """The dataclass T of a ``tuple[T, ...]`` field, else None."""
+    args = typing.get_args(hint)
+    if typing.get_origin(hint) is tuple and len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0]):
+        return typing.cast(type, args[0])
+    return None
 
 
 def _file_key(exc: ConfigError, target: type, kwargs: dict[str, Any]) -> ConfigError:

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from gimbalstab.config.designs import load_pi_design
-from gimbalstab.config.loader import load_scenario, read_toml
+from gimbalstab.config.loader import SINGLE_MODE_KEYS, load_scenario, read_toml
 from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
@@ -178,6 +178,10 @@ def _distribution(d: Any, *, nominal: float, key: str) -> Distribution:
 def _parameter(key: str, d: Any, known: dict[str, float]) -> Parameter:
     where = f'parameters."{key}"'
     if key not in known:
+        table, _, name = key.partition(".")
+        if table == "gimbal" and name in SINGLE_MODE_KEYS and f"gimbal.modes[0].{SINGLE_MODE_KEYS[name]}" in known:
+            new = f"gimbal.modes[0].{SINGLE_MODE_KEYS[name]}"
+            raise ConfigError(f"unknown key path {key!r}; the modes are swept by index, as {new!r}", key=where)
         close = difflib.get_close_matches(key, list(known), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else f"; expected a float key of the scenario such as {next(iter(known))!r}"
         raise ConfigError(f"unknown key path {key!r}{hint}", key=where)

@@ -29,15 +29,16 @@ class PaperLQG:
 
     def reset(self) -> None:
         """Zero state estimate and zero previous control."""
-        self.x_hat = np.zeros(6)
-        self.x_bar = np.zeros(6)
+        n = len(self.design.K)
+        self.x_hat = np.zeros(n)
+        self.x_bar = np.zeros(n)
         self.innovation = 0.0
         self.u = 0.0
 
     @property
     def friction_estimate(self) -> float:
         """T_f hat, in-oz."""
-        return float(self.x_hat[5])
+        return float(self.x_hat[self.design.plant.states.friction])
 
     def step(self, z: float, cmd: float) -> float:
         """One sample of eqs. (11), (10), (16), in that order."""

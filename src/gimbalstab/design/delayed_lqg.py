@@ -25,7 +25,7 @@ from gimbalstab.design.lqg import estimator_poles, steady_state_kalman
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.errors import ConfigError
 from gimbalstab.model.lti import ContinuousSS, zoh
-from gimbalstab.model.plant import STATE_NAMES, GimbalModel, build_model
+from gimbalstab.model.plant import GimbalModel, StateMap, build_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
 Array = np.ndarray
@@ -35,15 +35,16 @@ Array = np.ndarray
 class DelayedPlantModel:
     """The discrete model with a computation delay: A_d, B_0, B_1, D_d, C and the noise covariances."""
 
-    Ad: Array  # 6x6
-    B0: Array  # (6,), the control of this sample, per V
-    B1: Array  # (6,), the control of the previous sample, per V
-    Dd: Array  # (6,), friction-noise input
-    C: Array  # (6,)
-    Qd: Array  # 6x6, friction noise plus any LTR input noise
+    Ad: Array  # (n, n)
+    B0: Array  # (n,), the control of this sample, per V
+    B1: Array  # (n,), the control of the previous sample, per V
+    Dd: Array  # (n,), friction-noise input
+    C: Array  # (n,)
+    Qd: Array  # (n, n), friction noise plus any LTR input noise
     Rd: float  # R / T, V^2
     period: float  # T, s
     delay: float  # delta, s
+    states: StateMap  # which state is which
 
     @property
     def Bd(self) -> Array:
@@ -100,6 +101,7 @@ def discretize_delayed(
         Rd=estimator.measurement_noise_psd / period,
         period=period,
         delay=delay,
+        states=model.states,
     )
 
 
@@ -112,15 +114,16 @@ class DelayedLQGDesign:
     plant
         The delayed discrete model it was designed on.
     K
-        Current-form Kalman gain (6,).
+        Current-form Kalman gain (n,).
     G
-        Gains on x_hat (6,): [g1, g2, g3, 0, 0, -(1 + g_u)/(K_c K_T)].
+        Gains on x_hat (n,): the regulator's on the rigid body and modes, zero on the gyro
+        states and -(1 + g_u)/(K_c K_T) on the friction.
     previous_control_gain
         g_u, the gain on u_{k-1}: u_k = -G x_hat_k - g_u u_{k-1} + command_gain cmd_k.
     command_gain
         g1 / K_G.
     regulator_gain
-        The 4-gain LQR row on [x1, x2, x3, u_reg,k-1].
+        The LQR row on [the regulated states, u_reg,k-1].
     """
 
     plant: DelayedPlantModel
@@ -146,11 +149,14 @@ class DelayedLQGDesign:
 
 
 def _augmented(p: DelayedPlantModel) -> tuple[Array, Array]:
-    A4 = np.zeros((4, 4))
-    A4[:3, :3] = p.Ad[:3, :3]
-    A4[:3, 3] = p.B1[:3]
-    B4 = np.append(p.B0[:3], 1.0)
-    return A4, B4
+    """The regulated states augmented with u_{k-1}: x' = A_a x + B_a u_k."""
+    r = list(p.states.regulated)
+    n = len(r)
+    A_a = np.zeros((n + 1, n + 1))
+    A_a[:n, :n] = p.Ad[np.ix_(r, r)]
+    A_a[:n, n] = p.B1[r]
+    B_a = np.append(p.B0[r], 1.0)
+    return A_a, B_a
 
 
 def design_delayed_lqg(
@@ -177,26 +183,30 @@ def design_delayed_lqg(
     (418.935, 0.0)
     """
     p = discretize_delayed(model, estimator, period=period, delay=delay, input_noise_psd=input_noise_psd)
-    K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd)  # eq. (10); the delay leaves it unchanged
+    sm = model.states
+    K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); the delay leaves it unchanged
 
-    A4, B4 = _augmented(p)
-    Q4 = np.diag([1.0, 0.0, 0.0, 0.0])  # x1^2 + R_u u^2, eq. (14)
+    A_a, B_a = _augmented(p)
+    r = list(sm.regulated)
+    Q_a = np.zeros((len(r) + 1, len(r) + 1))
+    Q_a[r.index(sm.los_rate), r.index(sm.los_rate)] = 1.0  # x1^2 + R_u u^2, eq. (14)
     Ru = np.array([[regulator.control_weight]])
-    names = (*STATE_NAMES[:3], "previous_control")
-    S = solve_dare(A4, B4[:, None], Q4, Ru, what="delayed LQR on x1..x3, u_k-1", state_names=names)
-    L = np.linalg.solve(B4[None, :] @ S @ B4[:, None] + Ru, B4[None, :] @ S @ A4)[0]  # eq. (13)
+    names = [*(sm.names[i] for i in r), "previous_control"]
+    what = "delayed LQR on the rigid body, modes and u_k-1"
+    S = solve_dare(A_a, B_a[:, None], Q_a, Ru, what=what, state_names=names)
+    L = np.linalg.solve(B_a[None, :] @ S @ B_a[:, None] + Ru, B_a[None, :] @ S @ A_a)[0]  # eq. (13)
 
-    g_u = float(L[3])
-    G = np.zeros(6)
-    G[:3] = L[:3]
-    G[5] = -(1.0 + g_u) / model.torque_gain  # cancel T_f in u_k and in the regulator's u_{k-1}
+    g_u = float(L[-1])
+    G = np.zeros(len(sm.names))
+    G[r] = L[:-1]
+    G[sm.friction] = -(1.0 + g_u) / model.torque_gain  # cancel T_f in u_k and in the regulator's u_{k-1}
     return DelayedLQGDesign(
         plant=p,
         K=K,
         P=P,
         G=G,
         previous_control_gain=g_u,
-        command_gain=float(L[0] / model.scale_factor),
+        command_gain=float(L[r.index(sm.los_rate)] / model.scale_factor),
         regulator_gain=L,
         error_gain=model.error_gain,
         saturation=saturation,
@@ -204,7 +214,7 @@ def design_delayed_lqg(
 
 
 def delayed_lqg_fixed_gain(design: DelayedLQGDesign) -> FixedGainForm:
-    """The delay-aware LQG in fixed-gain form, with x_c = [x_bar_k (6), u_{k-1}].
+    """The delay-aware LQG in fixed-gain form, with x_c = [x_bar_k (n), u_{k-1}].
 
     x_hat = (I - K C) x_bar + K z - 10 K cmd;
     u_lin = -G x_hat - g_u u_{k-1} + g_c cmd;
@@ -212,16 +222,17 @@ def delayed_lqg_fixed_gain(design: DelayedLQGDesign) -> FixedGainForm:
     """
     p = design.plant
     K, G, C = design.K, design.G, p.C
-    I_KC = np.eye(6) - np.outer(K, C)
+    n = len(K)
+    I_KC = np.eye(n) - np.outer(K, C)
     Hz, Hc = K, -design.error_gain * K
     g_u = design.previous_control_gain
     C_c = np.append(-G @ I_KC, -g_u)
     D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
-    A_c = np.zeros((7, 7))
-    A_c[:6, :6] = p.Ad @ I_KC
-    A_c[:6, 6] = p.B1
-    B_c = np.zeros((7, 2))
-    B_c[:6] = np.column_stack([p.Ad @ Hz, p.Ad @ Hc])
+    A_c = np.zeros((n + 1, n + 1))
+    A_c[:n, :n] = p.Ad @ I_KC
+    A_c[:n, n] = p.B1
+    B_c = np.zeros((n + 1, 2))
+    B_c[:n] = np.column_stack([p.Ad @ Hz, p.Ad @ Hc])
     E_c = np.append(p.B0, 1.0)
     A_c += np.outer(E_c, C_c)  # x_c' gets E_c u = E_c (u_lin + (u - u_lin))
     B_c += np.outer(E_c, D_c)

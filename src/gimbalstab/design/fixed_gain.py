@@ -31,7 +31,7 @@ class FixedGainForm:
     F_c, F_d
         Optional diagnostic output ``y_d = F_c x_c + F_d [z, cmd]``, shapes (n,) and (2,),
         evaluated with the state before its update (for the LQG, the friction estimate
-        T_f hat = x_hat[5], in-oz). None when the controller has none.
+        T_f hat, in-oz). None when the controller has none.
     """
 
     A_c: Array
@@ -54,7 +54,8 @@ def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> Fix
 
     x_hat = (I - K C) x_bar + K z - 10 K cmd, u_lin = -G x_hat + g_c cmd, and
     x_bar' = A_d x_hat + B_d u with u the applied (saturated) control. With
-    ``friction_estimate``, the diagnostic row (F_c, F_d) gives x_hat[5] = T_f hat (in-oz).
+    ``friction_estimate``, the diagnostic row (F_c, F_d) gives T_f hat (in-oz), the friction
+    state of x_hat.
     """
     p = design.plant
     n = p.Ad.shape[0]
@@ -66,8 +67,9 @@ def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> Fix
     D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
     A_c = p.Ad @ I_KC + np.outer(p.Bd, C_c)
     B_c = np.column_stack([p.Ad @ Hz, p.Ad @ Hc]) + np.outer(p.Bd, D_c)
-    F_c = I_KC[5].copy()  # T_f hat = x_hat[5]
-    F_d = np.array([Hz[5], Hc[5]])
+    f = p.states.friction
+    F_c = I_KC[f].copy()  # T_f hat = x_hat[friction]
+    F_d = np.array([Hz[f], Hc[f]])
     return FixedGainForm(
         A_c=A_c,
         B_c=B_c,

@@ -11,7 +11,7 @@ import numpy as np
 
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.model.lti import DiscreteSS, zoh
-from gimbalstab.model.plant import STATE_NAMES, GimbalModel, build_model
+from gimbalstab.model.plant import GimbalModel, StateMap, build_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
 Array = np.ndarray
@@ -21,13 +21,14 @@ Array = np.ndarray
 class DiscretePlantModel:
     """The model of eqs. (8)-(9): A_d, B_d (u), D_d (w), C, and the noise covariances."""
 
-    Ad: Array  # 6x6
-    Bd: Array  # (6,), per V
-    Dd: Array  # (6,), per in-oz/s of w
-    C: Array  # (6,), V per state unit
-    Qd: Array  # 6x6, D_d (Q/T) D_d^T
+    Ad: Array  # (n, n)
+    Bd: Array  # (n,), per V
+    Dd: Array  # (n,), per in-oz/s of w
+    C: Array  # (n,), V per state unit
+    Qd: Array  # (n, n), D_d (Q/T) D_d^T
     Rd: float  # R / T, V^2
     period: float  # T, s
+    states: StateMap  # which state is which
 
 
 def discretize_model(model: GimbalModel, estimator: EstimatorParams, *, period: float) -> DiscretePlantModel:
@@ -36,7 +37,9 @@ def discretize_model(model: GimbalModel, estimator: EstimatorParams, *, period: 
     Bd, Dd = d.B[:, 0].copy(), d.B[:, 1].copy()
     Qd = np.outer(Dd, Dd) * (estimator.process_noise_psd / period)  # w_k ~ (0, Q/T)
     Rd = estimator.measurement_noise_psd / period  # v_k ~ (0, R/T)
-    return DiscretePlantModel(Ad=d.A.copy(), Bd=Bd, Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd, period=period)
+    return DiscretePlantModel(
+        Ad=d.A.copy(), Bd=Bd, Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd, period=period, states=model.states
+    )
 
 
 @dataclass(frozen=True)
@@ -48,15 +51,16 @@ class LQGDesign:
     plant
         The discrete model it was designed on.
     K
-        Current-form Kalman gain (6,): x_hat = x_bar + K (z - C x_bar - 10 cmd), eq. (10).
+        Current-form Kalman gain (n,): x_hat = x_bar + K (z - C x_bar - 10 cmd), eq. (10).
     P
-        Prior (predicted) error covariance of the steady-state filter, 6x6.
+        Prior (predicted) error covariance of the steady-state filter, (n, n).
     G
-        Regulator row (6,) of eq. (13): g4 = g5 = 0 and g6 = -1/(K_c K_T), eq. (16).
+        Regulator row (n,) of eq. (13): zero on the gyro states and -1/(K_c K_T) on the
+        friction, eq. (16).
     command_gain
         g1 / K_G, V/V: u = -G x_hat + command_gain * cmd.
     S
-        LQR Riccati solution on x1..x3, 3x3.
+        LQR Riccati solution on the regulated states (the rigid body and the modes).
     error_gain
         The 10 of eq. (3).
     saturation
@@ -79,17 +83,20 @@ class LQGDesign:
 
     @property
     def regulator_poles(self) -> Array:
-        """Eigenvalues of A_d - B_d G on the gimbal states x1..x3."""
+        """Eigenvalues of A_d - B_d G on the regulated states (the rigid body and the modes)."""
         p = self.plant
-        return np.linalg.eigvals(p.Ad[:3, :3] - np.outer(p.Bd[:3], self.G[:3]))
+        r = list(p.states.regulated)
+        return np.linalg.eigvals(p.Ad[np.ix_(r, r)] - np.outer(p.Bd[r], self.G[r]))
 
 
-def steady_state_kalman(Ad: Array, C: Array, Qd: Array, Rd: float) -> tuple[Array, Array]:
+def steady_state_kalman(
+    Ad: Array, C: Array, Qd: Array, Rd: float, *, state_names: tuple[str, ...] | None = None
+) -> tuple[Array, Array]:
     """Current-form gain K (eq. 10) and prior covariance P of the steady-state Kalman filter.
 
     P solves the filtering DARE (the dual of the LQR); K = P C^T (C P C^T + R_d)^-1.
     """
-    P = solve_dare(Ad.T, C[:, None], Qd, np.array([[Rd]]), what="Kalman filter", state_names=STATE_NAMES)
+    P = solve_dare(Ad.T, C[:, None], Qd, np.array([[Rd]]), what="Kalman filter", state_names=state_names)
     K = P @ C / (C @ P @ C + Rd)
     return K, 0.5 * (P + P.T)
 
@@ -138,20 +145,23 @@ def design_lqg(
     418.935
     """
     p = discretize_model(model, estimator, period=period)
-    Ad = p.Ad
-    K, P = steady_state_kalman(Ad, p.C, p.Qd, p.Rd)  # eq. (10)
+    Ad, sm = p.Ad, model.states
+    K, P = steady_state_kalman(Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10)
 
-    # LQR on x1..x3 with cost x1^2 + R_u u^2 (eq. 14, DESIGN.md 1.7).
-    A3, B3 = Ad[:3, :3], p.Bd[:3, None]
-    Q3 = np.diag([1.0, 0.0, 0.0])
+    # LQR on the regulated states with cost x1^2 + R_u u^2 (eq. 14, docs/model.md).
+    r = list(sm.regulated)
+    A_r, B_r = Ad[np.ix_(r, r)], p.Bd[r, None]
+    Q_r = np.zeros((len(r), len(r)))
+    Q_r[r.index(sm.los_rate), r.index(sm.los_rate)] = 1.0
     Ru = np.array([[regulator.control_weight]])
-    S = solve_dare(A3, B3, Q3, Ru, what="LQR on x1..x3", state_names=STATE_NAMES[:3])
-    G3 = np.linalg.solve(B3.T @ S @ B3 + Ru, B3.T @ S @ A3)[0]  # eq. (13)
+    what = "LQR on the rigid body and modes"
+    S = solve_dare(A_r, B_r, Q_r, Ru, what=what, state_names=[sm.names[i] for i in r])
+    G_r = np.linalg.solve(B_r.T @ S @ B_r + Ru, B_r.T @ S @ A_r)[0]  # eq. (13)
 
-    G = np.zeros(6)
-    G[:3] = G3
-    G[5] = -1.0 / model.torque_gain  # cancels T_f, eq. (16)
-    command_gain = G3[0] / model.scale_factor  # g1 / K_G, eq. (16)
+    G = np.zeros(len(sm.names))
+    G[r] = G_r
+    G[sm.friction] = -1.0 / model.torque_gain  # cancels T_f, eq. (16)
+    command_gain = G[sm.los_rate] / model.scale_factor  # g1 / K_G, eq. (16)
     return LQGDesign(
         plant=p,
         K=K,

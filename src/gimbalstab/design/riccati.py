@@ -46,7 +46,7 @@ def solve_dare(
     A, B, Q, R
         2-D arrays of compatible shapes.
     what
-        A phrase naming the problem for error messages, e.g. ``"LQR on x1..x3"``.
+        A phrase naming the problem for error messages, e.g. ``"LQR on the rigid body and modes"``.
     state_names
         Names of the states, used to say which one is at fault.
 
@@ -72,8 +72,8 @@ def solve_dare(
         if abs(lam - 1.0) < 1e-9:
             hint = (
                 "; a random-walk state (e.g. friction with tau = inf) cannot be moved by u, so "
-                "solve the regulator on the gimbal states x1..x3 and cancel the friction with "
-                "g6 = -1/(K_c K_T) as in eq. (16)"
+                "solve the regulator on the rigid body and modes and cancel the friction with "
+                "the gain -1/(K_c K_T) as in eq. (16)"
             )
         raise DesignError(
             f"{what}: the Riccati equation has no stabilising solution: the eigenvalue "

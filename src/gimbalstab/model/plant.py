@@ -1,16 +1,21 @@
-"""The gimbal rate loop assembled from physical blocks (Fig. 1, DESIGN.md 1.1-1.2).
+"""The gimbal rate loop assembled from physical blocks (Fig. 1; docs/model.md).
 
-States, in the paper's coordinates:
+The torque-to-LOS-rate path is a rigid body plus N >= 0 flexible modes, read by a rate
+gyro (second order, or ideal). States of the design model, in this order:
 
-=====  ==========================================  =========
-x1     LOS (inertial) rate theta_dot                rad/s
-x2,x3  bending-mode states                          -
-x4,x5  gyro states (x4 is the gyro's rate output)   rad/s
-x6     friction torque T_f                          in-oz
-=====  ==========================================  =========
+===========  ===============================================  =========
+los_rate     LOS (inertial) rate theta_dot, the path's output  rad/s
+mode_i_p,    the two states of flexible mode i (i = 1..N),     -
+mode_i_q     observer-canonical; -mode_i_q / w_i^2 is its rate
+gyro_rate,   the second-order gyro's rate output and its        rad/s
+gyro_rate_dot  derivative (absent for an ideal gyro)
+friction     friction torque T_f                                in-oz
+===========  ===============================================  =========
 
-The net torque on the gimbal is ``K_c K_T u - T_f``. The measurement is
-``z = 10 (cmd - K_G x4) + v`` (eq. 3 with DESIGN.md 1.5).
+With one mode these are the paper's x1..x6. The net torque on the gimbal is
+``K_c K_T u - T_f``; the measurement is ``z = 10 (cmd - K_G gyro_rate) + v`` (eq. 3,
+docs/model.md). Only this module knows the order: everything downstream asks the
+:class:`StateMap`.
 """
 
 from __future__ import annotations
@@ -19,30 +24,98 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.errors import ConfigError
+from gimbalstab.model.friction.rate import RELATIVE_RATES
 from gimbalstab.model.lti import ContinuousSS
 from gimbalstab.params import ActuatorParams, EstimatorParams, GimbalParams, GyroParams
 
 Array = np.ndarray
 
-STATE_NAMES = ("los_rate", "mode_1", "mode_2", "gyro_rate", "gyro_rate_dot", "friction")
 
+@dataclass(frozen=True)
+class StateMap:
+    """Which state of the model is which, so that no caller indexes states by number.
 
-def rigid_body_with_mode(gimbal: GimbalParams) -> ContinuousSS:
-    """Torque (in-oz) to LOS rate (rad/s): 1/(J s) + alpha s/(s^2 + 2 zeta w s + w^2).
-
-    An observer-canonical realisation with states (x1, x2, x3); DESIGN.md 1.2 gives
-    the signs (the paper's A(3,6) and B(3) are misprinted).
+    Attributes
+    ----------
+    names
+        Names of the design model's states, the friction last.
+    los_rate
+        Index of the LOS rate (the torque-to-rate path's output).
+    gyro_rate
+        Index of the gyro's rate output (``los_rate`` for an ideal gyro).
+    friction
+        Index of the friction state (the design model only; the truth plant has one state fewer).
+    regulated
+        The states the regulator weighs and feeds back: the rigid body and the modes (the
+        gyro states are downstream of the torque and have no bearing on the control gains).
+    bearing
+        Row over the truth states giving the rigid-body (bearing) rate: the LOS rate less
+        every mode's contribution.
     """
-    J, alpha = gimbal.inertia, gimbal.mode_gain
-    w, zeta = gimbal.mode_frequency, gimbal.mode_damping
-    a1, a2 = 2.0 * zeta * w, w * w
-    A = np.array([[0.0, 1.0, 0.0], [0.0, -a1, 1.0], [0.0, -a2, 0.0]])
-    B = np.array([[alpha + 1.0 / J], [-a1 * alpha], [-a2 * alpha]])
-    return ContinuousSS(A=A, B=B, C=np.array([[1.0, 0.0, 0.0]]), D=np.zeros((1, 1)))
+
+    names: tuple[str, ...]
+    los_rate: int
+    gyro_rate: int
+    friction: int
+    regulated: tuple[int, ...]
+    bearing: Array
+
+    @property
+    def truth_size(self) -> int:
+        """Number of truth-plant states (the design model's less the friction)."""
+        return len(self.names) - 1
+
+    def relative_rate(self, kind: str) -> Array:
+        """Row c over the truth states with the friction's relative rate = c . x - base rate (rad/s).
+
+        ``"los"``: the LOS rate, as in the paper's Fig. 1. ``"bearing"``: the rigid-body rate,
+        which excludes the flexible modes; it responds to torque as 1/J, where the LOS rate
+        responds, over a short substep, as 1/J + sum of alpha (< 0 on the brassboard: the
+        mode is non-collocated).
+        """
+        if kind == "los":
+            c = np.zeros(self.truth_size)
+            c[self.los_rate] = 1.0
+            return c
+        if kind == "bearing":
+            return self.bearing.copy()
+        raise ConfigError(f"must be one of {', '.join(RELATIVE_RATES)}, found {kind!r}", key="relative_rate")
+
+
+def rigid_body_with_modes(gimbal: GimbalParams) -> ContinuousSS:
+    """Torque (in-oz) to LOS rate (rad/s): 1/(J s) + sum_i alpha_i s/(s^2 + 2 zeta_i w_i s + w_i^2).
+
+    States (x1, p_1, q_1, ..., p_N, q_N): x1' = sum_i p_i + (1/J + sum_i alpha_i) torque,
+    p_i' = -a1_i p_i + q_i - a1_i alpha_i torque, q_i' = -a2_i (p_i + alpha_i torque), with
+    a1 = 2 zeta w and a2 = w^2. With one mode this is the paper's realisation with the
+    signs of docs/model.md (the paper's A(3,6) and B(3) are misprinted).
+
+    Examples
+    --------
+    >>> from gimbalstab.params import GimbalParams, ModeParams
+    >>> g = GimbalParams(inertia=2.0, modes=(ModeParams(frequency_hz=10.0, damping=0.1, modal_gain=0.5),))
+    >>> rigid_body_with_modes(g).A.shape
+    (3, 3)
+    """
+    J, n = gimbal.inertia, 1 + 2 * len(gimbal.modes)
+    A, B = np.zeros((n, n)), np.zeros((n, 1))
+    B[0, 0] = 1.0 / J
+    for i, mode in enumerate(gimbal.modes):
+        p, q = 1 + 2 * i, 2 + 2 * i
+        alpha, w, zeta = mode.modal_gain, mode.frequency, mode.damping
+        a1, a2 = 2.0 * zeta * w, w * w
+        A[0, p] = 1.0
+        A[p, p], A[p, q], A[q, p] = -a1, 1.0, -a2
+        B[0, 0] += alpha
+        B[p, 0], B[q, 0] = -a1 * alpha, -a2 * alpha
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    return ContinuousSS(A=A, B=B, C=C, D=np.zeros((1, 1)))
 
 
 def rate_gyro(gyro: GyroParams) -> ContinuousSS:
-    """LOS rate to gyro rate x4: w_g^2 / (s^2 + 2 zeta_g w_g s + w_g^2)."""
+    """LOS rate to gyro rate: w_g^2 / (s^2 + 2 zeta_g w_g s + w_g^2), states (rate, its derivative)."""
     w, zeta = gyro.frequency, gyro.damping
     A = np.array([[-2.0 * zeta * w, 1.0], [-w * w, 0.0]])
     return ContinuousSS(A=A, B=np.array([[0.0], [w * w]]), C=np.array([[1.0, 0.0]]), D=np.zeros((1, 1)))
@@ -50,7 +123,7 @@ def rate_gyro(gyro: GyroParams) -> ContinuousSS:
 
 @dataclass(frozen=True)
 class GimbalModel:
-    """The 6-state model of eqs. (2)-(7), plus the 5-state truth plant used in simulation.
+    """The design model of eqs. (2)-(7), and the truth plant used in simulation.
 
     Attributes
     ----------
@@ -58,22 +131,22 @@ class GimbalModel:
         Inputs ``[u (V), w (in-oz/s)]``, output ``z`` without the command and noise terms:
         the model of eqs. (2)-(7) with the friction state.
     truth
-        States x1..x5, input net torque ``K_c K_T u - T_f`` (in-oz), outputs
-        ``[x1, x4]`` (rad/s). Friction is a nonlinear law outside it.
+        The design model's states less the friction; input net torque ``K_c K_T u - T_f``
+        (in-oz), outputs ``[LOS rate, gyro rate]`` (rad/s). Friction is a nonlinear law outside it.
+    states
+        Which state is which.
     torque_gain
         K_c K_T, in-oz/V.
     error_gain, scale_factor
-        The 10 and K_G of ``z = 10 (cmd - K_G x4) + v``.
-    mode_frequency
-        w_r, rad/s, needed for the bearing rate x1 + x3 / w_r^2.
+        The 10 and K_G of ``z = 10 (cmd - K_G gyro_rate) + v``.
     """
 
     design: ContinuousSS
     truth: ContinuousSS
+    states: StateMap
     torque_gain: float
     error_gain: float
     scale_factor: float
-    mode_frequency: float
 
     @property
     def C(self) -> Array:
@@ -91,41 +164,63 @@ def build_model(
     >>> from gimbalstab.config import load_scenario
     >>> s = load_scenario()
     >>> m = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=s.estimator)
-    >>> m.design.A.shape
-    (6, 6)
+    >>> m.design.A.shape, m.states.names[m.states.gyro_rate]
+    ((6, 6), 'gyro_rate')
     """
-    body = rigid_body_with_mode(gimbal)
-    sensor = rate_gyro(gyro)
+    body = rigid_body_with_modes(gimbal)
+    nb = body.A.shape[0]
+    names = ["los_rate"] + [f"mode_{i + 1}_{s}" for i in range(len(gimbal.modes)) for s in ("p", "q")]
     kckt = actuator.torque_gain
 
-    # Truth plant: body in series with the gyro (gyro input is x1 = body output).
-    A5 = np.zeros((5, 5))
-    A5[:3, :3] = body.A
-    A5[3:, 3:] = sensor.A
-    A5[3:, :3] = sensor.B @ body.C
-    B5 = np.vstack([body.B, np.zeros((2, 1))])
-    C5 = np.zeros((2, 5))
-    C5[0, 0] = 1.0
-    C5[1, 3:] = sensor.C[0]
-    truth = ContinuousSS(A=A5, B=B5, C=C5, D=np.zeros((2, 1)))
+    # Truth plant: the body in series with the gyro (whose input is the LOS rate, the body's output).
+    if gyro.model == "second_order":
+        sensor = rate_gyro(gyro)
+        n = nb + 2
+        A_t = np.zeros((n, n))
+        A_t[:nb, :nb] = body.A
+        A_t[nb:, nb:] = sensor.A
+        A_t[nb:, :nb] = sensor.B @ body.C
+        gyro_index = nb
+        names += ["gyro_rate", "gyro_rate_dot"]
+    else:
+        n, A_t, gyro_index = nb, body.A.copy(), 0
+    B_t = np.zeros((n, 1))
+    B_t[:nb] = body.B
+    C_t = np.zeros((2, n))
+    C_t[0, 0] = 1.0
+    C_t[1, gyro_index] = 1.0
+    truth = ContinuousSS(A=A_t, B=B_t, C=C_t, D=np.zeros((2, 1)))
 
-    # Design model: add the friction state, entering as torque -T_f (DESIGN.md 1.1).
+    # Design model: add the friction state, entering as torque -T_f (docs/model.md).
     tau = estimator.friction_time_constant
-    A6 = np.zeros((6, 6))
-    A6[:5, :5] = A5
-    A6[:5, 5] = -B5[:, 0]
-    A6[5, 5] = 0.0 if np.isinf(tau) else -1.0 / tau
-    Bu = np.append(kckt * B5[:, 0], 0.0)
-    Dw = np.zeros(6)
-    Dw[5] = 1.0
-    C6 = np.zeros((1, 6))
-    C6[0, 3] = -gyro.error_gain * gyro.scale_factor
-    design = ContinuousSS(A=A6, B=np.column_stack([Bu, Dw]), C=C6, D=np.zeros((1, 2)))
+    A_d = np.zeros((n + 1, n + 1))
+    A_d[:n, :n] = A_t
+    A_d[:n, n] = -B_t[:, 0]
+    A_d[n, n] = 0.0 if np.isinf(tau) else -1.0 / tau
+    Bu = np.append(kckt * B_t[:, 0], 0.0)
+    Dw = np.zeros(n + 1)
+    Dw[n] = 1.0
+    C_d = np.zeros((1, n + 1))
+    C_d[0, gyro_index] = -gyro.error_gain * gyro.scale_factor
+    design = ContinuousSS(A=A_d, B=np.column_stack([Bu, Dw]), C=C_d, D=np.zeros((1, 2)))
+
+    bearing = np.zeros(n)
+    bearing[0] = 1.0
+    for i, mode in enumerate(gimbal.modes):  # mode i's rate is -q_i / w_i^2
+        bearing[2 + 2 * i] = 1.0 / mode.frequency**2
+    states = StateMap(
+        names=(*names, "friction"),
+        los_rate=0,
+        gyro_rate=gyro_index,
+        friction=n,
+        regulated=tuple(range(nb)),
+        bearing=bearing,
+    )
     return GimbalModel(
         design=design,
         truth=truth,
+        states=states,
         torque_gain=kckt,
         error_gain=gyro.error_gain,
         scale_factor=gyro.scale_factor,
-        mode_frequency=gimbal.mode_frequency,
     )

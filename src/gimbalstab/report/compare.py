@@ -23,8 +23,7 @@ from gimbalstab.analysis.metrics import run_metrics
 from gimbalstab.analysis.psd import PSD, band_table, welch_psd
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import design_scenario, lqg_fixed_gain
-from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
-from gimbalstab.errors import ConfigError
+from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
 from gimbalstab.params import Scenario
 from gimbalstab.report import compare_figures as cf
 from gimbalstab.report.figures import save_figure
@@ -82,11 +81,7 @@ def compare(
     progress
         Called as ``progress(stage, fraction)``.
     """
-    if abs(pi_spec.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
-        raise ConfigError(
-            f"the PI design's period {pi_spec.period} s differs from sampling.period = {scenario.sampling.period} s",
-            key="pi_notch.period",
-        )
+    check_design_period(pi_spec, scenario.sampling.period)
     sim = scenario.simulation
     design = design_scenario(scenario)
     forms = {"LQG": lqg_fixed_gain(design), "PI + notch": pi_notch_fixed_gain(pi_spec)}
@@ -183,7 +178,7 @@ def comparison_table(summary: dict[str, Any]) -> str:
 
 def comparison_figures(cmp: Comparison) -> dict[str, Figure]:
     """The figures, keyed by file stem."""
-    mode = cmp.scenario.gimbal.mode_frequency_hz
+    mode = tuple(m.frequency_hz for m in cmp.scenario.gimbal.modes)
     both = {n: cmp.psds[n] for n in NAMES}
     return {
         "psd_both": cf.psd_figure(both, title="Figs. 9 and 10 — PSD of the gyro-output error", mode_hz=mode),

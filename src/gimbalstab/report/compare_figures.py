@@ -24,7 +24,7 @@ def _color(name: str) -> str:
     return COLORS.get(name, "#444444")
 
 
-def psd_figure(psds: dict[str, PSD], *, title: str, mode_hz: float | None = None) -> Figure:
+def psd_figure(psds: dict[str, PSD], *, title: str, mode_hz: tuple[float, ...] = ()) -> Figure:
     """Welch PSDs of the gyro-output error on a log scale, their integrals in the legend.
 
     A Welch integral scatters by a few per cent about the time-domain mean square (the
@@ -36,9 +36,10 @@ def psd_figure(psds: dict[str, PSD], *, title: str, mode_hz: float | None = None
         keep = p.frequency_hz > 0
         ax.semilogy(p.frequency_hz[keep], p.density[keep], color=_color(name), lw=0.9,
                     label=f"{name}: PSD integral {p.mean_square:.1f} {p.unit}² (rms {p.rms:.2f} {p.unit})")
-    if mode_hz is not None:
-        ax.axvline(mode_hz, color="k", ls=":", lw=0.8)
-        ax.text(mode_hz, ax.get_ylim()[0], " bending mode", va="bottom", ha="left", fontsize=8)
+    for i, f in enumerate(mode_hz):
+        ax.axvline(f, color="k", ls=":", lw=0.8)
+        label = " bending mode" if len(mode_hz) == 1 else f" mode {i + 1}"
+        ax.text(f, ax.get_ylim()[0], label, va="bottom", ha="left", fontsize=8)
     unit = next(iter(psds.values())).unit
     ax.set(xlabel="frequency (Hz)", ylabel=f"PSD ({unit}²/Hz)", title=title, xlim=(0, max(p.frequency_hz[-1] for p in psds.values())))
     ax.grid(True, which="both", alpha=0.3)

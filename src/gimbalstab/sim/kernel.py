@@ -4,9 +4,9 @@ It runs the same sampled-data loop as the NumPy reference, with the same convent
 (DESIGN.md 1.8) and the same random numbers, for any controller in the fixed-gain form
 of DESIGN.md 2:
 
-* at t_k: ``z = error_gain (cmd - K_G measure(x4)) + v_k``, with the gyro's reading
-  ``measure(x4) = x4`` (white gyro: v_k drawn in the kernel) or
-  ``Q((1 + s) x4 + rate_error_k)`` (inertial gyro: v_k and rate_error_k drawn up front by
+* at t_k: ``z = error_gain (cmd - K_G measure(x_g)) + v_k``, with x_g the state the gyro
+  reads (``I_GYRO``) and the gyro's reading ``measure(x_g) = x_g`` (white gyro: v_k drawn in the kernel) or
+  ``Q((1 + s) x_g + rate_error_k)`` (inertial gyro: v_k and rate_error_k drawn up front by
   the model, Q rounding to the rate quantum); ``u_lin = C_c x_c + D_c [z, cmd]``;
   ``u = clip(u_lin)``; the diagnostic ``F_c x_c + F_d [z, cmd]``; then
   ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)``;
@@ -87,6 +87,7 @@ from gimbalstab.sim.kernel_layout import (  # noqa: F401 - the layout is part of
     I_DIAG,
     I_FCODE,
     I_GMODE,
+    I_GYRO,
     I_JS,
     I_LOS,
     I_M,
@@ -141,7 +142,7 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
         record outputs, record base, record substeps, switch substep j_s (substeps
         ``j < j_s`` see the previous sample's u), split (substep j_s is advanced in two
         pieces), gyro mode, relative rate is x1, friction reads the stick torque, closed-form
-        samples allowed (default configuration only).
+        samples allowed (default configuration only), the state the gyro reads.
     reals
         :data:`N_REALS` values (``R_*``): T, K_c K_T, error_gain, K_G, u_max, cmd amplitude (V),
         cmd start (s), discard (s), base drive sd, gyro noise sd (V), substep h (s), gyro
@@ -186,7 +187,7 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
     """
     m, fcode, bmode, has_diag = ints[I_M], ints[I_FCODE], ints[I_BMODE], ints[I_DIAG]
     rec, rec_base, rec_sub, js, split = ints[I_REC], ints[I_REC_BASE], ints[I_REC_SUB], ints[I_JS], ints[I_SPLIT]
-    gmode, los_row, sticks = ints[I_GMODE], ints[I_LOS], ints[I_STICK]
+    gmode, los_row, sticks, gi = ints[I_GMODE], ints[I_LOS], ints[I_STICK], ints[I_GYRO]
     T, kckt, eg, kg, umax = reals[R_T], reals[R_KCKT], reals[R_EG], reals[R_KG], reals[R_UMAX]
     amp, start, discard = reals[R_AMP], reals[R_START], reals[R_DISCARD]
     bsd, nsd, h = reals[R_BSD], reals[R_NSD], reals[R_H]
@@ -210,7 +211,7 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
         fill_scaled_normal(gens[1], nsd, vbuf)
     coef = modal_coefficients(base_c)  # for the IR base loop
     fast = nx == 5 and (bmode != BASE_MODAL or nb == 2)
-    default = (fast and fcode == FRICTION_SMOOTHED_COULOMB and los_row and not sticks and bmode == BASE_MODAL
+    default = (fast and gi == 3 and fcode == FRICTION_SMOOTHED_COULOMB and los_row and not sticks and bmode == BASE_MODAL
                and js == 0 and not split and not rec_sub and Phi[0, 3] == 0.0 and Phi[0, 4] == 0.0
                and Phi[1, 0] == 0.0 and Phi[1, 3] == 0.0 and Phi[1, 4] == 0.0 and Phi[2, 0] == 0.0
                and Phi[2, 3] == 0.0 and Phi[2, 4] == 0.0)
@@ -221,13 +222,13 @@ def advance(  # noqa: PLR0913, PLR0915 - one flat signature keeps the kernel com
         if not diverged:
             cmd = amp if t >= start else 0.0
             if gmode == GYRO_RECORD:  # the gyro's reading Q((1 + s) x4 + rate error), plus v on z
-                reading = ggain * x[3] + gyro_record[1, k]
+                reading = ggain * x[gi] + gyro_record[1, k]
                 if gquant != 0.0:
                     reading = gquant * np.rint(reading / gquant)
                 z = eg * (cmd - kg * reading) + gyro_record[0, k]
             else:
                 v = vbuf[k - k0] if nsd != 0.0 else 0.0
-                z = eg * (cmd - kg * x[3]) + v
+                z = eg * (cmd - kg * x[gi]) + v
             # controller: u_lin = C_c x_c + D_c e; u = clip; x_c <- A_c x_c + B_c e + E_c (u - u_lin)
             for i in range(nc):
                 u_lin += C_c[i] * x_c[i]

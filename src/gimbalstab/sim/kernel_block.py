@@ -42,6 +42,7 @@ from gimbalstab.sim.kernel import (
     I_DIAG,
     I_FCODE,
     I_GMODE,
+    I_GYRO,
     I_JS,
     I_LOS,
     I_M,
@@ -84,7 +85,7 @@ def in_default_case(ints: np.ndarray, Phi: np.ndarray, fric_p: np.ndarray, nb: i
     """Whether one run is in the configuration a block serves (see the module docstring)."""
     return (Phi.shape[0] == 5 and nb == 2 and ints[I_FCODE] == FRICTION_SMOOTHED_COULOMB and ints[I_LOS] != 0
             and ints[I_STICK] == 0 and ints[I_BMODE] == BASE_MODAL and ints[I_JS] == 0 and ints[I_SPLIT] == 0
-            and ints[I_REC_SUB] == 0 and ints[I_GMODE] == GYRO_DRAW and fric_p[1] > 0.0
+            and ints[I_REC_SUB] == 0 and ints[I_GMODE] == GYRO_DRAW and ints[I_GYRO] == 3 and fric_p[1] > 0.0
             and Phi[0, 3] == 0.0 and Phi[0, 4] == 0.0 and Phi[1, 0] == 0.0 and Phi[1, 3] == 0.0
             and Phi[1, 4] == 0.0 and Phi[2, 0] == 0.0 and Phi[2, 3] == 0.0 and Phi[2, 4] == 0.0)
 

@@ -11,7 +11,8 @@ GYRO_RECORD = 1  # z = eg (cmd - K_G Q(gain x4 + rate_error_k)) + voltage_k, fro
 # Layout of ints and reals (see advance).
 I_M, I_FCODE, I_BMODE, I_DIAG, I_REC, I_REC_BASE, I_REC_SUB, I_JS, I_SPLIT, I_GMODE, I_LOS, I_STICK = range(12)
 I_CLOSED = 12
-N_INTS = 13
+I_GYRO = 13  # index of the truth state the gyro reads
+N_INTS = 14
 R_T, R_KCKT, R_EG, R_KG, R_UMAX, R_AMP, R_START, R_DISCARD, R_BSD, R_NSD, R_H = range(11)
 R_GGAIN, R_GQUANT, R_CG, R_WB, R_WA = range(11, 16)
 N_REALS = 16

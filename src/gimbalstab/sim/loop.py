@@ -1,6 +1,6 @@
 """The sampled-data closed loop: the readable NumPy reference path (DESIGN.md 1.8).
 
-At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G x4) + v_k``; the
+At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G gyro_rate) + v_k``; the
 controller returns u_k, which reaches the plant at t_k + delta (the plant's computation
 delay, 0 by default) and is held until t_{k+1} + delta; before t_k + delta the plant
 still sees u_{k-1} (u_{-1} = 0). The plant advances by ``substeps`` exact ZOH steps,
@@ -157,14 +157,15 @@ def simulate(
     h = T / m
     js, split = plant.switch_substep, plant.split
     w_before, w_after = split_drive_weights(plant) if split is not None else (0.0, 1.0)
-    x = np.zeros(5)
+    x = np.zeros(Phi.shape[0])
+    gi = plant.gyro_rate
     u_prev = 0.0  # u_{k-1}, applied until t_k + delta
     controller.reset()
     diverged_at = None
     tick = max(1, N // 100)
     for k in range(N):
-        x4 = gyro.measure(x[3], noise.rate_error[k]) if gyro else x[3]
-        z = plant.error_gain * (cmd[k] - plant.scale_factor * x4) + noise.voltage[k]
+        reading = gyro.measure(x[gi], noise.rate_error[k]) if gyro else x[gi]
+        z = plant.error_gain * (cmd[k] - plant.scale_factor * reading) + noise.voltage[k]
         u = controller.step(float(z), float(cmd[k]))
         los[k], ctrl[k], meas[k] = x[0], u, z
         fhat[k] = getattr(controller, "friction_estimate", np.nan)

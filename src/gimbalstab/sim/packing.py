@@ -182,7 +182,7 @@ def pack(  # noqa: PLR0913
     F_d = np.asarray(form.F_d, dtype=float) if has_diag else np.zeros(2)
     ints = np.array([m, code, mode, int(has_diag), int(record), int(record and mode != K.BASE_NONE),
                      int(record_substeps), plant.switch_substep, int(plant.split is not None), gmode,
-                     int(plant.relative_rate_is_los), int(sticks), int(closed_form)], dtype=np.int64)
+                     int(plant.relative_rate_is_los), int(sticks), int(closed_form), plant.gyro_rate], dtype=np.int64)
     reals = np.array([T, plant.torque_gain, plant.error_gain, plant.scale_factor, form.saturation,
                       command[0], command[1], discard, bsd, nsd, T / m, gparams[0], gparams[1], cg, wb, wa])
     nx = plant.Phi.shape[0]

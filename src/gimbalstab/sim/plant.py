@@ -9,7 +9,7 @@ import numpy as np
 
 from gimbalstab.errors import SimulationError
 from gimbalstab.model.basemotion import BaseMotionModel, base_motion_model
-from gimbalstab.model.friction import FrictionLaw, friction_law, relative_rate_row
+from gimbalstab.model.friction import FrictionLaw, friction_law
 from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
 from gimbalstab.model.lti import ContinuousSS, zoh
 from gimbalstab.model.noise import WhiteGyroNoise
@@ -121,11 +121,11 @@ class SampledPlant:
     Attributes
     ----------
     Phi, Gamma
-        ZOH of the 5-state truth plant over one substep: x' = Phi x + Gamma (K_c K_T u - T_f).
+        ZOH of the truth plant over one substep: x' = Phi x + Gamma (K_c K_T u - T_f).
     torque_gain
         K_c K_T, in-oz/V.
     error_gain, scale_factor
-        z = error_gain (cmd - scale_factor x4) + v.
+        z = error_gain (cmd - scale_factor gyro_rate) + v.
     period, substeps
         Controller sample period T (s) and plant substeps per sample.
     friction
@@ -136,7 +136,7 @@ class SampledPlant:
         gives the base rate at the substep starts), or None for a still base.
     gyro_noise
         The gyro model (:mod:`gimbalstab.model.gyro`): z_k = error_gain (cmd_k - scale_factor
-        measure(x4_k, rate_error_k)) + voltage_k; None for an ideal, noiseless gyro.
+        measure(gyro_rate_k, rate_error_k)) + voltage_k; None for a noiseless gyro.
     delay
         Computation delay delta, s (0 <= delta <= T): u_k, computed at t_k, reaches the
         plant at t_k + delta; before that u_{k-1} is still applied (u_{-1} = 0).
@@ -146,8 +146,10 @@ class SampledPlant:
     split
         The split substep when t_k + delta is not on a substep boundary, else None.
     relative_rate
-        Row c over the 5 truth states: the friction sees c . x - base rate (rad/s), from
-        :func:`gimbalstab.model.friction.relative_rate_row` (default: the LOS rate x1).
+        Row c over the truth states: the friction sees c . x - base rate (rad/s), from
+        :meth:`gimbalstab.model.plant.StateMap.relative_rate`.
+    gyro_rate
+        Index of the truth state the gyro reads (its rate output); the LOS rate is state 0.
     """
 
     Phi: Array
@@ -163,7 +165,8 @@ class SampledPlant:
     delay: float = 0.0  # s
     switch_substep: int = 0
     split: DelaySplit | None = None
-    relative_rate: Array = field(default_factory=lambda: relative_rate_row("los", mode_frequency=1.0))
+    relative_rate: Array = field(default_factory=lambda: np.zeros(0))
+    gyro_rate: int = 0
 
     @property
     def relative_rate_is_los(self) -> bool:
@@ -172,6 +175,10 @@ class SampledPlant:
         return bool(c[0] == 1.0 and not np.any(c[1:]))
 
     def __post_init__(self) -> None:
+        if len(self.relative_rate) == 0:  # the LOS rate, state 0
+            object.__setattr__(self, "relative_rate", np.eye(self.Phi.shape[0])[0])
+        if not 0 <= self.gyro_rate < self.Phi.shape[0]:
+            raise SimulationError(f"SampledPlant.gyro_rate must index a state of Phi, found {self.gyro_rate}")
         if np.shape(self.relative_rate) != (self.Phi.shape[0],):
             raise SimulationError(
                 f"SampledPlant.relative_rate must have shape ({self.Phi.shape[0]},), found {np.shape(self.relative_rate)}"
@@ -199,8 +206,9 @@ def sampled_plant(
     Examples
     --------
     >>> from gimbalstab.config import load_scenario
-    >>> sampled_plant(load_scenario()).Phi.shape
-    (5, 5)
+    >>> p = sampled_plant(load_scenario())
+    >>> p.Phi.shape, p.gyro_rate
+    ((5, 5), 3)
     """
     model = build_model(
         gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
@@ -222,5 +230,6 @@ def sampled_plant(
         delay=delay,
         switch_substep=delay_switch(delay, period=T, substeps=n)[0],
         split=delay_split(model.truth, delay=delay, period=T, substeps=n),
-        relative_rate=relative_rate_row(scenario.friction.relative_rate, mode_frequency=scenario.gimbal.mode_frequency),
+        relative_rate=model.states.relative_rate(scenario.friction.relative_rate),
+        gyro_rate=model.states.gyro_rate,
     )

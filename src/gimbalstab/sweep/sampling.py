@@ -11,6 +11,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 import typing
 from typing import Any
 
@@ -33,11 +34,18 @@ def sweepable_keys(scenario: Scenario) -> dict[str, float]:
     out: dict[str, float] = {}
     for table in dataclasses.fields(scenario):
         obj = getattr(scenario, table.name)
-        hints = typing.get_type_hints(type(obj))
-        for f in dataclasses.fields(obj):
-            if hints[f.name] is float:
-                out[f"{table.name}.{f.name}"] = float(getattr(obj, f.name))
+        out.update(_float_fields(obj, table.name))
+    for i, mode in enumerate(scenario.gimbal.modes):
+        out.update(_float_fields(mode, f"gimbal.modes[{i}]"))
     return out
+
+
+def _float_fields(obj: Any, prefix: str) -> dict[str, float]:
+    hints = typing.get_type_hints(type(obj))
+    return {f"{prefix}.{f.name}": float(getattr(obj, f.name)) for f in dataclasses.fields(obj) if hints[f.name] is float}
+
+
+_MODE_KEY = re.compile(r"^gimbal\.modes\[(\d+)\]\.(\w+)$")
 
 
 def with_values(base: Scenario, values: dict[str, float]) -> Scenario:
@@ -49,10 +57,26 @@ def with_values(base: Scenario, values: dict[str, float]) -> Scenario:
         Naming the key path, when a value is outside its physical range (a negative
         damping, a mode above Nyquist, ...).
     """
-    tables: dict[str, dict[str, float]] = {}
+    tables: dict[str, dict[str, Any]] = {}
+    modes: dict[int, dict[str, float]] = {}
     for key, value in values.items():
+        hit = _MODE_KEY.match(key)
+        if hit:
+            modes.setdefault(int(hit.group(1)), {})[hit.group(2)] = value
+            continue
         table, _, name = key.partition(".")
         tables.setdefault(table, {})[name] = value
+    if modes:
+        old = base.gimbal.modes
+        new = list(old)
+        for i, changes in modes.items():
+            if i >= len(old):
+                raise ConfigError(f"the gimbal has {len(old)} modes", key=f"gimbal.modes[{i}]")
+            try:
+                new[i] = dataclasses.replace(old[i], **changes)
+            except ConfigError as exc:
+                raise exc.with_prefix(f"gimbal.modes[{i}]") from None
+        tables.setdefault("gimbal", {})["modes"] = tuple(new)
     replaced = {}
     for table, changes in tables.items():
         try:

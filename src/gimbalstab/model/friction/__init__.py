@@ -36,7 +36,7 @@ Mirroring a law in a kernel: hold ``params`` and ``state`` as float64 arrays, sw
 :func:`gimbalstab.model.friction.dynamic._relax`). A test should drive the kernel and
 ``step`` with the same rates and compare to rtol 1e-12.
 
-The relative rate is ``c . x - base_rate`` with ``c`` from :func:`relative_rate_row`:
+The relative rate is ``c . x - base_rate`` with ``c`` from :meth:`~gimbalstab.model.plant.StateMap.relative_rate`:
 the LOS rate x1 (the paper's Fig. 1, the default) or the bearing rate x1 + x3 / w_r^2.
 For Karnopp the simulator passes ``external_torque = stick_torque(...)`` computed from
 its substep map; it needs the bearing rate on the brassboard (the scenario enforces it).
@@ -55,7 +55,7 @@ import numpy as np
 from gimbalstab.model.friction.coulomb import CoulombViscous, SmoothedCoulomb, Stribeck, stribeck_level
 from gimbalstab.model.friction.dynamic import Dahl, LuGre
 from gimbalstab.model.friction.karnopp import Karnopp
-from gimbalstab.model.friction.rate import RELATIVE_RATES, relative_rate_row, stick_torque
+from gimbalstab.model.friction.rate import RELATIVE_RATES, stick_torque
 from gimbalstab.params import FrictionParams
 
 
@@ -135,7 +135,6 @@ __all__ = [
     "SmoothedCoulomb",
     "Stribeck",
     "friction_law",
-    "relative_rate_row",
     "stick_torque",
     "stribeck_level",
 ]

@@ -4,38 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from gimbalstab.errors import ConfigError, SimulationError
+from gimbalstab.errors import SimulationError
 
 Array = np.ndarray
 
+#: The friction's relative rate: the LOS rate, or the rigid-body (bearing) rate
+#: (:meth:`gimbalstab.model.plant.StateMap.relative_rate`).
 RELATIVE_RATES = ("los", "bearing")
-
-
-def relative_rate_row(kind: str, *, mode_frequency: float) -> Array:
-    """Row c over the truth states x1..x5 with relative rate = c . x - base rate (rad/s).
-
-    Parameters
-    ----------
-    kind
-        ``"los"``: the LOS rate x1, as in the paper's Fig. 1 (the default).
-        ``"bearing"``: the rigid-body rate x1 + x3 / w_r^2, which excludes the bending mode;
-        it responds to torque as 1/J, where the LOS rate responds, over a short substep,
-        as 1/J + alpha (< 0 on the brassboard: the mode is non-collocated).
-    mode_frequency
-        w_r, rad/s.
-
-    Examples
-    --------
-    >>> relative_rate_row("bearing", mode_frequency=2.0).tolist()
-    [1.0, 0.0, 0.25, 0.0, 0.0]
-    """
-    c = np.zeros(5)
-    c[0] = 1.0
-    if kind == "bearing":
-        c[2] = 1.0 / mode_frequency**2
-    elif kind != "los":
-        raise ConfigError(f"must be one of {', '.join(RELATIVE_RATES)}, found {kind!r}", key="relative_rate")
-    return c
 
 
 def stick_torque(*, c: Array, Phi: Array, Gamma: Array, x: Array, drive_torque: float, next_base_rate: float) -> float:
@@ -48,7 +23,7 @@ def stick_torque(*, c: Array, Phi: Array, Gamma: Array, x: Array, drive_torque: 
     Parameters
     ----------
     c
-        From :func:`relative_rate_row`.
+        From :meth:`gimbalstab.model.plant.StateMap.relative_rate`.
     Phi, Gamma
         The truth plant's ZOH over one substep (Gamma per in-oz of net torque).
     x
