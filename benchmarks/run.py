@@ -14,6 +14,8 @@ Every ratio is against a baseline measured in the same run, on the same machine.
 (e) one controller step: compiled (timed inside a compiled loop, and called from Python),
     and the Python FixedGainController, against the 2.5 ms sample budget
 (f) peak memory of a 1024-run, 20 s, metrics-only batch (fresh subprocess)
+(g) (a) and (d) for the two-mode gimbal of examples/two_mode.toml (T = 1 ms, 64 substeps), which
+    runs the kernel's general path: ms per simulated s, and simulated s per wall s
 """
 
 from __future__ import annotations
@@ -56,6 +58,14 @@ def best(fn: Any, repeat: int) -> tuple[float, float]:
 def setup() -> tuple[Any, Any, Any]:
     s = load_scenario()
     return s, sampled_plant(s), design_scenario(s)
+
+
+TWO_MODE = HERE.parent / "examples" / "two_mode.toml"
+
+
+def setup_two_mode() -> tuple[Any, Any]:
+    s = load_scenario(TWO_MODE)
+    return sampled_plant(s), design_scenario(s)
 
 
 def bench_single(plant: Any, design: Any, *, duration: float, repeat: int) -> dict[str, float]:
@@ -280,6 +290,15 @@ def main() -> None:
     res["f_memory"] = f = bench_memory(runs=1024, duration=2.0 if q else 20.0)
     print(f"(f) 1024 x {f['duration_s']:g} s metrics-only batch: peak RSS {f['peak_rss_gib']:.3f} GiB "
           f"({f['peak_rss_before_batch_gib']:.3f} GiB before the batch)", flush=True)
+    plant2, design2 = setup_two_mode()
+    g_a = bench_single(plant2, design2, duration=20.0, repeat=3 if q else 7)
+    g_d = bench_batch(plant2, design2, runs=1024, duration=2.0 if q else 20.0, repeat=2 if q else 3)
+    res["g_two_mode"] = {"a_single_run": g_a, "d_batch_1024": g_d,
+                         "a_ratio_to_default": g_a["ms_per_sim_s_min"] / a["ms_per_sim_s_min"],
+                         "d_ratio_to_default": g_d["sim_s_per_wall_s_best"] / res["d_batch"][1]["sim_s_per_wall_s_best"]}
+    print(f"(g) two-mode gimbal, T = 1 ms: single run {g_a['ms_per_sim_s_min']:.3f} ms per simulated s "
+          f"({res['g_two_mode']['a_ratio_to_default']:.1f}x the default's); batch of 1024 x {g_d['duration_s']:g} s: "
+          f"{g_d['sim_s_per_wall_s_best']:.0f} simulated s per wall s", flush=True)
     res["quick"] = q
     args.out.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")

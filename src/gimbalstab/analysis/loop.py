@@ -54,7 +54,7 @@ class Loop:
     def response(self, freq_hz: Array) -> Array:
         """L(e^{j 2 pi f T}) at each frequency (Hz), complex."""
         z = np.exp(2j * np.pi * np.asarray(freq_hz, dtype=float) * self.period)
-        return -_freq_resp(self.controller, z) * _freq_resp(self.plant, z)
+        return -self.controller.response_at(z)[:, 0, 0] * self.plant.response_at(z)[:, 0, 0]
 
     def closed_loop_matrix(self, gain: float = 1.0) -> Array:
         """State matrix of the loop with a gain ``gain`` inserted at the plant input."""
@@ -124,25 +124,6 @@ class Loop:
         return M
 
 
-def _freq_resp(sys: DiscreteSS, z: Array) -> Array:
-    """C (zI - A)^-1 B + D at each complex z, for a SISO system.
-
-    Uses the modal form sum_i r_i / (z - lambda_i) when A is well diagonalisable, and a
-    batched linear solve otherwise.
-    """
-    n = sys.A.shape[0]
-    d = float(sys.D[0, 0])
-    if n == 0:
-        return np.full(z.shape, d, dtype=complex)
-    lam, V = np.linalg.eig(sys.A)
-    if np.linalg.cond(V) < 1e6:
-        r = (sys.C[0] @ V) * np.linalg.solve(V, sys.B[:, 0].astype(complex))
-        return np.asarray((r[None, :] / (z[:, None] - lam[None, :])).sum(axis=1) + d)
-    M = z[:, None, None] * np.eye(n)[None] - sys.A[None]
-    x = np.linalg.solve(M, np.broadcast_to(sys.B[:, 0].astype(complex), (len(z), n))[..., None])[..., 0]
-    return np.asarray(x @ sys.C[0] + d)
-
-
 def _zoh_pair(sys: ContinuousSS, h: float) -> tuple[Array, Array]:
     """(e^{A h}, int_0^h e^{A s} ds B) for a single-input system; identity and 0 at h = 0."""
     n = sys.A.shape[0]
@@ -155,12 +136,8 @@ def _zoh_pair(sys: ContinuousSS, h: float) -> tuple[Array, Array]:
 def continuous_plant_model(scenario: Scenario) -> ContinuousSS:
     """The truth plant from u (V) to z (V), continuous and frictionless."""
     m = build_model(gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator)
-    return ContinuousSS(
-        A=m.truth.A,
-        B=m.truth.B * m.torque_gain,  # torque = K_c K_T u
-        C=-m.error_gain * m.scale_factor * m.truth.C[1:2],  # z = -10 K_G x4 at cmd = 0
-        D=np.zeros((1, 1)),
-    )
+    p = m.plant()  # u (V) to [LOS rate, gyro rate]
+    return ContinuousSS(A=p.A, B=p.B, C=-m.error_gain * m.scale_factor * p.C[1:2], D=np.zeros((1, 1)))  # z at cmd = 0
 
 
 def plant_loop_model(scenario: Scenario) -> DiscreteSS:
@@ -181,14 +158,8 @@ def plant_loop_model(scenario: Scenario) -> DiscreteSS:
 
 def controller_loop_model(form: FixedGainForm) -> DiscreteSS:
     """The fixed-gain form's linear map from z to u_lin (cmd = 0, no saturation)."""
-    n = form.order
-    return DiscreteSS(
-        A=form.A_c.reshape(n, n),
-        B=form.B_c[:, :1].reshape(n, 1),
-        C=form.C_c.reshape(1, n),
-        D=np.array([[form.D_c[0]]]),
-        dt=form.period,
-    )
+    full = form.linear()
+    return DiscreteSS(A=full.A, B=full.B[:, :1], C=full.C, D=full.D[:, :1], dt=full.dt)
 
 
 def delayed_plant_model(cp: ContinuousSS, *, period: float, delay: float) -> DiscreteSS:

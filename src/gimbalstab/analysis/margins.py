@@ -254,7 +254,7 @@ def loop_margins(
     >>> K = DiscreteSS(A=np.zeros((0, 0)), B=np.zeros((0, 1)), C=np.zeros((1, 0)), D=[[0.5]], dt=0.01)
     >>> m = loop_margins(Loop(plant=P, controller=K))
     >>> round(m.gain_margin_upper_db, 6)  # the pole 1 - 0.5 k leaves at k = 4
-    12.041200
+    12.0412
     """
     f = frequency_grid(loop.period, points=points)
     L = loop.response(f)

@@ -158,7 +158,7 @@ def step_metrics(time: Array, response: Array, *, target: float, start: float = 
     >>> t = np.linspace(0, 1, 10001)
     >>> m = step_metrics(t, 1 - np.exp(-t / 0.01), target=1.0)
     >>> round(m.rise_time / 0.01, 2), round(m.settling_time / 0.01, 2)
-    (2.2, 3.91)
+    (2.2, 3.92)
     """
     if target == 0:
         raise GimbalstabError("a step metric needs a non-zero target")

@@ -143,9 +143,13 @@ class DelayedLQGDesign:
 
     @property
     def regulator_poles(self) -> Array:
-        p = self.plant
-        A4, B4 = _augmented(p)
-        return np.linalg.eigvals(A4 - np.outer(B4, self.regulator_gain))
+        """Eigenvalues of the regulated states and u_{k-1} under the regulator."""
+        A_a, B_a = _augmented(self.plant)
+        return np.linalg.eigvals(A_a - np.outer(B_a, self.regulator_gain))
+
+    def controller(self) -> FixedGainForm:
+        """This design in the fixed-gain form that the simulator, the margins and codegen run."""
+        return delayed_lqg_fixed_gain(self)
 
 
 def _augmented(p: DelayedPlantModel) -> tuple[Array, Array]:

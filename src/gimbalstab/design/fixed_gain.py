@@ -8,10 +8,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from gimbalstab.design.lqg import LQGDesign
+from gimbalstab.model.lti import DiscreteSS
 
 Array = np.ndarray
 
@@ -47,6 +49,27 @@ class FixedGainForm:
     @property
     def order(self) -> int:
         return int(self.A_c.shape[0])
+
+    def linear(self) -> DiscreteSS:
+        """The linear region as a system from ``[z, cmd]`` (V) to ``u_lin`` (V): u = u_lin, so E_c drops out."""
+        n = self.order
+        return DiscreteSS(
+            A=self.A_c.reshape(n, n), B=self.B_c.reshape(n, 2), C=self.C_c.reshape(1, n),
+            D=self.D_c.reshape(1, 2), dt=self.period,
+        )
+
+    def to_control(self) -> Any:
+        """:meth:`linear` as a python-control ``StateSpace`` with inputs ``z, cmd`` and output ``u``, ``dt`` set.
+
+        Examples
+        --------
+        >>> from gimbalstab.config import load_scenario
+        >>> from gimbalstab.design import design_scenario
+        >>> k = design_scenario(load_scenario()).controller().to_control()
+        >>> k.input_labels, k.output_labels, k.dt
+        (['z', 'cmd'], ['u'], 0.0025)
+        """
+        return self.linear().to_control(inputs=["z", "cmd"], outputs=["u"])
 
 
 def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> FixedGainForm:

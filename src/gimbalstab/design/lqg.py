@@ -6,6 +6,7 @@ Equations (8)-(16) of Li, Hullender and DiRenzo (1998), as resolved in DESIGN.md
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,6 +14,9 @@ from gimbalstab.design.riccati import solve_dare
 from gimbalstab.model.lti import DiscreteSS, zoh
 from gimbalstab.model.plant import GimbalModel, StateMap, build_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
+
+if TYPE_CHECKING:
+    from gimbalstab.design.fixed_gain import FixedGainForm
 
 Array = np.ndarray
 
@@ -80,6 +84,12 @@ class LQGDesign:
     def estimator_poles(self) -> Array:
         """Eigenvalues of the estimation error dynamics (I - K C) A_d."""
         return estimator_poles(self.plant.Ad, self.plant.C, self.K)
+
+    def controller(self, *, friction_estimate: bool = False) -> FixedGainForm:
+        """This design in the fixed-gain form that the simulator, the margins and codegen run."""
+        from gimbalstab.design.fixed_gain import lqg_fixed_gain  # that module builds on this one
+
+        return lqg_fixed_gain(self, friction_estimate=friction_estimate)
 
     @property
     def regulator_poles(self) -> Array:

@@ -117,6 +117,10 @@ class PINotchSpec:
         wi = 2.0 * math.pi * self.integral_corner_hz
         return min(1.0, self.period * wi) if wi > 0 else 0.0
 
+    def controller(self) -> FixedGainForm:
+        """This design in the fixed-gain form that the simulator, the margins and codegen run."""
+        return pi_notch_fixed_gain(self)
+
 
 def notch_coefficients(notch: Notch, *, period: float) -> tuple[Array, Array]:
     """Numerator and denominator (in powers of z^-1) of one notch with unity DC gain.
@@ -124,7 +128,7 @@ def notch_coefficients(notch: Notch, *, period: float) -> tuple[Array, Array]:
     Examples
     --------
     >>> b, a = notch_coefficients(Notch(frequency_hz=100.0, radius=0.9), period=0.0025)
-    >>> [round(float(x), 12) for x in b], [round(float(x), 12) for x in a]
+    >>> [round(float(x), 12) + 0.0 for x in b], [round(float(x), 12) + 0.0 for x in a]
     ([0.905, 0.0, 0.905], [1.0, 0.0, 0.81])
     """
     th = 2.0 * math.pi * notch.frequency_hz * period

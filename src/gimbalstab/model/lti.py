@@ -1,13 +1,20 @@
-"""Continuous and discrete state-space types, and the one discretization function."""
+"""Continuous and discrete state-space types, and the one discretization function.
+
+Both types cross into python-control with ``to_control()`` (python-control is an
+optional extra: ``pip install 'gimbalstab[control]'``); docs/python-control.md maps our
+names to python-control's.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, GimbalstabError
 
 Array = np.ndarray
 
@@ -40,6 +47,45 @@ def _checked(A: object, B: object, C: object, D: object) -> tuple[Array, Array, 
     )
 
 
+def _python_control() -> Any:
+    try:
+        import control
+    except ImportError:
+        raise GimbalstabError(
+            "to_control() needs python-control; install it with: pip install 'gimbalstab[control]'"
+        ) from None
+    return control
+
+
+def _names(given: Sequence[str] | None, n: int, what: str) -> list[str] | None:
+    if given is None:
+        return None
+    names = list(given)
+    if len(names) != n:
+        raise ConfigError(f"{what} needs {n} names, found {len(names)}", key=what)
+    return names
+
+
+def _response(A: Array, B: Array, C: Array, D: Array, points: Array) -> Array:
+    """C (p I - A)^-1 B + D at each complex p, shape (len(points), outputs, inputs).
+
+    A SISO system uses its modal form sum_i r_i / (p - lambda_i) when A is well
+    diagonalisable; otherwise, and for MIMO systems, a batched linear solve.
+    """
+    n = A.shape[0]
+    p = np.asarray(points, dtype=complex).reshape(-1)
+    if n == 0:
+        return np.broadcast_to(D.astype(complex), (len(p), *D.shape)).copy()
+    if B.shape[1] == 1 and C.shape[0] == 1:
+        lam, V = np.linalg.eig(A)
+        if np.linalg.cond(V) < 1e6:
+            r = (C[0] @ V) * np.linalg.solve(V, B[:, 0].astype(complex))
+            return np.asarray((r[None, :] / (p[:, None] - lam[None, :])).sum(axis=1) + D[0, 0]).reshape(-1, 1, 1)
+    M = p[:, None, None] * np.eye(n)[None] - A[None]
+    X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (len(p), *B.shape)))
+    return np.asarray(C[None] @ X + D[None])
+
+
 @dataclass(frozen=True)
 class ContinuousSS:
     """dx/dt = A x + B u, y = C x + D u. Matrices are 2-D and read-only."""
@@ -55,6 +101,27 @@ class ContinuousSS:
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "C", C)
         object.__setattr__(self, "D", D)
+
+    def frequency_response(self, freq_hz: Array) -> Array:
+        """G(j 2 pi f) at each frequency (Hz): complex, shape (len(freq_hz), outputs, inputs)."""
+        return _response(self.A, self.B, self.C, self.D, 2j * np.pi * np.asarray(freq_hz, dtype=float))
+
+    def to_control(
+        self,
+        *,
+        inputs: Sequence[str] | None = None,
+        outputs: Sequence[str] | None = None,
+        states: Sequence[str] | None = None,
+    ) -> Any:
+        """The same system as a python-control ``StateSpace`` (continuous, ``dt = 0``), with optional signal names.
+
+        Examples
+        --------
+        >>> g = ContinuousSS(A=[[-1.0]], B=[[1.0]], C=[[1.0]], D=[[0.0]]).to_control(inputs=["torque"])
+        >>> g.input_labels, g.dt
+        (['torque'], 0)
+        """
+        return _to_control(self.A, self.B, self.C, self.D, 0, inputs, outputs, states)
 
 
 @dataclass(frozen=True)
@@ -76,6 +143,44 @@ class DiscreteSS:
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "C", C)
         object.__setattr__(self, "D", D)
+
+    def frequency_response(self, freq_hz: Array) -> Array:
+        """G(e^{j 2 pi f dt}) at each frequency (Hz): complex, shape (len(freq_hz), outputs, inputs)."""
+        return self.response_at(np.exp(2j * np.pi * np.asarray(freq_hz, dtype=float) * self.dt))
+
+    def response_at(self, z: Array) -> Array:
+        """C (z I - A)^-1 B + D at each complex z: shape (len(z), outputs, inputs)."""
+        return _response(self.A, self.B, self.C, self.D, z)
+
+    def to_control(
+        self,
+        *,
+        inputs: Sequence[str] | None = None,
+        outputs: Sequence[str] | None = None,
+        states: Sequence[str] | None = None,
+    ) -> Any:
+        """The same system as a python-control ``StateSpace`` with ``dt`` set, and optional signal names.
+
+        Examples
+        --------
+        >>> d = DiscreteSS(A=[[0.5]], B=[[1.0]], C=[[1.0]], D=[[0.0]], dt=0.001).to_control()
+        >>> d.dt
+        0.001
+        """
+        return _to_control(self.A, self.B, self.C, self.D, self.dt, inputs, outputs, states)
+
+
+def _to_control(
+    A: Array, B: Array, C: Array, D: Array, dt: float,
+    inputs: Sequence[str] | None, outputs: Sequence[str] | None, states: Sequence[str] | None,
+) -> Any:
+    control = _python_control()
+    names = {
+        "inputs": _names(inputs, B.shape[1], "inputs"),
+        "outputs": _names(outputs, C.shape[0], "outputs"),
+        "states": _names(states, A.shape[0], "states"),
+    }
+    return control.ss(A, B, C, D, dt, **{k: v for k, v in names.items() if v is not None})
 
 
 def zoh(sys: ContinuousSS, dt: float) -> DiscreteSS:

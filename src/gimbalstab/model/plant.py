@@ -21,6 +21,7 @@ docs/model.md). Only this module knows the order: everything downstream asks the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -152,6 +153,26 @@ class GimbalModel:
     def C(self) -> Array:
         """The measurement row of eq. (7), V per state unit."""
         return self.design.C[0]
+
+    def plant(self) -> ContinuousSS:
+        """The frictionless truth plant from u (V) to ``[LOS rate, gyro rate]`` (rad/s)."""
+        t = self.truth
+        return ContinuousSS(A=t.A, B=t.B * self.torque_gain, C=t.C, D=t.D)
+
+    def to_control(self) -> Any:
+        """:meth:`plant` as a python-control ``StateSpace`` (continuous), its signals and states named.
+
+        Examples
+        --------
+        >>> from gimbalstab.config import load_scenario
+        >>> s = load_scenario()
+        >>> g = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=s.estimator).to_control()
+        >>> g.output_labels, g.nstates
+        (['los_rate', 'gyro_rate'], 5)
+        """
+        return self.plant().to_control(
+            inputs=["u"], outputs=["los_rate", "gyro_rate"], states=self.states.names[: self.states.truth_size]
+        )
 
 
 def build_model(
