@@ -24,6 +24,8 @@ def _unit_circle_defects(A: Array, B: Array, *, tol: float = 1e-9) -> list[tuple
     for lam in np.linalg.eigvals(A):
         if abs(lam) < 1.0 - 1e-9:
             continue
+        if abs(lam - 1.0) < 1e-6:  # an integrator: a repeated eigenvalue 1 (rigid body and random-walk
+            lam = 1.0  # friction) is computed only to about sqrt(eps), which would blur the rank test
         U, s, _ = np.linalg.svd(np.hstack([A - lam * np.eye(n), B]))
         if s[-1] < tol * scale:
             out.append((complex(lam), U[:, -1]))

@@ -52,7 +52,8 @@ class StateMap:
         gyro states are downstream of the torque and have no bearing on the control gains).
     bearing
         Row over the truth states giving the rigid-body (bearing) rate: the LOS rate less
-        every mode's contribution.
+        every mode's contribution; None for a model that does not say (from an LTI system
+        without a bearing-rate output).
     """
 
     names: tuple[str, ...]
@@ -60,7 +61,7 @@ class StateMap:
     gyro_rate: int
     friction: int
     regulated: tuple[int, ...]
-    bearing: Array
+    bearing: Array | None
 
     @property
     def truth_size(self) -> int:
@@ -80,6 +81,12 @@ class StateMap:
             c[self.los_rate] = 1.0
             return c
         if kind == "bearing":
+            if self.bearing is None:
+                raise ConfigError(
+                    "this plant has no bearing-rate output: name one (bearing_output) when building it from an "
+                    "LTI model, or use relative_rate = 'los'",
+                    key="friction.relative_rate",
+                )
             return self.bearing.copy()
         raise ConfigError(f"must be one of {', '.join(RELATIVE_RATES)}, found {kind!r}", key="relative_rate")
 
@@ -154,6 +161,24 @@ class GimbalModel:
         """The measurement row of eq. (7), V per state unit."""
         return self.design.C[0]
 
+    @classmethod
+    def from_lti(
+        cls,
+        sys: Any,
+        *,
+        gyro: GyroParams,
+        actuator: ActuatorParams,
+        estimator: EstimatorParams,
+        los_output: str | None = None,
+        bearing_output: str | None = None,
+    ) -> GimbalModel:
+        """The model around any torque-to-rate LTI system: see :func:`gimbalstab.model.lti_plant.gimbal_model_from_lti`."""
+        from gimbalstab.model.lti_plant import gimbal_model_from_lti  # that module builds on this one
+
+        return gimbal_model_from_lti(
+            sys, gyro=gyro, actuator=actuator, estimator=estimator, los_output=los_output, bearing_output=bearing_output
+        )
+
     def plant(self) -> ContinuousSS:
         """The frictionless truth plant from u (V) to ``[LOS rate, gyro rate]`` (rad/s)."""
         t = self.truth
@@ -189,8 +214,30 @@ def build_model(
     ((6, 6), 'gyro_rate')
     """
     body = rigid_body_with_modes(gimbal)
-    nb = body.A.shape[0]
     names = ["los_rate"] + [f"mode_{i + 1}_{s}" for i in range(len(gimbal.modes)) for s in ("p", "q")]
+    bearing = np.zeros(body.A.shape[0])
+    bearing[0] = 1.0
+    for i, mode in enumerate(gimbal.modes):  # mode i's rate is -q_i / w_i^2
+        bearing[2 + 2 * i] = 1.0 / mode.frequency**2
+    return assemble(body, body_names=tuple(names), bearing=bearing, gyro=gyro, actuator=actuator, estimator=estimator)
+
+
+def assemble(
+    body: ContinuousSS,
+    *,
+    body_names: tuple[str, ...],
+    bearing: Array | None,
+    gyro: GyroParams,
+    actuator: ActuatorParams,
+    estimator: EstimatorParams,
+) -> GimbalModel:
+    """The gimbal model around a torque-to-LOS-rate ``body`` whose state 0 is the LOS rate.
+
+    ``bearing`` is the rigid-body rate's row over the body's states (None when unknown);
+    the gyro, the amplifier and the friction state are added here, the same for every body.
+    """
+    nb = body.A.shape[0]
+    names = list(body_names)
     kckt = actuator.torque_gain
 
     # Truth plant: the body in series with the gyro (whose input is the LOS rate, the body's output).
@@ -225,17 +272,13 @@ def build_model(
     C_d[0, gyro_index] = -gyro.error_gain * gyro.scale_factor
     design = ContinuousSS(A=A_d, B=np.column_stack([Bu, Dw]), C=C_d, D=np.zeros((1, 2)))
 
-    bearing = np.zeros(n)
-    bearing[0] = 1.0
-    for i, mode in enumerate(gimbal.modes):  # mode i's rate is -q_i / w_i^2
-        bearing[2 + 2 * i] = 1.0 / mode.frequency**2
     states = StateMap(
         names=(*names, "friction"),
         los_rate=0,
         gyro_rate=gyro_index,
         friction=n,
         regulated=tuple(range(nb)),
-        bearing=bearing,
+        bearing=None if bearing is None else np.append(bearing, np.zeros(n - nb)),
     )
     return GimbalModel(
         design=design,

@@ -13,7 +13,7 @@ from gimbalstab.model.friction import FrictionLaw, friction_law
 from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
 from gimbalstab.model.lti import ContinuousSS, zoh
 from gimbalstab.model.noise import WhiteGyroNoise
-from gimbalstab.model.plant import build_model
+from gimbalstab.model.plant import GimbalModel, build_model
 from gimbalstab.params import Scenario
 
 Array = np.ndarray
@@ -194,9 +194,18 @@ class SampledPlant:
 
 
 def sampled_plant(
-    scenario: Scenario, *, friction: bool = True, base_motion: bool = True, gyro_noise: bool = True
+    scenario: Scenario,
+    *,
+    friction: bool = True,
+    base_motion: bool = True,
+    gyro_noise: bool = True,
+    model: GimbalModel | None = None,
 ) -> SampledPlant:
     """The scenario's truth plant at its substep length, with the chosen disturbances on.
+
+    ``model`` replaces the plant that the scenario's gimbal, gyro and actuator tables
+    describe (e.g. one from :meth:`gimbalstab.model.GimbalModel.from_lti`); the rest of the
+    scenario (friction, base motion, gyro noise, sampling) still applies.
 
     It carries the configured friction law (``[friction] law``) on the configured relative
     rate (``relative_rate``), the configured base-motion model (``[base_motion] model``),
@@ -210,9 +219,10 @@ def sampled_plant(
     >>> p.Phi.shape, p.gyro_rate
     ((5, 5), 3)
     """
-    model = build_model(
-        gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
-    )
+    if model is None:
+        model = build_model(
+            gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
+        )
     T, n, delay = scenario.sampling.period, scenario.sampling.substeps, scenario.sampling.delay
     h = T / n
     d = zoh(model.truth, h)
