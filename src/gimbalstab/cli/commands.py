@@ -73,7 +73,7 @@ def design_json(design: LQGDesign | DelayedLQGDesign, margins: LoopMargins, *, d
     return out
 
 
-def margin_lines(m: LoopMargins, *, delay: float) -> list[str]:
+def margin_lines(m: LoopMargins, *, delay: float, period: float) -> list[str]:
     """The loop margins of a design, as a reader wants them, one line each."""
     if not m.stable:
         radius = max(abs(m.closed_loop_poles))
@@ -88,7 +88,7 @@ def margin_lines(m: LoopMargins, *, delay: float) -> list[str]:
         f"  phase margins {pms} (smallest |PM| {m.phase_margin_deg:.1f} deg)",
         f"  delay margin {m.delay_margin_s * 1e3:.3f} ms on top of the {delay * 1e3:g} ms delay; min |1 + L| = {m.min_return_difference:.3f}",
     ]
-    if m.stable and m.delay_margin_s < 2.5e-3:
+    if m.stable and m.delay_margin_s < period:
         lines.append("  warning: less than one sample of extra computation delay destabilises this design")
     return lines
 
@@ -127,7 +127,7 @@ def design(
     est = max(abs(d.estimator_poles))
     reg = max(abs(d.regulator_poles))
     typer.echo(f"largest |pole|: estimator {est:.6f}, regulator {reg:.6f}")
-    for line in margin_lines(margins, delay=delay):
+    for line in margin_lines(margins, delay=delay, period=s.sampling.period):
         typer.echo(line)
 
 
