@@ -54,7 +54,9 @@ def test_gain_stabilisation_keeps_the_mode_band_below_minus_6_db(brassboard):
                    refine_halvings=0, gain_stabilise=True)
     result = tune_pi_notch(brassboard, t)
     loop = fixed_gain_loop(brassboard, pi_notch_fixed_gain(result.spec))
-    band = np.linspace(*t.mode_band_hz, 2000)
+    (lo, hi), = t.mode_bands(brassboard)
+    assert (lo, hi) == (150.0, 182.0)  # 166 Hz -+ 16 Hz
+    band = np.linspace(lo, hi, 2000)
     assert 20 * np.log10(np.max(np.abs(loop.response(band)))) <= -6.0 + 0.05  # screen grid is 400 points
 
 

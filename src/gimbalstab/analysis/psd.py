@@ -12,11 +12,42 @@ from gimbalstab.errors import GimbalstabError
 
 Array = np.ndarray
 
-#: Frequency bands of the PSD comparison, Hz: the base motion (< 5 Hz), the loop's crossover
-#: region, and the bending mode at 166 Hz up to Nyquist.
-DEFAULT_BANDS_HZ: tuple[tuple[float, float], ...] = (
-    (0.0, 1.0), (1.0, 5.0), (5.0, 20.0), (20.0, 60.0), (60.0, 120.0), (120.0, 150.0), (150.0, 182.0), (182.0, 200.0),
-)
+#: Band edges of the PSD comparison below the modes, Hz: the base motion (< 5 Hz) and the loop's
+#: crossover region.
+LOW_BAND_EDGES_HZ = (0.0, 1.0, 5.0, 20.0, 60.0, 120.0)
+
+
+def mode_band_hz(frequency_hz: float) -> tuple[float, float]:
+    """The band around a mode at f Hz: f (1 -+ 16/166), the brassboard's 150-182 Hz around 166 Hz.
+
+    Examples
+    --------
+    >>> mode_band_hz(166.0)
+    (150.0, 182.0)
+    """
+    half = frequency_hz * 16.0 / 166.0
+    return frequency_hz - half, frequency_hz + half
+
+
+def psd_bands(mode_hz: Sequence[float], nyquist_hz: float) -> tuple[tuple[float, float], ...]:
+    """The bands of the PSD comparison, Hz: :data:`LOW_BAND_EDGES_HZ`, a band around each mode, Nyquist.
+
+    Each mode gets its :func:`mode_band_hz`.
+
+    Examples
+    --------
+    >>> psd_bands([166.0], 200.0)[-3:]
+    ((120.0, 150.0), (150.0, 182.0), (182.0, 200.0))
+    """
+    edges = set(LOW_BAND_EDGES_HZ) | {nyquist_hz}
+    for f in mode_hz:
+        edges |= set(mode_band_hz(f))
+    cut = sorted(e for e in edges if 0.0 <= e <= nyquist_hz)
+    return tuple(zip(cut[:-1], cut[1:]))
+
+
+#: The bands of the brassboard (one mode at 166 Hz, Nyquist 200 Hz).
+DEFAULT_BANDS_HZ: tuple[tuple[float, float], ...] = psd_bands([166.0], 200.0)
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ def tune(
         min_gain_margin_db=min_gm,
         min_phase_margin_deg=min_pm,
         gain_stabilise=gain_stabilise,
-        notch_frequencies_hz=_floats(notch, "--notch") or () if notch is not None else tuple(m.frequency_hz for m in s.gimbal.modes),
+        notch_frequencies_hz=None if notch is None else (_floats(notch, "--notch") or ()),
         training_seed=train_seed,
         duration=train_duration,
         **kw,

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from gimbalstab import __version__
 from gimbalstab.analysis.margins import Loop, LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.analysis.metrics import run_metrics
-from gimbalstab.analysis.psd import PSD, band_table, welch_psd
+from gimbalstab.analysis.psd import PSD, band_table, psd_bands, welch_psd
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
@@ -128,7 +128,8 @@ def _summary(scenario: Scenario, pi_spec: PINotchSpec, runs: dict[str, SimResult
         "gyro_error_mean_square": pi["gyro_error_mean_square_mV2"] / lq["gyro_error_mean_square_mV2"],
         "los_rate_rms": pi["los_rate_rms"] / lq["los_rate_rms"],
     }
-    out["bands"] = band_table({KEYS[n]: psds[n] for n in NAMES})
+    bands = psd_bands([m.frequency_hz for m in scenario.gimbal.modes], scenario.sampling.nyquist_hz)
+    out["bands"] = band_table({KEYS[n]: psds[n] for n in NAMES}, bands)
     out["paper_hardware"] = PAPER_HARDWARE
     out["pi_design"] = {
         "kp": pi_spec.kp,

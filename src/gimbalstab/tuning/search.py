@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbalstab.analysis.margins import LoopMargins, continuous_plant_model, fixed_gain_loop, loop_margins
+from gimbalstab.analysis.psd import mode_band_hz
 from gimbalstab.design.pi_notch import Notch, PINotchSpec, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
@@ -35,13 +36,15 @@ class TuningSpec:
     min_phase_margin_deg
         Smallest |phase margin| over all crossovers, deg.
     gain_stabilise
-        Also demand |L| <= ``max_mode_gain_db`` across ``mode_band_hz``.
+        Also demand |L| <= ``max_mode_gain_db`` across the mode bands.
     mode_band_hz
-        The bending-mode band, Hz (low, high).
+        The bending-mode band, Hz (low, high); None (the default): the band of
+        :func:`~gimbalstab.analysis.psd.mode_band_hz` around each of the scenario's modes.
     max_mode_gain_db
         Loop-gain ceiling in the mode band when ``gain_stabilise``, dB.
     notch_frequencies_hz
-        The notches, Hz; all share the tuned pole radius.
+        The notches, Hz; all share the tuned pole radius. None (the default): one at each of
+        the scenario's modes.
     kp_grid, corner_grid_hz, radius_grid
         The coarse grid.
     radius_max
@@ -57,9 +60,9 @@ class TuningSpec:
     min_gain_margin_db: float = 6.0  # dB
     min_phase_margin_deg: float = 40.0  # deg
     gain_stabilise: bool = False
-    mode_band_hz: tuple[float, float] = (150.0, 182.0)  # Hz, about 166 Hz +-10 %
+    mode_band_hz: tuple[float, float] | None = None  # Hz; None: around each mode
     max_mode_gain_db: float = -6.0  # dB
-    notch_frequencies_hz: tuple[float, ...] = (166.0,)  # Hz
+    notch_frequencies_hz: tuple[float, ...] | None = None  # Hz; None: one at each mode
     kp_grid: tuple[float, ...] = (1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0)
     corner_grid_hz: tuple[float, ...] = (1.0, 2.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0)  # Hz
     radius_grid: tuple[float, ...] = (0.3, 0.6, 0.8, 0.9, 0.95, 0.99)
@@ -78,8 +81,7 @@ class TuningSpec:
                 f"must lie in [0, 180) deg (no loop has more phase margin), found {self.min_phase_margin_deg!r}",
                 key="min_phase_margin_deg",
             )
-        lo, hi = self.mode_band_hz
-        if not 0 < lo < hi:
+        if self.mode_band_hz is not None and not 0 < self.mode_band_hz[0] < self.mode_band_hz[1]:
             raise ConfigError(f"must be (low, high) with 0 < low < high, found {self.mode_band_hz!r}", key="mode_band_hz")
         for name in ("kp_grid", "corner_grid_hz", "radius_grid"):
             values = getattr(self, name)
@@ -94,6 +96,18 @@ class TuningSpec:
             raise ConfigError(f"corner frequencies must be > 0 Hz, found {self.corner_grid_hz!r}", key="corner_grid_hz")
         if not self.duration > 0:
             raise ConfigError(f"must be > 0 s, found {self.duration!r}", key="duration")
+
+    def notches(self, scenario: Scenario) -> tuple[float, ...]:
+        """The notch frequencies, Hz, for ``scenario``'s gimbal."""
+        if self.notch_frequencies_hz is not None:
+            return tuple(self.notch_frequencies_hz)
+        return tuple(m.frequency_hz for m in scenario.gimbal.modes)
+
+    def mode_bands(self, scenario: Scenario) -> tuple[tuple[float, float], ...]:
+        """The bands, Hz, in which gain stabilisation caps |L|, for ``scenario``'s gimbal."""
+        if self.mode_band_hz is not None:
+            return (self.mode_band_hz,)
+        return tuple(mode_band_hz(m.frequency_hz) for m in scenario.gimbal.modes)
 
 
 @dataclass(frozen=True)
@@ -142,7 +156,7 @@ class TuningResult:
 
 def make_spec(scenario: Scenario, tuning: TuningSpec, *, kp: float, corner_hz: float, radius: float) -> PINotchSpec:
     """The PI + notch at one point of the search space."""
-    notches = tuple(Notch(frequency_hz=f, radius=radius) for f in tuning.notch_frequencies_hz)
+    notches = tuple(Notch(frequency_hz=f, radius=radius) for f in tuning.notches(scenario))
     return PINotchSpec(
         kp=kp,
         integral_corner_hz=corner_hz,
@@ -173,8 +187,9 @@ class CandidateEvaluator:
         form = pi_notch_fixed_gain(make_spec(self.scenario, t, kp=kp, corner_hz=fi, radius=r))
         loop = fixed_gain_loop(self.scenario, form, continuous_plant=self.continuous, delay=self.scenario.sampling.delay)
         m = loop_margins(loop, points=4000, exact_delay=False, gain_span_db=t.min_gain_margin_db + 6.0)
-        band = np.linspace(*t.mode_band_hz, 400)
-        mode_db = float(20 * np.log10(np.max(np.abs(loop.response(band)))))
+        bands = t.mode_bands(self.scenario)
+        peak = max((float(np.max(np.abs(loop.response(np.linspace(lo, hi, 400))))) for lo, hi in bands), default=0.0)
+        mode_db = float(20 * np.log10(peak)) if peak > 0 else -math.inf
         ok = (
             m.stable
             and m.gain_margin_upper_db >= t.min_gain_margin_db
