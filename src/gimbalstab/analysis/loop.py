@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
-from gimbalstab.errors import ConfigError, GimbalstabError
-from gimbalstab.model.lti import ContinuousSS, DiscreteSS, zoh
+from gimbalstab.errors import GimbalstabError
+from gimbalstab.model.lti import ContinuousSS, DiscreteSS, delayed_zoh, zoh
 from gimbalstab.model.plant import GimbalModel, build_model
 from gimbalstab.params import Scenario
 
@@ -94,10 +94,8 @@ class Loop:
         cp, K, T = self.continuous_plant, self.controller, self.period
         m = int(math.floor(delay / T + 1e-12))
         d = max(0.0, delay - m * T)
-        Phi, G_rest = _zoh_pair(cp, T - d)
-        _, G_first = _zoh_pair(cp, d)
-        G1 = Phi @ G_first  # e^{A (T-d)} Gamma(d)
-        Phi_T, _ = _zoh_pair(cp, T)
+        Phi_T, B_0, B_1 = delayed_zoh(cp, period=T, delay=d)
+        G_rest, G1 = B_0[:, 0], B_1[:, 0]  # Gamma(T-d), e^{A (T-d)} Gamma(d)
         Cp = cp.C[0]
         Ac, Bc, Cc, Dc = K.A, K.B[:, 0], K.C[0], float(K.D[0, 0])
         n, nc, nb = Phi_T.shape[0], Ac.shape[0], m + 1
@@ -122,15 +120,6 @@ class Loop:
         for j in range(1, nb):
             M[n + nc + j] = lag(j)
         return M
-
-
-def _zoh_pair(sys: ContinuousSS, h: float) -> tuple[Array, Array]:
-    """(e^{A h}, int_0^h e^{A s} ds B) for a single-input system; identity and 0 at h = 0."""
-    n = sys.A.shape[0]
-    if h <= 0.0:
-        return np.eye(n), np.zeros(n)
-    d = zoh(sys, h)
-    return d.A, d.B[:, 0]
 
 
 def continuous_plant_model(scenario: Scenario, *, model: GimbalModel | None = None) -> ContinuousSS:
@@ -170,18 +159,14 @@ def delayed_plant_model(cp: ContinuousSS, *, period: float, delay: float) -> Dis
     x' = Phi x + B_0 u_k + B_1 u_{k-1}, with B_0 = Gamma(T - delay) and
     B_1 = e^{A (T - delay)} Gamma(delay); at delay = 0 this is the plain ZOH model.
     """
-    if not (0.0 <= delay <= period):
-        raise ConfigError(f"must lie in [0, T] = [0, {period}] s, found {delay!r}", key="delay")
     if delay == 0.0:
         return zoh(cp, period)
-    Phi, B0 = _zoh_pair(cp, period - delay)
-    _, Gd = _zoh_pair(cp, delay)
-    Phi_T, _ = _zoh_pair(cp, period)
+    Phi_T, B_0, B_1 = delayed_zoh(cp, period=period, delay=delay)
     n = Phi_T.shape[0]
     A = np.zeros((n + 1, n + 1))
     A[:n, :n] = Phi_T
-    A[:n, n] = Phi @ Gd
-    B = np.append(B0, 1.0)[:, None]
+    A[:n, n] = B_1[:, 0]
+    B = np.append(B_0[:, 0], 1.0)[:, None]
     C = np.append(cp.C[0], 0.0)[None, :]
     return DiscreteSS(A=A, B=B, C=C, D=np.zeros((1, 1)), dt=period)
 

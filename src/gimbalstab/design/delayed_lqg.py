@@ -24,7 +24,7 @@ from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.design.lqg import estimator_poles, steady_state_kalman
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.errors import ConfigError
-from gimbalstab.model.lti import ContinuousSS, zoh
+from gimbalstab.model.lti import ContinuousSS, delayed_zoh, zoh
 from gimbalstab.model.plant import GimbalModel, StateMap, build_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
@@ -73,22 +73,12 @@ def discretize_delayed(
     Noises are held over the whole sample (DESIGN.md 1.6), so Q_d is as in the Core design,
     plus ``input_noise_psd`` ((in-oz)^2/Hz) of input torque noise for loop-transfer recovery.
     """
-    if not (0.0 <= delay <= period):
-        raise ConfigError(f"must lie in [0, T] = [0, {period}] s, found {delay!r}", key="delay")
     if not (input_noise_psd >= 0.0 and np.isfinite(input_noise_psd)):
         raise ConfigError(f"must be >= 0 and finite, found {input_noise_psd!r}", key="input_noise_psd")
     sys = _input_torque_model(model)
-    full = zoh(sys, period)  # the one discretization; split below only for u
-    n = sys.A.shape[0]
-    if delay == 0.0:
-        B0, B1 = full.B[:, 0].copy(), np.zeros(n)
-    elif delay == period:
-        B0, B1 = np.zeros(n), full.B[:, 0].copy()
-    else:
-        late = zoh(sys, period - delay)  # Phi(T - delta), Gamma(T - delta)
-        early = zoh(sys, delay)  # Gamma(delta)
-        B0 = late.B[:, 0].copy()
-        B1 = late.A @ early.B[:, 0]
+    full = zoh(sys, period)  # the one discretization; the noises are held over the whole sample
+    _, B_0, B_1 = delayed_zoh(sys, period=period, delay=delay)
+    B0, B1 = B_0[:, 0].copy(), B_1[:, 0].copy()
     Dd, Dt = full.B[:, 1], full.B[:, 2]
     Qd = np.outer(Dd, Dd) * (estimator.process_noise_psd / period) + np.outer(Dt, Dt) * (input_noise_psd / period)
     return DelayedPlantModel(

@@ -87,8 +87,8 @@ def _response(A: Array, B: Array, C: Array, D: Array, points: Array) -> Array:
 
 
 @dataclass(frozen=True)
-class ContinuousSS:
-    """dx/dt = A x + B u, y = C x + D u. Matrices are 2-D and read-only."""
+class _StateSpace:
+    """The matrices of a state-space system, 2-D and read-only; the time base is the subclass's."""
 
     A: Array
     B: Array
@@ -102,9 +102,9 @@ class ContinuousSS:
         object.__setattr__(self, "C", C)
         object.__setattr__(self, "D", D)
 
-    def frequency_response(self, freq_hz: Array) -> Array:
-        """G(j 2 pi f) at each frequency (Hz): complex, shape (len(freq_hz), outputs, inputs)."""
-        return _response(self.A, self.B, self.C, self.D, 2j * np.pi * np.asarray(freq_hz, dtype=float))
+    @property
+    def _control_dt(self) -> float:
+        return 0.0
 
     def to_control(
         self,
@@ -113,36 +113,43 @@ class ContinuousSS:
         outputs: Sequence[str] | None = None,
         states: Sequence[str] | None = None,
     ) -> Any:
-        """The same system as a python-control ``StateSpace`` (continuous, ``dt = 0``), with optional signal names.
+        """The same system as a python-control ``StateSpace``, with its ``dt`` and optional signal names.
 
         Examples
         --------
         >>> g = ContinuousSS(A=[[-1.0]], B=[[1.0]], C=[[1.0]], D=[[0.0]]).to_control(inputs=["torque"])
         >>> g.input_labels, g.dt
         (['torque'], 0)
+        >>> DiscreteSS(A=[[0.5]], B=[[1.0]], C=[[1.0]], D=[[0.0]], dt=0.001).to_control().dt
+        0.001
         """
-        return _to_control(self.A, self.B, self.C, self.D, 0, inputs, outputs, states)
+        return _to_control(self.A, self.B, self.C, self.D, self._control_dt, inputs, outputs, states)
 
 
 @dataclass(frozen=True)
-class DiscreteSS:
+class ContinuousSS(_StateSpace):
+    """dx/dt = A x + B u, y = C x + D u. Matrices are 2-D and read-only."""
+
+    def frequency_response(self, freq_hz: Array) -> Array:
+        """G(j 2 pi f) at each frequency (Hz): complex, shape (len(freq_hz), outputs, inputs)."""
+        return _response(self.A, self.B, self.C, self.D, 2j * np.pi * np.asarray(freq_hz, dtype=float))
+
+
+@dataclass(frozen=True)
+class DiscreteSS(_StateSpace):
     """x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k], with sample period ``dt`` > 0 (s)."""
 
-    A: Array
-    B: Array
-    C: Array
-    D: Array
     dt: float
 
     def __post_init__(self) -> None:
         if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float)) or not (0 < self.dt < np.inf):
             raise ConfigError(f"dt must be a positive, finite sample period in s, found {self.dt!r}", key="dt")
         object.__setattr__(self, "dt", float(self.dt))
-        A, B, C, D = _checked(self.A, self.B, self.C, self.D)
-        object.__setattr__(self, "A", A)
-        object.__setattr__(self, "B", B)
-        object.__setattr__(self, "C", C)
-        object.__setattr__(self, "D", D)
+        super().__post_init__()
+
+    @property
+    def _control_dt(self) -> float:
+        return self.dt
 
     def frequency_response(self, freq_hz: Array) -> Array:
         """G(e^{j 2 pi f dt}) at each frequency (Hz): complex, shape (len(freq_hz), outputs, inputs)."""
@@ -151,23 +158,6 @@ class DiscreteSS:
     def response_at(self, z: Array) -> Array:
         """C (z I - A)^-1 B + D at each complex z: shape (len(z), outputs, inputs)."""
         return _response(self.A, self.B, self.C, self.D, z)
-
-    def to_control(
-        self,
-        *,
-        inputs: Sequence[str] | None = None,
-        outputs: Sequence[str] | None = None,
-        states: Sequence[str] | None = None,
-    ) -> Any:
-        """The same system as a python-control ``StateSpace`` with ``dt`` set, and optional signal names.
-
-        Examples
-        --------
-        >>> d = DiscreteSS(A=[[0.5]], B=[[1.0]], C=[[1.0]], D=[[0.0]], dt=0.001).to_control()
-        >>> d.dt
-        0.001
-        """
-        return _to_control(self.A, self.B, self.C, self.D, self.dt, inputs, outputs, states)
 
 
 def _to_control(
@@ -180,7 +170,7 @@ def _to_control(
         "outputs": _names(outputs, C.shape[0], "outputs"),
         "states": _names(states, A.shape[0], "states"),
     }
-    return control.ss(A, B, C, D, dt, **{k: v for k, v in names.items() if v is not None})
+    return control.ss(A, B, C, D, dt if dt > 0 else 0, **{k: v for k, v in names.items() if v is not None})
 
 
 def zoh(sys: ContinuousSS, dt: float) -> DiscreteSS:
@@ -214,3 +204,38 @@ def zoh(sys: ContinuousSS, dt: float) -> DiscreteSS:
     M[:n, n:] = sys.B
     E = scipy.linalg.expm(M * dt)
     return DiscreteSS(A=E[:n, :n], B=E[:n, n:], C=sys.C, D=sys.D, dt=dt)
+
+
+def delayed_zoh(sys: ContinuousSS, *, period: float, delay: float) -> tuple[Array, Array, Array]:
+    """ZOH over one sample when the inputs change ``delay`` s into it: x' = Phi x + B_0 u_k + B_1 u_{k-1}.
+
+    Over [t_k, t_k + delay) the plant still sees u_{k-1}, then u_k, so B_0 = Gamma(T - delay) and
+    B_1 = e^{A (T - delay)} Gamma(delay), with Gamma(h) the ZOH input matrix over h seconds;
+    B_0 + B_1 = Gamma(T). The design, the loop analysis and the simulator's split substep all
+    use this split.
+
+    Parameters
+    ----------
+    sys
+        The continuous system.
+    period
+        Sample period T, s.
+    delay
+        delta in [0, T], s.
+
+    Examples
+    --------
+    >>> sys = ContinuousSS(A=[[0.0]], B=[[1.0]], C=[[1.0]], D=[[0.0]])  # an integrator
+    >>> Phi, B0, B1 = delayed_zoh(sys, period=1.0, delay=0.25)
+    >>> float(B0[0, 0]), float(B1[0, 0])
+    (0.75, 0.25)
+    """
+    if not 0.0 <= delay <= period:
+        raise ConfigError(f"must lie in [0, T] = [0, {period}] s, found {delay!r}", key="delay")
+    full = zoh(sys, period)
+    if delay == 0.0:
+        return full.A, full.B, np.zeros_like(full.B)
+    if delay == period:
+        return full.A, np.zeros_like(full.B), full.B
+    late, early = zoh(sys, period - delay), zoh(sys, delay)
+    return full.A, late.B, late.A @ early.B
