@@ -18,11 +18,13 @@ def test_design_json_contract(capsys):
     assert code == 0
     d = json.loads(out)
     assert set(d) == {
-        "Ad", "Bd", "C", "K", "G", "command_gain", "states", "estimator_poles", "regulator_poles", "delay", "margins"
+        "Ad", "Bd", "B0", "B1", "C", "K", "G", "command_gain", "previous_control_gain", "states",
+        "estimator_poles", "regulator_poles", "delay", "margins",
     }
     assert np.shape(d["Ad"]) == (6, 6)
-    for key in ("Bd", "C", "K", "G"):
+    for key in ("Bd", "B0", "B1", "C", "K", "G"):
         assert np.shape(d[key]) == (6,)
+    assert d["B0"] == d["Bd"] and not any(d["B1"]) and d["previous_control_gain"] == 0.0  # no delay
     assert np.shape(d["estimator_poles"]) == (6, 2) and np.shape(d["regulator_poles"]) == (3, 2)
     np.testing.assert_allclose(d["command_gain"], 47.988, rtol=1e-4)
     np.testing.assert_allclose(d["G"][0], 418.9354, rtol=1e-6)

@@ -1,4 +1,4 @@
-"""The delay-aware LQG: reduction to the Core design at delta = 0, the split ZOH, and its fixed-gain form."""
+"""The delay-aware LQG: the paper's design as delta -> 0, the split ZOH, its fixed-gain form and its paper form."""
 
 from __future__ import annotations
 
@@ -6,14 +6,9 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from gimbalstab.controllers import FixedGainController
+from gimbalstab.controllers import FixedGainController, PaperLQG
 from gimbalstab.design import LQGDesign, lqg_fixed_gain
-from gimbalstab.design.delayed_lqg import (
-    DelayedLQGDesign,
-    delayed_lqg_fixed_gain,
-    design_delayed_lqg,
-    discretize_delayed,
-)
+from gimbalstab.design.lqg import discretize_model, design_lqg
 from gimbalstab.errors import ConfigError
 from gimbalstab.model import GimbalModel
 from gimbalstab.params import Scenario
@@ -21,8 +16,8 @@ from gimbalstab.params import Scenario
 T = 0.0025
 
 
-def delayed(model: GimbalModel, scenario: Scenario, delay: float, ltr: float = 0.0) -> DelayedLQGDesign:
-    return design_delayed_lqg(
+def delayed(model: GimbalModel, scenario: Scenario, delay: float, ltr: float = 0.0) -> LQGDesign:
+    return design_lqg(
         model,
         estimator=scenario.estimator,
         regulator=scenario.regulator,
@@ -33,19 +28,23 @@ def delayed(model: GimbalModel, scenario: Scenario, delay: float, ltr: float = 0
     )
 
 
-def test_zero_delay_reduces_to_the_core_design(model, scenario, design: LQGDesign) -> None:
-    d = delayed(model, scenario, 0.0)
+def test_a_vanishing_delay_tends_to_the_paper_design(model, scenario, design: LQGDesign) -> None:
+    # The delayed regulator (augmented with u_{k-1}) is a different computation from the paper's LQR
+    # on the regulated states; as delta -> 0 it must give the paper's gains.
+    d = delayed(model, scenario, 1e-9 * T)
+    assert d.plant.delayed and d.regulator_gain.shape == (4,)
     np.testing.assert_allclose(d.K, design.K, rtol=1e-8, atol=0)
-    np.testing.assert_allclose(d.G, design.G, rtol=1e-8, atol=1e-12)
-    np.testing.assert_allclose(d.command_gain, design.command_gain, rtol=1e-8)
-    assert d.previous_control_gain == pytest.approx(0.0, abs=1e-10)
-    np.testing.assert_allclose(d.plant.B0, design.plant.Bd, rtol=1e-12, atol=0)
-    np.testing.assert_array_equal(d.plant.B1, np.zeros(6))
+    np.testing.assert_allclose(d.G, design.G, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(d.command_gain, design.command_gain, rtol=1e-6)
+    assert abs(d.previous_control_gain) < 1e-6
+    zero = delayed(model, scenario, 0.0)
+    assert not zero.plant.delayed and zero.previous_control_gain == 0.0
+    np.testing.assert_array_equal(zero.plant.B1, np.zeros(6))
 
 
 @pytest.mark.parametrize("delay", [0.0, 0.3 * T, 0.5 * T, T])
 def test_split_zoh_adds_up_to_the_full_sample(model, scenario, design, delay) -> None:
-    p = discretize_delayed(model, scenario.estimator, period=T, delay=delay)
+    p = discretize_model(model, scenario.estimator, period=T, delay=delay)
     np.testing.assert_allclose(p.B0 + p.B1, design.plant.Bd, rtol=1e-10, atol=1e-16)
     np.testing.assert_allclose(p.Ad, design.plant.Ad, rtol=1e-13, atol=1e-15)
 
@@ -53,7 +52,7 @@ def test_split_zoh_adds_up_to_the_full_sample(model, scenario, design, delay) ->
 def test_split_zoh_against_quadrature(model, scenario) -> None:
     """B_1 = int_{T - delta}^{T} e^{A s} ds B, checked by Gauss-Legendre quadrature."""
     delay = 0.4 * T
-    p = discretize_delayed(model, scenario.estimator, period=T, delay=delay)
+    p = discretize_model(model, scenario.estimator, period=T, delay=delay)
     A, B = model.design.A, model.design.B[:, 0]
     nodes, weights = np.polynomial.legendre.leggauss(40)
     s = (T - delay) + delay * (nodes + 1) / 2
@@ -91,13 +90,9 @@ def drive(controller, z, cmd) -> np.ndarray:
     return np.array([controller.step(float(a), float(b)) for a, b in zip(z, cmd)])
 
 
-def test_zero_delay_fixed_gain_form_equals_the_core_one(model, scenario, design) -> None:
-    rng = np.random.default_rng(5)
-    z, cmd = 0.3 * rng.standard_normal(400), np.where(np.arange(400) > 200, 0.4365, 0.0)
-    u_core = drive(FixedGainController(lqg_fixed_gain(design)), z, cmd)
-    u_delay = drive(FixedGainController(delayed_lqg_fixed_gain(delayed(model, scenario, 0.0))), z, cmd)
-    assert np.mean(np.abs(u_core) == 10.0) > 0.05  # the sequence saturates
-    np.testing.assert_allclose(u_delay, u_core, rtol=0, atol=1e-12 * np.max(np.abs(u_core)))
+def test_zero_delay_form_has_no_previous_control_state(design) -> None:
+    assert lqg_fixed_gain(design).order == 6
+    assert lqg_fixed_gain(design, friction_estimate=True).F_c.shape == (6,)
 
 
 def test_fixed_gain_form_equals_the_delayed_equations(model, scenario) -> None:
@@ -113,6 +108,9 @@ def test_fixed_gain_form_equals_the_delayed_equations(model, scenario) -> None:
         u = float(np.clip(-d.G @ x_hat - d.previous_control_gain * u_prev + d.command_gain * ck, -10, 10))
         expected.append(u)
         u_prev2, u_prev = u_prev, u
-    got = drive(FixedGainController(delayed_lqg_fixed_gain(d)), z, cmd)
-    assert np.mean(np.abs(got) == 10.0) > 0.05
+    got = drive(FixedGainController(lqg_fixed_gain(d)), z, cmd)
+    assert lqg_fixed_gain(d).order == 7 and np.mean(np.abs(got) == 10.0) > 0.05
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-11 * np.max(np.abs(expected)))
+    # the readable paper-form runtime runs the delayed design too, with the same equations
+    paper = drive(PaperLQG(d), z, cmd)
+    np.testing.assert_allclose(paper, expected, rtol=0, atol=1e-11 * np.max(np.abs(expected)))

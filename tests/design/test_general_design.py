@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from gimbalstab.design import design_scenario
-from gimbalstab.design.delayed_lqg import design_delay_aware, delayed_lqg_fixed_gain
 from gimbalstab.design.fixed_gain import lqg_fixed_gain
 from gimbalstab.analysis.loop import fixed_gain_loop
 from tests._plants import rigid, three_mode, two_mode
@@ -49,12 +48,13 @@ def test_rigid_and_three_mode_designs_are_stable_loops(make, n_states: int) -> N
 
 def test_delay_aware_design_on_the_two_mode_gimbal() -> None:
     s = two_mode(sampling={"delay": 0.001})
-    d = design_delay_aware(s, input_noise_psd=1.0)
+    d = design_scenario(s, delay_aware=True, input_noise_psd=1.0)
     assert d.regulator_gain.shape == (6,)  # five regulated states and u_{k-1}
     assert d.G[d.plant.states.friction] == pytest.approx(-(1.0 + d.previous_control_gain) / s.actuator.torque_gain)
-    loop = fixed_gain_loop(s, delayed_lqg_fixed_gain(d), delay=0.001)
+    loop = fixed_gain_loop(s, d.controller(), delay=0.001)
     assert loop.spectral_radius() < 1.0
-    # at delta = 0 without LTR it is the core design
-    core, zero = design_scenario(s), design_delay_aware(two_mode())
-    np.testing.assert_allclose(zero.G, core.G, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(zero.K, core.K, rtol=1e-12)
+    # a vanishing delay tends to the paper's design
+    core, tiny = design_scenario(s), design_scenario(two_mode(sampling={"delay": 1e-12}), delay_aware=True)
+    assert tiny.plant.delayed
+    np.testing.assert_allclose(tiny.G, core.G, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(tiny.K, core.K, rtol=1e-8)

@@ -10,7 +10,6 @@ import pytest
 
 from gimbalstab.analysis.loop import plant_loop_model
 from gimbalstab.design import design_scenario
-from gimbalstab.design.delayed_lqg import design_delay_aware
 from gimbalstab.errors import GimbalstabError
 from gimbalstab.model.lti import ContinuousSS, DiscreteSS
 from tests._helpers import load, model_of
@@ -71,7 +70,7 @@ def test_design_controller_to_control(make) -> None:
 def test_delayed_and_pi_controllers_to_control() -> None:
     from gimbalstab.config.designs import load_pi_design
 
-    d = design_delay_aware(load({"sampling": {"delay": 0.0025}}), input_noise_psd=1.0)
+    d = design_scenario(load({"sampling": {"delay": 0.0025}}), delay_aware=True, input_noise_psd=1.0)
     for form in (d.controller(), load_pi_design().controller()):
         theirs = form.to_control()
         np.testing.assert_allclose(_theirs(theirs, FREQ), form.linear().frequency_response(FREQ), rtol=1e-10)

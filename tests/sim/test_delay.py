@@ -11,7 +11,7 @@ import pytest
 from gimbalstab.analysis import run_metrics
 from gimbalstab.controllers import FixedGainController, NoControl, PaperLQG
 from gimbalstab.design import LQGDesign, lqg_fixed_gain
-from gimbalstab.design.delayed_lqg import delayed_lqg_fixed_gain, design_delayed_lqg
+from gimbalstab.design import design_lqg, lqg_fixed_gain
 from gimbalstab.errors import SimulationError
 from gimbalstab.model import GimbalModel
 from gimbalstab.model.lti import zoh
@@ -50,11 +50,11 @@ class OneSampleLate:
 
 
 def delay_aware_form(scenario: Scenario, model: GimbalModel, delay: float):  # type: ignore[no-untyped-def]
-    d = design_delayed_lqg(
+    d = design_lqg(
         model, estimator=scenario.estimator, regulator=RegulatorParams(control_weight=1e-5),
         period=scenario.sampling.period, delay=delay, saturation=scenario.actuator.saturation, input_noise_psd=100.0,
     )
-    return delayed_lqg_fixed_gain(d)
+    return lqg_fixed_gain(d)
 
 
 # `simulate` at delta = 0 on the brassboard, 0.5 s, seed 21, a 0.05 rad/s step at 0.1 s:
@@ -208,7 +208,7 @@ def test_paper_lqg_breaks_down_at_one_sample_of_delay(scenario: Scenario, design
 
 
 def test_delay_aware_lqg_is_stable_at_one_sample_of_delay(scenario: Scenario, model: GimbalModel) -> None:
-    # design_delayed_lqg at delta = T, R_u = 1e-5, LTR input noise 100 (in-oz)^2/Hz: stable in the
+    # design_lqg at delta = T, R_u = 1e-5, LTR input noise 100 (in-oz)^2/Hz: stable in the
     # delayed simulation. Measured over 20 s, seed 1: LOS-rate rms 7.24 mrad/s, never saturated.
     T = scenario.sampling.period
     form = delay_aware_form(scenario, model, T)

@@ -9,7 +9,7 @@ import control
 import numpy as np
 import pytest
 
-from gimbalstab.design.delayed_lqg import discretize_delayed
+from gimbalstab.design.lqg import discretize_model
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.model import build_model
 from gimbalstab.tuning.lqg import LQGTuningSpec, design_with_weights, tune_lqg
@@ -26,7 +26,7 @@ SMALL = LQGTuningSpec(
 def closed_loop_radius(s, form, *, gain: float) -> float:
     """Spectral radius of the linear loop with ``gain`` at the plant input, built here from the split ZOH."""
     m = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=s.estimator)
-    p = discretize_delayed(m, s.estimator, period=s.sampling.period, delay=s.sampling.delay)
+    p = discretize_model(m, s.estimator, period=s.sampling.period, delay=s.sampling.delay)
     A, B0, B1, C = p.Ad[:5, :5], p.B0[:5], p.B1[:5], p.C[:5]
     n = form.order
     N = 5 + 1 + n

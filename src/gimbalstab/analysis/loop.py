@@ -17,7 +17,7 @@ import numpy as np
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import GimbalstabError
 from gimbalstab.model.lti import ContinuousSS, DiscreteSS, delayed_zoh, zoh
-from gimbalstab.model.plant import GimbalModel, build_model
+from gimbalstab.model.plant import GimbalModel, scenario_model
 from gimbalstab.params import Scenario
 
 Array = np.ndarray
@@ -124,9 +124,7 @@ class Loop:
 
 def continuous_plant_model(scenario: Scenario, *, model: GimbalModel | None = None) -> ContinuousSS:
     """The truth plant from u (V) to z (V), continuous and frictionless (``model``: instead of the scenario's)."""
-    m = model or build_model(
-        gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
-    )
+    m = model or scenario_model(scenario)
     p = m.plant()  # u (V) to [LOS rate, gyro rate]
     return ContinuousSS(A=p.A, B=p.B, C=-m.error_gain * m.scale_factor * p.C[1:2], D=np.zeros((1, 1)))  # z at cmd = 0
 

@@ -14,8 +14,7 @@ from gimbalstab.cli.app import app, progress_display
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
-from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
-from gimbalstab.design.delayed_lqg import DelayedLQGDesign, delayed_lqg_fixed_gain, design_delay_aware
+from gimbalstab.design import LQGDesign, design_scenario
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
@@ -45,31 +44,25 @@ def _poles(values: np.ndarray) -> list[list[float]]:
     return [[float(p.real), float(p.imag)] for p in values]
 
 
-def design_json(design: LQGDesign | DelayedLQGDesign, margins: LoopMargins, *, delay: float) -> dict[str, Any]:
-    """The ``design --json`` contract: Ad, Bd, C, K, G, command_gain, the poles and the margins.
-
-    A delay-aware design adds B0, B1 and previous_control_gain (Bd is then B0 + B1).
-    """
+def design_json(design: LQGDesign, margins: LoopMargins, *, delay: float) -> dict[str, Any]:
+    """The ``design --json`` contract: Ad, Bd (= B0 + B1), B0, B1, C, K, G, the gains, the poles and the margins."""
     p = design.plant
     out: dict[str, Any] = {
         "Ad": p.Ad.tolist(),
         "Bd": p.Bd.tolist(),
+        "B0": p.B0.tolist(),
+        "B1": p.B1.tolist(),
         "C": p.C.tolist(),
         "K": design.K.tolist(),
         "G": design.G.tolist(),
         "command_gain": design.command_gain,
+        "previous_control_gain": design.previous_control_gain,
         "states": list(design.plant.states.names),
         "estimator_poles": _poles(design.estimator_poles),
         "regulator_poles": _poles(design.regulator_poles),
         "delay": delay,
         "margins": margins.to_dict(),
     }
-    if isinstance(design, DelayedLQGDesign):
-        out |= {
-            "B0": design.plant.B0.tolist(),
-            "B1": design.plant.B1.tolist(),
-            "previous_control_gain": design.previous_control_gain,
-        }
     return out
 
 
@@ -105,15 +98,10 @@ def design(
     """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16), with its margins."""
     s = _scenario(config)
     delay = s.sampling.delay
-    d: LQGDesign | DelayedLQGDesign
-    if delay_aware:
-        d = design_delay_aware(s, input_noise_psd=ltr)
-        form = delayed_lqg_fixed_gain(d)
-    else:
-        if ltr != 0.0:
-            raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
-        d = design_scenario(s)
-        form = lqg_fixed_gain(d)
+    if ltr != 0.0 and not delay_aware:
+        raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
+    d = design_scenario(s, delay_aware=delay_aware, input_noise_psd=ltr)
+    form = d.controller()
     margins = loop_margins(fixed_gain_loop(s, form, delay=delay))
     if as_json:
         typer.echo(json.dumps(design_json(d, margins, delay=delay)))
@@ -122,7 +110,7 @@ def design(
     rows = [[n, f"{k:+.6e}", f"{g:+.6e}"] for n, k, g in zip(names, d.K, d.G)]
     typer.echo(format_table(["state", "K (current form)", "G"], rows))
     typer.echo(f"command gain g1/K_G = {d.command_gain:.6g}")
-    if isinstance(d, DelayedLQGDesign):
+    if delay_aware:
         typer.echo(f"gain on the previous control g_u = {d.previous_control_gain:.6g}")
     est = max(abs(d.estimator_poles))
     reg = max(abs(d.regulator_poles))

@@ -73,12 +73,13 @@ class FixedGainForm:
 
 
 def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> FixedGainForm:
-    """The LQG of eqs. (10), (11), (16) in fixed-gain form, with x_c the prior x_bar_k.
+    """The LQG of eqs. (10), (11), (16) in fixed-gain form, with x_c the prior x_bar_k (and u_{k-1} when delayed).
 
-    x_hat = (I - K C) x_bar + K z - 10 K cmd, u_lin = -G x_hat + g_c cmd, and
-    x_bar' = A_d x_hat + B_d u with u the applied (saturated) control. With
-    ``friction_estimate``, the diagnostic row (F_c, F_d) gives T_f hat (in-oz), the friction
-    state of x_hat.
+    x_hat = (I - K C) x_bar + K z - 10 K cmd; u_lin = -G x_hat - g_u u_{k-1} + g_c cmd;
+    x_bar' = A_d x_hat + B_0 u_k + B_1 u_{k-1} and u_{k-1}' = u_k, with u_k the applied
+    (saturated) control. Without delay u_{k-1} acts on nothing and is left out, so x_c = x_bar.
+    With ``friction_estimate``, the diagnostic row (F_c, F_d) gives T_f hat (in-oz), the
+    friction state of x_hat.
     """
     p = design.plant
     n = p.Ad.shape[0]
@@ -86,21 +87,28 @@ def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> Fix
     I_KC = np.eye(n) - np.outer(K, C)
     Hz = K  # x_hat's gain on z
     Hc = -design.error_gain * K  # x_hat's gain on cmd
-    C_c = -G @ I_KC
+    C_c = np.append(-G @ I_KC, -design.previous_control_gain)
     D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
-    A_c = p.Ad @ I_KC + np.outer(p.Bd, C_c)
-    B_c = np.column_stack([p.Ad @ Hz, p.Ad @ Hc]) + np.outer(p.Bd, D_c)
+    E_c = np.append(p.B0, 1.0)
+    A_c = np.zeros((n + 1, n + 1))
+    A_c[:n, :n] = p.Ad @ I_KC
+    A_c[:n, n] = p.B1
+    A_c += np.outer(E_c, C_c)  # x_c' gets E_c u = E_c (u_lin + (u - u_lin))
+    B_c = np.zeros((n + 1, 2))
+    B_c[:n] = np.column_stack([p.Ad @ Hz, p.Ad @ Hc])
+    B_c += np.outer(E_c, D_c)
     f = p.states.friction
-    F_c = I_KC[f].copy()  # T_f hat = x_hat[friction]
+    F_c = np.append(I_KC[f], 0.0)  # T_f hat = x_hat[friction]
     F_d = np.array([Hz[f], Hc[f]])
+    m = n + 1 if p.delayed else n
     return FixedGainForm(
-        A_c=A_c,
-        B_c=B_c,
-        C_c=C_c,
+        A_c=A_c[:m, :m].copy(),
+        B_c=B_c[:m].copy(),
+        C_c=C_c[:m].copy(),
         D_c=D_c,
-        E_c=p.Bd.copy(),
+        E_c=E_c[:m].copy(),
         saturation=design.saturation,
         period=p.period,
-        F_c=F_c if friction_estimate else None,
+        F_c=F_c[:m].copy() if friction_estimate else None,
         F_d=F_d if friction_estimate else None,
     )

@@ -1,6 +1,20 @@
-"""The paper's LQG: steady-state current-form Kalman filter plus LQR with friction cancellation.
+"""The LQG: a steady-state current-form Kalman filter plus an LQR with friction cancellation.
 
-Equations (8)-(16) of Li, Hullender and DiRenzo (1998), as resolved in DESIGN.md 1.4-1.7.
+Equations (8)-(16) of Li, Hullender and DiRenzo (1998), as docs/model.md resolves them, with
+two options the paper leaves out, both off by default:
+
+* a computation delay delta in [0, T]: u_k, computed at t_k, reaches the plant at
+  t_k + delta, so over one sample the plant sees u_{k-1} for delta seconds, then u_k:
+
+      x_{k+1} = A_d x_k + B_0 u_k + B_1 u_{k-1},  B_0 = Gamma(T - delta),  B_1 = Phi(T - delta) Gamma(delta)
+
+  (:func:`gimbalstab.model.lti.delayed_zoh`). The Kalman filter predicts with both applied
+  controls, and the regulator is the LQR of the regulated states augmented with u_{k-1};
+* loop-transfer recovery at the plant input: ``input_noise_psd``, a fictitious white
+  torque noise where the motor torque enters.
+
+With delta = 0 the regulator is the paper's LQR on the regulated states (u_{k-1} then acts
+on nothing), so the default design is the paper's, bit for bit.
 """
 
 from __future__ import annotations
@@ -11,8 +25,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gimbalstab.design.riccati import solve_dare
-from gimbalstab.model.lti import DiscreteSS, zoh
-from gimbalstab.model.plant import GimbalModel, StateMap, build_model
+from gimbalstab.errors import ConfigError
+from gimbalstab.model.lti import delayed_zoh, zoh
+from gimbalstab.model.plant import GimbalModel, StateMap, scenario_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
 if TYPE_CHECKING:
@@ -23,26 +38,56 @@ Array = np.ndarray
 
 @dataclass(frozen=True)
 class DiscretePlantModel:
-    """The model of eqs. (8)-(9): A_d, B_d (u), D_d (w), C, and the noise covariances."""
+    """The model of eqs. (8)-(9) with the control's delay: A_d, B_0, B_1, D_d, C and the noise covariances."""
 
     Ad: Array  # (n, n)
-    Bd: Array  # (n,), per V
+    B0: Array  # (n,), the control of this sample, per V
+    B1: Array  # (n,), the control of the previous sample, per V (zero without delay)
     Dd: Array  # (n,), per in-oz/s of w
     C: Array  # (n,), V per state unit
-    Qd: Array  # (n, n), D_d (Q/T) D_d^T
+    Qd: Array  # (n, n), D_d (Q/T) D_d^T, plus any LTR input noise
     Rd: float  # R / T, V^2
     period: float  # T, s
+    delay: float  # delta, s
     states: StateMap  # which state is which
 
+    @property
+    def Bd(self) -> Array:
+        """B_0 + B_1: the effect of a control held over a whole sample (B_0 itself without delay)."""
+        return self.B0 + self.B1 if self.delayed else self.B0
 
-def discretize_model(model: GimbalModel, estimator: EstimatorParams, *, period: float) -> DiscretePlantModel:
-    """ZOH of the design model for u and w alike, and the discrete noise covariances (1.6)."""
-    d: DiscreteSS = zoh(model.design, period)
-    Bd, Dd = d.B[:, 0].copy(), d.B[:, 1].copy()
+    @property
+    def delayed(self) -> bool:
+        """Whether the previous sample's control still acts (delta > 0)."""
+        return bool(np.any(self.B1))
+
+
+def discretize_model(
+    model: GimbalModel,
+    estimator: EstimatorParams,
+    *,
+    period: float,
+    delay: float = 0.0,
+    input_noise_psd: float = 0.0,
+) -> DiscretePlantModel:
+    """ZOH of the design model, the control applied ``delay`` s into each sample, and the noise covariances.
+
+    The noises are held over the whole sample (docs/model.md), so Q_d = D_d (Q/T) D_d^T, plus
+    ``input_noise_psd`` ((in-oz)^2/Hz) of input torque noise for loop-transfer recovery.
+    """
+    if not (input_noise_psd >= 0.0 and np.isfinite(input_noise_psd)):
+        raise ConfigError(f"must be >= 0 and finite, found {input_noise_psd!r}", key="input_noise_psd")
+    _, B_0, B_1 = delayed_zoh(model.design, period=period, delay=delay)
+    d = zoh(model.design, period)
+    Dd = d.B[:, 1].copy()
     Qd = np.outer(Dd, Dd) * (estimator.process_noise_psd / period)  # w_k ~ (0, Q/T)
+    if input_noise_psd > 0.0:  # a white torque w_u where the motor torque enters, held like u
+        Dt = d.B[:, 0] / model.torque_gain
+        Qd = Qd + np.outer(Dt, Dt) * (input_noise_psd / period)
     Rd = estimator.measurement_noise_psd / period  # v_k ~ (0, R/T)
     return DiscretePlantModel(
-        Ad=d.A.copy(), Bd=Bd, Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd, period=period, states=model.states
+        Ad=d.A.copy(), B0=B_0[:, 0].copy(), B1=B_1[:, 0].copy(), Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd,
+        period=period, delay=delay, states=model.states,
     )
 
 
@@ -59,12 +104,16 @@ class LQGDesign:
     P
         Prior (predicted) error covariance of the steady-state filter, (n, n).
     G
-        Regulator row (n,) of eq. (13): zero on the gyro states and -1/(K_c K_T) on the
-        friction, eq. (16).
+        Regulator row (n,) of eq. (13): the LQR's on the rigid body and modes, zero on the gyro
+        states, and -(1 + g_u)/(K_c K_T) on the friction, eq. (16).
+    previous_control_gain
+        g_u: u_k = -G x_hat_k - g_u u_{k-1} + command_gain cmd_k; 0 without delay.
     command_gain
-        g1 / K_G, V/V: u = -G x_hat + command_gain * cmd.
+        g1 / K_G, V/V.
     S
-        LQR Riccati solution on the regulated states (the rigid body and the modes).
+        The LQR's Riccati solution: on the regulated states, with u_{k-1} appended when delayed.
+    regulator_gain
+        The LQR row on the same states as ``S``.
     error_gain
         The 10 of eq. (3).
     saturation
@@ -75,8 +124,10 @@ class LQGDesign:
     K: Array
     P: Array
     G: Array
+    previous_control_gain: float
     command_gain: float
     S: Array
+    regulator_gain: Array
     error_gain: float
     saturation: float
 
@@ -85,18 +136,17 @@ class LQGDesign:
         """Eigenvalues of the estimation error dynamics (I - K C) A_d."""
         return estimator_poles(self.plant.Ad, self.plant.C, self.K)
 
+    @property
+    def regulator_poles(self) -> Array:
+        """Eigenvalues of the regulated states (and u_{k-1} when delayed) under the regulator."""
+        A_r, B_r = _regulated(self.plant)
+        return np.linalg.eigvals(A_r - np.outer(B_r, self.regulator_gain))
+
     def controller(self, *, friction_estimate: bool = False) -> FixedGainForm:
         """This design in the fixed-gain form that the simulator, the margins and codegen run."""
         from gimbalstab.design.fixed_gain import lqg_fixed_gain  # that module builds on this one
 
         return lqg_fixed_gain(self, friction_estimate=friction_estimate)
-
-    @property
-    def regulator_poles(self) -> Array:
-        """Eigenvalues of A_d - B_d G on the regulated states (the rigid body and the modes)."""
-        p = self.plant
-        r = list(p.states.regulated)
-        return np.linalg.eigvals(p.Ad[np.ix_(r, r)] - np.outer(p.Bd[r], self.G[r]))
 
 
 def steady_state_kalman(
@@ -116,6 +166,18 @@ def estimator_poles(Ad: Array, C: Array, K: Array) -> Array:
     return np.linalg.eigvals((np.eye(len(K)) - np.outer(K, C)) @ Ad)
 
 
+def _regulated(p: DiscretePlantModel) -> tuple[Array, Array]:
+    """The regulated states' x' = A_r x + B_r u_k, with u_{k-1} appended as a state when delayed."""
+    r = list(p.states.regulated)
+    if not p.delayed:
+        return p.Ad[np.ix_(r, r)], p.B0[r]
+    n = len(r)
+    A_r = np.zeros((n + 1, n + 1))
+    A_r[:n, :n] = p.Ad[np.ix_(r, r)]
+    A_r[:n, n] = p.B1[r]
+    return A_r, np.append(p.B0[r], 1.0)
+
+
 def design_lqg(
     model: GimbalModel,
     *,
@@ -123,13 +185,16 @@ def design_lqg(
     regulator: RegulatorParams,
     period: float,
     saturation: float,
+    delay: float = 0.0,
+    input_noise_psd: float = 0.0,
 ) -> LQGDesign:
-    """Design the paper's friction-estimating LQG.
+    """Design the friction-estimating LQG: the paper's by default.
 
     Parameters
     ----------
     model
-        The continuous model from :func:`gimbalstab.model.build_model`.
+        The continuous model from :func:`gimbalstab.model.build_model` or
+        :meth:`~gimbalstab.model.GimbalModel.from_lti`.
     estimator
         Q, R and tau of the Kalman filter's model.
     regulator
@@ -138,6 +203,10 @@ def design_lqg(
         Sample period T, s.
     saturation
         u_max, V.
+    delay
+        The computation delay delta in [0, T] to design for, s.
+    input_noise_psd
+        Loop-transfer recovery weight, (in-oz)^2/Hz.
 
     Raises
     ------
@@ -151,55 +220,60 @@ def design_lqg(
     >>> s = load_scenario()
     >>> m = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=s.estimator)
     >>> d = design_lqg(m, estimator=s.estimator, regulator=s.regulator, period=0.0025, saturation=10.0)
-    >>> round(float(d.G[0]), 3)
-    418.935
+    >>> round(float(d.G[0]), 3), d.previous_control_gain
+    (418.935, 0.0)
     """
-    p = discretize_model(model, estimator, period=period)
-    Ad, sm = p.Ad, model.states
-    K, P = steady_state_kalman(Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10)
+    p = discretize_model(model, estimator, period=period, delay=delay, input_noise_psd=input_noise_psd)
+    sm = model.states
+    K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
 
-    # LQR on the regulated states with cost x1^2 + R_u u^2 (eq. 14, docs/model.md).
+    # LQR with cost x1^2 + R_u u^2 (eq. 14, docs/model.md), on the regulated states (and u_{k-1}).
     r = list(sm.regulated)
-    A_r, B_r = Ad[np.ix_(r, r)], p.Bd[r, None]
-    Q_r = np.zeros((len(r), len(r)))
+    A_r, B_r = _regulated(p)
+    Q_r = np.zeros(A_r.shape)
     Q_r[r.index(sm.los_rate), r.index(sm.los_rate)] = 1.0
     Ru = np.array([[regulator.control_weight]])
-    what = "LQR on the rigid body and modes"
-    S = solve_dare(A_r, B_r, Q_r, Ru, what=what, state_names=[sm.names[i] for i in r])
-    G_r = np.linalg.solve(B_r.T @ S @ B_r + Ru, B_r.T @ S @ A_r)[0]  # eq. (13)
+    names = [sm.names[i] for i in r] + (["previous_control"] if p.delayed else [])
+    what = "LQR on the rigid body and modes" + (" and u_k-1" if p.delayed else "")
+    S = solve_dare(A_r, B_r[:, None], Q_r, Ru, what=what, state_names=names)
+    L = np.linalg.solve(B_r[None, :] @ S @ B_r[:, None] + Ru, B_r[None, :] @ S @ A_r)[0]  # eq. (13)
 
+    g_u = float(L[-1]) if p.delayed else 0.0
     G = np.zeros(len(sm.names))
-    G[r] = G_r
-    G[sm.friction] = -1.0 / model.torque_gain  # cancels T_f, eq. (16)
-    command_gain = G[sm.los_rate] / model.scale_factor  # g1 / K_G, eq. (16)
+    G[r] = L[: len(r)]
+    G[sm.friction] = -(1.0 + g_u) / model.torque_gain  # cancels T_f, in u_k and the regulator's u_{k-1}, eq. (16)
     return LQGDesign(
         plant=p,
         K=K,
         P=P,
         G=G,
-        command_gain=float(command_gain),
+        previous_control_gain=g_u,
+        command_gain=float(G[sm.los_rate] / model.scale_factor),  # g1 / K_G, eq. (16)
         S=S,
+        regulator_gain=L,
         error_gain=model.error_gain,
         saturation=saturation,
     )
 
 
-def design_scenario(scenario: Scenario) -> LQGDesign:
-    """Build the model of a scenario and design its LQG (a convenience for the common case).
+def design_scenario(scenario: Scenario, *, delay_aware: bool = False, input_noise_psd: float = 0.0) -> LQGDesign:
+    """The LQG of a scenario: the paper's, or with ``delay_aware`` one for its ``sampling.delay``.
 
     Examples
     --------
     >>> from gimbalstab.config import load_scenario
     >>> round(design_scenario(load_scenario()).command_gain, 3)
     47.988
+    >>> d = design_scenario(load_scenario(overrides={"sampling": {"delay": 0.0025}}), delay_aware=True)
+    >>> d.plant.delay, bool(d.previous_control_gain != 0.0)
+    (0.0025, True)
     """
-    model = build_model(
-        gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
-    )
     return design_lqg(
-        model,
+        scenario_model(scenario),
         estimator=scenario.estimator,
         regulator=scenario.regulator,
         period=scenario.sampling.period,
         saturation=scenario.actuator.saturation,
+        delay=scenario.sampling.delay if delay_aware else 0.0,
+        input_noise_psd=input_noise_psd,
     )

@@ -28,7 +28,7 @@ import numpy as np
 from gimbalstab.errors import ConfigError
 from gimbalstab.model.friction.rate import RELATIVE_RATES
 from gimbalstab.model.lti import ContinuousSS
-from gimbalstab.params import ActuatorParams, EstimatorParams, GimbalParams, GyroParams
+from gimbalstab.params import ActuatorParams, EstimatorParams, GimbalParams, GyroParams, Scenario
 
 Array = np.ndarray
 
@@ -220,6 +220,12 @@ def build_model(
     for i, mode in enumerate(gimbal.modes):  # mode i's rate is -q_i / w_i^2
         bearing[2 + 2 * i] = 1.0 / mode.frequency**2
     return assemble(body, body_names=tuple(names), bearing=bearing, gyro=gyro, actuator=actuator, estimator=estimator)
+
+
+def scenario_model(scenario: Scenario) -> GimbalModel:
+    """:func:`build_model` of a scenario's gimbal, gyro, actuator and estimator tables."""
+    return build_model(gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator,
+                       estimator=scenario.estimator)
 
 
 def assemble(

@@ -13,7 +13,7 @@ from gimbalstab.model.friction import FrictionLaw, friction_law
 from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
 from gimbalstab.model.lti import ContinuousSS, zoh
 from gimbalstab.model.noise import WhiteGyroNoise
-from gimbalstab.model.plant import GimbalModel, build_model
+from gimbalstab.model.plant import GimbalModel, scenario_model
 from gimbalstab.params import Scenario
 
 Array = np.ndarray
@@ -220,9 +220,7 @@ def sampled_plant(
     ((5, 5), 3)
     """
     if model is None:
-        model = build_model(
-            gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator
-        )
+        model = scenario_model(scenario)
     T, n, delay = scenario.sampling.period, scenario.sampling.substeps, scenario.sampling.delay
     h = T / n
     d = zoh(model.truth, h)

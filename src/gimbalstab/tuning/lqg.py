@@ -1,6 +1,6 @@
 """Tune the LQG's weights for the least simulated LOS-rate rms under margin limits (issue 6).
 
-The family is the delay-aware LQG of :mod:`gimbalstab.design.delayed_lqg` at the scenario's
+The family is the delay-aware LQG of :func:`gimbalstab.design.design_lqg` at the scenario's
 computation delay delta (at delta = 0 it is the paper's design): the tuner chooses the
 control weight R_u, the friction process-noise PSD Q and the loop-transfer-recovery input
 noise q. Every grid point is screened by its loop margins at delta before it is simulated,
@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from gimbalstab.analysis.margins import LoopMargins, continuous_plant_model, fixed_gain_loop, loop_margins
-from gimbalstab.design.delayed_lqg import DelayedLQGDesign, delayed_lqg_fixed_gain, design_delayed_lqg
+from gimbalstab.design.lqg import LQGDesign, design_lqg
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.model.plant import build_model
@@ -97,7 +97,7 @@ class LQGCandidate:
 class LQGTuningResult:
     """The tuned LQG: its design, fixed-gain form, exact margins and training rms."""
 
-    design: DelayedLQGDesign
+    design: LQGDesign
     form: FixedGainForm
     margins: LoopMargins
     candidate: LQGCandidate
@@ -107,12 +107,12 @@ class LQGTuningResult:
 
 def design_with_weights(
     scenario: Scenario, *, control_weight: float, process_noise: float, input_noise: float
-) -> DelayedLQGDesign:
+) -> LQGDesign:
     """The delay-aware LQG of ``scenario`` (at its sampling.delay) with the given weights."""
     est = dataclasses.replace(scenario.estimator, process_noise_psd=process_noise)
     reg = dataclasses.replace(scenario.regulator, control_weight=control_weight)
     model = build_model(gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=est)
-    return design_delayed_lqg(
+    return design_lqg(
         model,
         estimator=est,
         regulator=reg,
@@ -146,9 +146,7 @@ def survey_lqg(
     out: list[LQGCandidate] = []
     for i, (ru, q, ltr) in enumerate(points):
         try:
-            form = delayed_lqg_fixed_gain(
-                design_with_weights(scenario, control_weight=ru, process_noise=q, input_noise=ltr)
-            )
+            form = design_with_weights(scenario, control_weight=ru, process_noise=q, input_noise=ltr).controller()
         except DesignError:
             out.append(LQGCandidate(ru, q, ltr, False, math.nan, math.nan, math.nan, math.nan))
             continue
@@ -212,7 +210,7 @@ def tune_lqg(
     design = design_with_weights(
         scenario, control_weight=best.control_weight, process_noise=best.process_noise, input_noise=best.input_noise
     )
-    form = delayed_lqg_fixed_gain(design)
+    form = design.controller()
     margins = loop_margins(fixed_gain_loop(scenario, form, delay=scenario.sampling.delay))
     return LQGTuningResult(
         design=design, form=form, margins=margins, candidate=best, tuning=tuning, candidates=tuple(cands)

@@ -22,7 +22,6 @@ from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS, evaluate_seeds, los_rate_rms
-from gimbalstab.design.delayed_lqg import delayed_lqg_fixed_gain
 from gimbalstab.tuning.lqg import LQGTuningSpec, best_candidate, design_with_weights, survey_lqg
 from gimbalstab.tuning.search import Candidate, TuningSpec, CandidateEvaluator, grid_search, make_spec
 
@@ -141,7 +140,7 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
 
         def evaluate(x: tuple[float, ...], g: float = g) -> float:
             try:
-                form = delayed_lqg_fixed_gain(design_with_weights(s, **weights(x)))
+                form = design_with_weights(s, **weights(x)).controller()
             except DesignError:
                 return math.inf
             m = loop_margins(fixed_gain_loop(s, form, continuous_plant=cp, delay=s.sampling.delay),
@@ -154,7 +153,7 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
         x0 = (math.log(best.control_weight), math.log(best.process_noise), math.log1p(best.input_noise))
         x, rms = refine(evaluate, x0) if spec.refine else (x0, best.rms)
         w = weights(x)
-        form = delayed_lqg_fixed_gain(design_with_weights(s, **w))
+        form = design_with_weights(s, **w).controller()
         out.append(_point("lqg", s, spec, g, form, rms, {
             "control_weight": w["control_weight"], "process_noise_psd": w["process_noise"],
             "input_noise_psd": w["input_noise"],
