@@ -25,11 +25,13 @@ from gimbalstab.analysis.loop import (
     fixed_gain_loop,
     plant_loop_model,
 )
+from gimbalstab.errors import ConfigError
 
 Array = np.ndarray
 
 __all__ = [  # the loop model is re-exported: callers import it from here
     "Crossover",
+    "MarginDemand",
     "Loop",
     "LoopMargins",
     "continuous_plant_model",
@@ -143,6 +145,46 @@ class LoopMargins:
             "controller_poles": [[float(p.real), float(p.imag)] for p in self.controller_poles],
             "max_controller_pole_radius": float(max(abs(self.controller_poles), default=0.0)),
         }
+
+
+@dataclass(frozen=True, kw_only=True)
+class MarginDemand:
+    """What a designed loop must hold to: GM >= ``gain_margin_db`` both ways and PM >= ``phase_margin_deg``.
+
+    Examples
+    --------
+    >>> MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0).met_by(
+    ...     stable=True, gain_margin_upper_db=6.1, gain_margin_lower_db=-math.inf, phase_margin_deg=41.0)
+    True
+    """
+
+    gain_margin_db: float = 6.0  # dB
+    phase_margin_deg: float = 40.0  # deg
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.gain_margin_db) and self.gain_margin_db >= 0):
+            raise ConfigError(f"must be a finite number >= 0 dB, found {self.gain_margin_db!r}", key="min_gain_margin_db")
+        if not 0 <= self.phase_margin_deg < 180:
+            raise ConfigError(
+                f"must lie in [0, 180) deg (no loop has more phase margin), found {self.phase_margin_deg!r}",
+                key="min_phase_margin_deg",
+            )
+
+    def met_by(
+        self, *, stable: bool, gain_margin_upper_db: float, gain_margin_lower_db: float, phase_margin_deg: float
+    ) -> bool:
+        """Whether a loop with these margins meets the demand (an unstable loop never does)."""
+        return (
+            stable
+            and gain_margin_upper_db >= self.gain_margin_db
+            and gain_margin_lower_db <= -self.gain_margin_db
+            and phase_margin_deg >= self.phase_margin_deg
+        )
+
+    def met_by_margins(self, m: LoopMargins) -> bool:
+        """:meth:`met_by` for a loop's :class:`LoopMargins`."""
+        return self.met_by(stable=m.stable, gain_margin_upper_db=m.gain_margin_upper_db,
+                           gain_margin_lower_db=m.gain_margin_lower_db, phase_margin_deg=m.phase_margin_deg)
 
 
 def frequency_grid(period: float, *, points: int = 20000, low_hz: float = 1e-3) -> Array:

@@ -63,12 +63,7 @@ class DiscretePlantModel:
 
 
 def discretize_model(
-    model: GimbalModel,
-    estimator: EstimatorParams,
-    *,
-    period: float,
-    delay: float = 0.0,
-    input_noise_psd: float = 0.0,
+    model: GimbalModel, estimator: EstimatorParams, *, period: float, delay: float = 0.0, input_noise_psd: float = 0.0
 ) -> DiscretePlantModel:
     """ZOH of the design model, the control applied ``delay`` s into each sample, and the noise covariances.
 

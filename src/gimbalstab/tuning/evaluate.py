@@ -7,12 +7,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.analysis.margins import MarginDemand
 from gimbalstab.analysis.metrics import run_metrics
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import SampledPlant, sampled_plant, simulate
+
+@dataclass(frozen=True, kw_only=True)
+class MarginLimits:
+    """The margins a tuner's designs must hold, checked on construction.
+
+    Attributes
+    ----------
+    min_gain_margin_db
+        Both gain margins at least this, dB: upper >= it and lower <= -it.
+    min_phase_margin_deg
+        Smallest |phase margin| over all gain crossovers, deg.
+    """
+
+    min_gain_margin_db: float = 6.0  # dB
+    min_phase_margin_deg: float = 40.0  # deg
+
+    def __post_init__(self) -> None:
+        _ = self.demand  # constructing it checks the margins demanded
+
+    @property
+    def demand(self) -> MarginDemand:
+        """The margins demanded."""
+        return MarginDemand(gain_margin_db=self.min_gain_margin_db, phase_margin_deg=self.min_phase_margin_deg)
+
 
 #: Test seeds of the evaluation: distinct from the brassboard's training seed (1).
 DEFAULT_TEST_SEEDS: tuple[int, ...] = (101, 102, 103, 104, 105, 106, 107, 108)

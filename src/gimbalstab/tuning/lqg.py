@@ -15,28 +15,24 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from gimbalstab.analysis.margins import LoopMargins, continuous_plant_model, fixed_gain_loop, loop_margins
+from gimbalstab.analysis.margins import LoopMargins, MarginDemand, continuous_plant_model, fixed_gain_loop, loop_margins
 from gimbalstab.design.lqg import LQGDesign, design_lqg
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.model.plant import build_model
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
-from gimbalstab.tuning.evaluate import los_rate_rms
+from gimbalstab.tuning.evaluate import MarginLimits, los_rate_rms
 
 Progress = Callable[[str, float], None]
 
 
 @dataclass(frozen=True, kw_only=True)
-class LQGTuningSpec:
-    """The weights the LQG tuner may choose, and what the loop must hold to.
+class LQGTuningSpec(MarginLimits):
+    """The weights the LQG tuner may choose; the margins it must hold are its :class:`MarginLimits`.
 
     Attributes
     ----------
-    min_gain_margin_db
-        Both gain margins at least this, dB (upper >= it, lower <= -it).
-    min_phase_margin_deg
-        Smallest |phase margin| over all gain crossovers, deg.
     control_weight_grid
         R_u values, (rad/s)^2/V^2.
     process_noise_grid
@@ -47,8 +43,6 @@ class LQGTuningSpec:
         Seed and length (s) of every training run.
     """
 
-    min_gain_margin_db: float = 6.0  # dB
-    min_phase_margin_deg: float = 40.0  # deg
     control_weight_grid: tuple[float, ...] = (1e-8, 3e-8, 1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4)
     process_noise_grid: tuple[float, ...] = (10.0, 50.0, 250.0, 1000.0)
     input_noise_grid: tuple[float, ...] = (0.0, 1.0, 10.0, 100.0, 1000.0)
@@ -56,10 +50,7 @@ class LQGTuningSpec:
     duration: float = 3.0  # s
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.min_gain_margin_db) and self.min_gain_margin_db >= 0):
-            raise ConfigError(f"must be a finite number >= 0 dB, found {self.min_gain_margin_db!r}", key="min_gain_margin_db")
-        if not 0 <= self.min_phase_margin_deg < 180:
-            raise ConfigError(f"must lie in [0, 180) deg, found {self.min_phase_margin_deg!r}", key="min_phase_margin_deg")
+        super().__post_init__()
         for name in ("control_weight_grid", "process_noise_grid"):
             grid = getattr(self, name)
             if not grid or not all(math.isfinite(v) and v > 0 for v in grid):
@@ -83,14 +74,10 @@ class LQGCandidate:
     phase_margin_deg: float
     rms: float
 
-    def meets(self, *, gain_margin_db: float, phase_margin_deg: float) -> bool:
-        """Whether the loop holds GM >= ``gain_margin_db`` both ways and PM >= ``phase_margin_deg``."""
-        return (
-            self.stable
-            and self.gain_margin_upper_db >= gain_margin_db
-            and self.gain_margin_lower_db <= -gain_margin_db
-            and self.phase_margin_deg >= phase_margin_deg
-        )
+    def meets(self, demand: MarginDemand) -> bool:
+        """Whether the loop meets ``demand``."""
+        return demand.met_by(stable=self.stable, gain_margin_upper_db=self.gain_margin_upper_db,
+                             gain_margin_lower_db=self.gain_margin_lower_db, phase_margin_deg=self.phase_margin_deg)
 
 
 @dataclass(frozen=True)
@@ -140,7 +127,7 @@ def survey_lqg(
     delay = scenario.sampling.delay
     span = max(tuning.min_gain_margin_db, 10.0) + 6.0
     wanted = simulate_if or (
-        lambda c: c.meets(gain_margin_db=tuning.min_gain_margin_db, phase_margin_deg=tuning.min_phase_margin_deg)
+        lambda c: c.meets(tuning.demand)
     )
     points = list(itertools.product(tuning.control_weight_grid, tuning.process_noise_grid, tuning.input_noise_grid))
     out: list[LQGCandidate] = []
@@ -166,14 +153,12 @@ def survey_lqg(
     return out
 
 
-def best_candidate(
-    candidates: Sequence[LQGCandidate], *, gain_margin_db: float, phase_margin_deg: float
-) -> LQGCandidate | None:
+def best_candidate(candidates: Sequence[LQGCandidate], demand: MarginDemand) -> LQGCandidate | None:
     """The simulated candidate of least training rms that meets the margins, or None."""
     ok = [
         c
         for c in candidates
-        if c.meets(gain_margin_db=gain_margin_db, phase_margin_deg=phase_margin_deg) and math.isfinite(c.rms)
+        if c.meets(demand) and math.isfinite(c.rms)
     ]
     return min(ok, key=lambda c: c.rms) if ok else None
 
@@ -190,18 +175,15 @@ def tune_lqg(
 
     Examples
     --------
-    >>> import warnings
     >>> from gimbalstab.config import load_scenario
-    >>> with warnings.catch_warnings():
-    ...     warnings.simplefilter("ignore")
-    ...     s = load_scenario()
+    >>> s = load_scenario()  # the brassboard (it warns that its mode lies near Nyquist)
     >>> t = LQGTuningSpec(control_weight_grid=(1e-5,), process_noise_grid=(250.0,), input_noise_grid=(100.0,), duration=1.0)
     >>> r = tune_lqg(s, t)
     >>> bool(r.margins.gain_margin_upper_db >= 6.0 and r.margins.phase_margin_deg >= 40.0)
     True
     """
     cands = survey_lqg(scenario, tuning, progress=progress)
-    best = best_candidate(cands, gain_margin_db=tuning.min_gain_margin_db, phase_margin_deg=tuning.min_phase_margin_deg)
+    best = best_candidate(cands, tuning.demand)
     if best is None:
         raise DesignError(
             f"no LQG on the weight grid meets GM >= {tuning.min_gain_margin_db:g} dB and PM >= "

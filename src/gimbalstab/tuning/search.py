@@ -14,27 +14,31 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gimbalstab.analysis.margins import LoopMargins, continuous_plant_model, fixed_gain_loop, loop_margins
+from gimbalstab.analysis.margins import (
+    LoopMargins,
+    continuous_plant_model,
+    fixed_gain_loop,
+    loop_margins,
+)
 from gimbalstab.analysis.psd import mode_band_hz
 from gimbalstab.design.pi_notch import Notch, PINotchSpec, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
-from gimbalstab.tuning.evaluate import los_rate_rms
+from gimbalstab.tuning.evaluate import MarginLimits, los_rate_rms
+from gimbalstab.tuning.pattern import pattern_search
 
 Progress = Callable[[str, float], None]
 
 
 @dataclass(frozen=True, kw_only=True)
-class TuningSpec:
+class TuningSpec(MarginLimits):
     """What the tuner may choose and what it must hold to.
 
     Attributes
     ----------
-    min_gain_margin_db
-        Both gain margins at least this, dB: upper >= it and lower <= -it.
-    min_phase_margin_deg
-        Smallest |phase margin| over all crossovers, deg.
+    min_gain_margin_db, min_phase_margin_deg
+        The margins demanded (:class:`~gimbalstab.tuning.evaluate.MarginLimits`).
     gain_stabilise
         Also demand |L| <= ``max_mode_gain_db`` across the mode bands.
     mode_band_hz
@@ -57,8 +61,6 @@ class TuningSpec:
         Anti-windup tracking time T_t, s (None: 1 / w_i).
     """
 
-    min_gain_margin_db: float = 6.0  # dB
-    min_phase_margin_deg: float = 40.0  # deg
     gain_stabilise: bool = False
     mode_band_hz: tuple[float, float] | None = None  # Hz; None: around each mode
     max_mode_gain_db: float = -6.0  # dB
@@ -74,13 +76,7 @@ class TuningSpec:
     tracking_time: float | None = None  # s
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.min_gain_margin_db) and self.min_gain_margin_db >= 0):
-            raise ConfigError(f"must be a finite number >= 0 dB, found {self.min_gain_margin_db!r}", key="min_gain_margin_db")
-        if not 0 <= self.min_phase_margin_deg < 180:
-            raise ConfigError(
-                f"must lie in [0, 180) deg (no loop has more phase margin), found {self.min_phase_margin_deg!r}",
-                key="min_phase_margin_deg",
-            )
+        super().__post_init__()
         if self.mode_band_hz is not None and not 0 < self.mode_band_hz[0] < self.mode_band_hz[1]:
             raise ConfigError(f"must be (low, high) with 0 < low < high, found {self.mode_band_hz!r}", key="mode_band_hz")
         for name in ("kp_grid", "corner_grid_hz", "radius_grid"):
@@ -190,13 +186,7 @@ class CandidateEvaluator:
         bands = t.mode_bands(self.scenario)
         peak = max((float(np.max(np.abs(loop.response(np.linspace(lo, hi, 400))))) for lo, hi in bands), default=0.0)
         mode_db = float(20 * np.log10(peak)) if peak > 0 else -math.inf
-        ok = (
-            m.stable
-            and m.gain_margin_upper_db >= t.min_gain_margin_db
-            and m.gain_margin_lower_db <= -t.min_gain_margin_db
-            and m.phase_margin_deg >= t.min_phase_margin_deg
-            and (not t.gain_stabilise or mode_db <= t.max_mode_gain_db)
-        )
+        ok = t.demand.met_by_margins(m) and (not t.gain_stabilise or mode_db <= t.max_mode_gain_db)
         return ok, m, mode_db
 
     def evaluate(self, kp: float, fi: float, r: float, *, simulate: bool = True) -> Candidate:
@@ -283,11 +273,8 @@ def tune_pi_notch(scenario: Scenario, tuning: TuningSpec = TuningSpec(), *, prog
 
     Examples
     --------
-    >>> import warnings
     >>> from gimbalstab.config import load_scenario
-    >>> with warnings.catch_warnings():
-    ...     warnings.simplefilter("ignore")
-    ...     s = load_scenario()
+    >>> s = load_scenario()  # the brassboard (it warns that its mode lies near Nyquist)
     >>> t = TuningSpec(kp_grid=(3.0,), corner_grid_hz=(8.0,), radius_grid=(0.99,), duration=1.0, refine_halvings=0)
     >>> round(tune_pi_notch(s, t).spec.kp, 3)
     3.0
@@ -302,26 +289,32 @@ def tune_pi_notch(scenario: Scenario, tuning: TuningSpec = TuningSpec(), *, prog
                                                        if tuning.gain_stabilise else "")
             + f"; {_closest_miss(cands, tuning)}"
         )
-    x = np.array([math.log(best.kp), math.log(best.corner_hz), math.log(1 - best.radius)])
-    step = np.array([0.15, 0.25, 0.4])
-    lo_r = math.log(1 - tuning.radius_max)
-    halvings = 0
+    lo_r, hi_r = math.log(1 - tuning.radius_max), math.log(1 - 1e-3)
     budget = search.simulated + tuning.max_evaluations
-    while halvings < tuning.refine_halvings and search.simulated < budget:
-        improved = False
-        for i, sign in itertools.product(range(3), (1.0, -1.0)):
-            y = x.copy()
-            y[i] += sign * step[i]
-            y[2] = min(max(y[2], lo_r), math.log(1 - 1e-3))
-            c = search.evaluate(math.exp(y[0]), math.exp(y[1]), 1 - math.exp(y[2]))
-            if c.feasible and c.rms < best.rms:
-                best, x, improved = c, y, True
-        if not improved:
-            step /= 2
-            halvings += 1
+
+    seen: dict[tuple[float, ...], Candidate] = {}
+
+    def rms(y: tuple[float, ...]) -> float:
+        c = seen[y] = search.evaluate(math.exp(y[0]), math.exp(y[1]), 1 - math.exp(y[2]))
+        return c.rms if c.feasible else math.inf
+
+    def report(halvings: int) -> None:
         if progress is not None:
             done = 1.0 - (budget - search.simulated) / tuning.max_evaluations
             progress("refine", min(1.0, max(halvings / max(tuning.refine_halvings, 1), done)))
+
+    x0 = (math.log(best.kp), math.log(best.corner_hz), math.log(1 - best.radius))
+    x, _ = pattern_search(
+        rms,
+        x0,
+        steps=(0.15, 0.25, 0.4),
+        levels=tuning.refine_halvings,
+        value0=best.rms,
+        budget_left=lambda: search.simulated < budget,
+        clamp=lambda y: [y[0], y[1], min(max(y[2], lo_r), hi_r)],
+        after_sweep=report,
+    )
+    best = seen.get(x, best) if x != x0 else best
     spec = make_spec(scenario, tuning, kp=best.kp, corner_hz=best.corner_hz, radius=best.radius)
     margins = loop_margins(fixed_gain_loop(scenario, pi_notch_fixed_gain(spec), delay=scenario.sampling.delay))
     return TuningResult(spec=spec, margins=margins, training_rms=best.rms, tuning=tuning, candidates=tuple(search.cache.values()))

@@ -16,12 +16,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from gimbalstab.analysis.margins import continuous_plant_model, fixed_gain_loop, loop_margins
+from gimbalstab.analysis.margins import MarginDemand, continuous_plant_model, fixed_gain_loop, loop_margins
 from gimbalstab.design.pi_notch import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS, evaluate_seeds, los_rate_rms
+from gimbalstab.tuning.pattern import pattern_search
 from gimbalstab.tuning.lqg import LQGTuningSpec, best_candidate, design_with_weights, survey_lqg
 from gimbalstab.tuning.search import Candidate, TuningSpec, CandidateEvaluator, grid_search, make_spec
 
@@ -96,26 +97,18 @@ Evaluate = Callable[[tuple[float, ...]], float]  # log-parameters -> training rm
 
 
 def refine(evaluate: Evaluate, x0: tuple[float, ...], *, step: float = 0.25, halvings: int = 4, budget: int = 80) -> tuple[tuple[float, ...], float]:
-    """A pattern search in log-parameters from a feasible start; returns the best point and its rms.
+    """:func:`~gimbalstab.tuning.pattern.pattern_search` in log-parameters from a feasible start, with one step for all.
 
-    Each coordinate is moved by +-step; the step halves when no move improves, ``halvings``
-    times, or until ``budget`` evaluations are spent.
+    The step halves ``halvings`` times; at most ``budget`` evaluations, ``x0``'s included.
     """
-    best, best_rms = x0, evaluate(x0)
-    spent = 1
-    for _ in range(halvings + 1):
-        improved = True
-        while improved and spent < budget:
-            improved = False
-            for i in range(len(best)):
-                for sign in (1.0, -1.0):
-                    y = tuple(v + sign * step if j == i else v for j, v in enumerate(best))
-                    r = evaluate(y)
-                    spent += 1
-                    if r < best_rms:
-                        best, best_rms, improved = y, r, True
-        step /= 2
-    return best, best_rms
+    spent = [0]
+
+    def counted(x: tuple[float, ...]) -> float:
+        spent[0] += 1
+        return evaluate(x)
+
+    return pattern_search(counted, x0, steps=[step] * len(x0), levels=halvings + 1,
+                          budget_left=lambda: spent[0] < budget)
 
 
 def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
@@ -123,13 +116,13 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
     pm = spec.min_phase_margin_deg
     tuning = dataclasses.replace(spec.lqg, min_gain_margin_db=loosest, min_phase_margin_deg=pm)
     cands = survey_lqg(
-        s, tuning, simulate_if=lambda c: c.meets(gain_margin_db=loosest, phase_margin_deg=pm), progress=progress
+        s, tuning, simulate_if=lambda c: c.meets(MarginDemand(gain_margin_db=loosest, phase_margin_deg=pm)), progress=progress
     )
     cp = continuous_plant_model(s)
     plant = sampled_plant(s)
     out = []
     for g in spec.gain_margins_db:
-        best = best_candidate(cands, gain_margin_db=g, phase_margin_deg=pm)
+        best = best_candidate(cands, MarginDemand(gain_margin_db=g, phase_margin_deg=pm))
         if best is None:
             out.append(TradeoffPoint("lqg", s.sampling.delay, g, False))
             continue
@@ -145,8 +138,7 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
                 return math.inf
             m = loop_margins(fixed_gain_loop(s, form, continuous_plant=cp, delay=s.sampling.delay),
                              points=3000, exact_delay=False, gain_span_db=g + 6.0)
-            if not (m.stable and m.gain_margin_upper_db >= g and m.gain_margin_lower_db <= -g
-                    and m.phase_margin_deg >= pm):
+            if not MarginDemand(gain_margin_db=g, phase_margin_deg=pm).met_by_margins(m):
                 return math.inf
             return los_rate_rms(form, scenario=s, plant=plant, seed=spec.lqg.training_seed, duration=spec.lqg.duration)
 
@@ -197,12 +189,9 @@ def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> li
 
 
 def _pi_meets(c: Candidate, g: float, pm: float) -> bool:
-    return (
-        c.feasible
-        and c.gain_margin_upper_db >= g
-        and c.gain_margin_lower_db <= -g
-        and c.phase_margin_deg >= pm
-    )
+    return MarginDemand(gain_margin_db=g, phase_margin_deg=pm).met_by(
+        stable=c.feasible, gain_margin_upper_db=c.gain_margin_upper_db, gain_margin_lower_db=c.gain_margin_lower_db,
+        phase_margin_deg=c.phase_margin_deg)
 
 
 def _point(family: str, s: Scenario, spec: TradeoffSpec, g: float, form: Any, training: float,
