@@ -17,6 +17,8 @@ import math
 
 import numba
 
+from gimbalstab.sim import kernel_cache  # noqa: F401 - first: drops a cache built from other kernel sources
+
 # Codes are those of the model library (each law's ``code``); see its parameter table.
 FRICTION_NONE = -1  # T_f = 0
 FRICTION_SMOOTHED_COULOMB = 0  # [T_o, eps]

@@ -22,6 +22,8 @@ import ctypes
 from typing import Any
 
 import numba
+
+from gimbalstab.sim import kernel_cache  # noqa: F401 - first: drops a cache built from other kernel sources
 import numpy as np
 from llvmlite import ir
 from numba import types
