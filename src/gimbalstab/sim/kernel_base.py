@@ -14,9 +14,8 @@ multiply-add is fused), so the base rates, the deviates and the final state are 
 for bit; the tests hold them so. numba compiles its own code with its own settings; it cannot
 keep a 4-vector in a register across loop iterations, which is why this loop is IR.
 
-numba caches each compiled function under its own file's time stamp only: after editing
-this module, clear the cache of :mod:`gimbalstab.sim.kernel` (its ``__pycache__/*.nbi`` and
-``*.nbc`` files) too.
+The kernel inlines this module's functions; :mod:`gimbalstab.sim.kernel_cache` drops numba's
+cached kernel when any kernel module's source changes.
 """
 
 from __future__ import annotations

@@ -6,9 +6,8 @@ memoryless laws pass it through). :func:`friction_torque` reproduces each law's 
 with the same operations in the same order, so the compiled loop and the reference
 agree to rounding.
 
-numba caches each compiled function under its own file's time stamp only: after
-editing this module, clear the cache of :mod:`gimbalstab.sim.kernel` (its
-``__pycache__/*.nbi`` and ``*.nbc`` files) too, or it keeps the old code inlined.
+The kernel inlines this module's functions; :mod:`gimbalstab.sim.kernel_cache` drops numba's
+cached kernel when any kernel module's source changes.
 """
 
 from __future__ import annotations

@@ -11,9 +11,8 @@ it. That saves the call through a function pointer per deviate (and the spills o
 loop's registers around it). :func:`pcg64_address` checks the state's memory layout
 against the generator's own account of its state before the kernel may use it.
 
-numba caches each compiled function under its own file's time stamp only: after
-editing this module, clear the cache of :mod:`gimbalstab.sim.kernel` (its
-``__pycache__/*.nbi`` and ``*.nbc`` files) too, or it keeps the old code inlined.
+The kernel inlines this module's functions; :mod:`gimbalstab.sim.kernel_cache` drops numba's
+cached kernel when any kernel module's source changes.
 """
 
 from __future__ import annotations

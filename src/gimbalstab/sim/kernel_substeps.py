@@ -17,10 +17,8 @@ samples. It checks this with the LOS rate at each substep, ``(row 0 of Phi^j) x 
 vectorises. Any other sample is stepped substep by substep, as before. The closed form
 is exact: the results differ from stepping each substep by rounding only.
 
-numba caches each compiled function under its own file's time stamp only: after
-editing this module, clear the cache of :mod:`gimbalstab.sim.kernel` and
-:mod:`gimbalstab.sim.kernel_block` (their ``__pycache__/*.nbi`` and ``*.nbc`` files) too,
-or they keep the old code inlined.
+The kernel inlines this module's functions; :mod:`gimbalstab.sim.kernel_cache` drops numba's
+cached kernel when any kernel module's source changes.
 """
 
 from __future__ import annotations
