@@ -1,4 +1,4 @@
-"""Speed of the compiled closed loop against python-control and the NumPy reference (issue 5).
+"""Speed of the compiled closed loop against python-control and the NumPy reference.
 
 Not a test: it prints figures, writes ``benchmarks/results.json`` and never fails on a time.
 Every ratio is against a baseline measured in the same run, on the same machine.

@@ -1,4 +1,4 @@
-"""Issue 3's full-size check: does a finer grid over (Kp, f_i, r) beat the tuned PI + notch by more than 5 %?
+"""The tuner's full-size check: does a finer grid over (Kp, f_i, r) beat the tuned PI + notch by more than 5 %?
 
 Run with ``python docs/finer_grid.py``; it writes docs/finer_grid.json. The tuned design is
 the shipped one (`gimbalstab tune` at its defaults). The finer grid is screened by the same

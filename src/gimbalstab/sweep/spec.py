@@ -18,7 +18,8 @@ from gimbalstab.design.pi_notch import PINotchSpec, check_design_period
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
-#: Controllers a sweep can test. "pi-notch" needs the tuner of issue 3.
+#: Controllers a sweep can test. "pi-notch" runs the design named by the spec's ``pi_notch_design``
+#: (default: the shipped tuned one).
 CONTROLLERS = ("lqg", "pi-notch")
 MODES = ("nominal", "redesign")
 #: Metrics a run can record, all computed after the scenario's discard time.

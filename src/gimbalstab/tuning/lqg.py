@@ -1,4 +1,4 @@
-"""Tune the LQG's weights for the least simulated LOS-rate rms under margin limits (issue 6).
+"""Tune the LQG's weights for the least simulated LOS-rate rms under margin limits.
 
 The family is the delay-aware LQG of :func:`gimbalstab.design.design_lqg` at the scenario's
 computation delay delta (at delta = 0 it is the paper's design): the tuner chooses the
