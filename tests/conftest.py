@@ -5,11 +5,21 @@ from __future__ import annotations
 
 import warnings
 
+import os
+
 import pytest
+from hypothesis import settings
 
 from gimbalstab.config import load_scenario
 from gimbalstab.errors import ConfigWarning
 from gimbalstab.params import Scenario
+
+
+# Property tests: a bounded example count in `make test` and CI; HYPOTHESIS_PROFILE=long for a
+# deeper search (docs/testing.md).
+settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True)
+settings.register_profile("long", max_examples=2000, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 def quiet_scenario(**overrides: dict) -> Scenario:
