@@ -17,8 +17,16 @@ def _verdict(ok: bool) -> str:
     return "holds" if ok else "DOES NOT HOLD"
 
 
+CLAIMS_HEADER = ("figure", "quantity", "paper", "gimbalstab", "verdict")
+
+
 def claims_table(summary: dict[str, Any]) -> str:
     """Each figure of the reproduction next to the paper's claim for it."""
+    return format_table(CLAIMS_HEADER, claims_rows(summary))
+
+
+def claims_rows(summary: dict[str, Any]) -> list[list[str]]:
+    """The rows of :func:`claims_table`, one per figure: :data:`CLAIMS_HEADER`'s columns."""
     lqg, none, fe, st = summary["lqg"], summary["no_control"], summary["friction_estimate"], summary["step"]
     paper = summary["paper"]
     bound = paper["los_rate_bound"]
@@ -83,8 +91,33 @@ def claims_table(summary: dict[str, Any]) -> str:
         else:
             found, fragile = "closed loop unstable", True
         rows.append(["-", "robustness", "not reported", found, "FRAGILE: see compare" if fragile else "adequate"])
-    return format_table(["figure", "quantity", "paper", "gimbalstab", "verdict"], rows)
+    return rows
+
+
+def margins_rows(m: dict[str, Any]) -> list[list[str]]:
+    """The loop margins (``LoopMargins.to_dict()``) as (quantity, value) rows."""
+    ms = lambda v: "-" if v is None else (str(v) if isinstance(v, str) else f"{v * 1e3:.3f} ms")  # noqa: E731
+    rows = [
+        ["closed loop", "stable" if m["stable"] else "UNSTABLE"],
+        ["stable gain interval", f"[{_db(m['gain_margin_lower_db'])}, {_db(m['gain_margin_upper_db'])}] dB"],
+        ["smallest |phase margin|", f"{_num(m['phase_margin_deg'], '.1f')} deg"],
+        ["delay margin", ms(m["delay_margin_s"])],
+        ["delay margin (frequency-domain estimate)", ms(m["delay_margin_freq_s"])],
+        ["min |1 + L|", f"{m['min_return_difference']:.3f} at {m['min_return_difference_hz']:.1f} Hz"],
+        ["largest controller pole radius", f"{m['max_controller_pole_radius']:.4f}"],
+    ]
+    for f, pm in zip(m["crossovers_hz"], m["phase_margins_deg"]):
+        rows.append([f"gain crossover {f:.2f} Hz", f"phase margin {pm:+.1f} deg"])
+    for f, gm in zip(m["phase_crossovers_hz"], m["phase_crossover_gain_margins_db"]):
+        rows.append([f"phase crossover {f:.2f} Hz", f"gain margin {gm:+.2f} dB"])
+    return rows
+
+
+def _num(value: object, fmt: str) -> str:
+    if value is None:
+        return "-"
+    return str(value) if isinstance(value, str) else format(value, fmt)
 
 
 def _db(value: object) -> str:
-    return str(value) if isinstance(value, str) else f"{value:+.1f}"
+    return _num(value, "+.1f")
