@@ -51,3 +51,7 @@ class SimulationError(GimbalstabError, RuntimeError):
 
 class SweepError(GimbalstabError, RuntimeError):
     """A robustness sweep cannot run: its output directory, its cluster or its controllers."""
+
+
+class ReportError(GimbalstabError, ValueError):
+    """A report cannot be built from a directory: a file is missing, unreadable or malformed."""

@@ -133,6 +133,8 @@ def _summary(scenario: Scenario, *, lqg: SimResult, none: SimResult, step: SimRe
             "period": scenario.sampling.period,
             "substeps": scenario.sampling.substeps,
             "eps": scenario.friction.smoothing_rate,
+            "saturation": u_max,
+            "coulomb_torque": scenario.friction.coulomb_torque,
             "version": __version__,
         },
     }
