@@ -1,0 +1,187 @@
+"""Interactive (plotly) figures of the reproduction, for its HTML page.
+
+Each function takes results and returns a :class:`plotly.graph_objects.Figure`; only the
+report layer imports plotly. Long traces are thinned with :func:`minmax_envelope`, so a
+one-sample spike is still drawn; the CSV files keep every sample.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from gimbalstab.analysis.psd import PSD
+from gimbalstab.report.bundle import LoopResponse
+from gimbalstab.report.envelope import minmax_envelope
+from gimbalstab.sim.results import SimResult
+
+Array = np.ndarray
+MRAD = 1e3
+LQG_COLOR, NONE_COLOR, TRUTH_COLOR, MARK_COLOR = "#1f5aa6", "#c0392b", "#444444", "#e67e22"
+#: Bins of the display envelope: about the width of a full-page plot in pixels.
+DISPLAY_BINS = 1600
+
+
+def _line(x: Array, y: Array, *, name: str, color: str, bins: int = DISPLAY_BINS, **kw: Any) -> go.Scatter:
+    xr, yr = minmax_envelope(x, y, bins=bins)
+    return go.Scatter(x=xr, y=yr, mode="lines", name=name, line={"color": color, "width": 1}, **kw)
+
+
+def _layout(fig: go.Figure, *, title: str, height: int) -> go.Figure:
+    fig.update_layout(
+        title={"text": title, "x": 0.01}, height=height, template="plotly_white",
+        margin={"l": 70, "r": 20, "t": 60, "b": 50}, legend={"orientation": "h", "y": 1.02, "x": 1, "xanchor": "right"},
+    )
+    return fig
+
+
+def time_traces(lqg: SimResult, *, bound: float, saturation: float) -> go.Figure:
+    """LOS rate, control u, and friction with its estimate against time, on one linked x axis (Figs. 3, 4, 6).
+
+    Parameters
+    ----------
+    lqg
+        The LQG run.
+    bound
+        The paper's LOS-rate bound, rad/s (drawn at ±bound).
+    saturation
+        Actuator saturation u_max, V (drawn at ±u_max).
+    """
+    t = lqg.time
+    fig = make_subplots(rows=3, cols=1, shared_xaxes=True, vertical_spacing=0.04)
+    fig.add_trace(_line(t, lqg.los_rate * MRAD, name="LOS rate (LQG)", color=LQG_COLOR), row=1, col=1)
+    fig.add_trace(_line(t, lqg.control, name="control u", color=LQG_COLOR, showlegend=False), row=2, col=1)
+    fig.add_trace(_line(t, lqg.friction, name="actual friction T_f", color=TRUTH_COLOR), row=3, col=1)
+    fig.add_trace(_line(t, lqg.friction_estimate, name="friction estimate", color=MARK_COLOR), row=3, col=1)
+    for row, level in ((1, bound * MRAD), (2, saturation)):
+        for sign in (1, -1):
+            fig.add_hline(y=sign * level, line={"dash": "dash", "width": 1, "color": "black"}, row=row, col=1)
+    fig.update_yaxes(title_text="LOS rate (mrad/s)", row=1, col=1)
+    fig.update_yaxes(title_text="u (V)", row=2, col=1)
+    fig.update_yaxes(title_text="friction (in-oz)", row=3, col=1)
+    fig.update_xaxes(title_text="time (s)", row=3, col=1)
+    fig.update_layout(hovermode="x unified")
+    title = f"Figs. 3, 4, 6 — LQG run: LOS rate (dashed ±{bound * MRAD:g} mrad/s), u (dashed ±u_max), friction"
+    return _layout(fig, title=title, height=760)
+
+
+def with_without_control(lqg: SimResult, none: SimResult, *, discard: float) -> go.Figure:
+    """LOS rate with and without control against time (Fig. 5), with the rms after ``discard`` s."""
+    keep = lqg.time >= discard
+    rms_l = float(np.sqrt(np.mean(lqg.los_rate[keep] ** 2)))
+    rms_n = float(np.sqrt(np.mean(none.los_rate[keep] ** 2)))
+    fig = go.Figure()
+    fig.add_trace(_line(none.time, none.los_rate * MRAD, name=f"no control (rms {rms_n * MRAD:.3g} mrad/s)", color=NONE_COLOR))
+    fig.add_trace(_line(lqg.time, lqg.los_rate * MRAD, name=f"LQG (rms {rms_l * MRAD:.3g} mrad/s)", color=LQG_COLOR))
+    fig.update_xaxes(title_text="time (s)")
+    fig.update_yaxes(title_text="LOS rate (mrad/s)")
+    fig.update_layout(hovermode="x unified")
+    return _layout(fig, title=f"Fig. 5 — LOS rate with and without control: rms ratio {rms_n / rms_l:.0f}", height=420)
+
+
+def friction_law(lqg: SimResult, *, coulomb_torque: float, smoothing_rate: float) -> go.Figure:
+    """Each sample's friction against its relative rate near zero (Fig. 7): continuous within ±eps."""
+    rel = (lqg.los_rate - lqg.base_rate) * MRAD
+    span = 6 * smoothing_rate * MRAD
+    near = np.abs(rel) <= span
+    fig = go.Figure()
+    fig.add_vrect(x0=-smoothing_rate * MRAD, x1=smoothing_rate * MRAD, fillcolor=MARK_COLOR, opacity=0.2, line_width=0)
+    for sign in (1, -1):
+        fig.add_hline(y=sign * coulomb_torque, line={"dash": "dash", "width": 1, "color": "black"})
+    fig.add_trace(go.Scatter(x=rel[near], y=lqg.friction[near], mode="markers", name="samples",
+                             marker={"color": TRUTH_COLOR, "size": 4}))
+    fig.update_xaxes(title_text="relative rate x1 - base rate (mrad/s)", range=[-span, span])
+    fig.update_yaxes(title_text="T_f (in-oz)")
+    title = f"Fig. 7 — friction against relative rate (shaded ±eps = ±{smoothing_rate * MRAD:g} mrad/s, dashed ±T_o)"
+    return _layout(fig, title=title, height=420)
+
+
+def step_response(step: SimResult, *, target: float, settling_time: float, band: float = 0.02) -> go.Figure:
+    """LOS rate at substep resolution after a constant rate command (Fig. 8)."""
+    t_ms, y = step.substep_time * 1e3, step.substep_los_rate * MRAD
+    fig = go.Figure()
+    fig.add_hrect(y0=target * MRAD * (1 - band), y1=target * MRAD * (1 + band), fillcolor="green", opacity=0.15, line_width=0)
+    fig.add_hline(y=target * MRAD, line={"width": 1, "color": "black"})
+    if np.isfinite(settling_time):
+        fig.add_vline(x=settling_time * 1e3, line={"dash": "dot", "width": 1, "color": "green"})
+    fig.add_trace(_line(t_ms, y, name="LOS rate", color=LQG_COLOR))
+    shown = max(60.0, 3e3 * settling_time) if np.isfinite(settling_time) else 60.0
+    fig.update_xaxes(title_text="time (ms)", range=[0.0, min(float(t_ms[-1]), shown)])  # zoom out for the rest
+    fig.update_yaxes(title_text="LOS rate (mrad/s)")
+    settle = f"{settling_time * 1e3:.1f} ms" if np.isfinite(settling_time) else "not reached"
+    return _layout(fig, title=f"Fig. 8 — step to {target:g} rad/s (band ±{band:.0%}); 2 % settling {settle}", height=420)
+
+
+def psd_figure(psds: dict[str, PSD], *, colors: Sequence[str] = (LQG_COLOR, NONE_COLOR)) -> go.Figure:
+    """PSDs (log-log) and their cumulative rms against frequency, on a linked x axis."""
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06)
+    for (name, p), color in zip(psds.items(), colors):
+        f = p.frequency_hz[1:]  # the log axis cannot show 0 Hz
+        fig.add_trace(go.Scatter(x=f, y=p.density[1:], mode="lines", name=name, line={"color": color, "width": 1},
+                                 legendgroup=name), row=1, col=1)
+        fig.add_trace(go.Scatter(x=f, y=p.cumulative_rms()[1:], mode="lines", name=f"{name}, cumulative rms",
+                                 line={"color": color, "width": 1.5}, legendgroup=name, showlegend=False), row=2, col=1)
+    unit = next(iter(psds.values())).unit
+    fig.update_xaxes(type="log")
+    fig.update_xaxes(title_text="frequency (Hz)", row=2, col=1)
+    fig.update_yaxes(type="log", title_text=f"PSD ({unit})²/Hz", row=1, col=1)
+    fig.update_yaxes(type="log", title_text=f"cumulative rms ({unit})", row=2, col=1)
+    fig.update_layout(hovermode="x unified")
+    return _layout(fig, title="LOS-rate PSDs (Welch, Hann) and the rms accumulated from 0 Hz", height=620)
+
+
+def bode_figure(loop: LoopResponse, margins: dict[str, Any]) -> go.Figure:
+    """Bode plot of the loop broken at the plant input, with every crossover marked and labelled on hover.
+
+    Parameters
+    ----------
+    loop
+        The loop's frequency response.
+    margins
+        ``LoopMargins.to_dict()``: ``crossovers_hz`` with ``phase_margins_deg``, and
+        ``phase_crossovers_hz`` with ``phase_crossover_gain_margins_db``.
+    """
+    f = loop.frequency_hz
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06)
+    hover = "%{x:.2f} Hz<br>%{y:.2f} "
+    fig.add_trace(go.Scatter(x=f, y=loop.magnitude_db, mode="lines", name="|L|", line={"color": LQG_COLOR},
+                             hovertemplate=hover + "dB<extra>|L|</extra>"), row=1, col=1)
+    fig.add_trace(go.Scatter(x=f, y=loop.phase_deg, mode="lines", name="angle L", line={"color": LQG_COLOR},
+                             showlegend=False, hovertemplate=hover + "deg<extra>angle L</extra>"), row=2, col=1)
+    fig.add_hline(y=0.0, line={"dash": "dash", "width": 1, "color": "black"}, row=1, col=1)
+    for level in range(-180, int(np.min(loop.phase_deg)) - 360, -360):  # where L is real negative
+        if level <= np.max(loop.phase_deg):
+            fig.add_hline(y=level, line={"dash": "dash", "width": 1, "color": "black"}, row=2, col=1)
+    gc = np.asarray(margins.get("crossovers_hz", []), dtype=float)
+    pm = np.asarray(margins.get("phase_margins_deg", []), dtype=float)
+    pc = np.asarray(margins.get("phase_crossovers_hz", []), dtype=float)
+    gm = np.asarray(margins.get("phase_crossover_gain_margins_db", []), dtype=float)
+    phase_at = lambda x: np.interp(np.log(x), np.log(f), loop.phase_deg)  # noqa: E731
+    mag_at = lambda x: np.interp(np.log(x), np.log(f), loop.magnitude_db)  # noqa: E731
+    if len(gc):
+        text = [f"gain crossover {x:.2f} Hz<br>phase margin {v:+.1f} deg" for x, v in zip(gc, pm)]
+        fig.add_trace(go.Scatter(x=gc, y=np.zeros_like(gc), mode="markers", name="gain crossover (PM)",
+                                 marker={"color": MARK_COLOR, "size": 10, "symbol": "circle"}, text=text,
+                                 hovertemplate="%{text}<extra></extra>"), row=1, col=1)
+        fig.add_trace(go.Scatter(x=gc, y=phase_at(gc), mode="markers", showlegend=False, name="gain crossover",
+                                 marker={"color": MARK_COLOR, "size": 10}, text=text,
+                                 hovertemplate="%{text}<extra></extra>"), row=2, col=1)
+    if len(pc):
+        text = [f"phase crossover {x:.2f} Hz<br>gain margin {v:+.2f} dB" for x, v in zip(pc, gm)]
+        fig.add_trace(go.Scatter(x=pc, y=mag_at(pc), mode="markers", name="phase crossover (GM)",
+                                 marker={"color": NONE_COLOR, "size": 10, "symbol": "diamond"}, text=text,
+                                 hovertemplate="%{text}<extra></extra>"), row=1, col=1)
+        fig.add_trace(go.Scatter(x=pc, y=phase_at(pc), mode="markers", showlegend=False, name="phase crossover",
+                                 marker={"color": NONE_COLOR, "size": 10, "symbol": "diamond"}, text=text,
+                                 hovertemplate="%{text}<extra></extra>"), row=2, col=1)
+    fig.update_xaxes(type="log")
+    fig.update_xaxes(title_text="frequency (Hz)", row=2, col=1)
+    fig.update_yaxes(title_text="|L| (dB)", row=1, col=1)
+    fig.update_yaxes(title_text="angle L (deg)", row=2, col=1)
+    fig.update_layout(hovermode="closest")
+    title = "Loop broken at the plant input: |L| and angle L; hover a marker for its margin"
+    return _layout(fig, title=title, height=640)
