@@ -6,6 +6,7 @@ traceback shown to a user is a bug.
 
 from __future__ import annotations
 
+import shlex
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -46,6 +47,30 @@ def fail(message: str) -> None:
     """Print ``gimbalstab: error: message`` on stderr and exit 2."""
     sys.stderr.write(f"gimbalstab: error: {' '.join(message.split())}\n")
     raise SystemExit(EXIT_USAGE)
+
+
+def command_line(ctx: typer.Context) -> str:
+    """The command as parsed, written out as a user would type it again.
+
+    Every option with a value is spelled out (defaults included, ``None`` left out), so the
+    line stays valid when a default changes.
+    """
+    words = ctx.command_path.split()
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name or "")
+        kind = getattr(param, "param_type_name", "")  # typer ships its own click: no isinstance
+        if value is None or kind not in ("option", "argument"):
+            continue
+        if kind == "argument":
+            words.append(str(value))
+        elif getattr(param, "is_flag", False) and param.secondary_opts:
+            words.append(param.opts[0] if value else param.secondary_opts[0])
+        elif getattr(param, "is_flag", False):
+            if value:
+                words.append(param.opts[0])
+        else:
+            words += [param.opts[0], str(value.value if hasattr(value, "value") else value)]
+    return shlex.join(words)
 
 
 def _show_warning(

@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, command_line, progress_display
 from gimbalstab.config import load_scenario
+from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
@@ -20,6 +21,8 @@ from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
+from gimbalstab.report.bundle import write_reproduction_data
+from gimbalstab.report.html import write_reproduction_report
 from gimbalstab.report.pipeline import run_summary
 from gimbalstab.report.tables import claims_table, format_table
 from gimbalstab.sim import sampled_plant, simulate as run_simulation
@@ -162,16 +165,34 @@ def simulate(
 
 @app.command()
 def reproduce(
+    ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     out: Path = typer.Option(Path("results"), "--out", help="Directory for the figures and summary.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
+    html: bool = typer.Option(
+        True, "--html/--no-html", help="Also write the runs' signals, config.toml and the one-page report.html."
+    ),
 ) -> None:
-    """Reproduce the paper's simulations (Figs 3-8), with summary.json and a table of its claims."""
+    """Reproduce the paper's simulations (Figs 3-8), with summary.json, a table of its claims and report.html."""
     s = _scenario(config, duration=duration, seed=seed)
     out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
     with progress_display() as bar:
         rep = run_reproduction(s, progress=bar)
     written = write_reproduction(rep, out)
+    if html:
+        written += write_reproduction_data(rep, out, command=command_line(ctx), config_toml=scenario_to_toml(s))
+        written.append(write_reproduction_report(out))
     typer.echo(claims_table(rep.summary))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
+    if html:
+        typer.echo(f"open {out / 'report.html'} in a browser")
+
+
+@app.command()
+def report(
+    directory: Path = typer.Argument(..., metavar="DIR", help="A directory written by `gimbalstab reproduce`."),
+) -> None:
+    """Rebuild DIR/report.html from the JSON and signal files in DIR, without running anything."""
+    path = write_reproduction_report(directory)
+    typer.echo(f"wrote {path}")
