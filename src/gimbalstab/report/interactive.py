@@ -147,11 +147,6 @@ def bode_figure(loop: LoopResponse, margins: dict[str, Any]) -> go.Figure:
     """
     f = loop.frequency_hz
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06)
-    hover = "%{x:.2f} Hz<br>%{y:.2f} "
-    fig.add_trace(go.Scatter(x=f, y=loop.magnitude_db, mode="lines", name="|L|", line={"color": LQG_COLOR},
-                             hovertemplate=hover + "dB<extra>|L|</extra>"), row=1, col=1)
-    fig.add_trace(go.Scatter(x=f, y=loop.phase_deg, mode="lines", name="angle L", line={"color": LQG_COLOR},
-                             showlegend=False, hovertemplate=hover + "deg<extra>angle L</extra>"), row=2, col=1)
     fig.add_hline(y=0.0, line={"dash": "dash", "width": 1, "color": "black"}, row=1, col=1)
     for level in range(-180, int(np.min(loop.phase_deg)) - 360, -360):  # where L is real negative
         if level <= np.max(loop.phase_deg):
@@ -178,10 +173,16 @@ def bode_figure(loop: LoopResponse, margins: dict[str, Any]) -> go.Figure:
         fig.add_trace(go.Scatter(x=pc, y=phase_at(pc), mode="markers", showlegend=False, name="phase crossover",
                                  marker={"color": NONE_COLOR, "size": 10, "symbol": "diamond"}, text=text,
                                  hovertemplate="%{text}<extra></extra>"), row=2, col=1)
+    # The curves go in after the markers (legendrank keeps |L| first in the legend).
+    hover = "%{x:.2f} Hz<br>%{y:.2f} "
+    fig.add_trace(go.Scatter(x=f, y=loop.magnitude_db, mode="lines", name="|L|", line={"color": LQG_COLOR},
+                             legendrank=1, hovertemplate=hover + "dB<extra>|L|</extra>"), row=1, col=1)
+    fig.add_trace(go.Scatter(x=f, y=loop.phase_deg, mode="lines", name="angle L", line={"color": LQG_COLOR},
+                             showlegend=False, hovertemplate=hover + "deg<extra>angle L</extra>"), row=2, col=1)
     fig.update_xaxes(type="log")
     fig.update_xaxes(title_text="frequency (Hz)", row=2, col=1)
     fig.update_yaxes(title_text="|L| (dB)", row=1, col=1)
     fig.update_yaxes(title_text="angle L (deg)", row=2, col=1)
-    fig.update_layout(hovermode="closest")
+    fig.update_layout(hovermode="x")  # the curve's value and, near a crossover, its margin: one label each
     title = "Loop broken at the plant input: |L| and angle L; hover a marker for its margin"
     return _layout(fig, title=title, height=640)

@@ -1,0 +1,146 @@
+"""The 20 s reproduction's page, opened in headless Chromium with the network blocked.
+
+The browser is the system's (Debian's ``chromium``), driven by Playwright; these tests fail,
+never skip, when it is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+INSTALL = "apt-get update && apt-get install -y chromium"
+MAX_PAGE_BYTES = 10 * 2**20
+
+
+def chromium_executable() -> str:
+    """The system Chromium, or a failed test that says how to install it."""
+    for name in (os.environ.get("GIMBALSTAB_CHROMIUM", ""), "chromium", "chromium-browser"):
+        path = shutil.which(name) if name else None
+        if path:
+            return path
+    pytest.fail(f"the browser tests need the system Chromium; install it with: {INSTALL}", pytrace=False)
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory) -> Path:
+    """``gimbalstab reproduce`` at its defaults (20 s, seed 1), with its page."""
+    from gimbalstab.cli import main
+
+    out = tmp_path_factory.mktemp("reproduction20")
+    main(["reproduce", "--out", str(out)])
+    return out
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    executable = chromium_executable()
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=executable, headless=True, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def opened(browser, reproduction, tmp_path_factory):
+    """The page, loaded from file:// with every other request aborted; (page, log, seconds to render)."""
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    log: dict[str, list[str]] = {"errors": [], "blocked": []}
+    page.on("console", lambda m: log["errors"].append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: log["errors"].append(str(e)))
+
+    def route(r):
+        if r.request.url.startswith("file://"):
+            r.continue_()
+        else:
+            log["blocked"].append(r.request.url)
+            r.abort()
+
+    page.route("**/*", route)
+    start = time.perf_counter()
+    page.goto((reproduction / "report.html").as_uri())
+    page.wait_for_function("document.querySelectorAll('.js-plotly-plot').length === 6", timeout=60_000)
+    seconds = time.perf_counter() - start
+    yield page, log, seconds
+    page.close()
+
+
+def test_page_has_no_console_error_and_asks_for_nothing_outside(opened):
+    page, log, seconds = opened
+    assert log["errors"] == []
+    assert log["blocked"] == []
+    print(f"first render of the 20 s reproduction's page: {seconds:.2f} s")
+
+
+def test_every_figure_has_drawn_its_traces(opened):
+    page, _, _ = opened
+    figures = page.evaluate(
+        """() => Array.from(document.querySelectorAll('.plotly-graph-div')).map(gd => ({
+            id: gd.id,
+            traces: gd.data.length,
+            drawn: Array.from(gd.querySelectorAll('.scatterlayer .trace path.js-line, .scatterlayer .trace path.point'))
+                .filter(p => (p.getAttribute('d') || '').length > 10).length,
+            width: gd.getBoundingClientRect().width,
+        }))"""
+    )
+    assert [f["id"] for f in figures] == [
+        "fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step",
+    ]
+    for f in figures:
+        assert f["traces"] >= 1 and f["drawn"] >= 1, f
+        assert f["width"] > 600, f
+
+
+def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, reproduction):
+    page, _, _ = opened
+    margins = json.loads((reproduction / "summary.json").read_text())["margins"]
+    f_c, pm = margins["crossovers_hz"][0], margins["phase_margins_deg"][0]
+    page.locator("#fig-bode").scroll_into_view_if_needed()
+    # The centre of the first gain-crossover marker as drawn, from the SVG itself.
+    x, y = page.evaluate(
+        """() => {
+            const gd = document.getElementById('fig-bode');
+            const trace = Array.from(gd.querySelectorAll('.scatterlayer .trace'))
+                .find(g => g.__data__[0].trace.name === 'gain crossover (PM)');
+            const point = trace.querySelector('path.point');
+            const r = point.getBoundingClientRect();
+            return [r.left + r.width / 2, r.top + r.height / 2];
+        }"""
+    )
+    page.mouse.move(x - 40, y - 40)
+    page.mouse.move(x, y)
+    try:
+        page.wait_for_function(
+            """() => Array.from(document.querySelectorAll('#fig-bode .hoverlayer .hovertext'))
+                .some(t => t.textContent.includes('gain crossover'))""",
+            timeout=5_000,
+        )
+    except PlaywrightTimeout:
+        pass  # the assertion below shows what the label said instead
+    labels = [t.text_content() or "" for t in page.locator("#fig-bode .hoverlayer .hovertext").all()]
+    marker = [t for t in labels if "gain crossover" in t]
+    assert marker, labels
+    assert f"gain crossover {f_c:.2f} Hz" in marker[0]
+    assert f"phase margin {pm:+.1f} deg" in marker[0]
+    curve = [t for t in labels if t.startswith("|L|")]  # and the curve's own value there, near 0 dB
+    assert curve and re.fullmatch(r"\|L\|([\d.]+) Hz(-?[\d.]+) dB", curve[0]), labels
+    assert abs(float(re.fullmatch(r"\|L\|([\d.]+) Hz(-?[\d.]+) dB", curve[0]).group(2))) < 1.0
+
+
+def test_page_is_under_10_mb_and_screenshot_is_saved(opened, reproduction, tmp_path):
+    page, _, _ = opened
+    size = (reproduction / "report.html").stat().st_size
+    print(f"report.html of the 20 s reproduction: {size / 2**20:.2f} MiB")
+    assert size < MAX_PAGE_BYTES
+    shot = tmp_path / "report.png"
+    page.screenshot(path=str(shot), full_page=True)
+    assert shot.stat().st_size > 50_000  # a drawn page, not a blank one
