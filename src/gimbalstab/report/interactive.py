@@ -56,7 +56,7 @@ def time_traces(lqg: SimResult, *, bound: float, saturation: float) -> go.Figure
     fig.add_trace(_line(t, lqg.los_rate * MRAD, name="LOS rate (LQG)", color=LQG_COLOR), row=1, col=1)
     fig.add_trace(_line(t, lqg.control, name="control u", color=LQG_COLOR, showlegend=False), row=2, col=1)
     fig.add_trace(_line(t, lqg.friction, name="actual friction T_f", color=TRUTH_COLOR), row=3, col=1)
-    fig.add_trace(_line(t, lqg.friction_estimate, name="friction estimate", color=MARK_COLOR), row=3, col=1)
+    fig.add_trace(_line(t, lqg.friction_estimate, name="friction estimate", color=MARK_COLOR, opacity=0.7), row=3, col=1)
     for row, level in ((1, bound * MRAD), (2, saturation)):
         for sign in (1, -1):
             fig.add_hline(y=sign * level, line={"dash": "dash", "width": 1, "color": "black"}, row=row, col=1)
@@ -148,9 +148,9 @@ def bode_figure(loop: LoopResponse, margins: dict[str, Any]) -> go.Figure:
     f = loop.frequency_hz
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06)
     fig.add_hline(y=0.0, line={"dash": "dash", "width": 1, "color": "black"}, row=1, col=1)
-    for level in range(-180, int(np.min(loop.phase_deg)) - 360, -360):  # where L is real negative
-        if level <= np.max(loop.phase_deg):
-            fig.add_hline(y=level, line={"dash": "dash", "width": 1, "color": "black"}, row=2, col=1)
+    lo, hi = np.ceil((loop.phase_deg.min() + 180) / 360), np.floor((loop.phase_deg.max() + 180) / 360)
+    for k in range(int(lo), int(hi) + 1):  # -180 + k 360 deg within the plotted phase: L real negative
+        fig.add_hline(y=360.0 * k - 180.0, line={"dash": "dash", "width": 1, "color": "black"}, row=2, col=1)
     gc = np.asarray(margins.get("crossovers_hz", []), dtype=float)
     pm = np.asarray(margins.get("phase_margins_deg", []), dtype=float)
     pc = np.asarray(margins.get("phase_crossovers_hz", []), dtype=float)
