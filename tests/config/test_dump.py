@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 import warnings
+from pathlib import Path
 
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
@@ -34,3 +36,23 @@ def test_changed_values_round_trip(tmp_path):
     back = _reload(tmp_path, scenario_to_toml(s))
     assert back == s and back != load()
     assert back.base_motion.sinusoids.frequencies_hz == (1.0, 3.5)
+
+
+def test_a_data_file_reads_back_from_another_directory(tmp_path, monkeypatch):
+    (tmp_path / "cfg").mkdir()
+    (tmp_path / "cfg" / "base.csv").write_text("frequency_hz,psd\n0.5,1e-4\n2,1e-3\n10,1e-4\n50,1e-6\n", encoding="utf-8")
+    user = tmp_path / "cfg" / "user.toml"
+    user.write_text('[base_motion]\nmodel = "psd_table"\n[base_motion.psd_table]\nfile = "base.csv"\n', encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        s = load_scenario(Path("cfg/user.toml"))  # relative, as a user types it
+    elsewhere = tmp_path / "results"
+    elsewhere.mkdir()
+    back = _reload(elsewhere, scenario_to_toml(s))
+    assert Path(back.base_motion.psd_table.file) == tmp_path / "cfg" / "base.csv"  # absolute now
+    assert back.base_motion.psd_table.psd == s.base_motion.psd_table.psd == (1e-4, 1e-3, 1e-4, 1e-6)
+    assert back.base_motion.psd_table.frequency_hz == s.base_motion.psd_table.frequency_hz
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)  # replace() validates again
+        assert dataclasses.replace(back, base_motion=s.base_motion) == s

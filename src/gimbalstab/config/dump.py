@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 from gimbalstab import params
 from gimbalstab.config.loader import scenario_to_dict
+from gimbalstab.config.schema import FILE_KEYS
 from gimbalstab.errors import ConfigError
 
 
@@ -15,7 +17,9 @@ def scenario_to_toml(scenario: params.Scenario) -> str:
     """The scenario as a TOML document that :func:`gimbalstab.config.load_scenario` reads back.
 
     Every table and key of the scenario is written, the defaults included, so the text says
-    exactly what a run used. Data read from a CSV file are represented by their ``file`` key.
+    exactly what a run used. Data read from a CSV file are represented by their ``file`` key,
+    made absolute (against the working directory, as the loader left it), so the document reads
+    back the same data from any directory.
 
     Examples
     --------
@@ -27,8 +31,15 @@ def scenario_to_toml(scenario: params.Scenario) -> str:
     >>> tomllib.loads(scenario_to_toml(s))["gimbal"]["inertia"]
     7.34
     """
+    doc = scenario_to_dict(scenario, inf_as_string=False)
+    for *tables, key in FILE_KEYS:
+        table = doc
+        for name in tables:
+            table = table[name]
+        if table.get(key):
+            table[key] = str(Path(table[key]).resolve())
     lines: list[str] = []
-    _table(scenario_to_dict(scenario, inf_as_string=False), [], lines)
+    _table(doc, [], lines)
     return "\n".join(lines).strip() + "\n"
 
 
