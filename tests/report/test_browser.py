@@ -110,7 +110,7 @@ def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, repro
         """() => {
             const gd = document.getElementById('fig-bode');
             const trace = Array.from(gd.querySelectorAll('.scatterlayer .trace'))
-                .find(g => g.__data__[0].trace.name === 'gain crossover (PM)');
+                .find(g => g.__data__[0].trace.name === 'LQG gain crossover (phase margin)');
             const point = trace.querySelector('path.point');
             const r = point.getBoundingClientRect();
             return [r.left + r.width / 2, r.top + r.height / 2];
@@ -129,11 +129,11 @@ def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, repro
     labels = [t.text_content() or "" for t in page.locator("#fig-bode .hoverlayer .hovertext").all()]
     marker = [t for t in labels if "gain crossover" in t]
     assert marker, labels
-    assert f"gain crossover {f_c:.2f} Hz" in marker[0]
+    assert f"LQG gain crossover {f_c:.2f} Hz" in marker[0]
     assert f"phase margin {pm:+.1f} deg" in marker[0]
-    curve = [t for t in labels if t.startswith("|L|")]  # and the curve's own value there, near 0 dB
-    assert curve and re.fullmatch(r"\|L\|([\d.]+) Hz(-?[\d.]+) dB", curve[0]), labels
-    assert abs(float(re.fullmatch(r"\|L\|([\d.]+) Hz(-?[\d.]+) dB", curve[0]).group(2))) < 1.0
+    curve = [re.fullmatch(r"\|L\| LQG([\d.]+) Hz(-?[\d.]+) dB", t) for t in labels]
+    curve = [m for m in curve if m]  # and the curve's own value there, near 0 dB
+    assert curve and abs(float(curve[0].group(2))) < 1.0, labels
 
 
 def test_page_is_under_10_mb_and_screenshot_is_saved(opened, reproduction, tmp_path):

@@ -14,50 +14,33 @@ produce the same page. A directory holds, next to the figures, ``summary.json`` 
 
 from __future__ import annotations
 
-import datetime
-import json
-import platform
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from gimbalstab.analysis.margins import fixed_gain_loop, frequency_grid
+from gimbalstab.analysis.margins import fixed_gain_loop
 from gimbalstab.design import lqg_fixed_gain
-from gimbalstab.errors import GimbalstabError, ReportError
+from gimbalstab.errors import ReportError
+from gimbalstab.report.files import (
+    LoopResponse,
+    loop_response,
+    read_json,
+    read_loop_response,
+    read_png,
+    read_provenance,
+    read_run,
+    write_loop_response,
+    write_provenance,
+)
 from gimbalstab.report.pipeline import Reproduction
 from gimbalstab.sim import SimResult
 
-Array = np.ndarray
-
 RUNS = ("lqg", "no_control", "step")
-#: Packages whose versions a report records.
-PACKAGES = ("gimbalstab", "numpy", "scipy", "numba", "matplotlib", "plotly", "jinja2")
 #: Matplotlib counterparts of the paper's figures, embedded as the print fallback.
 FIGURE_STEMS = (
     "fig3_los_rate", "fig4_control", "fig5_with_without_control", "fig6_friction_estimate", "fig7_friction", "fig8_step",
 )
-
-
-@dataclass(frozen=True)
-class LoopResponse:
-    """Frequency response of the loop L broken at the plant input.
-
-    Attributes
-    ----------
-    frequency_hz
-        Log-spaced frequencies up to just below Nyquist, Hz, shape (m,).
-    magnitude_db
-        20 log10 |L|, dB, shape (m,).
-    phase_deg
-        Unwrapped angle of L, deg, shape (m,).
-    """
-
-    frequency_hz: Array
-    magnitude_db: Array
-    phase_deg: Array
+SUMMARY_KEYS = ("lqg", "no_control", "friction_estimate", "step", "paper", "settings", "margins")
 
 
 @dataclass(frozen=True)
@@ -71,28 +54,7 @@ class ReproductionBundle:
     runs: dict[str, SimResult]
     loop: LoopResponse
     png: dict[str, bytes]
-
-
-def package_versions() -> dict[str, str]:
-    """Versions of Python and of :data:`PACKAGES` (``"not installed"`` for a missing one)."""
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def loop_response(rep: Reproduction, *, points: int = 1500) -> LoopResponse:
-    """The reproduction's loop (the paper's LQG at the config's delay) on a log grid."""
-    s = rep.scenario
-    loop = fixed_gain_loop(s, lqg_fixed_gain(rep.design), delay=s.sampling.delay)
-    f = frequency_grid(s.sampling.period, points=points, low_hz=0.1)
-    L = loop.response(f)
-    return LoopResponse(
-        frequency_hz=f, magnitude_db=20 * np.log10(np.abs(L)), phase_deg=np.degrees(np.unwrap(np.angle(L)))
-    )
+    missing_png: list[str]
 
 
 def write_reproduction_data(rep: Reproduction, out: Path, *, command: str, config_toml: str) -> list[Path]:
@@ -113,60 +75,11 @@ def write_reproduction_data(rep: Reproduction, out: Path, *, command: str, confi
     for name, result in zip(RUNS, (rep.lqg, rep.no_control, rep.step)):
         result.save(out / "runs" / name)
         written += sorted((out / "runs" / name).iterdir())
-    lr = loop_response(rep)
-    path = out / "loop_response.csv"
-    np.savetxt(path, np.column_stack([lr.frequency_hz, lr.magnitude_db, lr.phase_deg]), delimiter=",",
-               header="frequency_hz,magnitude_db,phase_deg", comments="", fmt="%.17g")
-    seed = rep.scenario.simulation.seed
-    provenance = {
-        "command": command,
-        "created_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M:%S"),
-        "seeds": {name: seed for name in RUNS},
-        "versions": package_versions(),
-    }
-    (out / "provenance.json").write_text(json.dumps(provenance, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    (out / "config.toml").write_text(config_toml, encoding="utf-8")
-    return written + [path, out / "provenance.json", out / "config.toml"]
-
-
-def _reject_constant(name: str) -> float:
-    raise ValueError(f"non-standard JSON constant {name}")
-
-
-def read_json(path: Path, *, required: tuple[str, ...] = ()) -> dict[str, Any]:
-    """A strict JSON object from ``path`` (no NaN or Infinity), with its ``required`` keys.
-
-    Raises
-    ------
-    ReportError
-        Naming the file: missing, unreadable, not JSON, not an object, or lacking a key.
-    """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ReportError(f"{path}: file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ReportError(f"{path}: cannot read it ({exc.__class__.__name__})") from None
-    try:
-        data = json.loads(text, parse_constant=_reject_constant)
-    except ValueError as exc:
-        raise ReportError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(data, dict):
-        raise ReportError(f"{path}: expected a JSON object, found {type(data).__name__}")
-    missing = [k for k in required if k not in data]
-    if missing:
-        raise ReportError(f"{path}: missing key {missing[0]!r}")
-    return data
-
-
-def _read_loop(path: Path) -> LoopResponse:
-    try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except (OSError, ValueError) as exc:
-        raise ReportError(f"{path}: cannot read the loop response ({exc})") from None
-    if data.shape[1] != 3 or len(data) < 2:
-        raise ReportError(f"{path}: expected columns frequency_hz,magnitude_db,phase_deg, found shape {data.shape}")
-    return LoopResponse(frequency_hz=data[:, 0], magnitude_db=data[:, 1], phase_deg=data[:, 2])
+    s = rep.scenario
+    loop = fixed_gain_loop(s, lqg_fixed_gain(rep.design), delay=s.sampling.delay)
+    written.append(write_loop_response(loop_response(loop), out / "loop_response.csv"))
+    seed = s.simulation.seed
+    return written + write_provenance(out, command=command, seeds={n: seed for n in RUNS}, config_toml=config_toml)
 
 
 def load_reproduction_bundle(directory: Path) -> ReproductionBundle:
@@ -179,34 +92,17 @@ def load_reproduction_bundle(directory: Path) -> ReproductionBundle:
     """
     if not directory.is_dir():
         raise ReportError(f"{directory}: not a directory")
-    summary = read_json(
-        directory / "summary.json",
-        required=("lqg", "no_control", "friction_estimate", "step", "paper", "settings", "margins"),
-    )
-    provenance = read_json(directory / "provenance.json", required=("command", "seeds", "versions"))
-    runs: dict[str, SimResult] = {}
-    for name in RUNS:
-        run_dir = directory / "runs" / name
-        read_json(run_dir / "run.json", required=("meta",))  # names the file if it is bad
-        try:
-            runs[name] = SimResult.load(run_dir)
-        except GimbalstabError as exc:
-            raise ReportError(f"{run_dir / 'signals.csv'}: {exc}") from None
-    try:
-        config_toml = (directory / "config.toml").read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ReportError(f"{directory / 'config.toml'}: cannot read it ({exc.__class__.__name__})") from None
-    png: dict[str, bytes] = {}
-    for stem in FIGURE_STEMS:
-        path = directory / f"{stem}.png"
-        if path.exists():  # the print fallback; the page says which are absent
-            png[stem] = path.read_bytes()
+    summary = read_json(directory / "summary.json", required=SUMMARY_KEYS)
+    provenance, config_toml = read_provenance(directory)
+    runs = {name: read_run(directory / "runs" / name) for name in RUNS}
+    png, missing = read_png(directory, FIGURE_STEMS)
     return ReproductionBundle(
         directory=directory,
         summary=summary,
         provenance=provenance,
         config_toml=config_toml,
         runs=runs,
-        loop=_read_loop(directory / "loop_response.csv"),
+        loop=read_loop_response(directory / "loop_response.csv"),
         png=png,
+        missing_png=missing,
     )

@@ -15,7 +15,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from gimbalstab.analysis.psd import PSD
-from gimbalstab.report.bundle import LoopResponse
+from gimbalstab.report.files import LoopResponse
 from gimbalstab.report.envelope import minmax_envelope
 from gimbalstab.sim.results import SimResult
 
@@ -134,51 +134,24 @@ def psd_figure(psds: dict[str, PSD], *, colors: Sequence[str] = (LQG_COLOR, NONE
     return _layout(fig, title="LOS-rate PSDs (Welch, Hann) and the rms accumulated from 0 Hz", height=620)
 
 
-def bode_figure(loop: LoopResponse, margins: dict[str, Any]) -> go.Figure:
-    """Bode plot of the loop broken at the plant input, with every crossover marked and labelled on hover.
+def bode_figure(loops: dict[str, tuple[LoopResponse, dict[str, Any]]]) -> go.Figure:
+    """Bode plot of loops broken at the plant input, every crossover marked and labelled on hover.
 
     Parameters
     ----------
-    loop
-        The loop's frequency response.
-    margins
-        ``LoopMargins.to_dict()``: ``crossovers_hz`` with ``phase_margins_deg``, and
-        ``phase_crossovers_hz`` with ``phase_crossover_gain_margins_db``.
+    loops
+        By name: the loop's frequency response and its ``LoopMargins.to_dict()``, whose
+        ``crossovers_hz`` go with ``phase_margins_deg`` and ``phase_crossovers_hz`` with
+        ``phase_crossover_gain_margins_db``.
     """
-    f = loop.frequency_hz
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06)
     fig.add_hline(y=0.0, line={"dash": "dash", "width": 1, "color": "black"}, row=1, col=1)
-    lo, hi = np.ceil((loop.phase_deg.min() + 180) / 360), np.floor((loop.phase_deg.max() + 180) / 360)
+    phase = np.concatenate([lr.phase_deg for lr, _ in loops.values()])
+    lo, hi = np.ceil((phase.min() + 180) / 360), np.floor((phase.max() + 180) / 360)
     for k in range(int(lo), int(hi) + 1):  # -180 + k 360 deg within the plotted phase: L real negative
         fig.add_hline(y=360.0 * k - 180.0, line={"dash": "dash", "width": 1, "color": "black"}, row=2, col=1)
-    gc = np.asarray(margins.get("crossovers_hz", []), dtype=float)
-    pm = np.asarray(margins.get("phase_margins_deg", []), dtype=float)
-    pc = np.asarray(margins.get("phase_crossovers_hz", []), dtype=float)
-    gm = np.asarray(margins.get("phase_crossover_gain_margins_db", []), dtype=float)
-    phase_at = lambda x: np.interp(np.log(x), np.log(f), loop.phase_deg)  # noqa: E731
-    mag_at = lambda x: np.interp(np.log(x), np.log(f), loop.magnitude_db)  # noqa: E731
-    if len(gc):
-        text = [f"gain crossover {x:.2f} Hz<br>phase margin {v:+.1f} deg" for x, v in zip(gc, pm)]
-        fig.add_trace(go.Scatter(x=gc, y=np.zeros_like(gc), mode="markers", name="gain crossover (PM)",
-                                 marker={"color": MARK_COLOR, "size": 10, "symbol": "circle"}, text=text,
-                                 hovertemplate="%{text}<extra></extra>"), row=1, col=1)
-        fig.add_trace(go.Scatter(x=gc, y=phase_at(gc), mode="markers", showlegend=False, name="gain crossover",
-                                 marker={"color": MARK_COLOR, "size": 10}, text=text,
-                                 hovertemplate="%{text}<extra></extra>"), row=2, col=1)
-    if len(pc):
-        text = [f"phase crossover {x:.2f} Hz<br>gain margin {v:+.2f} dB" for x, v in zip(pc, gm)]
-        fig.add_trace(go.Scatter(x=pc, y=mag_at(pc), mode="markers", name="phase crossover (GM)",
-                                 marker={"color": NONE_COLOR, "size": 10, "symbol": "diamond"}, text=text,
-                                 hovertemplate="%{text}<extra></extra>"), row=1, col=1)
-        fig.add_trace(go.Scatter(x=pc, y=phase_at(pc), mode="markers", showlegend=False, name="phase crossover",
-                                 marker={"color": NONE_COLOR, "size": 10, "symbol": "diamond"}, text=text,
-                                 hovertemplate="%{text}<extra></extra>"), row=2, col=1)
-    # The curves go in after the markers (legendrank keeps |L| first in the legend).
-    hover = "%{x:.2f} Hz<br>%{y:.2f} "
-    fig.add_trace(go.Scatter(x=f, y=loop.magnitude_db, mode="lines", name="|L|", line={"color": LQG_COLOR},
-                             legendrank=1, hovertemplate=hover + "dB<extra>|L|</extra>"), row=1, col=1)
-    fig.add_trace(go.Scatter(x=f, y=loop.phase_deg, mode="lines", name="angle L", line={"color": LQG_COLOR},
-                             showlegend=False, hovertemplate=hover + "deg<extra>angle L</extra>"), row=2, col=1)
+    for rank, ((name, (lr, margins)), color) in enumerate(zip(loops.items(), (LQG_COLOR, NONE_COLOR, TRUTH_COLOR))):
+        _bode_loop(fig, name, lr, margins, color=color, rank=10 * rank)
     fig.update_xaxes(type="log")
     fig.update_xaxes(title_text="frequency (Hz)", row=2, col=1)
     fig.update_yaxes(title_text="|L| (dB)", row=1, col=1)
@@ -186,3 +159,33 @@ def bode_figure(loop: LoopResponse, margins: dict[str, Any]) -> go.Figure:
     fig.update_layout(hovermode="x")  # the curve's value and, near a crossover, its margin: one label each
     title = "Loop broken at the plant input: |L| and angle L; hover a marker for its margin"
     return _layout(fig, title=title, height=640)
+
+
+def _bode_loop(fig: go.Figure, name: str, lr: LoopResponse, margins: dict[str, Any], *, color: str, rank: int) -> None:
+    f = lr.frequency_hz
+    phase_at = lambda x: np.interp(np.log(x), np.log(f), lr.phase_deg)  # noqa: E731
+    mag_at = lambda x: np.interp(np.log(x), np.log(f), lr.magnitude_db)  # noqa: E731
+    marks = [
+        ("gain crossover", "phase margin", "deg", "circle", margins.get("crossovers_hz", []),
+         margins.get("phase_margins_deg", []), "+.1f"),
+        ("phase crossover", "gain margin", "dB", "diamond", margins.get("phase_crossovers_hz", []),
+         margins.get("phase_crossover_gain_margins_db", []), "+.2f"),
+    ]
+    for i, (what, margin, unit, symbol, at, values, fmt) in enumerate(marks):
+        x = np.asarray(at, dtype=float)
+        if not len(x):
+            continue
+        text = [f"{name} {what} {a:.2f} Hz<br>{margin} {format(v, fmt)} {unit}" for a, v in zip(x, values)]
+        y_mag = np.zeros_like(x) if what == "gain crossover" else mag_at(x)
+        for row, y in ((1, y_mag), (2, phase_at(x))):
+            fig.add_trace(go.Scatter(x=x, y=y, mode="markers", name=f"{name} {what} ({margin})", showlegend=row == 1,
+                                     legendgroup=f"{name} {what}", legendrank=rank + 2 + i, text=text,
+                                     marker={"color": color if i == 0 else MARK_COLOR, "size": 10, "symbol": symbol,
+                                             "line": {"width": 1, "color": "black"}},
+                                     hovertemplate="%{text}<extra></extra>"), row=row, col=1)
+    # The curves go in after the markers (legendrank keeps each loop's curve first in the legend).
+    hover = "%{x:.2f} Hz<br>%{y:.2f} "
+    fig.add_trace(go.Scatter(x=f, y=lr.magnitude_db, mode="lines", name=f"|L| {name}", line={"color": color},
+                             legendrank=rank + 1, hovertemplate=hover + f"dB<extra>|L| {name}</extra>"), row=1, col=1)
+    fig.add_trace(go.Scatter(x=f, y=lr.phase_deg, mode="lines", name=f"angle L {name}", line={"color": color},
+                             showlegend=False, hovertemplate=hover + f"deg<extra>angle L {name}</extra>"), row=2, col=1)

@@ -1,0 +1,108 @@
+"""One self-contained HTML page of a study: the Jinja2 template and the pieces it is filled with.
+
+The page holds plotly's JavaScript once, in its head; every figure is a ``<div>`` drawn by
+that copy, so it opens without a network. The matplotlib PNGs are embedded (base64) as the
+figures a printer gets. Each command's page module (``html`` for ``reproduce``,
+``compare_html`` for ``compare``) builds the tables and figures and calls :func:`render_page`.
+"""
+
+from __future__ import annotations
+
+import base64
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import jinja2
+import plotly.graph_objects as go
+import plotly.offline
+from markupsafe import Markup
+
+REPORT_NAME = "report.html"
+_ENV = jinja2.Environment(
+    loader=jinja2.PackageLoader("gimbalstab.report", "templates"),
+    autoescape=jinja2.select_autoescape(default=True, default_for_string=True),
+    undefined=jinja2.StrictUndefined,
+    keep_trailing_newline=True,
+)
+
+
+@dataclass(frozen=True)
+class PageFigure:
+    """One interactive figure of a page: its ``<div>`` and a caption."""
+
+    html: Markup
+    caption: str
+
+
+@dataclass(frozen=True)
+class PageTable:
+    """One table of a page; with ``verdicts`` its last column is coloured by :func:`verdict_class`."""
+
+    id: str
+    title: str
+    header: Sequence[str]
+    rows: Sequence[Sequence[str]]
+    note: str = ""
+    verdicts: bool = False
+
+
+@dataclass(frozen=True)
+class Page:
+    """Everything a page shows.
+
+    Attributes
+    ----------
+    title
+        The page's heading.
+    provenance
+        ``provenance.json``: ``command``, ``created_utc``, ``seeds`` and ``versions``.
+    config_toml
+        The scenario of record.
+    tables, figures
+        In page order.
+    png
+        Matplotlib PNG bytes by file stem, in page order (the print fallback).
+    missing_png
+        Stems whose PNG was not found.
+    """
+
+    title: str
+    provenance: dict[str, Any]
+    config_toml: str
+    tables: Sequence[PageTable]
+    figures: Sequence[PageFigure]
+    png: dict[str, bytes] = field(default_factory=dict)
+    missing_png: Sequence[str] = ()
+
+
+def verdict_class(verdict: str) -> str:
+    """``good`` for a claim that holds, ``partial`` for a "mostly", else ``bad``."""
+    if verdict in ("holds", "adequate"):
+        return "good"
+    return "partial" if verdict.startswith("mostly") else "bad"
+
+
+def figure_div(fig: go.Figure, *, div_id: str) -> Markup:
+    """The figure as a ``<div>`` plus the script that draws it, without plotly's JavaScript.
+
+    The id is fixed (not plotly's random one) so the same files give the same page.
+    """
+    html = fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, config={"displaylogo": False})
+    return Markup(html)
+
+
+def render_page(page: Page) -> str:
+    """The page as one HTML string, plotly's JavaScript inlined once."""
+    return _ENV.get_template("page.html.j2").render(
+        title=page.title,
+        plotly_js=Markup(plotly.offline.get_plotlyjs()),
+        provenance=page.provenance,
+        versions=dict(page.provenance["versions"]),
+        tables=page.tables,
+        figures=page.figures,
+        png=[(stem, base64.b64encode(data).decode("ascii")) for stem, data in page.png.items()],
+        missing_png=list(page.missing_png),
+        config_toml=page.config_toml,
+        verdict_class=verdict_class,
+    )
