@@ -1,4 +1,4 @@
-"""The 20 s reproduction's page, opened in headless Chromium with the network blocked.
+"""The 20 s reproduction's and comparison's pages, opened in headless Chromium with the network blocked.
 
 The browser is the system's (Debian's ``chromium``), driven by Playwright; these tests fail,
 never skip, when it is missing.
@@ -29,14 +29,28 @@ def chromium_executable() -> str:
     pytest.fail(f"the browser tests need the system Chromium; install it with: {INSTALL}", pytrace=False)
 
 
-@pytest.fixture(scope="module")
-def reproduction(tmp_path_factory) -> Path:
-    """``gimbalstab reproduce`` at its defaults (20 s, seed 1), with its page."""
+#: The pages checked: the command that writes each (at its defaults: 20 s, seed 1), and its figures.
+PAGES = {
+    "reproduce": ("fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step"),
+    "compare": ("fig-traces", "fig-psd", "fig-bode", "fig-nyquist"),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(PAGES))
+def written(request, tmp_path_factory) -> tuple[str, Path]:
+    """The command and the directory it wrote, with its page."""
     from gimbalstab.cli import main
 
-    out = tmp_path_factory.mktemp("reproduction20")
-    main(["reproduce", "--out", str(out)])
-    return out
+    out = tmp_path_factory.mktemp(request.param)
+    main([request.param, "--out", str(out)])
+    return request.param, out
+
+
+def lqg_margins(command: str, out: Path) -> dict:
+    """The LQG loop's margins as the command wrote them."""
+    if command == "reproduce":
+        return json.loads((out / "summary.json").read_text())["margins"]
+    return json.loads((out / "compare.json").read_text())["lqg"]["margins"]
 
 
 @pytest.fixture(scope="module")
@@ -51,8 +65,9 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def opened(browser, reproduction, tmp_path_factory):
+def opened(browser, written):
     """The page, loaded from file:// with every other request aborted; (page, log, seconds to render)."""
+    command, out = written
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     log: dict[str, list[str]] = {"errors": [], "blocked": []}
     page.on("console", lambda m: log["errors"].append(m.text) if m.type == "error" else None)
@@ -67,21 +82,22 @@ def opened(browser, reproduction, tmp_path_factory):
 
     page.route("**/*", route)
     start = time.perf_counter()
-    page.goto((reproduction / "report.html").as_uri())
-    page.wait_for_function("document.querySelectorAll('.js-plotly-plot').length === 6", timeout=60_000)
+    page.goto((out / "report.html").as_uri())
+    page.wait_for_function(f"document.querySelectorAll('.js-plotly-plot').length === {len(PAGES[command])}",
+                           timeout=60_000)
     seconds = time.perf_counter() - start
     yield page, log, seconds
     page.close()
 
 
-def test_page_has_no_console_error_and_asks_for_nothing_outside(opened):
+def test_page_has_no_console_error_and_asks_for_nothing_outside(opened, written):
     page, log, seconds = opened
     assert log["errors"] == []
     assert log["blocked"] == []
-    print(f"first render of the 20 s reproduction's page: {seconds:.2f} s")
+    print(f"first render of the 20 s {written[0]} page: {seconds:.2f} s")
 
 
-def test_every_figure_has_drawn_its_traces(opened):
+def test_every_figure_has_drawn_its_traces(opened, written):
     page, _, _ = opened
     figures = page.evaluate(
         """() => Array.from(document.querySelectorAll('.plotly-graph-div')).map(gd => ({
@@ -92,17 +108,15 @@ def test_every_figure_has_drawn_its_traces(opened):
             width: gd.getBoundingClientRect().width,
         }))"""
     )
-    assert [f["id"] for f in figures] == [
-        "fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step",
-    ]
+    assert tuple(f["id"] for f in figures) == PAGES[written[0]]
     for f in figures:
         assert f["traces"] >= 1 and f["drawn"] >= 1, f
         assert f["width"] > 600, f
 
 
-def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, reproduction):
+def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, written):
     page, _, _ = opened
-    margins = json.loads((reproduction / "summary.json").read_text())["margins"]
+    margins = lqg_margins(*written)
     f_c, pm = margins["crossovers_hz"][0], margins["phase_margins_deg"][0]
     page.locator("#fig-bode").scroll_into_view_if_needed()
     # The centre of the first gain-crossover marker as drawn, from the SVG itself.
@@ -136,10 +150,10 @@ def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, repro
     assert curve and abs(float(curve[0].group(2))) < 1.0, labels
 
 
-def test_page_is_under_10_mb_and_screenshot_is_saved(opened, reproduction, tmp_path):
+def test_page_is_under_10_mb_and_screenshot_is_saved(opened, written, tmp_path):
     page, _, _ = opened
-    size = (reproduction / "report.html").stat().st_size
-    print(f"report.html of the 20 s reproduction: {size / 2**20:.2f} MiB")
+    size = (written[1] / "report.html").stat().st_size
+    print(f"report.html of the 20 s {written[0]}: {size / 2**20:.2f} MiB")
     assert size < MAX_PAGE_BYTES
     shot = tmp_path / "report.png"
     page.screenshot(path=str(shot), full_page=True)

@@ -23,6 +23,7 @@ from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
 from gimbalstab.report.bundle import write_reproduction_data
 from gimbalstab.report.html import write_reproduction_report
+from gimbalstab.report.rebuild import write_report
 from gimbalstab.report.pipeline import run_summary
 from gimbalstab.report.tables import claims_table, format_table
 from gimbalstab.sim import sampled_plant, simulate as run_simulation
@@ -191,8 +192,8 @@ def reproduce(
 
 @app.command()
 def report(
-    directory: Path = typer.Argument(..., metavar="DIR", help="A directory written by `gimbalstab reproduce`."),
+    directory: Path = typer.Argument(..., metavar="DIR", help="A directory written by `reproduce` or `compare`."),
 ) -> None:
     """Rebuild DIR/report.html from the JSON and signal files in DIR, without running anything."""
-    path = write_reproduction_report(directory)
+    path = write_report(directory)
     typer.echo(f"wrote {path}")

@@ -7,14 +7,16 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, command_line, progress_display
 from gimbalstab.config import load_scenario
+from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.config.designs import load_pi_design, save_pi_design
 from gimbalstab.design import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report.compare import compare as run_compare
 from gimbalstab.report.compare import comparison_table, write_comparison
+from gimbalstab.report.compare_html import write_comparison_data, write_comparison_report
 from gimbalstab.tuning import TuningSpec, evaluate_seeds, tune_pi_notch
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
@@ -110,18 +112,27 @@ def tune(
 
 @app.command()
 def compare(
+    ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
     out: Path = typer.Option(Path("results/compare"), "--out", help="Directory for the figures, table and compare.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
+    html: bool = typer.Option(
+        True, "--html/--no-html", help="Also write both runs' signals, config.toml and the one-page report.html."
+    ),
 ) -> None:
-    """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins."""
+    """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins, report.html."""
     s = _scenario(config, duration=duration, seed=seed)
     spec = load_pi_design(design)
     out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
     with progress_display() as bar:
         cmp = run_compare(s, spec, progress=bar)
     written = write_comparison(cmp, out)
+    if html:
+        written += write_comparison_data(cmp, out, command=command_line(ctx), config_toml=scenario_to_toml(s))
+        written.append(write_comparison_report(out))
     typer.echo(comparison_table(cmp.summary))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
+    if html:
+        typer.echo(f"open {out / 'report.html'} in a browser")

@@ -150,8 +150,18 @@ def _db(x: Any) -> str:
     return x if isinstance(x, str) else ("-" if x is None else f"{x:+.2f}")
 
 
+COMPARISON_HEADER = ("quantity", "LQG", "PI + notch", "PI / LQG", "paper hardware (LQG / PI)")
+BAND_HEADER = ("band (Hz)", "LQG mean square (mV^2)", "PI + notch (mV^2)", "lower")
+
+
 def comparison_table(summary: dict[str, Any]) -> str:
     """rms, mean square, ratios and margins of both loops, with the paper's hardware figures."""
+    main = format_table(COMPARISON_HEADER, comparison_rows(summary))
+    return main + "\n\n" + format_table(BAND_HEADER, band_rows(summary))
+
+
+def comparison_rows(summary: dict[str, Any]) -> list[list[str]]:
+    """The rows of the first table of :func:`comparison_table`: :data:`COMPARISON_HEADER`'s columns."""
     lq, pi, r, hw = summary["lqg"], summary["pi_notch"], summary["ratios_pi_over_lqg"], summary["paper_hardware"]
     rows = [
         ["gyro-output error rms (mV)", f"{lq['metrics']['gyro_error_rms_mV']:.3f}",
@@ -173,12 +183,14 @@ def comparison_table(summary: dict[str, Any]) -> str:
     rows.append(["min |1 + L|", f"{lq['margins']['min_return_difference']:.3f}", f"{pi['margins']['min_return_difference']:.3f}", "", "-"])
     rows.append(["largest controller |pole|", f"{lq['margins']['max_controller_pole_radius']:.4f}",
                  f"{pi['margins']['max_controller_pole_radius']:.4f}", "", "-"])
-    main = format_table(["quantity", "LQG", "PI + notch", "PI / LQG", "paper hardware (LQG / PI)"], rows)
-    bands = [[f"{b['band_hz'][0]:g}-{b['band_hz'][1]:g}", f"{b['mean_square']['lqg']:.4f}",
+    return rows
+
+
+def band_rows(summary: dict[str, Any]) -> list[list[str]]:
+    """Mean square of the gyro-output error of both loops per band: :data:`BAND_HEADER`'s columns."""
+    return [[f"{b['band_hz'][0]:g}-{b['band_hz'][1]:g}", f"{b['mean_square']['lqg']:.4f}",
               f"{b['mean_square']['pi_notch']:.4f}", "LQG" if b["lowest"] == "lqg" else "PI + notch"]
-             for b in summary["bands"]]
-    band_txt = format_table(["band (Hz)", "LQG mean square (mV^2)", "PI + notch (mV^2)", "lower"], bands)
-    return main + "\n\n" + band_txt
+            for b in summary["bands"]]
 
 
 def comparison_figures(cmp: Comparison) -> dict[str, Figure]:

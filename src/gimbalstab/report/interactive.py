@@ -69,6 +69,20 @@ def time_traces(lqg: SimResult, *, bound: float, saturation: float) -> go.Figure
     return _layout(fig, title=title, height=760)
 
 
+def loops_traces(runs: dict[str, SimResult], *, colors: Sequence[str] = (LQG_COLOR, NONE_COLOR)) -> go.Figure:
+    """LOS rate and control u of several runs against time, on one linked x axis."""
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.05)
+    for (name, run), color in zip(runs.items(), colors):
+        fig.add_trace(_line(run.time, run.los_rate * MRAD, name=name, color=color, legendgroup=name), row=1, col=1)
+        fig.add_trace(_line(run.time, run.control, name=f"{name} u", color=color, legendgroup=name, showlegend=False),
+                      row=2, col=1)
+    fig.update_yaxes(title_text="LOS rate (mrad/s)", row=1, col=1)
+    fig.update_yaxes(title_text="u (V)", row=2, col=1)
+    fig.update_xaxes(title_text="time (s)", row=2, col=1)
+    fig.update_layout(hovermode="x unified")
+    return _layout(fig, title="LOS rate and control u of both loops: one seed, one time axis", height=620)
+
+
 def with_without_control(lqg: SimResult, none: SimResult, *, discard: float) -> go.Figure:
     """LOS rate with and without control against time (Fig. 5), with the rms after ``discard`` s."""
     keep = lqg.time >= discard
@@ -116,7 +130,12 @@ def step_response(step: SimResult, *, target: float, settling_time: float, band:
     return _layout(fig, title=f"Fig. 8 — step to {target:g} rad/s (band ±{band:.0%}); 2 % settling {settle}", height=420)
 
 
-def psd_figure(psds: dict[str, PSD], *, colors: Sequence[str] = (LQG_COLOR, NONE_COLOR)) -> go.Figure:
+def psd_figure(
+    psds: dict[str, PSD],
+    *,
+    title: str = "LOS-rate PSDs (Welch, Hann) and the rms accumulated from 0 Hz",
+    colors: Sequence[str] = (LQG_COLOR, NONE_COLOR),
+) -> go.Figure:
     """PSDs (log-log) and their cumulative rms against frequency, on a linked x axis."""
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.06)
     for (name, p), color in zip(psds.items(), colors):
@@ -131,7 +150,7 @@ def psd_figure(psds: dict[str, PSD], *, colors: Sequence[str] = (LQG_COLOR, NONE
     fig.update_yaxes(type="log", title_text=f"PSD ({unit})²/Hz", row=1, col=1)
     fig.update_yaxes(type="log", title_text=f"cumulative rms ({unit})", row=2, col=1)
     fig.update_layout(hovermode="x unified")
-    return _layout(fig, title="LOS-rate PSDs (Welch, Hann) and the rms accumulated from 0 Hz", height=620)
+    return _layout(fig, title=title, height=620)
 
 
 def bode_figure(loops: dict[str, tuple[LoopResponse, dict[str, Any]]]) -> go.Figure:
@@ -189,3 +208,24 @@ def _bode_loop(fig: go.Figure, name: str, lr: LoopResponse, margins: dict[str, A
                              legendrank=rank + 1, hovertemplate=hover + f"dB<extra>|L| {name}</extra>"), row=1, col=1)
     fig.add_trace(go.Scatter(x=f, y=lr.phase_deg, mode="lines", name=f"angle L {name}", line={"color": color},
                              showlegend=False, hovertemplate=hover + f"deg<extra>angle L {name}</extra>"), row=2, col=1)
+
+
+def nyquist_figure(loops: dict[str, LoopResponse], *, reach: float = 3.0) -> go.Figure:
+    """Nyquist plot of each loop near the critical point -1, positive frequencies.
+
+    The view spans ``reach`` around -1 (|L| is large at low frequency); zoom out to see more.
+    """
+    fig = go.Figure()
+    for (name, lr), color in zip(loops.items(), (LQG_COLOR, NONE_COLOR, TRUTH_COLOR)):
+        L = 10 ** (lr.magnitude_db / 20) * np.exp(1j * np.radians(lr.phase_deg))
+        fig.add_trace(go.Scatter(x=L.real, y=L.imag, mode="lines", name=name, line={"color": color},
+                                 customdata=lr.frequency_hz,
+                                 hovertemplate="%{customdata:.2f} Hz<br>L = %{x:.3f} %{y:+.3f}j<extra>" + name + "</extra>"))
+    theta = np.linspace(0, 2 * np.pi, 200)
+    fig.add_trace(go.Scatter(x=-1 + np.cos(theta) * 0.5, y=np.sin(theta) * 0.5, mode="lines", name="|1 + L| = 0.5",
+                             line={"color": "grey", "dash": "dot", "width": 1}, hoverinfo="skip"))
+    fig.add_trace(go.Scatter(x=[-1.0], y=[0.0], mode="markers", name="-1", marker={"color": "black", "symbol": "x", "size": 10}))
+    fig.update_xaxes(title_text="Re L", range=[-1 - reach, -1 + reach])
+    fig.update_yaxes(title_text="Im L", range=[-reach, reach], scaleanchor="x", scaleratio=1)
+    fig.update_layout(hovermode="closest")
+    return _layout(fig, title="Nyquist plot near -1 (dotted: |1 + L| = 0.5)", height=620)
