@@ -153,3 +153,19 @@ def test_a_one_sample_spike_reaches_the_page_figure():
     shown = np.asarray(fig.data[0].y)
     assert len(shown) <= 2 * interactive.DISPLAY_BINS < n
     assert shown.max() == pytest.approx(10.0, rel=1e-12)  # mrad/s
+
+
+def test_page_text_is_escaped():
+    from gimbalstab.report.page import Page, PageTable, render_page
+
+    hostile = '<script>alert("x")</script>'
+    page = render_page(Page(
+        title="t", config_toml=f"note = '{hostile}'\n", figures=[],
+        provenance={"command": f"gimbalstab reproduce --out '{hostile}'", "created_utc": "now", "seeds": {"lqg": 1},
+                    "versions": {"gimbalstab": "0"}},
+        tables=[PageTable(id="x", title="x", header=("a", "verdict"), rows=[[hostile, "holds"]], verdicts=True)],
+    ))
+    body = page.split("</head>", 1)[1]
+    assert "<script>" not in body
+    assert body.count("&lt;script&gt;alert(&#34;x&#34;)&lt;/script&gt;") == 4  # command twice, the cell, the config
+    assert '<td class="verdict-good">holds</td>' in body
