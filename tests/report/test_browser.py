@@ -1,4 +1,4 @@
-"""The 20 s reproduction's and comparison's pages, opened in headless Chromium with the network blocked.
+"""The reproduction's, comparison's and trade-off's pages, opened in headless Chromium with the network blocked.
 
 The browser is the system's (Debian's ``chromium``), driven by Playwright; these tests fail,
 never skip, when it is missing.
@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
+from tests.report._tradeoff_dir import make_tradeoff_dir
+
 INSTALL = "apt-get update && apt-get install -y chromium"
 MAX_PAGE_BYTES = 10 * 2**20
 
@@ -29,10 +31,12 @@ def chromium_executable() -> str:
     pytest.fail(f"the browser tests need the system Chromium; install it with: {INSTALL}", pytrace=False)
 
 
-#: The pages checked: the command that writes each (at its defaults: 20 s, seed 1), and its figures.
+#: The pages checked, and their figures: ``reproduce`` and ``compare`` at their defaults (20 s,
+#: seed 1), a trade-off at reduced grids (the command's defaults take a minute).
 PAGES = {
     "reproduce": ("fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step"),
     "compare": ("fig-traces", "fig-psd", "fig-bode", "fig-nyquist"),
+    "tradeoff": ("fig-tradeoff",),
 }
 
 
@@ -42,15 +46,27 @@ def written(request, tmp_path_factory) -> tuple[str, Path]:
     from gimbalstab.cli import main
 
     out = tmp_path_factory.mktemp(request.param)
-    main([request.param, "--out", str(out)])
+    if request.param == "tradeoff":
+        make_tradeoff_dir(out)
+    else:
+        main([request.param, "--out", str(out)])
     return request.param, out
 
 
-def lqg_margins(command: str, out: Path) -> dict:
-    """The LQG loop's margins as the command wrote them."""
+def expected_hover(command: str, out: Path) -> tuple[str, str, list[str]]:
+    """Which figure and trace to hover (its first point), and what its label must say."""
+    if command == "tradeoff":
+        points = json.loads((out / "tradeoff.json").read_text())["points"]
+        first = min((p for p in points if p["family"] == "lqg" and p["found"] and p["delay"] == min(q["delay"] for q in points)),
+                    key=lambda p: p["gain_margin_db"])
+        rms = f"rms {first['test_mean'] * 1e3:.3f} ± {first['test_std'] * 1e3:.3f} mrad/s"
+        return "fig-tradeoff", "LQG", [f"LQG, GM >= {first['gain_margin_db']:g} dB", rms, "control_weight"]
     if command == "reproduce":
-        return json.loads((out / "summary.json").read_text())["margins"]
-    return json.loads((out / "compare.json").read_text())["lqg"]["margins"]
+        margins = json.loads((out / "summary.json").read_text())["margins"]
+    else:
+        margins = json.loads((out / "compare.json").read_text())["lqg"]["margins"]
+    f_c, pm = margins["crossovers_hz"][0], margins["phase_margins_deg"][0]
+    return "fig-bode", "LQG gain crossover (phase margin)", [f"LQG gain crossover {f_c:.2f} Hz", f"phase margin {pm:+.1f} deg"]
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +110,7 @@ def test_page_has_no_console_error_and_asks_for_nothing_outside(opened, written)
     page, log, seconds = opened
     assert log["errors"] == []
     assert log["blocked"] == []
-    print(f"first render of the 20 s {written[0]} page: {seconds:.2f} s")
+    print(f"first render of the {written[0]} page: {seconds:.2f} s")
 
 
 def test_every_figure_has_drawn_its_traces(opened, written):
@@ -114,46 +130,48 @@ def test_every_figure_has_drawn_its_traces(opened, written):
         assert f["width"] > 600, f
 
 
-def test_hover_on_the_bode_plot_shows_the_crossover_and_its_margin(opened, written):
+def test_hover_shows_the_value_under_the_pointer(opened, written):
+    """On a Bode plot, the first LQG gain crossover's frequency and phase margin; on the trade-off, a point's rms."""
     page, _, _ = opened
-    margins = lqg_margins(*written)
-    f_c, pm = margins["crossovers_hz"][0], margins["phase_margins_deg"][0]
-    page.locator("#fig-bode").scroll_into_view_if_needed()
-    # The centre of the first gain-crossover marker as drawn, from the SVG itself.
+    div, trace, wanted = expected_hover(*written)
+    page.locator(f"#{div}").scroll_into_view_if_needed()
+    # The centre of the trace's first marker as drawn, from the SVG itself.
     x, y = page.evaluate(
-        """() => {
-            const gd = document.getElementById('fig-bode');
+        """([div, name]) => {
+            const gd = document.getElementById(div);
             const trace = Array.from(gd.querySelectorAll('.scatterlayer .trace'))
-                .find(g => g.__data__[0].trace.name === 'LQG gain crossover (phase margin)');
-            const point = trace.querySelector('path.point');
-            const r = point.getBoundingClientRect();
+                .find(g => g.__data__[0].trace.name === name);
+            const r = trace.querySelector('path.point').getBoundingClientRect();
             return [r.left + r.width / 2, r.top + r.height / 2];
-        }"""
+        }""",
+        [div, trace],
     )
     page.mouse.move(x - 40, y - 40)
     page.mouse.move(x, y)
     try:
         page.wait_for_function(
-            """() => Array.from(document.querySelectorAll('#fig-bode .hoverlayer .hovertext'))
-                .some(t => t.textContent.includes('gain crossover'))""",
+            """([div, text]) => Array.from(document.querySelectorAll(`#${div} .hoverlayer .hovertext, #${div} .hoverlayer .legend`))
+                .some(t => t.textContent.includes(text))""",
+            arg=[div, wanted[0]],
             timeout=5_000,
         )
     except PlaywrightTimeout:
         pass  # the assertion below shows what the label said instead
-    labels = [t.text_content() or "" for t in page.locator("#fig-bode .hoverlayer .hovertext").all()]
-    marker = [t for t in labels if "gain crossover" in t]
-    assert marker, labels
-    assert f"LQG gain crossover {f_c:.2f} Hz" in marker[0]
-    assert f"phase margin {pm:+.1f} deg" in marker[0]
-    curve = [re.fullmatch(r"\|L\| LQG([\d.]+) Hz(-?[\d.]+) dB", t) for t in labels]
-    curve = [m for m in curve if m]  # and the curve's own value there, near 0 dB
-    assert curve and abs(float(curve[0].group(2))) < 1.0, labels
+    shown = page.locator(f"#{div} .hoverlayer .hovertext, #{div} .hoverlayer .legend")  # one label per trace, or unified
+    labels = [t.text_content() or "" for t in shown.all()]
+    label = [t for t in labels if wanted[0] in t]
+    assert label, labels
+    for text in wanted[1:]:
+        assert text in label[0], label[0]
+    if div == "fig-bode":  # and the curve's own value beside it, near 0 dB
+        curve = [m for m in (re.fullmatch(r"\|L\| LQG([\d.]+) Hz(-?[\d.]+) dB", t) for t in labels) if m]
+        assert curve and abs(float(curve[0].group(2))) < 1.0, labels
 
 
 def test_page_is_under_10_mb_and_screenshot_is_saved(opened, written, tmp_path):
     page, _, _ = opened
     size = (written[1] / "report.html").stat().st_size
-    print(f"report.html of the 20 s {written[0]}: {size / 2**20:.2f} MiB")
+    print(f"report.html of {written[0]}: {size / 2**20:.2f} MiB")
     assert size < MAX_PAGE_BYTES
     shot = tmp_path / "report.png"
     page.screenshot(path=str(shot), full_page=True)

@@ -6,11 +6,13 @@ from pathlib import Path
 
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, command_line, progress_display
 from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
+from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.errors import ConfigError
 from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
+from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
 from gimbalstab.tuning.tradeoff import GAIN_MARGINS_DB, TradeoffSpec, tradeoff as run_tradeoff
 
@@ -19,6 +21,7 @@ CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 
 @app.command()
 def tradeoff(
+    ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     out: Path = typer.Option(Path("tradeoff"), "--out", help="Directory for the figure, tradeoff.json and the table."),
     gm: str = typer.Option(",".join(f"{g:g}" for g in GAIN_MARGINS_DB), "--gm", help="Demanded gain margins, dB."),
@@ -27,6 +30,7 @@ def tradeoff(
     test_seeds: int = typer.Option(4, "--test-seeds", help="Number of test seeds (101, 102, ...)."),
     test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Pattern-search each grid best."),
+    html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, config.toml and report.html."),
 ) -> None:
     """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""
     s = load_scenario(config)
@@ -49,5 +53,12 @@ def tradeoff(
     with progress_display() as bar:
         points = run_tradeoff(s, spec, progress=bar)
     written = write_tradeoff(points, spec, s, out)
+    if html:
+        seeds = {"lqg training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
+                 "test": list(spec.test_seeds)}
+        written += write_tradeoff_data(out, command=command_line(ctx), config_toml=scenario_to_toml(s), seeds=seeds)
+        written.append(write_tradeoff_report(out))
     typer.echo(tradeoff_table(points))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
+    if html:
+        typer.echo(f"open {out / 'report.html'} in a browser")

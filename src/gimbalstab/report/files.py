@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime
 import json
 import platform
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -79,12 +80,12 @@ def package_versions() -> dict[str, str]:
     return out
 
 
-def write_provenance(out: Path, *, command: str, seeds: dict[str, int], config_toml: str) -> list[Path]:
+def write_provenance(out: Path, *, command: str, seeds: Mapping[str, object], config_toml: str) -> list[Path]:
     """Write ``provenance.json`` (command, time, seeds, versions) and ``config.toml`` into ``out``."""
     provenance = {
         "command": command,
         "created_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M:%S"),
-        "seeds": seeds,
+        "seeds": dict(seeds),
         "versions": package_versions(),
     }
     paths = [out / "provenance.json", out / "config.toml"]

@@ -31,7 +31,8 @@ def _line(x: Array, y: Array, *, name: str, color: str, bins: int = DISPLAY_BINS
     return go.Scatter(x=xr, y=yr, mode="lines", name=name, line={"color": color, "width": 1}, **kw)
 
 
-def _layout(fig: go.Figure, *, title: str, height: int) -> go.Figure:
+def finish_layout(fig: go.Figure, *, title: str, height: int) -> go.Figure:
+    """The house layout of a page figure: title, height, white template, legend on top."""
     fig.update_layout(
         title={"text": title, "x": 0.01}, height=height, template="plotly_white",
         margin={"l": 70, "r": 20, "t": 60, "b": 50}, legend={"orientation": "h", "y": 1.02, "x": 1, "xanchor": "right"},
@@ -66,7 +67,7 @@ def time_traces(lqg: SimResult, *, bound: float, saturation: float) -> go.Figure
     fig.update_xaxes(title_text="time (s)", row=3, col=1)
     fig.update_layout(hovermode="x unified")
     title = f"Figs. 3, 4, 6 — LQG run: LOS rate (dashed ±{bound * MRAD:g} mrad/s), u (dashed ±u_max), friction"
-    return _layout(fig, title=title, height=760)
+    return finish_layout(fig, title=title, height=760)
 
 
 def loops_traces(runs: dict[str, SimResult], *, colors: Sequence[str] = (LQG_COLOR, NONE_COLOR)) -> go.Figure:
@@ -80,7 +81,7 @@ def loops_traces(runs: dict[str, SimResult], *, colors: Sequence[str] = (LQG_COL
     fig.update_yaxes(title_text="u (V)", row=2, col=1)
     fig.update_xaxes(title_text="time (s)", row=2, col=1)
     fig.update_layout(hovermode="x unified")
-    return _layout(fig, title="LOS rate and control u of both loops: one seed, one time axis", height=620)
+    return finish_layout(fig, title="LOS rate and control u of both loops: one seed, one time axis", height=620)
 
 
 def with_without_control(lqg: SimResult, none: SimResult, *, discard: float) -> go.Figure:
@@ -94,7 +95,7 @@ def with_without_control(lqg: SimResult, none: SimResult, *, discard: float) -> 
     fig.update_xaxes(title_text="time (s)")
     fig.update_yaxes(title_text="LOS rate (mrad/s)")
     fig.update_layout(hovermode="x unified")
-    return _layout(fig, title=f"Fig. 5 — LOS rate with and without control: rms ratio {rms_n / rms_l:.0f}", height=420)
+    return finish_layout(fig, title=f"Fig. 5 — LOS rate with and without control: rms ratio {rms_n / rms_l:.0f}", height=420)
 
 
 def friction_law(lqg: SimResult, *, coulomb_torque: float, smoothing_rate: float) -> go.Figure:
@@ -111,7 +112,7 @@ def friction_law(lqg: SimResult, *, coulomb_torque: float, smoothing_rate: float
     fig.update_xaxes(title_text="relative rate x1 - base rate (mrad/s)", range=[-span, span])
     fig.update_yaxes(title_text="T_f (in-oz)")
     title = f"Fig. 7 — friction against relative rate (shaded ±eps = ±{smoothing_rate * MRAD:g} mrad/s, dashed ±T_o)"
-    return _layout(fig, title=title, height=420)
+    return finish_layout(fig, title=title, height=420)
 
 
 def step_response(step: SimResult, *, target: float, settling_time: float, band: float = 0.02) -> go.Figure:
@@ -127,7 +128,7 @@ def step_response(step: SimResult, *, target: float, settling_time: float, band:
     fig.update_xaxes(title_text="time (ms)", range=[0.0, min(float(t_ms[-1]), shown)])  # zoom out for the rest
     fig.update_yaxes(title_text="LOS rate (mrad/s)")
     settle = f"{settling_time * 1e3:.1f} ms" if np.isfinite(settling_time) else "not reached"
-    return _layout(fig, title=f"Fig. 8 — step to {target:g} rad/s (band ±{band:.0%}); 2 % settling {settle}", height=420)
+    return finish_layout(fig, title=f"Fig. 8 — step to {target:g} rad/s (band ±{band:.0%}); 2 % settling {settle}", height=420)
 
 
 def psd_figure(
@@ -150,7 +151,7 @@ def psd_figure(
     fig.update_yaxes(type="log", title_text=f"PSD ({unit})²/Hz", row=1, col=1)
     fig.update_yaxes(type="log", title_text=f"cumulative rms ({unit})", row=2, col=1)
     fig.update_layout(hovermode="x unified")
-    return _layout(fig, title=title, height=620)
+    return finish_layout(fig, title=title, height=620)
 
 
 def bode_figure(loops: dict[str, tuple[LoopResponse, dict[str, Any]]]) -> go.Figure:
@@ -177,7 +178,7 @@ def bode_figure(loops: dict[str, tuple[LoopResponse, dict[str, Any]]]) -> go.Fig
     fig.update_yaxes(title_text="angle L (deg)", row=2, col=1)
     fig.update_layout(hovermode="x")  # the curve's value and, near a crossover, its margin: one label each
     title = "Loop broken at the plant input: |L| and angle L; hover a marker for its margin"
-    return _layout(fig, title=title, height=640)
+    return finish_layout(fig, title=title, height=640)
 
 
 def _bode_loop(fig: go.Figure, name: str, lr: LoopResponse, margins: dict[str, Any], *, color: str, rank: int) -> None:
@@ -228,4 +229,5 @@ def nyquist_figure(loops: dict[str, LoopResponse], *, reach: float = 3.0) -> go.
     fig.update_xaxes(title_text="Re L", range=[-1 - reach, -1 + reach])
     fig.update_yaxes(title_text="Im L", range=[-reach, reach], scaleanchor="x", scaleratio=1)
     fig.update_layout(hovermode="closest")
-    return _layout(fig, title="Nyquist plot near -1 (dotted: |1 + L| = 0.5)", height=620)
+    return finish_layout(fig, title="Nyquist plot near -1 (dotted: |1 + L| = 0.5)", height=620)
+

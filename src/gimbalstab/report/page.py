@@ -19,6 +19,9 @@ import plotly.offline
 from markupsafe import Markup
 
 REPORT_NAME = "report.html"
+RUNS_NOTE = Markup(
+    "Long traces are drawn as a min/max envelope per pixel; every sample is in <code>runs/*/signals.csv</code>."
+)
 _ENV = jinja2.Environment(
     loader=jinja2.PackageLoader("gimbalstab.report", "templates"),
     autoescape=jinja2.select_autoescape(default=True, default_for_string=True),
@@ -65,6 +68,8 @@ class Page:
         Matplotlib PNG bytes by file stem, in page order (the print fallback).
     missing_png
         Stems whose PNG was not found.
+    data_note
+        Where the full data are, after the page's opening line.
     """
 
     title: str
@@ -74,6 +79,7 @@ class Page:
     figures: Sequence[PageFigure]
     png: dict[str, bytes] = field(default_factory=dict)
     missing_png: Sequence[str] = ()
+    data_note: str = RUNS_NOTE
 
 
 def verdict_class(verdict: str) -> str:
@@ -104,5 +110,6 @@ def render_page(page: Page) -> str:
         png=[(stem, base64.b64encode(data).decode("ascii")) for stem, data in page.png.items()],
         missing_png=list(page.missing_png),
         config_toml=page.config_toml,
+        data_note=page.data_note,
         verdict_class=verdict_class,
     )

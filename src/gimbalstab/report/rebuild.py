@@ -7,10 +7,20 @@ from pathlib import Path
 from gimbalstab.errors import ReportError
 from gimbalstab.report.compare_html import write_comparison_report
 from gimbalstab.report.html import write_reproduction_report
+from gimbalstab.report.tradeoff_html import write_tradeoff_report
+
+#: The JSON file that says which command wrote a directory, and the page builder for it.
+KINDS = {
+    "summary.json": write_reproduction_report,
+    "compare.json": write_comparison_report,
+    "tradeoff.json": write_tradeoff_report,
+}
 
 
 def write_report(directory: Path) -> Path:
-    """Rebuild ``report.html`` in a ``reproduce`` (``summary.json``) or ``compare`` (``compare.json``) directory.
+    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare`` or ``tradeoff``.
+
+    Which command wrote it is told by its JSON file (:data:`KINDS`), the first found in that order.
 
     Raises
     ------
@@ -19,11 +29,10 @@ def write_report(directory: Path) -> Path:
     """
     if not directory.is_dir():
         raise ReportError(f"{directory}: not a directory")
-    if (directory / "compare.json").exists() and not (directory / "summary.json").exists():
-        return write_comparison_report(directory)
-    if not (directory / "summary.json").exists():
-        raise ReportError(
-            f"{directory / 'summary.json'}: file not found, nor compare.json: "
-            "the directory holds no reproduction or comparison to report"
-        )
-    return write_reproduction_report(directory)
+    for name, build in KINDS.items():
+        if (directory / name).exists():
+            return build(directory)
+    raise ReportError(
+        f"{directory / 'summary.json'}: file not found, nor compare.json or tradeoff.json: "
+        "the directory holds no reproduction, comparison or trade-off to report"
+    )

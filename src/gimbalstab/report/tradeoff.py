@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -56,8 +57,16 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
     return fig
 
 
-def tradeoff_table(points: list[TradeoffPoint]) -> str:
+TRADEOFF_HEADER = ("delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "PI / LQG")
+
+
+def tradeoff_table(points: Sequence[TradeoffPoint]) -> str:
     """One row per delay and margin demand: each family's best rms and the PI/LQG ratio."""
+    return format_table(TRADEOFF_HEADER, tradeoff_rows(points))
+
+
+def tradeoff_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
+    """The rows of :func:`tradeoff_table`: :data:`TRADEOFF_HEADER`'s columns."""
     rows = []
     for delay in sorted({p.delay for p in points}):
         for g in sorted({p.gain_margin_db for p in points}):
@@ -73,7 +82,7 @@ def tradeoff_table(points: list[TradeoffPoint]) -> str:
                 else "-"
             )
             rows.append([f"{delay * 1e3:g}", f"{g:g}", fmt(lqg), fmt(pi), ratio])
-    return format_table(["delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "PI / LQG"], rows)
+    return rows
 
 
 def _clean(value: Any) -> Any:
@@ -101,6 +110,7 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "training_seed": spec.lqg.training_seed,
             "training_duration": spec.lqg.duration,
             "refine": spec.refine,
+            "period": scenario.sampling.period,
             "version": __version__,
         },
     }
