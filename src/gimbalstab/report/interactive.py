@@ -172,7 +172,7 @@ def bode_figure(loops: dict[str, tuple[LoopResponse, dict[str, Any]]]) -> go.Fig
         fig.add_hline(y=360.0 * k - 180.0, line={"dash": "dash", "width": 1, "color": "black"}, row=2, col=1)
     for rank, ((name, (lr, margins)), color) in enumerate(zip(loops.items(), (LQG_COLOR, NONE_COLOR, TRUTH_COLOR))):
         _bode_loop(fig, name, lr, margins, color=color, rank=10 * rank)
-    fig.update_xaxes(type="log", hoverformat=".2f")
+    fig.update_xaxes(type="log", hoverformat=".2f", tickformat="~g")  # ticks as numbers, hover to 0.01 Hz
     fig.update_xaxes(title_text="frequency (Hz)", row=2, col=1)
     fig.update_yaxes(title_text="|L| (dB)", row=1, col=1)
     fig.update_yaxes(title_text="angle L (deg)", row=2, col=1)
