@@ -1,4 +1,4 @@
-"""The reproduction's, comparison's and trade-off's pages, opened in headless Chromium with the network blocked.
+"""Every command's page (reproduce, compare, tradeoff, study), opened in headless Chromium, network blocked.
 
 The browser is the system's (Debian's ``chromium``), driven by Playwright; these tests fail,
 never skip, when it is missing.
@@ -31,12 +31,14 @@ def chromium_executable() -> str:
     pytest.fail(f"the browser tests need the system Chromium; install it with: {INSTALL}", pytrace=False)
 
 
-#: The pages checked, and their figures: ``reproduce`` and ``compare`` at their defaults (20 s,
-#: seed 1), a trade-off at reduced grids (the command's defaults take a minute).
+#: The pages checked, and their figures: ``reproduce``, ``compare`` and ``study friction`` at their
+#: defaults (20 s, seed 1), a trade-off at reduced grids (the command's defaults take a minute).
 PAGES = {
     "reproduce": ("fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step"),
     "compare": ("fig-traces", "fig-psd", "fig-bode", "fig-nyquist"),
     "tradeoff": ("fig-tradeoff",),
+    "study": ("fig-summary", "fig-law_coulomb", "fig-law_coulomb_viscous", "fig-law_stribeck", "fig-law_dahl",
+              "fig-law_lugre", "fig-law_karnopp"),
 }
 
 
@@ -48,6 +50,8 @@ def written(request, tmp_path_factory) -> tuple[str, Path]:
     out = tmp_path_factory.mktemp(request.param)
     if request.param == "tradeoff":
         make_tradeoff_dir(out)
+    elif request.param == "study":
+        main(["study", "friction", "--out", str(out)])
     else:
         main([request.param, "--out", str(out)])
     return request.param, out
@@ -61,6 +65,9 @@ def expected_hover(command: str, out: Path) -> tuple[str, str, list[str]]:
                     key=lambda p: p["gain_margin_db"])
         rms = f"rms {first['test_mean'] * 1e3:.3f} ± {first['test_std'] * 1e3:.3f} mrad/s"
         return "fig-tradeoff", "LQG", [f"LQG, GM >= {first['gain_margin_db']:g} dB", rms, "control_weight"]
+    if command == "study":
+        first = json.loads((out / "study.json").read_text())["laws"][0]
+        return "fig-summary", "LQG", [f"{first['lqg']['los_rate_rms'] * 1e3:.3f} mrad/s", first["law"]]
     if command == "reproduce":
         margins = json.loads((out / "summary.json").read_text())["margins"]
     else:
@@ -131,7 +138,7 @@ def test_every_figure_has_drawn_its_traces(opened, written):
 
 
 def test_hover_shows_the_value_under_the_pointer(opened, written):
-    """On a Bode plot, the first LQG gain crossover's frequency and phase margin; on the trade-off, a point's rms."""
+    """On a Bode plot, the first LQG gain crossover's frequency and phase margin; elsewhere a point's rms."""
     page, _, _ = opened
     div, trace, wanted = expected_hover(*written)
     page.locator(f"#{div}").scroll_into_view_if_needed()

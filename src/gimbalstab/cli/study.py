@@ -11,10 +11,12 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, command_line, progress_display
 from gimbalstab.config import load_scenario
+from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.report.study import friction_study, parse_laws, study_table, write_study
+from gimbalstab.report.study_html import write_study_data, write_study_report
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 
@@ -28,12 +30,16 @@ app.add_typer(study_app, name="study")
 
 @study_app.command("friction")
 def friction(
+    ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     out: Path = typer.Option(Path("results/study_friction"), "--out", help="Directory for the figures, study.json and the table."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time of each run, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
     laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),
     design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
+    html: bool = typer.Option(
+        True, "--html/--no-html", help="Also write every run's signals, config.toml and the one-page report.html."
+    ),
 ) -> None:
     """Run the paper's LQG, no control and the PI + notch under every friction law, and tabulate."""
     chosen = parse_laws(laws)
@@ -48,5 +54,10 @@ def friction(
     with progress_display() as bar:
         study = friction_study(s, spec, laws=chosen, progress=bar)
     written = write_study(study, out)
+    if html:
+        written += write_study_data(study, out, command=command_line(ctx), config_toml=scenario_to_toml(s))
+        written.append(write_study_report(out))
     typer.echo(study_table(study.rows))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
+    if html:
+        typer.echo(f"open {out / 'report.html'} in a browser")

@@ -83,8 +83,8 @@ class Page:
 
 
 def verdict_class(verdict: str) -> str:
-    """``good`` for a claim that holds, ``partial`` for a "mostly", else ``bad``."""
-    if verdict in ("holds", "adequate"):
+    """``good`` for a claim that holds (or a "yes"), ``partial`` for a "mostly", else ``bad``."""
+    if verdict in ("holds", "adequate", "yes"):
         return "good"
     return "partial" if verdict.startswith("mostly") else "bad"
 

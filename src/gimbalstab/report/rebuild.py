@@ -7,6 +7,7 @@ from pathlib import Path
 from gimbalstab.errors import ReportError
 from gimbalstab.report.compare_html import write_comparison_report
 from gimbalstab.report.html import write_reproduction_report
+from gimbalstab.report.study_html import write_study_report
 from gimbalstab.report.tradeoff_html import write_tradeoff_report
 
 #: The JSON file that says which command wrote a directory, and the page builder for it.
@@ -14,11 +15,12 @@ KINDS = {
     "summary.json": write_reproduction_report,
     "compare.json": write_comparison_report,
     "tradeoff.json": write_tradeoff_report,
+    "study.json": write_study_report,
 }
 
 
 def write_report(directory: Path) -> Path:
-    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare`` or ``tradeoff``.
+    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare``, ``tradeoff`` or ``study friction``.
 
     Which command wrote it is told by its JSON file (:data:`KINDS`), the first found in that order.
 
@@ -33,6 +35,6 @@ def write_report(directory: Path) -> Path:
         if (directory / name).exists():
             return build(directory)
     raise ReportError(
-        f"{directory / 'summary.json'}: file not found, nor compare.json or tradeoff.json: "
-        "the directory holds no reproduction, comparison or trade-off to report"
+        f"{directory / 'summary.json'}: file not found, nor compare.json, tradeoff.json or study.json: "
+        "the directory holds no reproduction, comparison, trade-off or study to report"
     )

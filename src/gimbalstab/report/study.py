@@ -275,8 +275,20 @@ def _mrad(m: dict[str, Any]) -> str:
     return f"{text} (diverged at {m['diverged_at']:.3g} s)" if m["diverged"] else text
 
 
+STUDY_HEADER = ("law", "rate", "none", "PI+notch", "LQG", "none/LQG", "LQG/PI",
+                "T_f rms", "T_f^ err", "corr", "LQG beats none")
+STUDY_NOTE = ("LOS-rate rms in mrad/s. rate: the relative rate that drives the law (los = x1 - base,\n"
+              "bearing = x1 + x3/w_r^2 - base). T_f rms, T_f^ err: rms of the actual friction and of the\n"
+              "LQG's estimate error, in-oz; corr: correlation of the estimate with the actual friction.")
+
+
 def study_table(rows: Sequence[dict[str, Any]]) -> str:
     """One line per law: LOS-rate rms of each controller, the ratios and the friction estimate."""
+    return format_table(STUDY_HEADER, study_rows(rows)) + "\n" + STUDY_NOTE
+
+
+def study_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
+    """The lines of :func:`study_table`: :data:`STUDY_HEADER`'s columns, one per law."""
     lines = []
     for r in rows:
         fe = r["friction_estimate"]
@@ -293,12 +305,7 @@ def study_table(rows: Sequence[dict[str, Any]]) -> str:
             f"{fe['correlation']:.3f}",
             "yes" if r["lqg_beats_none"] else "NO",
         ])
-    header = ["law", "rate", "none", "PI+notch", "LQG", "none/LQG", "LQG/PI",
-              "T_f rms", "T_f^ err", "corr", "LQG beats none"]
-    note = ("LOS-rate rms in mrad/s. rate: the relative rate that drives the law (los = x1 - base,\n"
-            "bearing = x1 + x3/w_r^2 - base). T_f rms, T_f^ err: rms of the actual friction and of the\n"
-            "LQG's estimate error, in-oz; corr: correlation of the estimate with the actual friction.")
-    return format_table(header, lines) + "\n" + note
+    return lines
 
 
 def _json_safe(value: Any) -> Any:
