@@ -25,7 +25,10 @@ def test_study_friction_prints_the_table_and_writes_the_files(tmp_path, capsys):
     for stem in ("friction_stribeck", "friction_karnopp", "friction_summary"):
         assert (out_dir / f"{stem}.png").exists() and (out_dir / f"{stem}.svg").exists()
     assert (out_dir / "study_table.txt").read_text().splitlines()[0].startswith("law")
-    assert f"wrote 8 files to {out_dir}/" in out
+    # 3 figures (PNG, SVG), study.json, the table; with the page: 2 laws x 3 runs (signals.csv,
+    # run.json), provenance.json, config.toml and report.html.
+    assert f"wrote {3 * 2 + 2 + 2 * 3 * 2 + 3} files to {out_dir}/" in out
+    assert (out_dir / "report.html").exists()
 
 
 def test_study_is_a_command_group(capsys):
