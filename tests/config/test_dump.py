@@ -56,3 +56,27 @@ def test_a_data_file_reads_back_from_another_directory(tmp_path, monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConfigWarning)  # replace() validates again
         assert dataclasses.replace(back, base_motion=s.base_motion) == s
+
+
+def test_toml_writer_round_trips_tables_arrays_of_tables_and_special_values():
+    from gimbalstab.config.dump import dumps_toml
+
+    doc = {
+        "gimbal": {"inertia": 7.34, "modes": [{"frequency_hz": 166.0, "damping": 0.01},
+                                              {"frequency_hz": 410.0, "damping": 0.02, "sub": {"k": 1}}]},
+        "estimator": {"friction_time_constant": math.inf, "flag": True, "note": 'say "hi" \\ bye'},
+        "empty": {},
+        "rigid": {"modes": []},
+        "nested": {"only": {"deeper": {"x": [1, 2, 3]}}},
+    }
+    assert tomllib.loads(dumps_toml(doc)) == doc
+
+
+def test_a_value_toml_cannot_hold_is_named():
+    import pytest
+
+    from gimbalstab.config.dump import dumps_toml
+    from gimbalstab.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"gimbal\.when: cannot be written as TOML: NoneType"):
+        dumps_toml({"gimbal": {"when": None}})

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
 from typing import Any
 
 from gimbalstab import params
-from gimbalstab.config.loader import scenario_to_dict
 from gimbalstab.config.schema import FILE_KEYS
 from gimbalstab.errors import ConfigError
 
@@ -31,26 +31,71 @@ def scenario_to_toml(scenario: params.Scenario) -> str:
     >>> tomllib.loads(scenario_to_toml(s))["gimbal"]["inertia"]
     7.34
     """
-    doc = scenario_to_dict(scenario, inf_as_string=False)
+    doc = _plain(scenario)
     for *tables, key in FILE_KEYS:
         table = doc
         for name in tables:
             table = table[name]
         if table.get(key):
             table[key] = str(Path(table[key]).resolve())
+    return dumps_toml(doc)
+
+
+def _plain(value: Any) -> Any:
+    """Dataclasses as dicts (without the fields read from a file), tuples as lists; floats kept."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value) if not f.metadata.get("from_file")}
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def dumps_toml(doc: dict[str, Any]) -> str:
+    """A nested dict of tables, arrays of tables and values as a TOML document.
+
+    Values may be bools, ints, floats (inf and NaN included), strings and lists of them; a
+    non-empty list of dicts becomes an array of tables (``[[a.b]]``).
+
+    Raises
+    ------
+    ConfigError
+        Keyed by the path of a value TOML cannot hold.
+
+    Examples
+    --------
+    >>> print(dumps_toml({"a": {"x": 1.5, "modes": [{"f": 2.0}, {"f": 3.0}]}}), end="")
+    [a]
+    x = 1.5
+    <BLANKLINE>
+    [[a.modes]]
+    f = 2.0
+    <BLANKLINE>
+    [[a.modes]]
+    f = 3.0
+    """
     lines: list[str] = []
-    _table(doc, [], lines)
+    _body(doc, [], lines)
     return "\n".join(lines).strip() + "\n"
 
 
-def _table(table: dict[str, Any], path: list[str], lines: list[str]) -> None:
-    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
-    if path and (scalars or not table):
-        lines += ["", f"[{'.'.join(path)}]"]
-    lines += [f"{k} = {_value(v, '.'.join([*path, k]))}" for k, v in scalars.items()]
+def _is_table_array(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(e, dict) for e in v)
+
+
+def _body(table: dict[str, Any], path: list[str], lines: list[str]) -> None:
+    """The key = value lines of ``table``, then its sub-tables and arrays of tables."""
+    lines += [f"{k} = {_value(v, '.'.join([*path, k]))}" for k, v in table.items()
+              if not isinstance(v, dict) and not _is_table_array(v)]
     for k, v in table.items():
+        where = [*path, k]
         if isinstance(v, dict):
-            _table(v, [*path, k], lines)
+            if any(not isinstance(x, dict) and not _is_table_array(x) for x in v.values()) or not v:
+                lines += ["", f"[{'.'.join(where)}]"]
+            _body(v, where, lines)
+        elif _is_table_array(v):
+            for item in v:
+                lines += ["", f"[[{'.'.join(where)}]]"]
+                _body(item, where, lines)
 
 
 def _value(v: Any, key: str) -> str:

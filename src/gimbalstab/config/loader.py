@@ -107,27 +107,25 @@ def load_scenario(
     return build_scenario(data)
 
 
-def scenario_to_dict(scenario: params.Scenario, *, inf_as_string: bool = True) -> dict[str, Any]:
-    """The scenario as nested TOML-shaped tables.
+def scenario_to_dict(scenario: params.Scenario) -> dict[str, Any]:
+    """The scenario as nested TOML-shaped tables (inf kept as the string ``"inf"`` for JSON).
 
     Data read from a CSV file (a PSD table, a base-rate record) are left out: the table's
-    ``file`` key stands for them. With ``inf_as_string`` (for JSON, which has no infinity)
-    an infinite value becomes the string ``"inf"``, which the config layer reads back as inf;
-    without it the float stays, for TOML.
+    ``file`` key stands for them.
     """
-    return {f.name: _table_to_dict(getattr(scenario, f.name), inf_as_string) for f in dataclasses.fields(scenario)}
+    return {f.name: _table_to_dict(getattr(scenario, f.name)) for f in dataclasses.fields(scenario)}
 
 
-def _table_to_dict(table: Any, inf_as_string: bool) -> dict[str, Any]:
+def _table_to_dict(table: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in dataclasses.fields(table):
         if f.metadata.get("from_file"):
             continue
         v = getattr(table, f.name)
         if dataclasses.is_dataclass(v):
-            out[f.name] = _table_to_dict(v, inf_as_string)
+            out[f.name] = _table_to_dict(v)
         elif isinstance(v, tuple):
             out[f.name] = list(v)
         else:
-            out[f.name] = "inf" if inf_as_string and isinstance(v, float) and math.isinf(v) else v
+            out[f.name] = "inf" if isinstance(v, float) and math.isinf(v) else v
     return out
