@@ -2,7 +2,7 @@
 
 These are pure data. They carry the physical parameters of the brassboard
 (Table I of Li, Hullender and DiRenzo, 1998), the design weights and the
-simulation conventions (DESIGN.md section 1.8). Units are in the field comments.
+simulation conventions (docs/model.md). Units are in the field comments.
 Errors name the field; the config layer adds the TOML table in front of it.
 """
 
@@ -153,7 +153,7 @@ class FrictionParams:
     """Bearing friction: the law named by ``law``, at Coulomb level T_o, on the chosen relative rate.
 
     The default law is the smoothed Coulomb T_f = T_o clip((x1 - base_rate)/eps, -1, 1)
-    (DESIGN.md 1.8). Every law shares T_o as its Coulomb level; the others' extra
+    (docs/model.md). Every law shares T_o as its Coulomb level; the others' extra
     parameters are in their own sub-tables. Every sub-table is range-checked; the checks
     against T_o (breakaway >= T_o) apply to the selected law only.
     """

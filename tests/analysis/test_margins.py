@@ -103,7 +103,7 @@ def test_pi_notch_margins_agree_with_python_control(brassboard, kp, fi, r):
 
 
 def test_python_control_reports_spurious_phase_crossovers_near_the_mode(lqg_loop):
-    """DESIGN.md 3: why python-control is only a cross-check. Some of its 'phase crossovers' are not."""
+    """docs/robustness.md: why python-control is only a cross-check. Some of its 'phase crossovers' are not."""
     P = control.ss(lqg_loop.plant.A, lqg_loop.plant.B, lqg_loop.plant.C, lqg_loop.plant.D, T)
     K = control.ss(lqg_loop.controller.A, lqg_loop.controller.B, lqg_loop.controller.C, lqg_loop.controller.D, T)
     _, _, _, wpc, _, _ = control.stability_margins(-K * P, returnall=True)
@@ -126,7 +126,7 @@ def test_lqg_phase_margin_near_25_deg_and_unstable_controller(lqg_margins):
     m = lqg_margins
     np.testing.assert_allclose(m.phase_margin_deg, 24.56, atol=0.01)
     np.testing.assert_allclose(m.crossovers_hz, [55.62, 137.02, 185.66], atol=0.01)
-    assert max(abs(m.controller_poles)) > 1.02  # DESIGN.md 3: controller poles outside the unit circle
+    assert max(abs(m.controller_poles)) > 1.02  # docs/robustness.md: controller poles outside the unit circle
 
 
 def test_lqg_delay_margin_is_under_one_sample(lqg_margins, lqg_loop):

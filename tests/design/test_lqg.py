@@ -1,4 +1,4 @@
-"""The paper's LQG against DESIGN.md's reference gains and python-control's dlqe/dlqr."""
+"""The paper's LQG against docs/model.md's reference gains and python-control's dlqe/dlqr."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from gimbalstab.model import GimbalModel
 from gimbalstab.params import Scenario
 from tests._helpers import load, model_of
 
-# DESIGN.md section 1: Table I, T = 2.5 ms, tau = inf, Q = 250, R = 5e-7, R_u = 1e-7.
+# docs/model.md: Table I, T = 2.5 ms, tau = inf, Q = 250, R = 5e-7, R_u = 1e-7.
 K_REF = np.array([-1.180253e-2, -1.057647, 625.2196, -1.044376e-2, -13.49281, 16.60754])
 G_REF = np.array([418.9354, -0.3672469, 4.480303e-4, 0.0, 0.0, -0.2631579])
 COMMAND_GAIN_REF = 47.988
@@ -38,7 +38,7 @@ def _dlqe(design: LQGDesign, scenario: Scenario) -> tuple[np.ndarray, np.ndarray
 
 
 def test_kalman_gain_matches_python_control_dlqe(design: LQGDesign, scenario: Scenario) -> None:
-    # python-control's dlqe returns the predictor gain L = A_d K (DESIGN.md 1).
+    # python-control's dlqe returns the predictor gain L = A_d K (docs/model.md).
     L, P = _dlqe(design, scenario)
     np.testing.assert_allclose(design.plant.Ad @ design.K, L, rtol=1e-8, atol=0.0)
     np.testing.assert_allclose(design.P, P, rtol=1e-8, atol=1e-12 * np.max(np.abs(P)))

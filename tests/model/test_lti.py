@@ -60,7 +60,7 @@ def test_zoh_of_integrator_is_exact() -> None:
 
 
 def test_friction_noise_column_Dd(scenario: Scenario, model: GimbalModel) -> None:
-    # D_d = int_0^T expm(A s) ds e6: the ZOH of D = e6, for w held over the sample (DESIGN.md 1.6).
+    # D_d = int_0^T expm(A s) ds e6: the ZOH of D = e6, for w held over the sample (docs/model.md).
     A = model.design.A
     e6 = np.eye(6)[5]
     integral, _ = scipy.integrate.quad_vec(lambda s: scipy.linalg.expm(A * s) @ e6, 0.0, T, epsabs=0, epsrel=1e-12)

@@ -1,4 +1,4 @@
-"""The plant blocks against their analytic transfer functions (DESIGN.md 1.1-1.2)."""
+"""The plant blocks against their analytic transfer functions (docs/model.md)."""
 
 from __future__ import annotations
 
@@ -97,7 +97,7 @@ def test_truth_x1_to_x4_is_the_gyro(scenario: Scenario, model: GimbalModel) -> N
 
 
 def test_right_half_plane_zero_near_407_hz(scenario: Scenario, model: GimbalModel) -> None:
-    # Non-collocated mode: 1/J + alpha < 0, so G has a real RHP zero (DESIGN.md 1.2).
+    # Non-collocated mode: 1/J + alpha < 0, so G has a real RHP zero (docs/model.md).
     g = scenario.gimbal
     assert 1.0 / g.inertia + g.modes[0].modal_gain < 0.0
     zeros = invariant_zeros(model.truth.A, model.truth.B, model.truth.C[:1], model.truth.D[:1])

@@ -194,7 +194,7 @@ def test_a_switch_just_past_a_boundary_is_continuous(scenario: Scenario, design:
 
 
 def test_paper_lqg_breaks_down_at_one_sample_of_delay(scenario: Scenario, design: LQGDesign) -> None:
-    # DESIGN.md 3: one sample of delay destabilises the paper's LQG (closed-loop spectral radius
+    # docs/robustness.md: one sample of delay destabilises the paper's LQG (closed-loop spectral radius
     # 1.22 at delta = T). Saturation bounds the runaway into a limit cycle: measured over 20 s,
     # seed 1, the LOS-rate rms goes from 0.91 mrad/s to 177 mrad/s with u saturated 94 % of the time.
     T = scenario.sampling.period

@@ -122,7 +122,7 @@ def test_base_motion_generator_matches_state_recursion(scenario: Scenario) -> No
 def test_gyro_noise_std(scenario: Scenario) -> None:
     T = scenario.sampling.period
     expected = np.sqrt(scenario.gyro_noise.psd / T)  # sqrt(R/T)
-    assert expected == pytest.approx(14.142e-3, rel=1e-4)  # about 14.1 mV (DESIGN.md 1.3)
+    assert expected == pytest.approx(14.142e-3, rel=1e-4)  # about 14.1 mV (docs/model.md)
     noise = sampled_plant(scenario).gyro_noise.generate(200_000, T, np.random.default_rng(9))
     np.testing.assert_allclose(np.std(noise), expected, rtol=0.03, atol=0.0)
     assert abs(np.mean(noise)) < 0.01 * expected
@@ -182,7 +182,7 @@ def test_nonpositive_duration_raises(scenario: Scenario, duration: float) -> Non
 
 
 def test_rate_step_command_units(scenario: Scenario) -> None:
-    # DESIGN.md 1.5: the command is in gyro volts, 0.05 rad/s is cmd = 0.4365 V.
+    # docs/model.md: the command is in gyro volts, 0.05 rad/s is cmd = 0.4365 V.
     cmd = Command.rate_step(0.05, scale_factor=scenario.gyro.scale_factor, start=0.01)
     assert cmd.amplitude == pytest.approx(0.4365, rel=1e-12)
     np.testing.assert_allclose(

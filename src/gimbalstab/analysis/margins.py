@@ -3,7 +3,7 @@
 The loop ``L(z) = -K(z) P(z)`` is built in :mod:`gimbalstab.analysis.loop`; the closed loop
 is stable when ``1 + L`` has no zeros outside the unit circle.
 
-The routine of record (DESIGN.md 3) is a dense frequency grid, with every crossing refined by
+The routine of record (docs/robustness.md) is a dense frequency grid, with every crossing refined by
 root finding, and an eigenvalue check of the closed loop over the gain range: the stable gain
 interval is found from the closed-loop spectral radius, not from the Nyquist plot.
 """

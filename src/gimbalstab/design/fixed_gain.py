@@ -1,4 +1,4 @@
-"""The one form of every fixed-gain controller (DESIGN.md 2).
+"""The one form of every fixed-gain controller (docs/architecture.md).
 
     u_lin = C_c x_c + D_c [z, cmd]
     u     = clip(u_lin, -u_max, u_max)

@@ -8,7 +8,7 @@
 
 Each notch is N_i(z) = g_i (z^2 - 2 cos(th_i) z + 1) / (z^2 - 2 r_i cos(th_i) z + r_i^2), with
 th_i = 2 pi f_i T: zeros on the unit circle at f_i, poles at radius r_i, and g_i chosen for
-N_i(1) = 1. The whole controller is expressed in the one fixed-gain form of DESIGN.md 2.
+N_i(1) = 1. The whole controller is expressed in the one fixed-gain form of docs/architecture.md.
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ def _biquad_ss(b: Array, a: Array) -> tuple[Array, Array, Array, float]:
 
 
 def pi_notch_fixed_gain(spec: PINotchSpec) -> FixedGainForm:
-    """The PI + notch controller in the fixed-gain form of DESIGN.md 2.
+    """The PI + notch controller in the fixed-gain form of docs/architecture.md.
 
     The state is ``[I, notch 1 (2 states), notch 2, ...]``. Inputs are ``[z, cmd]``; the command
     does not enter, because z already is the rate error. E_c feeds the saturation excess

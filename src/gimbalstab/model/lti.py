@@ -177,7 +177,7 @@ def zoh(sys: ContinuousSS, dt: float) -> DiscreteSS:
     """Exact zero-order-hold discretization, for control and noise inputs alike.
 
     Every input, whether the control u or a white noise w, is taken as piecewise
-    constant over a sample (DESIGN.md 1.6). Then ``[A_d, B_d] = expm([[A, B], [0, 0]] dt)``
+    constant over a sample (docs/model.md). Then ``[A_d, B_d] = expm([[A, B], [0, 0]] dt)``
     and a noise of two-sided PSD ``q`` held over the sample has covariance
     ``B_d (q/dt) B_d^T``.
 

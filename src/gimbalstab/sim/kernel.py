@@ -1,8 +1,8 @@
 """The compiled closed loop (numba): the fast path of :mod:`gimbalstab.sim.loop`.
 
 It runs the same sampled-data loop as the NumPy reference, with the same conventions
-(DESIGN.md 1.8) and the same random numbers, for any controller in the fixed-gain form
-of DESIGN.md 2:
+(docs/model.md) and the same random numbers, for any controller in the fixed-gain form
+of docs/architecture.md:
 
 * at t_k: ``z = error_gain (cmd - K_G measure(x_g)) + v_k``, with x_g the state the gyro
   reads (``I_GYRO``) and the gyro's reading ``measure(x_g) = x_g`` (white gyro: v_k drawn in the kernel) or

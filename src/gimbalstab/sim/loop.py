@@ -1,4 +1,4 @@
-"""The sampled-data closed loop: the readable NumPy reference path (DESIGN.md 1.8).
+"""The sampled-data closed loop: the readable NumPy reference path (docs/model.md).
 
 At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G gyro_rate) + v_k``; the
 controller returns u_k, which reaches the plant at t_k + delta (the plant's computation
@@ -46,7 +46,7 @@ class Command:
 
     @classmethod
     def rate_step(cls, rate: float, *, scale_factor: float, start: float = 0.0) -> Command:
-        """A step to ``rate`` rad/s, i.e. cmd = K_G rate (DESIGN.md 1.5)."""
+        """A step to ``rate`` rad/s, i.e. cmd = K_G rate (docs/model.md)."""
         return cls(amplitude=rate * scale_factor, start=start)
 
     def sample(self, time: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ class ShapedBaseMotion:
     """Base-rate generator: eq. (17) driven by white noise of two-sided PSD ``drive_psd``.
 
     The drive is held over each plant substep of length ``h``, so its variance there
-    is ``drive_psd / h`` (DESIGN.md 1.6), and the filter starts from its stationary
+    is ``drive_psd / h`` (docs/model.md), and the filter starts from its stationary
     distribution.
     """
 
