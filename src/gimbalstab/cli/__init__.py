@@ -1,5 +1,58 @@
-"""The ``gimbalstab`` command line: thin commands that parse, call one library function and write."""
+"""The ``gimbalstab`` command line: thin commands that parse, call one library function and write.
 
-from gimbalstab.cli.app import app, main
+This module imports nothing heavy, so that Ctrl-C while numpy, numba and the commands
+are still loading ends as cleanly as Ctrl-C during the work: "interrupted", exit 130.
+"""
 
-__all__ = ["app", "main"]
+from __future__ import annotations
+
+import sys
+from typing import Any, NoReturn
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
+
+
+def interrupted() -> NoReturn:
+    """Print ``gimbalstab: interrupted`` on stderr and exit 130."""
+    sys.stderr.write("\ngimbalstab: interrupted\n")
+    raise SystemExit(EXIT_INTERRUPTED)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``gimbalstab`` script.
+
+    Exits 0 on success, 2 with one line on stderr for any error a user can cause, and
+    130 after "interrupted" on Ctrl-C, also while the commands are being imported.
+    """
+    try:
+        from gimbalstab.cli.app import run
+
+        run(argv)
+    except KeyboardInterrupt:
+        interrupted()
+    except Exception as exc:
+        if _caused_by_interrupt(exc):  # e.g. Python wraps it in a RuntimeError inside __set_name__
+            interrupted()
+        raise
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
+
+
+def __getattr__(name: str) -> Any:
+    if name == "app":  # the typer application, loaded on first use
+        from gimbalstab.cli.app import app
+
+        return app
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["EXIT_INTERRUPTED", "app", "interrupted", "main"]

@@ -6,15 +6,20 @@ traceback shown to a user is a bug.
 
 from __future__ import annotations
 
+import os
+import shutil
 import sys
+import tempfile
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 import typer
 from typer.exceptions import TyperException
 
 from gimbalstab import __version__
+from gimbalstab.cli import EXIT_INTERRUPTED, interrupted
 from gimbalstab.errors import GimbalstabError
 
 EXIT_USAGE = 2
@@ -93,8 +98,46 @@ def progress_display() -> Iterator[Callable[[str, float], None]]:
         bar.close()
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Entry point of the ``gimbalstab`` script."""
+@contextmanager
+def staged_output(out: Path) -> Iterator[Path]:
+    """A hidden staging directory inside ``out`` whose files move into ``out`` when the work ends.
+
+    Every file is written into the staging directory and moved into place by
+    :func:`os.replace` (atomic on one file system) only after the block has completed.
+    On any exception, Ctrl-C included, the staging directory and whatever was written
+    into it are removed, so an interrupted command leaves no half-written file behind.
+
+    Parameters
+    ----------
+    out
+        The output directory (created if missing, before any work starts).
+
+    Yields
+    ------
+    Path
+        The staging directory: write there, and name a file to the user as
+        ``out / path.relative_to(staging)`` (see :func:`published`).
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out))
+    try:
+        yield stage
+        for path in sorted(stage.rglob("*")):
+            if path.is_file():
+                target = out / path.relative_to(stage)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(path, target)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def published(paths: list[Path], *, stage: Path, out: Path) -> list[Path]:
+    """Where the files written into ``stage`` end up once :func:`staged_output` has moved them."""
+    return [out / path.relative_to(stage) for path in paths]
+
+
+def run(argv: list[str] | None = None) -> None:
+    """Register the commands and run one; errors end as one line and exit 2 (see :func:`gimbalstab.cli.main`)."""
     from gimbalstab.cli import commands  # noqa: F401  (registers the commands)
     from gimbalstab.cli import compare  # noqa: F401  (registers `tune` and `compare`)
     from gimbalstab.cli import sweep  # noqa: F401  (registers the sweep command)
@@ -105,10 +148,11 @@ def main(argv: list[str] | None = None) -> None:
     warnings.showwarning = _show_warning
     command = typer.main.get_command(app)
     try:
-        command.main(args=argv, prog_name="gimbalstab", standalone_mode=False)
+        # Outside standalone mode typer turns Ctrl-C into the return value 130 and
+        # `typer.Exit(code)` into `code`; neither may be dropped.
+        code = command.main(args=argv, prog_name="gimbalstab", standalone_mode=False)
     except (typer.Abort, KeyboardInterrupt):
-        sys.stderr.write("gimbalstab: interrupted\n")
-        raise SystemExit(130) from None
+        interrupted()
     except TyperException as exc:  # usage errors: unknown option, bad choice, missing value
         ctx = getattr(exc, "ctx", None)
         if type(exc).__name__ == "NoArgsIsHelpError" and ctx is not None:
@@ -119,3 +163,7 @@ def main(argv: list[str] | None = None) -> None:
         fail(str(exc))
     except OSError as exc:
         fail(f"{exc.filename}: {exc.strerror or exc}" if exc.filename else str(exc))
+    if code == EXIT_INTERRUPTED:
+        interrupted()
+    if isinstance(code, int) and code != 0:
+        raise SystemExit(code)

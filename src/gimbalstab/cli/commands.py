@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from contextlib import ExitStack
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -10,7 +11,7 @@ from typing import Any
 import numpy as np
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
@@ -140,22 +141,24 @@ def simulate(
 ) -> None:
     """Simulate the closed loop under base motion, friction and gyro noise."""
     s = _scenario(config, duration=duration, seed=seed)
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)  # fail before the run, not after it
     plant = sampled_plant(s)
     ctrl = PaperLQG(design_scenario(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
-    with progress_display() as bar:
-        result = run_simulation(
-            plant,
-            ctrl,
-            duration=s.simulation.duration,
-            rng=np.random.default_rng(s.simulation.seed),
-            progress=lambda f: bar(controller.value, f),
-        )
-    metrics = run_summary(result, s)
-    if out is not None:
-        result.save(out)
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+    with ExitStack() as stack:
+        # The directory is made before the run (so a bad --out fails first); the files
+        # appear in it only once all of them are complete.
+        stage = stack.enter_context(staged_output(out)) if out is not None else None
+        with progress_display() as bar:
+            result = run_simulation(
+                plant,
+                ctrl,
+                duration=s.simulation.duration,
+                rng=np.random.default_rng(s.simulation.seed),
+                progress=lambda f: bar(controller.value, f),
+            )
+        metrics = run_summary(result, s)
+        if stage is not None:
+            result.save(stage)
+            (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
     rows = [[k, f"{v:.6g}" if isinstance(v, float) else str(v)] for k, v in metrics.items()]
     typer.echo(format_table(["metric", controller.value], rows))
 
@@ -169,9 +172,9 @@ def reproduce(
 ) -> None:
     """Reproduce the paper's simulations (Figs 3-8), with summary.json and a table of its claims."""
     s = _scenario(config, duration=duration, seed=seed)
-    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
-    with progress_display() as bar:
-        rep = run_reproduction(s, progress=bar)
-    written = write_reproduction(rep, out)
+    with staged_output(out) as stage:  # fail on a bad --out before the runs, not after them
+        with progress_display() as bar:
+            rep = run_reproduction(s, progress=bar)
+        written = published(write_reproduction(rep, stage), stage=stage, out=out)
     typer.echo(claims_table(rep.summary))
     typer.echo(f"\nwrote {len(written)} files to {out}/")

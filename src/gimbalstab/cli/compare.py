@@ -7,7 +7,7 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design, save_pi_design
 from gimbalstab.design import pi_notch_fixed_gain
@@ -119,9 +119,9 @@ def compare(
     """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins."""
     s = _scenario(config, duration=duration, seed=seed)
     spec = load_pi_design(design)
-    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
-    with progress_display() as bar:
-        cmp = run_compare(s, spec, progress=bar)
-    written = write_comparison(cmp, out)
+    with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
+        with progress_display() as bar:
+            cmp = run_compare(s, spec, progress=bar)
+        written = published(write_comparison(cmp, stage), stage=stage, out=out)
     typer.echo(comparison_table(cmp.summary))
     typer.echo(f"\nwrote {len(written)} files to {out}/")

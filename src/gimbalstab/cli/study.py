@@ -11,7 +11,7 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.report.study import friction_study, parse_laws, study_table, write_study
@@ -44,9 +44,9 @@ def friction(
         sim["seed"] = seed
     s = load_scenario(config, overrides={"simulation": sim} if sim else None)
     spec = load_pi_design(design)
-    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
-    with progress_display() as bar:
-        study = friction_study(s, spec, laws=chosen, progress=bar)
-    written = write_study(study, out)
+    with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
+        with progress_display() as bar:
+            study = friction_study(s, spec, laws=chosen, progress=bar)
+        written = published(write_study(study, stage), stage=stage, out=out)
     typer.echo(study_table(study.rows))
     typer.echo(f"\nwrote {len(written)} files to {out}/")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
 from gimbalstab.errors import ConfigError
@@ -45,9 +45,9 @@ def tradeoff(
         test_duration=test_duration,
         refine=refine,
     )
-    out.mkdir(parents=True, exist_ok=True)  # fail before the survey, not after it
-    with progress_display() as bar:
-        points = run_tradeoff(s, spec, progress=bar)
-    written = write_tradeoff(points, spec, s, out)
+    with staged_output(out) as stage:  # fail on a bad --out before the survey, not after
+        with progress_display() as bar:
+            points = run_tradeoff(s, spec, progress=bar)
+        written = published(write_tradeoff(points, spec, s, stage), stage=stage, out=out)
     typer.echo(tradeoff_table(points))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
