@@ -117,3 +117,21 @@ def test_delay_outside_the_sample_is_rejected(tmp_path, delay):
 def test_delay_defaults_to_zero_and_may_be_a_whole_sample(brassboard):
     assert brassboard.sampling.delay == 0.0
     assert quiet_scenario(sampling={"delay": 0.0025}).sampling.delay == 0.0025
+
+
+@pytest.mark.parametrize(
+    ("simulation", "match"),
+    [
+        ({"step_rate": 0.0}, r"^simulation\.step_rate: must be non-zero.*found 0\.0$"),
+        ({"step_duration": 0.001}, r"^simulation\.step_duration: must cover at least 20 samples .*found 0\.001 s$"),
+        ({"step_duration": 0.0499}, r"^simulation\.step_duration: must cover at least 20 samples"),
+    ],
+)
+def test_a_step_test_that_cannot_be_measured_is_refused(simulation, match):
+    with pytest.raises(ConfigError, match=match):
+        quiet_scenario(simulation=simulation)
+
+
+def test_the_shortest_measurable_step_test_and_a_negative_step_are_accepted():
+    s = quiet_scenario(simulation={"step_duration": 0.05, "step_rate": -0.05})
+    assert s.simulation.step_duration == 0.05 and s.simulation.step_rate == -0.05

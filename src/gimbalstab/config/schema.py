@@ -196,7 +196,45 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
     except ValidationError as exc:
         raise _first_error(exc) from None
     tables = {name: _construct(target, getattr(doc, name).model_dump(), name) for name, target in _TARGETS.items()}
-    return params.Scenario(**tables)
+    scenario = params.Scenario(**tables)
+    check_step_test(scenario)
+    return scenario
+
+
+#: The shortest step test (Fig. 8) that can show a rise and a settling, in sample periods.
+MIN_STEP_SAMPLES = 20
+
+
+def check_step_test(scenario: params.Scenario) -> None:
+    """Refuse a step test (Fig. 8) that cannot be measured: a zero command, or too few samples.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``simulation.step_rate`` or ``simulation.step_duration``.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> import warnings; warnings.simplefilter("ignore")
+    >>> load_scenario(overrides={"simulation": {"step_rate": 0.0}})
+    Traceback (most recent call last):
+    ...
+    gimbalstab.errors.ConfigError: simulation.step_rate: must be non-zero: the step test (Fig. 8) measures the response relative to it, found 0.0
+    """
+    sim, period = scenario.simulation, scenario.sampling.period
+    if sim.step_rate == 0.0:
+        raise ConfigError(
+            f"must be non-zero: the step test (Fig. 8) measures the response relative to it, found {sim.step_rate!r}",
+            key="simulation.step_rate",
+        )
+    shortest = MIN_STEP_SAMPLES * period
+    if sim.step_duration < shortest * (1.0 - 1e-12):
+        raise ConfigError(
+            f"must cover at least {MIN_STEP_SAMPLES} samples of sampling.period = {period:g} s "
+            f"({shortest:g} s) for the step test to show a rise and a settling, found {sim.step_duration:g} s",
+            key="simulation.step_duration",
+        )
 
 
 # Sub-tables whose data come from a CSV file, read only when the parent's ``model`` selects them:

@@ -1,0 +1,42 @@
+"""Bad input found by trying gimbalstab as a new user would: one line naming the key or option, exit 2.
+
+Each case here failed before its fix (a traceback, a silent wrong answer, or an error
+that named no key); each command must fail before its work starts where it can.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from tests._helpers import error_lines, run_cli as run
+
+
+def toml(tmp_path: Path, text: str, *, name: str = "config.toml") -> str:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return str(path)
+
+
+def one_error(err: str) -> str:
+    lines = error_lines(err)
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ("[simulation]\nstep_duration = 0.001\n", "simulation.step_duration"),
+        ("[simulation]\nstep_rate = 0.0\n", "simulation.step_rate"),
+    ],
+)
+def test_a_step_test_that_cannot_be_measured_is_refused_before_the_runs(tmp_path, capsys, text, key):
+    out = tmp_path / "out"
+    code, _, err = run(["reproduce", "--config", toml(tmp_path, text), "--out", str(out)], capsys)
+    assert code == 2
+    assert one_error(err).startswith(f"gimbalstab: error: {key}: ")
+    assert not out.exists()  # refused while reading the config
