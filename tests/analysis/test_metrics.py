@@ -80,3 +80,22 @@ def test_unsettled_step_is_nan():
     t = np.linspace(0, 1, 101)
     m = step_metrics(t, 0.5 * np.ones_like(t), target=1.0)
     assert np.isnan(m.settling_time) and np.isnan(m.rise_time)
+
+
+def test_a_response_that_enters_the_band_as_the_record_ends_has_not_settled():
+    # First order, tau = 10 ms: it enters the 2 % band at tau ln 50 = 39.1 ms. A 45 ms
+    # record shows it inside for only 6 ms, far less than it took to get there.
+    tau = 0.01
+    short = np.linspace(0, 0.045, 45001)
+    m = step_metrics(short, 1 - np.exp(-short / tau), target=1.0)
+    assert np.isnan(m.settling_time)
+    assert m.rise_time == pytest.approx(tau * np.log(9), rel=1e-4)  # the rise is measurable
+    # Twice the settling time is enough record to see it stay.
+    long = np.linspace(0, 2 * tau * np.log(50) * 1.01, 80001)
+    m = step_metrics(long, 1 - np.exp(-long / tau), target=1.0)
+    assert m.settling_time == pytest.approx(tau * np.log(50), rel=1e-3)
+
+
+def test_a_step_record_without_samples_is_a_named_error():
+    with pytest.raises(GimbalstabError, match="at least 2 samples after the step, found 0"):
+        step_metrics(np.zeros(0), np.zeros(0), target=1.0)

@@ -40,3 +40,17 @@ def test_a_step_test_that_cannot_be_measured_is_refused_before_the_runs(tmp_path
     assert code == 2
     assert one_error(err).startswith(f"gimbalstab: error: {key}: ")
     assert not out.exists()  # refused while reading the config
+
+
+def test_a_step_window_too_short_for_the_response_names_step_duration(tmp_path, capsys):
+    # 1 rad/s saturates the motor: the response has not reached 90 % within 50 ms.
+    out = tmp_path / "out"
+    text = "[simulation]\nstep_rate = 1.0\nstep_duration = 0.05\n"
+    started = time.monotonic()
+    code, _, err = run(["reproduce", "--config", toml(tmp_path, text), "--out", str(out), "--duration", "60"], capsys)
+    assert code == 2
+    line = one_error(err)
+    assert line.startswith("gimbalstab: error: simulation.step_duration: the step response has not risen")
+    assert "lengthen simulation.step_duration" in line
+    assert list(out.iterdir()) == []  # nothing written
+    assert time.monotonic() - started < 30.0  # the 60 s runs were not started

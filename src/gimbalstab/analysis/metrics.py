@@ -137,7 +137,8 @@ class StepMetrics:
         (peak - target) / target, a fraction (0 if never exceeded).
     settling_time
         From the step until the response stays within ``band`` of the target, s
-        (NaN if it never settles within the record).
+        (NaN if it does not settle within the first half of the record: a response
+        that enters the band just before the record ends has not been seen to stay).
     """
 
     target: float
@@ -175,6 +176,8 @@ def step_metrics(time: Array, response: Array, *, target: float, start: float = 
         # linear interpolation between the straddling samples
         return float(t[i - 1] + (level - y[i - 1]) * (t[i] - t[i - 1]) / (y[i] - y[i - 1]))
 
+    if len(t) < 2:
+        raise GimbalstabError(f"a step metric needs at least 2 samples after the step, found {len(t)}")
     rise = first_cross(0.9) - first_cross(0.1)
     outside = np.nonzero(np.abs(y - 1.0) > band)[0]
     if len(outside) == 0:
@@ -183,6 +186,8 @@ def step_metrics(time: Array, response: Array, *, target: float, start: float = 
         settle = float("nan")
     else:
         settle = float(t[outside[-1] + 1])
+    if settle > 0.5 * float(t[-1]):  # not seen to stay in the band for as long as it took to get there
+        settle = float("nan")
     return StepMetrics(
         target=float(target),
         rise_time=float(rise),

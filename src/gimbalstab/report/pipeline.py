@@ -17,6 +17,7 @@ from gimbalstab.analysis import StepMetrics, friction_estimate_metrics, run_metr
 from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
+from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import figures
 from gimbalstab.report.tables import claims_table
@@ -73,16 +74,8 @@ def reproduce(scenario: Scenario, *, progress: Progress | None = None) -> Reprod
     design = design_scenario(scenario)
     plant = sampled_plant(scenario)
     seed = sim.seed
-    lqg = simulate(
-        plant, PaperLQG(design), duration=sim.duration, rng=np.random.default_rng(seed), progress=_staged(progress, "lqg")
-    )
-    none = simulate(
-        plant,
-        NoControl(period=plant.period),
-        duration=sim.duration,
-        rng=np.random.default_rng(seed),
-        progress=_staged(progress, "no control"),
-    )
+    # The short step run goes first, so that a step test too short to measure fails
+    # before the long runs; each run has its own stream, so the order changes no number.
     quiet = sampled_plant(scenario, base_motion=False, gyro_noise=False)
     command = Command.rate_step(sim.step_rate, scale_factor=scenario.gyro.scale_factor)
     step = simulate(
@@ -94,6 +87,17 @@ def reproduce(scenario: Scenario, *, progress: Progress | None = None) -> Reprod
         record_substeps=True,
         progress=_staged(progress, "step"),
     )
+    measured_step(step, scenario)
+    lqg = simulate(
+        plant, PaperLQG(design), duration=sim.duration, rng=np.random.default_rng(seed), progress=_staged(progress, "lqg")
+    )
+    none = simulate(
+        plant,
+        NoControl(period=plant.period),
+        duration=sim.duration,
+        rng=np.random.default_rng(seed),
+        progress=_staged(progress, "no control"),
+    )
     summary = _summary(scenario, lqg=lqg, none=none, step=step, command=command)
     # Not a claim of the paper, but what a user deploying its design must know (DESIGN.md 3).
     loop = fixed_gain_loop(scenario, lqg_fixed_gain(design), delay=scenario.sampling.delay)
@@ -101,12 +105,38 @@ def reproduce(scenario: Scenario, *, progress: Progress | None = None) -> Reprod
     return Reproduction(scenario=scenario, design=design, lqg=lqg, no_control=none, step=step, summary=summary)
 
 
+def measured_step(step: SimResult, scenario: Scenario) -> StepMetrics:
+    """The step metrics of Fig. 8, or a ConfigError when the record is too short to show them.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``simulation.step_duration`` when the response has not risen through
+        90 % of the command or not settled within the first half of the record.
+    """
+    sim = scenario.simulation
+    sm = step_metrics(step.substep_time, step.substep_los_rate, target=sim.step_rate)
+    if not (math.isfinite(sm.rise_time) and math.isfinite(sm.settling_time)):
+        what = (
+            f"risen through 90 % of the commanded {sim.step_rate:g} rad/s within"
+            if not math.isfinite(sm.rise_time)
+            else f"settled within 2 % of the commanded {sim.step_rate:g} rad/s in the first half of"
+        )
+        raise ConfigError(
+            f"the step response has not {what} the {sim.step_duration:g} s step test, so Fig. 8 cannot be "
+            "measured; lengthen simulation.step_duration (the preset has 0.25 s) or command a smaller "
+            "simulation.step_rate (the preset has 0.05 rad/s)",
+            key="simulation.step_duration",
+        )
+    return sm
+
+
 def _summary(scenario: Scenario, *, lqg: SimResult, none: SimResult, step: SimResult, command: Command) -> dict[str, Any]:
     sim, u_max = scenario.simulation, scenario.actuator.saturation
     m_lqg = run_metrics(lqg, discard=sim.discard, saturation=u_max)
     m_none = run_metrics(none, discard=sim.discard, saturation=u_max)
     fe = friction_estimate_metrics(lqg, discard=sim.discard)
-    sm = step_metrics(step.substep_time, step.substep_los_rate, target=sim.step_rate)
+    sm = measured_step(step, scenario)
     keep = lqg.time >= sim.discard
     within = float(np.mean(np.abs(lqg.los_rate[keep]) <= PAPER_CLAIMS["los_rate_bound"]))
     partial = float(np.mean(np.abs(lqg.friction[keep]) < scenario.friction.coulomb_torque))
