@@ -54,3 +54,14 @@ def test_a_step_window_too_short_for_the_response_names_step_duration(tmp_path, 
     assert "lengthen simulation.step_duration" in line
     assert list(out.iterdir()) == []  # nothing written
     assert time.monotonic() - started < 30.0  # the 60 s runs were not started
+
+
+def test_the_fig8_row_follows_step_rate(tmp_path, capsys):
+    text = "[simulation]\nstep_rate = -0.02\n"
+    code, out, _ = run(
+        ["reproduce", "--config", toml(tmp_path, text), "--out", str(tmp_path / "o"), "--duration", "1"], capsys
+    )
+    assert code == 0
+    row = next(line for line in out.splitlines() if line.startswith("Fig. 8"))
+    assert "step to -0.02 rad/s" in row and "0.05" not in row
+    assert "holds" in row  # a measured response: the LQG follows a small negative step too

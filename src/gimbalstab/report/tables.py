@@ -66,7 +66,7 @@ def claims_table(summary: dict[str, Any]) -> str:
         ],
         [
             "Fig. 8",
-            "step to 0.05 rad/s",
+            f"step to {st['rate']:g} rad/s",
             "fast response",
             f"rise {ms(st['rise_time'])}, overshoot {st['overshoot']:.1%}, 2 % settling {ms(st['settling_time'])}",
             _verdict(st["settling_time"] <= 0.05 and st["overshoot"] < 0.15),
