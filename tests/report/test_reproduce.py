@@ -111,3 +111,14 @@ def test_summary_carries_the_paper_designs_margins(rep):
     from gimbalstab.report.tables import claims_table
 
     assert "FRAGILE" in claims_table(rep.summary)
+
+
+def test_claims_table_prints_a_loop_without_crossing(rep):
+    # A very fast sampler (sampling.period = 1e-6 s) has no gain crossover, so an
+    # infinite delay margin, which the summary stores as "inf"; the table used to crash.
+    from gimbalstab.report.tables import claims_table
+
+    summary = {**rep.summary, "margins": {**rep.summary["margins"], "delay_margin_s": "inf"}}
+    row = next(line for line in claims_table(summary).splitlines() if "robustness" in line)
+    assert "delay margin inf ms" in row
+    assert f"PM {rep.summary['margins']['phase_margin_deg']:.1f} deg" in row

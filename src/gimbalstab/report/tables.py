@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -77,9 +78,9 @@ def claims_table(summary: dict[str, Any]) -> str:
         if m["stable"]:
             found = (
                 f"GM [{_db(m['gain_margin_lower_db'])}, {_db(m['gain_margin_upper_db'])}] dB, "
-                f"PM {m['phase_margin_deg']:.1f} deg, delay margin {m['delay_margin_s'] * 1e3:.2f} ms"
+                f"PM {_number(m['phase_margin_deg'], '.1f')} deg, delay margin {_number(m['delay_margin_s'], '.2f', 1e3)} ms"
             )
-            fragile = m["delay_margin_s"] < summary["settings"]["period"] or m["phase_margin_deg"] < 30
+            fragile = _value(m["delay_margin_s"]) < summary["settings"]["period"] or _value(m["phase_margin_deg"]) < 30
         else:
             found, fragile = "closed loop unstable", True
         rows.append(["-", "robustness", "not reported", found, "FRAGILE: see compare" if fragile else "adequate"])
@@ -88,3 +89,14 @@ def claims_table(summary: dict[str, Any]) -> str:
 
 def _db(value: object) -> str:
     return str(value) if isinstance(value, str) else f"{value:+.1f}"
+
+
+def _value(value: float | str | None) -> float:
+    """A margin as a float: ``"inf"``/``"-inf"`` (as :meth:`LoopMargins.to_dict` writes them) and None as NaN."""
+    return float("nan") if value is None else float(value)
+
+
+def _number(value: float | str | None, spec: str, scale: float = 1.0) -> str:
+    """A margin for the table; a margin without a crossing is infinite and prints as ``inf``."""
+    v = _value(value)
+    return format(v * scale, spec) if math.isfinite(v) else str(v)
