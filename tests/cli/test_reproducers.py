@@ -65,3 +65,57 @@ def test_the_fig8_row_follows_step_rate(tmp_path, capsys):
     row = next(line for line in out.splitlines() if line.startswith("Fig. 8"))
     assert "step to -0.02 rad/s" in row and "0.05" not in row
     assert "holds" in row  # a measured response: the LQG follows a small negative step too
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "advice"),
+    [
+        ("[gimbal]\nmode_damping = 0.0\n", "gimbal.mode_damping", "give gimbal.mode_damping the measured damping"),
+        ("[gimbal]\ninertia = 1e12\n", "gimbal.inertia", "use a smaller gimbal.inertia"),
+        ("[sampling]\nperiod = 1e-9\n", "sampling.period", "or a longer sampling.period"),
+    ],
+)
+@pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
+def test_a_plant_the_lqg_cannot_be_designed_for_names_its_keys(tmp_path, capsys, text, key, advice, command):
+    argv = [*command, "--config", toml(tmp_path, text)]
+    if command == ["codegen"]:
+        argv += ["--out", str(tmp_path / "c")]
+    code, _, err = run(argv, capsys)
+    assert code == 2
+    line = one_error(err)
+    assert line.startswith(f"gimbalstab: error: {key}: the paper's LQG cannot be designed for this plant")
+    assert advice in line
+    assert "Riccati" not in line and "eq. (16)" not in line  # no advice meant for a developer
+
+
+def test_only_the_involved_keys_are_named_when_others_changed_too(tmp_path, capsys):
+    text = "[gimbal]\ninertia = 1e12\n[gyro_noise]\npsd = 2e-6\n"
+    out = tmp_path / "out"
+    code, _, err = run(["reproduce", "--config", toml(tmp_path, text), "--out", str(out)], capsys)
+    assert code == 2
+    line = one_error(err)
+    assert line.startswith("gimbalstab: error: gimbal.inertia: ") and "gyro_noise" not in line
+    assert "gimbal.inertia = 1e+12 (preset 7.34)" in line
+    assert not out.exists()  # refused before the runs
+
+
+def test_a_design_error_without_a_known_state_names_the_changed_keys():
+    from gimbalstab.cli.advice import explain_design_error
+    from gimbalstab.errors import DesignError
+    from tests.conftest import quiet_scenario
+
+    s = quiet_scenario(regulator={"control_weight": 1e-3})
+    err = explain_design_error(s, DesignError("LQR on x1..x3: the Riccati solver failed (singular)"))
+    assert err.key == "regulator.control_weight"
+    assert "(LQR on x1..x3 has no stabilising solution) with regulator.control_weight = 0.001" in err.message
+    assert "move the keys back towards the preset" in err.message
+
+
+def test_the_preset_itself_has_no_changed_keys():
+    from gimbalstab.cli.advice import changed_keys
+    from tests.conftest import quiet_scenario
+
+    assert changed_keys(quiet_scenario()) == {}
+    assert changed_keys(quiet_scenario(estimator={"friction_time_constant": 0.5})) == {
+        "estimator.friction_time_constant": (0.5, float("inf"))
+    }

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import typer
 
+from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.designs import load_pi_design
-from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
+from gimbalstab.design import FixedGainForm, lqg_fixed_gain
 from gimbalstab.design.pi_notch import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
@@ -38,7 +39,7 @@ def controller_form(controller: CodegenController, scenario: Scenario, *, design
     if controller is CodegenController.lqg:
         if design is not None:
             raise ConfigError("--design is a PI + notch design file; the LQG is designed from --config", key="--design")
-        return lqg_fixed_gain(design_scenario(scenario))
+        return lqg_fixed_gain(designed(scenario))
     spec = load_pi_design(design)
     if abs(spec.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
         raise ConfigError(

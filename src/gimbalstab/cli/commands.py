@@ -11,11 +11,12 @@ from typing import Any
 import numpy as np
 import typer
 
+from gimbalstab.cli.advice import design_advice, designed
 from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
-from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
+from gimbalstab.design import LQGDesign, lqg_fixed_gain
 from gimbalstab.design.delayed_lqg import DelayedLQGDesign, delayed_lqg_fixed_gain, design_delay_aware
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
@@ -107,12 +108,13 @@ def design(
     delay = s.sampling.delay
     d: LQGDesign | DelayedLQGDesign
     if delay_aware:
-        d = design_delay_aware(s, input_noise_psd=ltr)
+        with design_advice(s):
+            d = design_delay_aware(s, input_noise_psd=ltr)
         form = delayed_lqg_fixed_gain(d)
     else:
         if ltr != 0.0:
             raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
-        d = design_scenario(s)
+        d = designed(s)
         form = lqg_fixed_gain(d)
     margins = loop_margins(fixed_gain_loop(s, form, delay=delay))
     if as_json:
@@ -142,7 +144,7 @@ def simulate(
     """Simulate the closed loop under base motion, friction and gyro noise."""
     s = _scenario(config, duration=duration, seed=seed)
     plant = sampled_plant(s)
-    ctrl = PaperLQG(design_scenario(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
+    ctrl = PaperLQG(designed(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
     with ExitStack() as stack:
         # The directory is made before the run (so a bad --out fails first); the files
         # appear in it only once all of them are complete.
@@ -172,6 +174,7 @@ def reproduce(
 ) -> None:
     """Reproduce the paper's simulations (Figs 3-8), with summary.json and a table of its claims."""
     s = _scenario(config, duration=duration, seed=seed)
+    designed(s)  # an impossible plant is refused before the runs
     with staged_output(out) as stage:  # fail on a bad --out before the runs, not after them
         with progress_display() as bar:
             rep = run_reproduction(s, progress=bar)

@@ -7,6 +7,7 @@ from typing import Any
 
 import typer
 
+from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design, save_pi_design
@@ -119,6 +120,7 @@ def compare(
     """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins."""
     s = _scenario(config, duration=duration, seed=seed)
     spec = load_pi_design(design)
+    designed(s)  # an impossible plant is refused before the runs
     with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
         with progress_display() as bar:
             cmp = run_compare(s, spec, progress=bar)

@@ -11,6 +11,7 @@ from typing import Any
 
 import typer
 
+from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design
@@ -44,6 +45,7 @@ def friction(
         sim["seed"] = seed
     s = load_scenario(config, overrides={"simulation": sim} if sim else None)
     spec = load_pi_design(design)
+    designed(s)  # an impossible plant is refused before the runs
     with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
         with progress_display() as bar:
             study = friction_study(s, spec, laws=chosen, progress=bar)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, progress_display, published, staged_output
 from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
@@ -30,6 +31,7 @@ def tradeoff(
 ) -> None:
     """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""
     s = load_scenario(config)
+    designed(s)  # an impossible plant is refused before the runs
     margins = _floats(gm, "--gm") or ()
     chosen = _floats(delays, "--delays") or (0.0, s.sampling.period)
     if not 1 <= test_seeds <= len(DEFAULT_TEST_SEEDS):
