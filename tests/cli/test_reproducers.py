@@ -119,3 +119,12 @@ def test_the_preset_itself_has_no_changed_keys():
     assert changed_keys(quiet_scenario(estimator={"friction_time_constant": 0.5})) == {
         "estimator.friction_time_constant": (0.5, float("inf"))
     }
+
+
+@pytest.mark.parametrize("seeds", ["-3", "1001"])
+def test_tune_test_seeds_outside_the_bound_is_refused(tmp_path, capsys, seeds):
+    out = tmp_path / "pi.toml"
+    code, _, err = run(["tune", "--test-seeds", seeds, "--out", str(out)], capsys)
+    assert code == 2
+    assert one_error(err) == f"gimbalstab: error: --test-seeds: must lie in [0, 1000] (0 skips the evaluation), found {seeds}"
+    assert not out.exists()

@@ -19,6 +19,7 @@ from gimbalstab.report.compare import comparison_table, write_comparison
 from gimbalstab.tuning import TuningSpec, evaluate_seeds, tune_pi_notch
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+MAX_TEST_SEEDS = 1000  # each is a full-length run: 1000 of 20 s take minutes, more is a typo
 
 
 def _floats(text: str | None, what: str) -> tuple[float, ...] | None:
@@ -52,11 +53,13 @@ def tune(
     kp_grid: str | None = typer.Option(None, "--kp-grid", help="Coarse grid of Kp, comma-separated."),
     corner_grid: str | None = typer.Option(None, "--corner-grid", help="Coarse grid of the integral corner, Hz."),
     radius_grid: str | None = typer.Option(None, "--radius-grid", help="Coarse grid of the notch pole radius."),
-    test_seeds: int = typer.Option(8, "--test-seeds", help="Number of test seeds (101, 102, ...); 0 skips the evaluation."),
+    test_seeds: int = typer.Option(8, "--test-seeds", help="Number of test seeds (101, 102, ...), at most 1000; 0 skips the evaluation."),
     test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s (default: the config's)."),
 ) -> None:
     """Tune a PI + notch for least LOS-rate rms under margin limits, evaluate it on test seeds, save it."""
     s = _scenario(config)
+    if not 0 <= test_seeds <= MAX_TEST_SEEDS:
+        raise ConfigError(f"must lie in [0, {MAX_TEST_SEEDS}] (0 skips the evaluation), found {test_seeds}", key="--test-seeds")
     kw: dict[str, Any] = {}
     for key, text in (("kp_grid", kp_grid), ("corner_grid_hz", corner_grid), ("radius_grid", radius_grid)):
         values = _floats(text, key)
