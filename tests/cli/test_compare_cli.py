@@ -30,9 +30,9 @@ def test_tune_writes_a_design_that_compare_reads(tmp_path, capsys):
     [
         (["tune", *SMALL, "--min-gm", "40", "--test-seeds", "0"], r"no PI \+ notch on the coarse grid meets GM >= 40 dB"),
         (["tune", *SMALL, "--notch", "250", "--test-seeds", "0"], r"Nyquist"),
-        (["tune", *SMALL[:4], "--radius-grid", "1.2", "--test-seeds", "0"], r"radius_grid: pole radius must lie in \(0, 1\)"),
-        (["tune", *SMALL, "--min-pm", "200", "--test-seeds", "0"], r"min_phase_margin_deg"),
-        (["tune", *SMALL, "--train-seed", "101"], r"training seed 101 is among the test seeds"),
+        (["tune", *SMALL[:4], "--radius-grid", "1.2", "--test-seeds", "0"], r"--radius-grid: pole radius must lie in \(0, 1\)"),
+        (["tune", *SMALL, "--min-pm", "200", "--test-seeds", "0"], r"--min-pm: must lie in \[0, 180\) deg"),
+        (["tune", *SMALL, "--train-seed", "101"], r"--train-seed: the training seed 101 is among the test seeds"),
     ],
 )
 def test_bad_tuner_input_is_one_line_and_exit_2(argv, match, tmp_path, capsys):

@@ -128,3 +128,36 @@ def test_tune_test_seeds_outside_the_bound_is_refused(tmp_path, capsys, seeds):
     assert code == 2
     assert one_error(err) == f"gimbalstab: error: --test-seeds: must lie in [0, 1000] (0 skips the evaluation), found {seeds}"
     assert not out.exists()
+
+
+OPTION_ERRORS = [
+    (["tradeoff", "--gm", "-5"], "--gm", "must be a non-empty list of numbers >= 0 dB"),
+    (["tradeoff", "--gm", ","], "--gm", "must be a non-empty list"),
+    (["tradeoff", "--pm", "1000"], "--pm", "must lie in [0, 180) deg"),
+    (["tradeoff", "--delays", ","], "--delays", "need at least one delay"),
+    (["tradeoff", "--test-duration", "0.2"], "--test-duration", "must be longer than simulation.discard = 0.5 s, found 0.2"),
+    (["tradeoff", "--test-duration", "nan"], "--test-duration", "must be a finite number"),
+    (["tune", "--test-duration", "-1"], "--test-duration", "must be > 0, found -1.0"),
+    (["tune", "--train-duration", "0.5"], "--train-duration", "must be longer than simulation.discard = 0.5 s, found 0.5"),
+    (["tune", "--min-gm", "-1"], "--min-gm", "must be a finite number >= 0 dB"),
+    (["tune", "--kp-grid", "x"], "--kp-grid", "must be comma-separated numbers"),
+    (["tune", "--train-seed", "101"], "--train-seed", "is among the test seeds"),
+    (["design", "--delay-aware", "--ltr", "-1"], "--ltr", "must be >= 0 and finite, found -1.0"),
+    (["design", "--delay-aware", "--ltr", "1e30"], "--ltr", "use a smaller --ltr"),
+    (["design", "--ltr", "1"], "--ltr", "loop-transfer recovery needs --delay-aware"),
+]
+
+
+@pytest.mark.parametrize(("argv", "option", "message"), OPTION_ERRORS, ids=[" ".join(a) for a, _, _ in OPTION_ERRORS])
+def test_option_errors_name_the_option_before_the_work_starts(tmp_path, capsys, argv, option, message):
+    out = tmp_path / "out"
+    if argv[0] != "design":
+        argv = [*argv, "--out", str(out / "pi.toml") if argv[0] == "tune" else str(out)]
+    started = time.monotonic()
+    code, _, err = run(argv, capsys)
+    assert code == 2
+    line = one_error(err)
+    assert line.startswith(f"gimbalstab: error: {option}: "), line
+    assert message in line
+    assert not out.exists()  # nothing made, nothing run
+    assert time.monotonic() - started < 10.0

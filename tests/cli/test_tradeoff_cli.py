@@ -15,9 +15,9 @@ from tests._helpers import error_lines, run_cli as run
         (["--delays", "0,0.003"], r"--delays: each must lie in \[0, T\] = \[0, 0\.0025\] s"),
         (["--delays", "-0.001"], r"--delays: each must lie in \[0, T\]"),
         (["--gm", "6,x"], r"--gm: must be comma-separated numbers"),
-        (["--gm", "-3"], r"gain_margins_db: must be a non-empty list of numbers >= 0 dB"),
+        (["--gm", "-3"], r"--gm: must be a non-empty list of numbers >= 0 dB"),
         (["--test-seeds", "0"], r"--test-seeds: must lie in \[1, 8\]"),
-        (["--pm", "500"], r"min_phase_margin_deg: must lie in \[0, 180\) deg"),
+        (["--pm", "500"], r"--pm: must lie in \[0, 180\) deg"),
     ],
 )
 def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):

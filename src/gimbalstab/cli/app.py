@@ -6,6 +6,7 @@ traceback shown to a user is a bug.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import sys
@@ -20,7 +21,8 @@ from typer.exceptions import TyperException
 
 from gimbalstab import __version__
 from gimbalstab.cli import EXIT_INTERRUPTED, interrupted
-from gimbalstab.errors import GimbalstabError
+from gimbalstab.errors import ConfigError, GimbalstabError
+from gimbalstab.params import Scenario
 
 EXIT_USAGE = 2
 
@@ -134,6 +136,44 @@ def staged_output(out: Path) -> Iterator[Path]:
 def published(paths: list[Path], *, stage: Path, out: Path) -> list[Path]:
     """Where the files written into ``stage`` end up once :func:`staged_output` has moved them."""
     return [out / path.relative_to(stage) for path in paths]
+
+
+@contextmanager
+def option_keys(**options: str) -> Iterator[None]:
+    """Name the command-line option, not the field it fills, in a ConfigError raised in the block.
+
+    Parameters
+    ----------
+    options
+        Field name (the error's key) to option, e.g. ``gain_margins_db="--gm"``.
+    """
+    try:
+        yield
+    except ConfigError as exc:
+        if exc.key in options:
+            raise ConfigError(exc.message, key=options[exc.key]) from None
+        raise
+
+
+def check_run_length(scenario: Scenario, value: float | None, *, option: str) -> None:
+    """Refuse, before any work, a run length that the ``[simulation]`` table would refuse as its duration.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``option``, e.g. ``--test-duration: must be shorter ...``.
+    """
+    if value is None:
+        return
+    sim = scenario.simulation
+    try:
+        dataclasses.replace(sim, duration=value)
+    except ConfigError as exc:
+        # The table names its own field; a run length too short is the discard's complaint.
+        message = exc.message if exc.key == "duration" else (
+            f"must be longer than simulation.discard = {sim.discard} s, found {value!r}"
+        )
+        raise ConfigError(message, key=option) from None
 
 
 def run(argv: list[str] | None = None) -> None:

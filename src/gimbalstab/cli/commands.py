@@ -11,14 +11,14 @@ from typing import Any
 import numpy as np
 import typer
 
-from gimbalstab.cli.advice import design_advice, designed
-from gimbalstab.cli.app import app, progress_display, published, staged_output
+from gimbalstab.cli.advice import designed, explain_design_error
+from gimbalstab.cli.app import app, option_keys, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, lqg_fixed_gain
 from gimbalstab.design.delayed_lqg import DelayedLQGDesign, delayed_lqg_fixed_gain, design_delay_aware
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
@@ -108,8 +108,18 @@ def design(
     delay = s.sampling.delay
     d: LQGDesign | DelayedLQGDesign
     if delay_aware:
-        with design_advice(s):
-            d = design_delay_aware(s, input_noise_psd=ltr)
+        designed(s)  # a plant no LQG can be designed for is explained in the plant's keys
+        with option_keys(input_noise_psd="--ltr"):
+            try:
+                d = design_delay_aware(s, input_noise_psd=ltr)
+            except DesignError as exc:
+                if ltr == 0.0:
+                    raise explain_design_error(s, exc) from None
+                raise ConfigError(
+                    f"no stabilising delay-aware design with this loop-transfer recovery, found {ltr:g}; "
+                    "use a smaller --ltr (0 recovers nothing)",
+                    key="--ltr",
+                ) from None
         form = delayed_lqg_fixed_gain(d)
     else:
         if ltr != 0.0:

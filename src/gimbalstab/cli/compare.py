@@ -8,7 +8,7 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, progress_display, published, staged_output
+from gimbalstab.cli.app import app, check_run_length, option_keys, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design, save_pi_design
 from gimbalstab.design import pi_notch_fixed_gain
@@ -58,25 +58,36 @@ def tune(
 ) -> None:
     """Tune a PI + notch for least LOS-rate rms under margin limits, evaluate it on test seeds, save it."""
     s = _scenario(config)
+    # Every option is checked here, before the tuning starts.
     if not 0 <= test_seeds <= MAX_TEST_SEEDS:
         raise ConfigError(f"must lie in [0, {MAX_TEST_SEEDS}] (0 skips the evaluation), found {test_seeds}", key="--test-seeds")
+    check_run_length(s, train_duration, option="--train-duration")
+    check_run_length(s, test_duration, option="--test-duration")
     kw: dict[str, Any] = {}
-    for key, text in (("kp_grid", kp_grid), ("corner_grid_hz", corner_grid), ("radius_grid", radius_grid)):
-        values = _floats(text, key)
+    for key, option, text in (
+        ("kp_grid", "--kp-grid", kp_grid), ("corner_grid_hz", "--corner-grid", corner_grid),
+        ("radius_grid", "--radius-grid", radius_grid),
+    ):
+        values = _floats(text, option)
         if values is not None:
             kw[key] = values
-    tuning = TuningSpec(
-        min_gain_margin_db=min_gm,
-        min_phase_margin_deg=min_pm,
-        gain_stabilise=gain_stabilise,
-        notch_frequencies_hz=_floats(notch, "notch") or (),
-        training_seed=train_seed,
-        duration=train_duration,
-        **kw,
-    )
+    with option_keys(
+        min_gain_margin_db="--min-gm", min_phase_margin_deg="--min-pm", notch_frequencies_hz="--notch",
+        training_seed="--train-seed", duration="--train-duration",
+        kp_grid="--kp-grid", corner_grid_hz="--corner-grid", radius_grid="--radius-grid",
+    ):
+        tuning = TuningSpec(
+            min_gain_margin_db=min_gm,
+            min_phase_margin_deg=min_pm,
+            gain_stabilise=gain_stabilise,
+            notch_frequencies_hz=_floats(notch, "--notch") or (),
+            training_seed=train_seed,
+            duration=train_duration,
+            **kw,
+        )
     seeds = tuple(range(101, 101 + test_seeds)) if test_seeds > 0 else ()
     if train_seed in seeds:
-        raise ConfigError(f"the training seed {train_seed} is among the test seeds 101..{100 + test_seeds}", key="train-seed")
+        raise ConfigError(f"the training seed {train_seed} is among the test seeds 101..{100 + test_seeds}", key="--train-seed")
     out.parent.mkdir(parents=True, exist_ok=True)
     with progress_display() as bar:
         result = tune_pi_notch(s, tuning, progress=bar)

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, progress_display, published, staged_output
+from gimbalstab.cli.app import app, check_run_length, option_keys, progress_display, published, staged_output
 from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
 from gimbalstab.errors import ConfigError
@@ -33,20 +33,24 @@ def tradeoff(
     s = load_scenario(config)
     designed(s)  # an impossible plant is refused before the runs
     margins = _floats(gm, "--gm") or ()
-    chosen = _floats(delays, "--delays") or (0.0, s.sampling.period)
+    chosen = _floats(delays, "--delays")
+    if chosen is None:
+        chosen = (0.0, s.sampling.period)
     if not 1 <= test_seeds <= len(DEFAULT_TEST_SEEDS):
         raise ConfigError(f"must lie in [1, {len(DEFAULT_TEST_SEEDS)}], found {test_seeds}", key="--test-seeds")
     for d in chosen:
         if not 0.0 <= d <= s.sampling.period:
             raise ConfigError(f"each must lie in [0, T] = [0, {s.sampling.period}] s, found {d!r}", key="--delays")
-    spec = TradeoffSpec(
-        delays=tuple(chosen),
-        gain_margins_db=tuple(margins),
-        min_phase_margin_deg=pm,
-        test_seeds=DEFAULT_TEST_SEEDS[:test_seeds],
-        test_duration=test_duration,
-        refine=refine,
-    )
+    check_run_length(s, test_duration, option="--test-duration")
+    with option_keys(gain_margins_db="--gm", min_phase_margin_deg="--pm", delays="--delays", test_duration="--test-duration"):
+        spec = TradeoffSpec(
+            delays=tuple(chosen),
+            gain_margins_db=tuple(margins),
+            min_phase_margin_deg=pm,
+            test_seeds=DEFAULT_TEST_SEEDS[:test_seeds],
+            test_duration=test_duration,
+            refine=refine,
+        )
     with staged_output(out) as stage:  # fail on a bad --out before the survey, not after
         with progress_display() as bar:
             points = run_tradeoff(s, spec, progress=bar)
