@@ -161,3 +161,15 @@ def test_option_errors_name_the_option_before_the_work_starts(tmp_path, capsys, 
     assert message in line
     assert not out.exists()  # nothing made, nothing run
     assert time.monotonic() - started < 10.0
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["reproduce"], ["simulate"], ["codegen"], ["compare"], ["tune"], ["tradeoff"], ["study", "friction"], ["sweep", "x.toml"]],
+)
+def test_an_empty_out_is_refused_instead_of_writing_into_the_working_directory(tmp_path, capsys, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run([*command, "--out", ""], capsys)
+    assert code == 2
+    assert one_error(err) == "gimbalstab: error: Invalid value for '--out': must be a path, found ''"
+    assert list(tmp_path.iterdir()) == []

@@ -138,6 +138,18 @@ def published(paths: list[Path], *, stage: Path, out: Path) -> list[Path]:
     return [out / path.relative_to(stage) for path in paths]
 
 
+def out_path(value: str | Path) -> Path:
+    """Parse a ``--out`` value (``parser=out_path``): any path but an empty one.
+
+    An empty string would otherwise become ``Path(".")`` and the command would write its
+    files into the working directory.
+    """
+    text = str(value) if isinstance(value, Path) else value
+    if not text.strip():
+        raise typer.BadParameter(f"must be a path, found {value!r}")
+    return Path(text)
+
+
 @contextmanager
 def option_keys(**options: str) -> Iterator[None]:
     """Name the command-line option, not the field it fills, in a ConfigError raised in the block.

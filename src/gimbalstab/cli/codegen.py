@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app
+from gimbalstab.cli.app import app, out_path
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.designs import load_pi_design
@@ -60,7 +60,7 @@ def codegen(
     name: str | None = typer.Option(
         None, "--name", help="C identifier prefixing the files and symbols (default gs_lqg or gs_pi_notch)."
     ),
-    out: Path = typer.Option(Path("generated_c"), "--out", help="Directory for <name>.h, <name>.c, main_example.c."),
+    out: Path = typer.Option(Path("generated_c"), "--out", parser=out_path, metavar="<path>", help="Directory for <name>.h, <name>.c, main_example.c."),
 ) -> None:
     """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance."""
     c_name = name if name is not None else "gs_" + controller.value.replace("-", "_")

@@ -12,7 +12,7 @@ import numpy as np
 import typer
 
 from gimbalstab.cli.advice import designed, explain_design_error
-from gimbalstab.cli.app import app, option_keys, progress_display, published, staged_output
+from gimbalstab.cli.app import app, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
@@ -149,7 +149,7 @@ def simulate(
     controller: ControllerName = typer.Option(ControllerName.lqg, "--controller", help="Controller to run."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default from the config)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream."),
-    out: Path | None = typer.Option(None, "--out", help="Directory for signals.csv, run.json and metrics.json."),
+    out: Path | None = typer.Option(None, "--out", parser=out_path, metavar="<path>", help="Directory for signals.csv, run.json and metrics.json."),
 ) -> None:
     """Simulate the closed loop under base motion, friction and gyro noise."""
     s = _scenario(config, duration=duration, seed=seed)
@@ -178,7 +178,7 @@ def simulate(
 @app.command()
 def reproduce(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("results"), "--out", help="Directory for the figures and summary.json."),
+    out: Path = typer.Option(Path("results"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures and summary.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
 ) -> None:

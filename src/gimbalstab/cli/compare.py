@@ -8,7 +8,7 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, check_run_length, option_keys, progress_display, published, staged_output
+from gimbalstab.cli.app import app, check_run_length, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design, save_pi_design
 from gimbalstab.design import pi_notch_fixed_gain
@@ -43,7 +43,7 @@ def _scenario(config: Path | None, *, duration: float | None = None, seed: int |
 @app.command()
 def tune(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("pi_notch.toml"), "--out", help="Where to write the tuned design (TOML)."),
+    out: Path = typer.Option(Path("pi_notch.toml"), "--out", parser=out_path, metavar="<path>", help="Where to write the tuned design (TOML)."),
     min_gm: float = typer.Option(6.0, "--min-gm", help="Least gain margin, both ways, dB."),
     min_pm: float = typer.Option(40.0, "--min-pm", help="Least |phase margin|, deg."),
     gain_stabilise: bool = typer.Option(False, "--gain-stabilise", help="Also demand |L| <= -6 dB across the mode band."),
@@ -127,7 +127,7 @@ def tune(
 def compare(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
-    out: Path = typer.Option(Path("results/compare"), "--out", help="Directory for the figures, table and compare.json."),
+    out: Path = typer.Option(Path("results/compare"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, table and compare.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
 ) -> None:

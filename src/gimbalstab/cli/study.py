@@ -12,7 +12,7 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, progress_display, published, staged_output
+from gimbalstab.cli.app import app, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.report.study import friction_study, parse_laws, study_table, write_study
@@ -30,7 +30,7 @@ app.add_typer(study_app, name="study")
 @study_app.command("friction")
 def friction(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("results/study_friction"), "--out", help="Directory for the figures, study.json and the table."),
+    out: Path = typer.Option(Path("results/study_friction"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, study.json and the table."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time of each run, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
     laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),

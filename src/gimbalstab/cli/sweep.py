@@ -11,7 +11,7 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app
+from gimbalstab.cli.app import app, out_path
 from gimbalstab.config import load_sweep_spec
 from gimbalstab.report.figures import save_figure
 from gimbalstab.report.sweep_figures import sweep_figures
@@ -108,7 +108,7 @@ def _summary_json(summaries: list[ControllerSummary]) -> list[dict[str, Any]]:
 @app.command()
 def sweep(
     spec_file: Path = typer.Argument(..., metavar="SPEC.toml", help="The sweep spec (see the shipped example)."),
-    out: Path = typer.Option(..., "--out", help="Output directory; re-running on it resumes."),
+    out: Path = typer.Option(..., "--out", parser=out_path, metavar="<path>", help="Output directory; re-running on it resumes."),
     scheduler: str | None = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler."),
     workers: int = typer.Option(2, "--workers", min=0, help="LocalCluster worker processes; 0 runs serially."),
     serial: bool = typer.Option(False, "--serial", help="Run in this process, without Dask."),

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, check_run_length, option_keys, progress_display, published, staged_output
+from gimbalstab.cli.app import app, check_run_length, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
 from gimbalstab.errors import ConfigError
@@ -21,7 +21,7 @@ CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 @app.command()
 def tradeoff(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("tradeoff"), "--out", help="Directory for the figure, tradeoff.json and the table."),
+    out: Path = typer.Option(Path("tradeoff"), "--out", parser=out_path, metavar="<path>", help="Directory for the figure, tradeoff.json and the table."),
     gm: str = typer.Option(",".join(f"{g:g}" for g in GAIN_MARGINS_DB), "--gm", help="Demanded gain margins, dB."),
     pm: float = typer.Option(40.0, "--pm", help="Demanded phase margin, deg."),
     delays: str | None = typer.Option(None, "--delays", help="Delays, s, comma-separated (default: 0 and T)."),
