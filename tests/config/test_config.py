@@ -135,3 +135,30 @@ def test_a_step_test_that_cannot_be_measured_is_refused(simulation, match):
 def test_the_shortest_measurable_step_test_and_a_negative_step_are_accepted():
     s = quiet_scenario(simulation={"step_duration": 0.05, "step_rate": -0.05})
     assert s.simulation.step_duration == 0.05 and s.simulation.step_rate == -0.05
+
+
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf[gimbal]\nmode_frequency_hz = 150.0\n")
+    s = load_scenario(path)
+    assert s.gimbal.mode_frequency_hz == 150.0
+
+
+def test_a_byte_order_mark_in_a_data_file_is_accepted(tmp_path):
+    table = tmp_path / "psd.csv"
+    table.write_bytes(b"\xef\xbb\xbf0.1,1e-6\n10,1e-6\n100,1e-8\n")  # no header: the mark sits on a number
+    path = tmp_path / "c.toml"
+    path.write_text('[base_motion]\nmodel = "psd_table"\n[base_motion.psd_table]\nfile = "psd.csv"\n', encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        s = load_scenario(path)
+    assert s.base_motion.psd_table.frequency_hz == (0.1, 10.0, 100.0)
+
+
+def test_a_design_file_with_a_byte_order_mark_is_read(tmp_path):
+    from gimbalstab.config.designs import default_pi_design_path, load_pi_design, load_tuning_metadata
+
+    path = tmp_path / "pi.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + default_pi_design_path().read_bytes())
+    assert load_pi_design(path) == load_pi_design()
+    assert load_tuning_metadata(path) == load_tuning_metadata()

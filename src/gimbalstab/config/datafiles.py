@@ -44,7 +44,7 @@ def read_two_columns(path: str, *, key: str, columns: str) -> tuple[tuple[float,
         raise ConfigError("no file given", key=key)
     file = Path(path)
     try:
-        text = file.read_text(encoding="utf-8")
+        text = file.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is dropped
     except FileNotFoundError:
         raise ConfigError(f"file not found: {file}", key=key) from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:

@@ -20,7 +20,6 @@ The layout::
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -157,9 +156,6 @@ def load_pi_design(path: Path | None = None) -> PINotchSpec:
 def load_tuning_metadata(path: Path | None = None) -> dict[str, Any]:
     """The ``[tuning]`` table of a design file ({} if it has none)."""
     path = default_pi_design_path() if path is None else Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(f"cannot read design file {path}: {exc}") from None
+    data = read_toml(path, what="design file")
     tuning = data.get("tuning", {})
     return tuning if isinstance(tuning, dict) else {}

@@ -25,9 +25,12 @@ def preset_path(name: str = "brassboard") -> Path:
 
 
 def read_toml(path: Path, *, what: str = "config file") -> dict[str, Any]:
-    """A TOML file as a dict; a missing, unreadable or malformed file is a one-line ConfigError."""
+    """A TOML file as a dict; a missing, unreadable or malformed file is a one-line ConfigError.
+
+    A UTF-8 byte-order mark, as some Windows editors write one, is accepted and dropped.
+    """
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise ConfigError(f"{what} not found: {path}") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
