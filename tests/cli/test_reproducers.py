@@ -173,3 +173,31 @@ def test_an_empty_out_is_refused_instead_of_writing_into_the_working_directory(t
     assert code == 2
     assert one_error(err) == "gimbalstab: error: Invalid value for '--out': must be a path, found ''"
     assert list(tmp_path.iterdir()) == []
+
+
+def _strict_json(text: str):
+    import json
+
+    def refuse(token: str):
+        raise AssertionError(f"not JSON: bare {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_metrics_json_writes_a_nan_as_null(tmp_path, capsys):
+    # Without friction the friction estimate's correlation with it is undefined (NaN).
+    out = tmp_path / "out"
+    config = toml(tmp_path, "[friction]\ncoulomb_torque = 0.0\n")
+    code, stdout, _ = run(["simulate", "--config", config, "--duration", "1", "--out", str(out)], capsys)
+    assert code == 0
+    assert "friction_estimate_correlation  nan" in stdout
+    metrics = _strict_json((out / "metrics.json").read_text(encoding="utf-8"))
+    assert metrics["friction_estimate_correlation"] is None
+    assert metrics["friction_estimate_rms_error"] > 0.0
+
+
+def test_every_json_writer_is_strict():
+    from gimbalstab.report.jsonio import dumps_json
+
+    doc = {"nan": float("nan"), "inf": float("inf"), "rows": [(1.0, float("-inf"))], "ok": 2.5}
+    assert _strict_json(dumps_json(doc)) == {"nan": None, "inf": "inf", "rows": [[1.0, "-inf"]], "ok": 2.5}

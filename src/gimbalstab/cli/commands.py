@@ -22,6 +22,7 @@ from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.pipeline import run_summary
 from gimbalstab.report.tables import claims_table, format_table
 from gimbalstab.sim import sampled_plant, simulate as run_simulation
@@ -170,7 +171,7 @@ def simulate(
         metrics = run_summary(result, s)
         if stage is not None:
             result.save(stage)
-            (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+            write_json(stage / "metrics.json", metrics)
     rows = [[k, f"{v:.6g}" if isinstance(v, float) else str(v)] for k, v in metrics.items()]
     typer.echo(format_table(["metric", controller.value], rows))
 

@@ -7,8 +7,6 @@ the loop margins, each loop analysed by the same routine.
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +26,7 @@ from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import compare_figures as cf
 from gimbalstab.report.figures import save_figure
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.sim import SimResult, sampled_plant, simulate
 
@@ -197,24 +196,13 @@ def comparison_figures(cmp: Comparison) -> dict[str, Figure]:
     }
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    return value
-
-
 def write_comparison(cmp: Comparison, out: Path) -> list[Path]:
     """Write the figures (PNG and SVG), ``compare.json`` and ``compare_table.txt`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for name, fig in comparison_figures(cmp).items():
         written += save_figure(fig, out / name)
-    j = out / "compare.json"
-    j.write_text(json.dumps(_json_safe(cmp.summary), indent=2) + "\n", encoding="utf-8")
+    j = write_json(out / "compare.json", cmp.summary)
     t = out / "compare_table.txt"
     t.write_text(comparison_table(cmp.summary) + "\n", encoding="utf-8")
     return written + [j, t]

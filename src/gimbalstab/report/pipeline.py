@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +19,7 @@ from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import figures
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import claims_table
 from gimbalstab.sim import Command, SimResult, sampled_plant, simulate
 
@@ -179,14 +179,6 @@ def run_summary(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def reproduction_figures(rep: Reproduction) -> dict[str, Figure]:
     """The counterparts of Figs. 3-8, keyed by file stem."""
     s, summary = rep.scenario, rep.summary
@@ -212,8 +204,7 @@ def write_reproduction(rep: Reproduction, out: Path) -> list[Path]:
     written: list[Path] = []
     for name, fig in reproduction_figures(rep).items():
         written += figures.save_figure(fig, out / name)
-    summary_path = out / "summary.json"
-    summary_path.write_text(json.dumps(_json_safe(rep.summary), indent=2) + "\n", encoding="utf-8")
+    summary_path = write_json(out / "summary.json", rep.summary)
     table_path = out / "table.txt"
     table_path.write_text(claims_table(rep.summary) + "\n", encoding="utf-8")
     return written + [summary_path, table_path]

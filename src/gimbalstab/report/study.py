@@ -16,8 +16,6 @@ laws on the scenario's ``friction.relative_rate``.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,6 +35,7 @@ from gimbalstab.params import Scenario
 from gimbalstab.params_library import FRICTION_LAWS
 from gimbalstab.report import study_figures as sf
 from gimbalstab.report.figures import save_figure
+from gimbalstab.report.jsonio import json_safe, write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.sim import SimResult, sampled_plant, simulate
 
@@ -301,20 +300,10 @@ def study_table(rows: Sequence[dict[str, Any]]) -> str:
     return format_table(header, lines) + "\n" + note
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    return value
-
-
 def study_summary(study: FrictionStudy) -> dict[str, Any]:
     """The contents of ``study.json``: settings, one row per law, and the verdict."""
     rows = study.rows
-    return _json_safe({
+    return json_safe({
         "settings": study.settings,
         "laws": rows,
         "lqg_beats_none_everywhere": all(r["lqg_beats_none"] for r in rows),
@@ -341,7 +330,7 @@ def write_study(study: FrictionStudy, out: Path) -> list[Path]:
     for name, fig in study_figures(study).items():
         written += save_figure(fig, out / name)
     j = out / "study.json"
-    j.write_text(json.dumps(study_summary(study), indent=2) + "\n", encoding="utf-8")
+    write_json(j, study_summary(study))
     t = out / "study_table.txt"
     t.write_text(study_table(study.rows) + "\n", encoding="utf-8")
     return written + [j, t]

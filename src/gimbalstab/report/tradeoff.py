@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +11,7 @@ from matplotlib.figure import Figure
 from gimbalstab import __version__
 from gimbalstab.params import Scenario
 from gimbalstab.report.figures import save_figure
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.tuning.tradeoff import FAMILIES, TradeoffPoint, TradeoffSpec
 
@@ -76,16 +75,6 @@ def tradeoff_table(points: list[TradeoffPoint]) -> str:
     return format_table(["delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "PI / LQG"], rows)
 
 
-def _clean(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_clean(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    return value
-
-
 def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Scenario, out: Path) -> list[Path]:
     """Write ``tradeoff.png``/``.svg``, ``tradeoff.json`` and ``tradeoff_table.txt`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -104,6 +93,6 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "version": __version__,
         },
     }
-    (out / "tradeoff.json").write_text(json.dumps(_clean(doc), indent=2) + "\n", encoding="utf-8")
+    write_json(out / "tradeoff.json", doc)
     (out / "tradeoff_table.txt").write_text(tradeoff_table(points) + "\n", encoding="utf-8")
     return written + [out / "tradeoff.json", out / "tradeoff_table.txt"]
