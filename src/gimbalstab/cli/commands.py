@@ -22,7 +22,7 @@ from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
-from gimbalstab.report.jsonio import write_json
+from gimbalstab.report.jsonio import json_safe, write_json
 from gimbalstab.report.pipeline import run_summary
 from gimbalstab.report.tables import claims_table, format_table
 from gimbalstab.sim import sampled_plant, simulate as run_simulation
@@ -129,7 +129,7 @@ def design(
         form = lqg_fixed_gain(d)
     margins = loop_margins(fixed_gain_loop(s, form, delay=delay))
     if as_json:
-        typer.echo(json.dumps(design_json(d, margins, delay=delay)))
+        typer.echo(json.dumps(json_safe(design_json(d, margins, delay=delay)), allow_nan=False))
         return
     names = ["x1 LOS rate", "x2 mode", "x3 mode", "x4 gyro", "x5 gyro", "x6 friction"]
     rows = [[n, f"{k:+.6e}", f"{g:+.6e}"] for n, k, g in zip(names, d.K, d.G)]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -14,6 +13,7 @@ import typer
 from gimbalstab.cli.app import app, out_path
 from gimbalstab.config import load_sweep_spec
 from gimbalstab.report.figures import save_figure
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.sweep_figures import sweep_figures
 from gimbalstab.report.tables import format_table
 from gimbalstab.sweep import ControllerSummary, Engine, read_results, run_sweep, summarise
@@ -138,7 +138,7 @@ def sweep(
         bar.close()
     table = read_results(out)
     summaries = summarise(table, metrics=spec.metrics)
-    (out / "summary.json").write_text(json.dumps(_summary_json(summaries), indent=2) + "\n", encoding="utf-8")
+    write_json(out / "summary.json", _summary_json(summaries))
     text = summary_table(summaries)
     (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
     if figures:
