@@ -57,6 +57,9 @@ def test_config_and_name_reach_the_output(tmp_path: Path, capsys) -> None:
         (["--name", "9lives"], r"--name: '9lives' is not a valid C identifier"),
         (["--name", "switch"], r"--name: 'switch' is a C keyword"),
         (["--name", "a.b"], r"--name: 'a\.b' is not a valid C identifier"),
+        (["--name", "math"], r"^gimbalstab: error: --name: 'math' would write math\.h, which shadows the C standard header <math\.h>$"),
+        (["--name", "stdio"], r"--name: 'stdio' would write stdio\.h, which shadows the C standard header <stdio\.h>"),
+        (["--name", "String"], r"--name: 'String' would write String\.h, which shadows the C standard header <string\.h>"),
     ],
 )
 def test_bad_arguments_are_one_line_and_exit_2(tmp_path: Path, capsys, argv: list[str], match: str) -> None:

@@ -166,3 +166,14 @@ def test_example_compiles_and_shows_the_call_sequence(lqg_form: FixedGainForm, t
         out = subprocess.run([str(d / "main_example")], capture_output=True, text=True, timeout=60, check=True).stdout
         assert out.count("u = ") == 10
         assert "fault 0x1 at sample 5 (1 so far): reset" in out
+
+
+@pytest.mark.parametrize("header", ["math", "stdio", "stdlib", "string", "stdint", "limits", "time", "Math"])
+def test_names_that_shadow_a_standard_header_are_refused(header: str) -> None:
+    with pytest.raises(ConfigError, match=rf"^name: '{header}' would write {header}\.h, which shadows the C standard header"):
+        check_c_name(header)
+
+
+def test_names_that_only_contain_a_header_name_pass() -> None:
+    for name in ("gs_math", "mathematics", "stdio2", "my_string"):
+        assert check_c_name(name) == name

@@ -18,6 +18,16 @@ C_KEYWORDS = frozenset(
     """.split()
 )
 
+# The headers of the C standard library (C99, C11, C23): a <name>.h next to the generated
+# source would shadow one of them for any file that includes it with quotes.
+C_STANDARD_HEADERS = frozenset(
+    """
+    assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp signal stdarg
+    stdbool stddef stdint stdio stdlib string tgmath time wchar wctype
+    stdalign stdatomic stdnoreturn threads uchar stdbit stdckdint
+    """.split()
+)
+
 _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
 EXAMPLE_STEM = "main_example"  # main_example.c is written next to <name>.c
@@ -37,7 +47,8 @@ def check_c_name(name: str) -> str:
     ConfigError
         If ``name`` is not an identifier of C (letters, digits and ``_``, not starting
         with a digit), starts with ``_`` (reserved to the implementation), is a C
-        keyword, or would overwrite ``main_example.c``.
+        keyword, names a header of the C standard library (``math``, ``stdio``, ...),
+        or would overwrite ``main_example.c``.
 
     Examples
     --------
@@ -54,6 +65,8 @@ def check_c_name(name: str) -> str:
         )
     if name in C_KEYWORDS:
         raise ConfigError(f"{name!r} is a C keyword", key="name")
+    if name.lower() in C_STANDARD_HEADERS:  # lower: a case-insensitive file system
+        raise ConfigError(f"{name!r} would write {name}.h, which shadows the C standard header <{name.lower()}.h>", key="name")
     if name == EXAMPLE_STEM:
         raise ConfigError(f"{name!r} would overwrite {EXAMPLE_STEM}.c", key="name")
     return name
