@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from gimbalstab.cli import main
-from gimbalstab.codegen import config_hash
+from gimbalstab.codegen import c_literal, config_hash
 from gimbalstab.config import scenario_to_dict
 from tests._helpers import load
 from tests.codegen._sil import STRICT, compile_c
@@ -85,7 +85,8 @@ def test_pi_notch_emits_the_shipped_tuned_design(tmp_path: Path, capsys, real: s
     code, out, errors = run(["codegen", "--controller", "pi-notch", "--real", real, "--out", str(tmp_path)], capsys)
     assert code == 0 and errors == []
     source = (tmp_path / "gs_pi_notch.c").read_text()
-    assert f"{load_pi_design().kp!r}" in source  # the tuned Kp, printed to round-trip precision
+    # The tuned Kp, printed to round-trip precision in the build's own type.
+    assert (f"{load_pi_design().kp!r}" if real == "double" else c_literal(load_pi_design().kp, real="float")) in source
     compile_c([*STRICT, "-c", "gs_pi_notch.c", "-o", "gs_pi_notch.o"], cwd=tmp_path)
 
 

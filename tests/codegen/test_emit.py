@@ -177,3 +177,23 @@ def test_names_that_shadow_a_standard_header_are_refused(header: str) -> None:
 def test_names_that_only_contain_a_header_name_pass() -> None:
     for name in ("gs_math", "mathematics", "stdio2", "my_string"):
         assert check_c_name(name) == name
+
+
+def test_a_float_build_holds_the_gains_rounded_to_float(lqg_form: FixedGainForm) -> None:
+    src = generate(lqg_form, real="float").source
+    for name in ("A_c", "B_c", "C_c", "D_c", "E_c"):
+        table = c_table(src, name)
+        # Each literal (9 significant digits) names exactly the float nearest the double gain.
+        np.testing.assert_array_equal(table.astype(np.float32), getattr(lqg_form, name).astype(np.float32))
+    assert re.search(r"static const gs_lqg_real A_c\[6\]\[6\] = \{\n    \{[-0-9.e+]+f, ", src)
+    assert "U_MAX = 10.0f;" in src
+
+
+def test_a_gain_beyond_the_float_range_is_refused_for_a_float_build(lqg_form: FixedGainForm) -> None:
+    big = FixedGainForm(
+        A_c=lqg_form.A_c, B_c=lqg_form.B_c * 1e39, C_c=lqg_form.C_c, D_c=lqg_form.D_c, E_c=lqg_form.E_c,
+        saturation=lqg_form.saturation, period=lqg_form.period,
+    )
+    with pytest.raises(ConfigError, match=r"^real: B_c holds .*beyond the float range .*use --real double$"):
+        generate(big, real="float")
+    assert "B_c" in generate(big, real="double").source

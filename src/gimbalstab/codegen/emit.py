@@ -2,7 +2,8 @@
 and ``main_example.c``.
 
 The C has no dynamic memory and needs no libm (``isfinite`` is a macro). The gains are
-``static const`` tables printed with ``%.17g``, so they round-trip to the same doubles;
+``static const`` tables printed with ``%.17g``, so they round-trip to the same doubles
+(a float build gets float literals, so it compiles cleanly under ``-Wconversion``);
 the arithmetic follows :class:`gimbalstab.controllers.FixedGainController` operation by
 operation, so a double build agrees with it to rounding.
 """
@@ -58,10 +59,39 @@ def gains_hash(form: FixedGainForm) -> str:
     return h.hexdigest()
 
 
-def c_literal(value: float) -> str:
-    """A C double literal that round-trips: ``%.17g``, with ``.0`` added to integral values."""
-    text = "%.17g" % float(value)
-    return text if any(c in text for c in ".en") else text + ".0"
+def c_literal(value: float, *, real: str = "double") -> str:
+    """A C literal of type ``real`` that round-trips.
+
+    For ``"double"``: ``%.17g``, with ``.0`` added to integral values. For ``"float"``:
+    the value rounded to the nearest float, printed with ``%.9g`` and the suffix ``f``,
+    so that the compiler converts nothing (clean under ``-Wconversion``) and the float
+    build holds exactly ``float32(value)``.
+
+    Examples
+    --------
+    >>> c_literal(0.1), c_literal(0.1, real="float"), c_literal(10.0, real="float")
+    ('0.10000000000000001', '0.100000001f', '10.0f')
+    """
+    if real == "float":
+        text, suffix = "%.9g" % float(np.float32(value)), "f"
+    else:
+        text, suffix = "%.17g" % float(value), ""
+    return (text if any(c in text for c in ".en") else text + ".0") + suffix
+
+
+_FLOAT_MAX = float(np.finfo(np.float32).max)
+
+
+def _check_float_range(form: FixedGainForm, real: str) -> None:
+    if real != "float":
+        return
+    for name in (*_TABLES, "saturation"):
+        values = np.abs(np.asarray(getattr(form, name), dtype=float))
+        if values.size and float(np.max(values)) > _FLOAT_MAX:
+            raise ConfigError(
+                f"{name} holds {float(np.max(values)):.3g}, beyond the float range ({_FLOAT_MAX:.3g}); use --real double",
+                key="real",
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -118,22 +148,22 @@ class CSources:
         return written
 
 
-def _table(name: str, values: np.ndarray, real_t: str) -> str:
+def _table(name: str, values: np.ndarray, real_t: str, real: str) -> str:
     dims = "".join(f"[{d}]" for d in values.shape)
     if values.ndim == 1:
-        body = "{" + ", ".join(c_literal(v) for v in values) + "}"
+        body = "{" + ", ".join(c_literal(v, real=real) for v in values) + "}"
     else:
-        rows = ",\n".join("    {" + ", ".join(c_literal(v) for v in row) + "}" for row in values)
+        rows = ",\n".join("    {" + ", ".join(c_literal(v, real=real) for v in row) + "}" for row in values)
         body = "{\n" + rows + "\n}"
     return f"/* {name}: {_TABLE_COMMENTS[name]} */\nstatic const {real_t} {name}{dims} = {body};\n"
 
 
-def _tables(form: FixedGainForm, real_t: str) -> str:
+def _tables(form: FixedGainForm, real_t: str, real: str) -> str:
     out = []
     for name in _TABLES:
         values = np.asarray(getattr(form, name), dtype=float)
         if np.any(values != 0.0):
-            out.append(_table(name, values, real_t))
+            out.append(_table(name, values, real_t, real))
         else:  # never referenced: an unused static const would not compile with -Werror
             out.append(f"/* {name}: {_TABLE_COMMENTS[name]}, all zero: left out */\n")
     return "\n".join(out)
@@ -190,12 +220,13 @@ def generate_c(
         Printed in the header comment of both files.
     real
         ``"double"`` or ``"float"``: the typedef ``<name>_real`` of gains, state and arithmetic.
-        The gain literals are the same in both; a float build rounds them once, at compile time.
+        A float build's literals are the gains rounded to float (see :func:`c_literal`).
 
     Raises
     ------
     ConfigError
-        For a name that is not a usable C identifier, an unknown real type or a malformed form.
+        For a name that is not a usable C identifier, an unknown real type, a malformed form,
+        or, for ``"float"``, a gain beyond the float range.
 
     Examples
     --------
@@ -213,6 +244,7 @@ def generate_c(
     if real not in REAL_TYPES:
         raise ConfigError(f"must be one of {', '.join(REAL_TYPES)}, found {real!r}", key="real")
     plan = plan_step(form)
+    _check_float_range(form, real)
     cost = step_cost(form)
     real_t = f"{name}_real"
     common = {"name": name, "NAME": name.upper(), "order": plan.order, "state_size": max(plan.order, 1)}
@@ -237,8 +269,8 @@ def generate_c(
     source = SOURCE.substitute(
         common,
         provenance=provenance_for(f"{name}.c"),
-        tables=_tables(form, real_t),
-        u_max_literal=c_literal(form.saturation),
+        tables=_tables(form, real_t, real),
+        u_max_literal=c_literal(form.saturation, real=real),
         declarations=_declarations(plan, real_t),
         output=_group(plan.output_state.c_expression(), plan.output_input.c_expression()) or "0",
         update=_update(plan),
