@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from gimbalstab.codegen import CSources, Provenance, generate_c
+from gimbalstab.controllers import FaultPolicy
 from gimbalstab.design import FixedGainForm
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wdouble-promotion"]
@@ -69,8 +70,10 @@ def compile_c(args: list[str], *, cwd: Path) -> None:
         pytest.fail(f"compilation failed: {' '.join(args)}\n{proc.stderr}")
 
 
-def write_sources(form: FixedGainForm, directory: Path, *, name: str, real: str) -> CSources:
-    src = generate_c(form, name=name, real=real, provenance=PROVENANCE)
+def write_sources(
+    form: FixedGainForm, directory: Path, *, name: str, real: str, faults: FaultPolicy | None = None
+) -> CSources:
+    src = generate_c(form, name=name, real=real, provenance=PROVENANCE, faults=faults)
     src.write(directory)
     return src
 
@@ -144,9 +147,11 @@ class Built:
         )
 
 
-def build_shared(form: FixedGainForm, directory: Path, *, name: str, real: str) -> Built:
+def build_shared(
+    form: FixedGainForm, directory: Path, *, name: str, real: str, faults: FaultPolicy | None = None
+) -> Built:
     directory.mkdir(parents=True, exist_ok=True)
-    src = write_sources(form, directory, name=name, real=real)
+    src = write_sources(form, directory, name=name, real=real, faults=faults)
     lib = directory / f"lib{name}.so"
     compile_c([*STRICT, "-O2", "-fPIC", "-shared", f"{name}.c", "-o", lib.name], cwd=directory)
     return Built(directory=directory, sources=src, library=lib, form=form)

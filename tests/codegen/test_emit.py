@@ -79,7 +79,7 @@ def test_operation_count_of_a_dense_form() -> None:
     # u_lin: n + 2 products, n + 1 sums; du: 1; each state: n + 3 products, n + 2 sums.
     assert cost.multiplications == (n + 2) + n * (n + 3)
     assert cost.additions == (n + 1) + 1 + n * (n + 2)
-    assert cost.flops == 43 and cost.comparisons == 2 and cost.finiteness_tests == 3
+    assert cost.flops == 43 and cost.comparisons == 6 and cost.finiteness_tests == 3
 
 
 def test_operation_count_follows_the_sparsity(lqg_form: FixedGainForm) -> None:

@@ -31,9 +31,9 @@ AMPLITUDES = {"lqg": (1e-2, 1e-3, 1e-1), "pi-notch": (1.0, 2.0, 5.0)}
 
 
 def drive(seed: int, n: int, *, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
-    """A random z (V) and a command (V) with a step at n / 2."""
+    """A random z (V), within the default +-10 V span, and a command (V) with a step at n / 2."""
     rng = np.random.default_rng(seed)
-    z = amplitude * rng.standard_normal(n)
+    z = np.clip(amplitude * rng.standard_normal(n), -9.99, 9.99)
     cmd = np.where(np.arange(n) >= n // 2, 0.4365, 0.0) + 0.05 * rng.standard_normal(n)
     return z, cmd
 
@@ -123,17 +123,24 @@ def test_reset_after_a_fault_is_a_fresh_start(double_build: Built, kind: str) ->
     assert_u_equal(u_c, u_py, form.saturation)
 
 
-def test_state_overflow_faults_until_reset(double_build: Built) -> None:
-    ctrl = double_build.controller()
+def test_state_overflow_gives_the_safe_output_until_reset(double_build: Built) -> None:
+    ctrl, py = double_build.controller(), FixedGainController(double_build.form)
     u0 = ctrl.step(1e-2, 0.0)
+    assert u0 == py.step(1e-2, 0.0) and u0 != 0.0
     for i in range(ctrl.order):  # as if the state had run away and overflowed
         ctrl.state.x[i] = np.inf
-    held = [ctrl.step(1e-2, 0.0) for _ in range(3)]
-    assert held == [u0] * 3
-    assert ctrl.fault == FAULT_STATE and ctrl.n_faults == 3
+    py.x_c[:] = np.inf
+    # A state fault gives the safe output (0 V), not the last output, also when an input
+    # fault comes on top of it.
+    samples = [(1e-2, 0.0), (1e-2, 0.0), (np.nan, 0.0), (1e-2, 0.0)]
+    out_c = [ctrl.step(z, c) for z, c in samples]
+    out_py = [py.step(z, c) for z, c in samples]
+    assert out_c == out_py == [0.0] * 4
+    assert ctrl.fault == py.fault == FAULT_STATE | FAULT_INPUT and ctrl.n_faults == py.n_faults == 4
     ctrl.reset()
-    assert ctrl.step(1e-2, 0.0) == FixedGainController(double_build.form).step(1e-2, 0.0)
-    assert ctrl.fault == 0
+    py.reset()
+    assert ctrl.step(1e-2, 0.0) == py.step(1e-2, 0.0) == u0
+    assert ctrl.fault == py.fault == 0
 
 
 def test_sanitized_build_equals_python(

@@ -103,7 +103,9 @@ def test_divergence_is_detected_at_the_same_sample(scenario: Scenario, design: L
     plant = sampled_plant(scenario)
     f = lqg_fixed_gain(design, friction_estimate=True)
     unstable = dataclasses.replace(f, C_c=8.0 * f.C_c, D_c=8.0 * f.D_c, saturation=1e6)
-    fast, ref = both(plant, FixedGainController(unstable), duration=0.5)
+    # Without a fault policy: with one, the reference loop's controller would reject the
+    # huge gyro errors of the runaway (the compiled kernel runs the bare form).
+    fast, ref = both(plant, FixedGainController(unstable, faults=None), duration=0.5)
     assert ref.diverged_at is not None and ref.diverged_at < 0.5
     assert_close(fast, ref)  # NaN after divergence in both; the base rate goes on in both
 

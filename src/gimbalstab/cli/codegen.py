@@ -8,10 +8,11 @@ from pathlib import Path
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, out_path
+from gimbalstab.cli.app import app, option_keys, out_path
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.designs import load_pi_design
+from gimbalstab.controllers import FaultPolicy
 from gimbalstab.design import FixedGainForm, lqg_fixed_gain
 from gimbalstab.design.pi_notch import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError
@@ -60,22 +61,30 @@ def codegen(
     name: str | None = typer.Option(
         None, "--name", help="C identifier prefixing the files and symbols (default gs_lqg or gs_pi_notch)."
     ),
+    z_limit: float = typer.Option(10.0, "--z-limit", help="|z| above this, V, is an input fault (the ADC's range)."),
+    cmd_limit: float = typer.Option(10.0, "--cmd-limit", help="|cmd| above this, V, is an input fault."),
+    safe_output: float = typer.Option(0.0, "--safe-output", help="Output after a state fault until reset, V."),
     out: Path = typer.Option(Path("generated_c"), "--out", parser=out_path, metavar="<path>", help="Directory for <name>.h, <name>.c, main_example.c."),
 ) -> None:
-    """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance."""
+    """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance and fault policy."""
     c_name = name if name is not None else "gs_" + controller.value.replace("-", "_")
     try:
         check_c_name(c_name)  # before the design work
     except ConfigError as exc:
         raise ConfigError(exc.message, key="--name") from None
+    with option_keys(z_limit="--z-limit", cmd_limit="--cmd-limit", safe_output="--safe-output"):
+        faults = FaultPolicy(z_limit=z_limit, cmd_limit=cmd_limit, safe_output=safe_output)
     scenario = load_scenario(config)
-    form = controller_form(controller, scenario, design=design)
-    sources = generate_c(
-        form,
-        name=c_name,
-        real=real.value,
-        provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
-    )
+    with option_keys(safe_output="--safe-output"):
+        faults.check_output(scenario.actuator.saturation)  # before the design work
+        form = controller_form(controller, scenario, design=design)
+        sources = generate_c(
+            form,
+            name=c_name,
+            real=real.value,
+            provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
+            faults=faults,
+        )
     try:
         written = sources.write(out)
     except ConfigError as exc:

@@ -1,4 +1,4 @@
-"""Emit plain C99 for any fixed-gain controller (DESIGN.md 2): ``<name>.h``, ``<name>.c``
+"""Emit plain C99 for any fixed-gain controller: ``<name>.h``, ``<name>.c``
 and ``main_example.c``.
 
 The C has no dynamic memory and needs no libm (``isfinite`` is a macro). The gains are
@@ -24,6 +24,7 @@ from gimbalstab import __version__
 from gimbalstab.codegen.names import EXAMPLE_STEM, check_c_name
 from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
 from gimbalstab.codegen.templates import EXAMPLE, HEADER, PROVENANCE, SOURCE
+from gimbalstab.controllers.fixed_gain import FaultPolicy
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import ConfigError
 
@@ -207,6 +208,7 @@ def generate_c(
     name: str,
     provenance: Provenance,
     real: str = "double",
+    faults: FaultPolicy | None = None,
 ) -> CSources:
     """Generate the C99 sources of a fixed-gain controller.
 
@@ -221,6 +223,9 @@ def generate_c(
     real
         ``"double"`` or ``"float"``: the typedef ``<name>_real`` of gains, state and arithmetic.
         A float build's literals are the gains rounded to float (see :func:`c_literal`).
+    faults
+        The spans of z and cmd and the safe output (default
+        :class:`~gimbalstab.controllers.FaultPolicy`), as in the Python controller.
 
     Raises
     ------
@@ -245,6 +250,9 @@ def generate_c(
         raise ConfigError(f"must be one of {', '.join(REAL_TYPES)}, found {real!r}", key="real")
     plan = plan_step(form)
     _check_float_range(form, real)
+    policy = FaultPolicy() if faults is None else faults
+    policy.check_output(form.saturation)
+    spans = f"|z| <= {policy.z_limit:g} V, |cmd| <= {policy.cmd_limit:g} V"
     cost = step_cost(form)
     real_t = f"{name}_real"
     common = {"name": name, "NAME": name.upper(), "order": plan.order, "state_size": max(plan.order, 1)}
@@ -261,16 +269,25 @@ def generate_c(
             order=plan.order,
             real=real,
             cost=cost.summary(),
+            faults=f"{spans}, safe output {policy.safe_output:g} V",
         ).rstrip("\n")
 
     header = HEADER.substitute(
-        common, provenance=provenance_for(f"{name}.h"), real=real, period_literal=c_literal(form.period)
+        common,
+        provenance=provenance_for(f"{name}.h"),
+        real=real,
+        period_literal=c_literal(form.period),
+        spans=spans,
+        safe=f"{policy.safe_output:g}",
     )
     source = SOURCE.substitute(
         common,
         provenance=provenance_for(f"{name}.c"),
         tables=_tables(form, real_t, real),
         u_max_literal=c_literal(form.saturation, real=real),
+        z_limit_literal=c_literal(policy.z_limit, real=real),
+        cmd_limit_literal=c_literal(policy.cmd_limit, real=real),
+        u_safe_literal=c_literal(policy.safe_output, real=real),
         declarations=_declarations(plan, real_t),
         output=_group(plan.output_state.c_expression(), plan.output_input.c_expression()) or "0",
         update=_update(plan),

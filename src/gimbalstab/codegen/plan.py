@@ -1,6 +1,6 @@
 """What one step computes, term by term, and what it costs.
 
-Only the non-zero gains of the fixed-gain form (DESIGN.md 2) become terms, so the
+Only the non-zero gains of the fixed-gain form become terms, so the
 generated C and the operation count below describe the same arithmetic. Dropping an
 exactly zero term does not change a sum of finite numbers, so the C still computes
 what :class:`gimbalstab.controllers.FixedGainController` computes.
@@ -63,7 +63,7 @@ class StepCost:
     multiplications, additions
         Real multiplies and adds (subtractions included).
     comparisons
-        The two comparisons of the saturation.
+        The four comparisons of z and cmd with their spans and the two of the saturation.
     finiteness_tests
         ``isfinite`` on z, cmd and u_lin.
     """
@@ -154,4 +154,4 @@ def step_cost(form: FixedGainForm) -> StepCost:
         mul += sx.multiplications + se.multiplications + int(excess)
         add += sx.additions + se.additions + int(bool(sx.terms) and bool(se.terms))
         add += int(excess and bool(sx.terms or se.terms))
-    return StepCost(multiplications=mul, additions=add, comparisons=2, finiteness_tests=3)
+    return StepCost(multiplications=mul, additions=add, comparisons=6, finiteness_tests=3)

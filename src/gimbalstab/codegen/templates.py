@@ -22,12 +22,15 @@ PROVENANCE = Template(
  * order n    : $order
  * real       : $real
  * cost/step  : $cost
+ * faults     : $faults
  *
- * With e = [z, cmd] (gyro error and command, V), one step is (gimbalstab DESIGN.md 2)
+ * With e = [z, cmd] (gyro error and command, V), one step is
  *   u_lin = C_c x_c + D_c e
  *   u     = clip(u_lin, -u_max, u_max)
  *   x_c  <- A_c x_c + B_c e + E_c (u - u_lin)
- * in the operation order of gimbalstab.controllers.FixedGainController.
+ * in the operation order of gimbalstab.controllers.FixedGainController, with its
+ * fault policy: a sample with z or cmd not finite or outside its span is rejected,
+ * and after a state overflow the output is the safe value until reset.
  */
 """
 )
@@ -48,12 +51,12 @@ typedef $real ${name}_real;
 #define ${NAME}_PERIOD $period_literal /* T, s: call ${name}_step once per T */
 
 /* Bits of ${name}_state.fault. */
-#define ${NAME}_FAULT_INPUT 1u /* z or cmd was not finite: the sample was rejected */
-#define ${NAME}_FAULT_STATE 2u /* u_lin was not finite: x_c has overflowed; call ${name}_reset */
+#define ${NAME}_FAULT_INPUT 1u /* z or cmd was not finite or outside its span: the sample was rejected */
+#define ${NAME}_FAULT_STATE 2u /* u_lin was not finite: x_c has overflowed; the output is the safe value until ${name}_reset */
 
 typedef struct {
     ${name}_real x[$state_size];     /* x_c, the controller state */
-    ${name}_real u_last;   /* the last safe output, V */
+    ${name}_real u_last;   /* the output held on a rejected sample, V */
     unsigned int fault;    /* ${NAME}_FAULT_* bits, sticky until ${name}_reset */
     unsigned long n_faults; /* rejected samples since ${name}_init */
 } ${name}_state;
@@ -61,15 +64,16 @@ typedef struct {
 /* Zero the state, clear the fault bits and the fault counter. Call once before use. */
 void ${name}_init(${name}_state *s);
 
-/* Zero the state and the held output, clear the fault bits (n_faults is kept). */
+/* Zero the state, hold the safe output, clear the fault bits (n_faults is kept). */
 void ${name}_reset(${name}_state *s);
 
 /*
  * One sample: gyro error z (V) and command cmd (V) in, applied control u (V) out,
- * |u| <= u_max. If z or cmd is not finite, or the state has overflowed, the sample is
- * rejected: the state is left unchanged, the last safe output is returned again and a
- * fault bit is raised. After an input fault the next finite sample proceeds normally;
- * after a state fault every sample is rejected until ${name}_reset.
+ * |u| <= u_max. If z or cmd is not finite or lies outside its span ($spans), the
+ * sample is rejected: the state is left unchanged, the last output is returned again
+ * and ${NAME}_FAULT_INPUT is raised; the next good sample proceeds normally. If the
+ * state has overflowed, ${NAME}_FAULT_STATE is raised and the output goes to the safe
+ * value ($safe V) for every sample until ${name}_reset.
  */
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd);
 
@@ -89,6 +93,9 @@ SOURCE = Template(
 
 $tables
 static const ${name}_real U_MAX = $u_max_literal; /* V */
+static const ${name}_real Z_LIMIT = $z_limit_literal; /* V: |z| beyond is an input fault */
+static const ${name}_real CMD_LIMIT = $cmd_limit_literal; /* V: |cmd| beyond is an input fault */
+static const ${name}_real U_SAFE = $u_safe_literal; /* V: the output after a state fault */
 
 void ${name}_init(${name}_state *s)
 {
@@ -102,28 +109,29 @@ void ${name}_reset(${name}_state *s)
     for (i = 0; i < $state_size; ++i) {
         s->x[i] = 0;
     }
-    s->u_last = 0;
+    s->u_last = U_SAFE;
     s->fault = 0u;
 }
 
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd)
 {
 $declarations
-    if (!(isfinite(z) && isfinite(cmd))) {
+    if (!(isfinite(z) && isfinite(cmd)) || z > Z_LIMIT || z < -Z_LIMIT || cmd > CMD_LIMIT || cmd < -CMD_LIMIT) {
         s->fault |= ${NAME}_FAULT_INPUT;
         s->n_faults++;
         return s->u_last;
     }
     if (s->fault & ${NAME}_FAULT_STATE) {
         s->n_faults++;
-        return s->u_last;
+        return s->u_last; /* U_SAFE, since the state fault */
     }
 
     u_lin = $output;
     if (!isfinite(u_lin)) {
         s->fault |= ${NAME}_FAULT_STATE;
         s->n_faults++;
-        return s->u_last;
+        s->u_last = U_SAFE;
+        return U_SAFE;
     }
     u = u_lin;
     if (u > U_MAX) {
@@ -164,8 +172,9 @@ int main(void)
         ${name}_real u = ${name}_step(&ctrl, read_gyro_error(k), read_command(k));
         write_amplifier(u);
         if (ctrl.fault != 0u) {
-            /* The faulted sample held the last safe output. Report it, then decide: here the
-               controller restarts from rest; a system may also keep going after an input fault. */
+            /* An input fault held the last output; a state fault gave the safe output. Report
+               it, then decide: here the controller restarts from rest; a system may also keep
+               going after an input fault. */
             printf("fault 0x%x at sample %d (%lu so far): reset\\n", ctrl.fault, k, ctrl.n_faults);
             ${name}_reset(&ctrl);
         }

@@ -1,7 +1,16 @@
 """Runtime controllers: small objects with ``reset()`` and ``step(z, cmd) -> u``."""
 
 from gimbalstab.controllers.base import Controller, NoControl
-from gimbalstab.controllers.fixed_gain import FixedGainController, fixed_gain_form_of
+from gimbalstab.controllers.fixed_gain import FAULT_INPUT, FAULT_STATE, FaultPolicy, FixedGainController, fixed_gain_form_of
 from gimbalstab.controllers.lqg import PaperLQG
 
-__all__ = ["Controller", "FixedGainController", "NoControl", "PaperLQG", "fixed_gain_form_of"]
+__all__ = [
+    "FAULT_INPUT",
+    "FAULT_STATE",
+    "Controller",
+    "FaultPolicy",
+    "FixedGainController",
+    "NoControl",
+    "PaperLQG",
+    "fixed_gain_form_of",
+]

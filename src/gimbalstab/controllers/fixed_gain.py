@@ -1,24 +1,123 @@
-"""Runtime of the one fixed-gain form (DESIGN.md 2)."""
+"""Runtime of the one fixed-gain form, failing safe on inputs and states it must not trust.
+
+One step of the form (:mod:`gimbalstab.design.fixed_gain`), with e = [z, cmd]::
+
+    u_lin = C_c x_c + D_c e
+    u     = clip(u_lin, -u_max, u_max)
+    x_c  <- A_c x_c + B_c e + E_c (u - u_lin)
+
+around which the controller applies a :class:`FaultPolicy`: a sample whose z or cmd is
+not finite or lies outside its span is rejected (input fault: the state is left as it
+was and the last output is held), and a state that has overflowed (u_lin not finite)
+sets the output to the policy's safe value until :meth:`FixedGainController.reset`.
+The generated C (:mod:`gimbalstab.codegen`) does the same, operation for operation.
+"""
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
+from gimbalstab.errors import ConfigError
+
+FAULT_INPUT = 1  # z or cmd was not finite or outside its span: the sample was rejected
+FAULT_STATE = 2  # u_lin was not finite: x_c has overflowed; the output is the safe value until reset
+
+
+@dataclass(frozen=True, kw_only=True)
+class FaultPolicy:
+    """Which inputs a fixed-gain controller rejects, and where its output goes on a state fault.
+
+    Attributes
+    ----------
+    z_limit
+        |z| above this is an input fault, V (default 10 V, an ADC's range). A finite but
+        absurd gyro error (1e300) would otherwise throw the state far out and hold the
+        output saturated for seconds.
+    cmd_limit
+        |cmd| above this is an input fault, V (default 10 V).
+    safe_output
+        The output after a state fault, V, until reset (default 0 V: the motor unpowered).
+        Within ``[-u_max, u_max]`` of the controller it is used with.
+    """
+
+    z_limit: float = 10.0  # V
+    cmd_limit: float = 10.0  # V
+    safe_output: float = 0.0  # V
+
+    def __post_init__(self) -> None:
+        for name in ("z_limit", "cmd_limit"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"must be a finite number > 0 V, found {value!r}", key=name)
+        if not (isinstance(self.safe_output, (int, float)) and math.isfinite(self.safe_output)):
+            raise ConfigError(f"must be a finite number of volts, found {self.safe_output!r}", key="safe_output")
+
+    def check_output(self, saturation: float) -> None:
+        """Refuse a safe output the amplifier cannot give (``|safe_output| > u_max``)."""
+        if abs(self.safe_output) > saturation:
+            raise ConfigError(
+                f"must lie within the saturation [-{saturation:g}, {saturation:g}] V, found {self.safe_output!r}",
+                key="safe_output",
+            )
+
+    def accepts(self, z: float, cmd: float) -> bool:
+        """Whether a sample is trusted: both finite and within their spans (NaN fails every comparison)."""
+        return abs(z) <= self.z_limit and abs(cmd) <= self.cmd_limit
 
 
 class FixedGainController:
-    """Simulates a :class:`~gimbalstab.design.FixedGainForm` one sample at a time."""
+    """Simulates a :class:`~gimbalstab.design.FixedGainForm` one sample at a time, failing safe.
 
-    def __init__(self, form: FixedGainForm) -> None:
+    Parameters
+    ----------
+    form
+        The controller.
+    faults
+        What to reject and the output after a state fault (default :class:`FaultPolicy`).
+        None runs the bare form, with no fault handling, as the compiled simulator does.
+
+    Attributes
+    ----------
+    fault
+        ``FAULT_INPUT | FAULT_STATE`` bits raised since the last reset.
+    n_faults
+        Rejected samples since construction (kept by :meth:`reset`).
+
+    Notes
+    -----
+    The compiled simulator runs the bare form (see :func:`fixed_gain_form_of`): the two
+    differ only once a sample is rejected or the state overflows.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gimbalstab.design import FixedGainForm
+    >>> form = FixedGainForm(A_c=np.eye(1), B_c=np.array([[0.01, 0.0]]), C_c=np.ones(1),
+    ...                      D_c=np.array([2.0, 0.0]), E_c=np.array([0.1]), saturation=10.0, period=0.0025)
+    >>> c = FixedGainController(form)
+    >>> c.step(0.5, 0.0), c.step(1e300, 0.0), c.fault == FAULT_INPUT
+    (1.0, 1.0, True)
+    """
+
+    def __init__(self, form: FixedGainForm, *, faults: FaultPolicy | None = FaultPolicy()) -> None:
         self.form = form
         self.period = form.period
+        self.faults = faults
+        if faults is not None:
+            faults.check_output(form.saturation)
+        self.n_faults = 0
         self.reset()
 
     def reset(self) -> None:
-        """Zero controller state."""
+        """Zero the state, hold the safe output, clear the fault bits (``n_faults`` is kept)."""
         self.x_c = np.zeros(self.form.order)
         self.diagnostic = float("nan")
+        self.u_last = self.faults.safe_output if self.faults is not None else 0.0
+        self.fault = 0
 
     @property
     def friction_estimate(self) -> float:
@@ -26,14 +125,29 @@ class FixedGainController:
         return self.diagnostic
 
     def step(self, z: float, cmd: float) -> float:
-        """u_lin = C_c x_c + D_c e; u = clip(u_lin); x_c <- A_c x_c + B_c e + E_c (u - u_lin)."""
-        f = self.form
+        """One sample: the form's step, or the held / safe output on a fault (see the module)."""
+        f, policy = self.form, self.faults
+        if policy is not None:
+            if not policy.accepts(z, cmd):
+                self.fault |= FAULT_INPUT
+                self.n_faults += 1
+                return self.u_last
+            if self.fault & FAULT_STATE:
+                self.n_faults += 1
+                return self.u_last  # the safe output, since the state fault
         e = np.array([z, cmd])
-        u_lin = float(f.C_c @ self.x_c + f.D_c @ e)
-        u = min(max(u_lin, -f.saturation), f.saturation)
-        if f.F_c is not None and f.F_d is not None:
-            self.diagnostic = float(f.F_c @ self.x_c + f.F_d @ e)
-        self.x_c = f.A_c @ self.x_c + f.B_c @ e + f.E_c * (u - u_lin)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflowed state is caught below
+            u_lin = float(f.C_c @ self.x_c + f.D_c @ e)
+            if policy is not None and not math.isfinite(u_lin):
+                self.fault |= FAULT_STATE
+                self.n_faults += 1
+                self.u_last = policy.safe_output
+                return self.u_last
+            u = min(max(u_lin, -f.saturation), f.saturation)
+            if f.F_c is not None and f.F_d is not None:
+                self.diagnostic = float(f.F_c @ self.x_c + f.F_d @ e)
+            self.x_c = f.A_c @ self.x_c + f.B_c @ e + f.E_c * (u - u_lin)
+        self.u_last = u
         return u
 
 
@@ -43,7 +157,10 @@ def fixed_gain_form_of(controller: object) -> FixedGainForm | None:
     Known are :class:`FixedGainController`, :class:`~gimbalstab.controllers.PaperLQG`
     (through :func:`~gimbalstab.design.lqg_fixed_gain` with its T_f hat row)
     and :class:`~gimbalstab.controllers.NoControl` (order 0, u = 0). The compiled
-    simulator runs these; any other controller goes through the reference loop.
+    simulator runs these; any other controller goes through the reference loop. The
+    form has no :class:`FaultPolicy`: it behaves as a :class:`FixedGainController`
+    for as long as that rejects no sample and its state does not overflow (exactly,
+    for one built with ``faults=None``).
 
     Examples
     --------
