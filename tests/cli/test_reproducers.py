@@ -201,3 +201,28 @@ def test_every_json_writer_is_strict():
 
     doc = {"nan": float("nan"), "inf": float("inf"), "rows": [(1.0, float("-inf"))], "ok": 2.5}
     assert _strict_json(dumps_json(doc)) == {"nan": None, "inf": "inf", "rows": [[1.0, "-inf"]], "ok": 2.5}
+
+
+UNSTABLE_PI = """[pi_notch]
+kp = 40.0
+integral_corner_hz = 12.0
+period = 0.0025
+saturation = 10.0
+
+[[pi_notch.notches]]
+frequency_hz = 166.0
+radius = 0.999
+"""
+
+
+def test_compare_with_an_unstable_pi_warns_and_tabulates_instead_of_crashing(tmp_path, capsys):
+    out = tmp_path / "out"
+    design = toml(tmp_path, UNSTABLE_PI, name="unstable_pi.toml")
+    code, stdout, err = run(["compare", "--design", design, "--duration", "1", "--out", str(out)], capsys)
+    assert code == 0 and "Traceback" not in err
+    warned = [line for line in err.splitlines() if "PI + notch loop is unstable" in line]
+    assert len(warned) == 1 and warned[0].startswith("gimbalstab: warning: ")
+    row = next(line for line in stdout.splitlines() if line.startswith("delay margin (ms)"))
+    assert row.split()[-2:] == ["unstable", "-"]
+    summary = _strict_json((out / "compare.json").read_text(encoding="utf-8"))
+    assert summary["pi_notch"]["margins"]["stable"] is False and summary["lqg"]["margins"]["stable"] is True

@@ -7,6 +7,7 @@ the loop margins, each loop analysed by the same routine.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,7 @@ from gimbalstab.analysis.psd import PSD, band_table, welch_psd
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 from gimbalstab.report import compare_figures as cf
 from gimbalstab.report.figures import save_figure
@@ -89,6 +90,19 @@ def compare(
     sim = scenario.simulation
     design = design_scenario(scenario)
     forms = {"LQG": lqg_fixed_gain(design), "PI + notch": pi_notch_fixed_gain(pi_spec)}
+    # The loops first: an unstable one is said before the runs, whose result it explains.
+    loops = {}
+    for n, f in forms.items():
+        loop = fixed_gain_loop(scenario, f, delay=scenario.sampling.delay)
+        loops[n] = (loop, loop_margins(loop))
+        if not loops[n][1].stable:
+            radius = float(max(abs(loops[n][1].closed_loop_poles)))
+            warnings.warn(
+                f"the {n} loop is unstable on this plant (closed-loop spectral radius {radius:.4f}): "
+                "its margins are undefined, and its run shows an unstable loop held by the saturation or running away",
+                ConfigWarning,
+                stacklevel=2,
+            )
     ctrls: dict[str, Controller] = {"LQG": PaperLQG(design), "PI + notch": FixedGainController(forms["PI + notch"])}
     plant = sampled_plant(scenario)
     runs: dict[str, SimResult] = {}
@@ -97,10 +111,6 @@ def compare(
         runs[name] = simulate(plant, ctrl, duration=sim.duration, rng=np.random.default_rng(sim.seed), progress=stage)
     psds = {n: welch_psd(_error_V(r, sim.discard), period=plant.period, unit="mV", scale=1e3, segment=segment)
             for n, r in runs.items()}
-    loops = {}
-    for n, f in forms.items():
-        loop = fixed_gain_loop(scenario, f, delay=scenario.sampling.delay)
-        loops[n] = (loop, loop_margins(loop))
     summary = _summary(scenario, pi_spec, runs, psds, loops)
     return Comparison(scenario=scenario, pi_spec=pi_spec, runs=runs, psds=psds, loops=loops, summary=summary)
 
@@ -149,6 +159,15 @@ def _db(x: Any) -> str:
     return x if isinstance(x, str) else ("-" if x is None else f"{x:+.2f}")
 
 
+def _ms(x: Any) -> str:
+    return x if isinstance(x, str) else ("-" if x is None else f"{x * 1e3:.3f}")
+
+
+def _margin(margins: dict[str, Any], key: str, show: Any) -> str:
+    """A margin for the table; an unstable loop has none."""
+    return "unstable" if not margins["stable"] else show(margins[key])
+
+
 def comparison_table(summary: dict[str, Any]) -> str:
     """rms, mean square, ratios and margins of both loops, with the paper's hardware figures."""
     lq, pi, r, hw = summary["lqg"], summary["pi_notch"], summary["ratios_pi_over_lqg"], summary["paper_hardware"]
@@ -164,9 +183,9 @@ def comparison_table(summary: dict[str, Any]) -> str:
     ]
     for key, label in [("gain_margin_upper_db", "upper gain margin (dB)"), ("gain_margin_lower_db", "lower gain margin (dB)"),
                        ("phase_margin_deg", "phase margin, min |PM| (deg)")]:
-        rows.append([label, _db(lq["margins"][key]), _db(pi["margins"][key]), "", "-"])
-    ms = lambda v: v if isinstance(v, str) else f"{v * 1e3:.3f}"  # noqa: E731
-    rows.append(["delay margin (ms)", ms(lq["margins"]["delay_margin_s"]), ms(pi["margins"]["delay_margin_s"]), "", "-"])
+        rows.append([label, _margin(lq["margins"], key, _db), _margin(pi["margins"], key, _db), "", "-"])
+    rows.append(["delay margin (ms)", _margin(lq["margins"], "delay_margin_s", _ms),
+                 _margin(pi["margins"], "delay_margin_s", _ms), "", "-"])
     hz = lambda v: ", ".join(f"{x:.1f}" for x in v)  # noqa: E731
     rows.append(["gain crossovers (Hz)", hz(lq["margins"]["crossovers_hz"]), hz(pi["margins"]["crossovers_hz"]), "", "-"])
     rows.append(["min |1 + L|", f"{lq['margins']['min_return_difference']:.3f}", f"{pi['margins']['min_return_difference']:.3f}", "", "-"])
