@@ -41,3 +41,16 @@ def run_cli(argv: list[str], capsys: Any) -> tuple[int, str, str]:
 def error_lines(err: str) -> list[str]:
     """The stderr lines that are not the expected near-Nyquist (or other) warnings."""
     return [line for line in err.splitlines() if not line.startswith("gimbalstab: warning:")]
+
+
+# A PI + notch design file whose loop is unstable on the brassboard (Kp ten times the tuned one).
+UNSTABLE_PI = """[pi_notch]
+kp = 40.0
+integral_corner_hz = 12.0
+period = 0.0025
+saturation = 10.0
+
+[[pi_notch.notches]]
+frequency_hz = 166.0
+radius = 0.999
+"""

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tests._helpers import error_lines, run_cli as run
+from tests._helpers import UNSTABLE_PI, error_lines, run_cli as run
 
 
 def toml(tmp_path: Path, text: str, *, name: str = "config.toml") -> str:
@@ -201,18 +201,6 @@ def test_every_json_writer_is_strict():
 
     doc = {"nan": float("nan"), "inf": float("inf"), "rows": [(1.0, float("-inf"))], "ok": 2.5}
     assert _strict_json(dumps_json(doc)) == {"nan": None, "inf": "inf", "rows": [[1.0, "-inf"]], "ok": 2.5}
-
-
-UNSTABLE_PI = """[pi_notch]
-kp = 40.0
-integral_corner_hz = 12.0
-period = 0.0025
-saturation = 10.0
-
-[[pi_notch.notches]]
-frequency_hz = 166.0
-radius = 0.999
-"""
 
 
 def test_compare_with_an_unstable_pi_warns_and_tabulates_instead_of_crashing(tmp_path, capsys):

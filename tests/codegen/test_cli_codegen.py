@@ -142,3 +142,29 @@ def test_a_bad_fault_policy_names_its_option(tmp_path: Path, capsys, argv: list[
     assert code == 2 and len(errors) == 1
     assert re.search(match, errors[0]), errors[0]
     assert not out.exists()
+
+
+def test_codegen_warns_when_the_designs_loop_is_unstable(tmp_path: Path, capsys) -> None:
+    from tests._helpers import UNSTABLE_PI
+
+    design = tmp_path / "unstable_pi.toml"
+    design.write_text(UNSTABLE_PI, encoding="utf-8")
+    out = tmp_path / "c"
+    code = 0
+    try:
+        main(["codegen", "--controller", "pi-notch", "--design", str(design), "--out", str(out)])
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    _, err = capsys.readouterr()
+    warned = [line for line in err.splitlines() if "linear loop is unstable" in line]
+    assert code == 0 and len(warned) == 1
+    assert warned[0].startswith("gimbalstab: warning: the pi-notch design's linear loop is unstable on this plant")
+    assert (out / "gs_pi_notch.c").exists()  # still written: a warning, not a refusal
+
+
+def test_codegen_of_a_stable_design_does_not_warn(tmp_path: Path, capsys) -> None:
+    try:
+        main(["codegen", "--out", str(tmp_path)])
+    except SystemExit as exc:
+        assert not exc.code
+    assert "unstable" not in capsys.readouterr().err

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from enum import Enum
 from pathlib import Path
 
 import typer
 
+from gimbalstab.analysis.margins import fixed_gain_loop
 from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, option_keys, out_path
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
@@ -15,7 +17,7 @@ from gimbalstab.config.designs import load_pi_design
 from gimbalstab.controllers import FaultPolicy
 from gimbalstab.design import FixedGainForm, lqg_fixed_gain
 from gimbalstab.design.pi_notch import pi_notch_fixed_gain
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
@@ -84,6 +86,15 @@ def codegen(
             real=real.value,
             provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
             faults=faults,
+        )
+    radius = fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
+    if not radius < 1.0:
+        warnings.warn(
+            f"the {controller.value} design's linear loop is unstable on this plant (closed-loop spectral radius "
+            f"{radius:.4f} at sampling.delay = {scenario.sampling.delay:g} s): the generated controller will not "
+            "stabilise the gimbal",
+            ConfigWarning,
+            stacklevel=1,
         )
     try:
         written = sources.write(out)
