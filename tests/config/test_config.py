@@ -25,7 +25,7 @@ def test_preset_holds_table_one(brassboard):
     assert (s.gimbal.mode_frequency_hz, s.gyro.frequency_hz, s.gyro.damping) == (166.0, 159.0, 0.5)
     assert (s.actuator.amplifier_gain, s.actuator.torque_constant, s.gyro.scale_factor) == (0.1, 38.0, 8.73)
     assert (s.friction.coulomb_torque, s.estimator.process_noise_psd, s.regulator.control_weight) == (4.47, 250.0, 1e-7)
-    assert s.estimator.measurement_noise_psd == 5e-7 and s.gyro_noise.psd == 5e-7  # DESIGN.md 1.3
+    assert s.estimator.measurement_noise_psd == 5e-7 and s.gyro_noise.psd == 5e-7  # docs/model.md, reading 3
     assert math.isinf(s.estimator.friction_time_constant)
     assert s.sampling.period == 0.0025 and s.actuator.saturation == 10.0
     assert s.base_motion.lead_time_constant == pytest.approx(1 / (8 * math.pi), rel=1e-15)

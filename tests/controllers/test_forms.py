@@ -72,7 +72,7 @@ def test_forms_agree_in_closed_loop(design: LQGDesign, scenario: Scenario) -> No
 
 
 def test_saturation_bounds_u_and_prediction_uses_applied_u(design: LQGDesign) -> None:
-    # DESIGN.md 1.4: X_bar_k = A_d X_hat_{k-1} + B_d u_{k-1}, with u_{k-1} the saturated control.
+    # docs/model.md, reading 4: X_bar_k = A_d X_hat_{k-1} + B_d u_{k-1}, with u_{k-1} the saturated control.
     p = design.plant
     z, cmd = drive(4)
     ctrl = PaperLQG(design)

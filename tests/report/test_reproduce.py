@@ -33,7 +33,7 @@ def test_step_settles_within_50_ms_with_less_than_15_percent_overshoot(rep):
     st = rep.summary["step"]
     assert st["settling_time"] <= 0.050
     assert st["overshoot"] < 0.15
-    np.testing.assert_allclose(st["command"], 0.4365, rtol=1e-12)  # DESIGN.md 1.5
+    np.testing.assert_allclose(st["command"], 0.4365, rtol=1e-12)  # docs/model.md, reading 5
 
 
 def test_step_run_has_no_base_motion_or_noise_but_has_friction(rep):

@@ -1,7 +1,7 @@
 """``gimbalstab study ...``: studies that answer one of the paper's claims with numbers.
 
 ``study`` is a command group so that later studies join it as sub-commands; its first
-is ``study friction`` (issue 4, part 4).
+is ``study friction``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``gimbalstab study friction``: the paper's LQG against every friction law (issue 4, part 4).
+"""``gimbalstab study friction``: the paper's LQG against every friction law.
 
 The paper designs its estimator on a random-walk friction state (eq. 1 with tau = inf) and
 claims that it compensates the bearing friction "without the need to model stiction and
