@@ -70,7 +70,7 @@ def test_the_fig8_row_follows_step_rate(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("text", "key", "advice"),
     [
-        ("[gimbal]\nmode_damping = 0.0\n", "gimbal.mode_damping", "give gimbal.mode_damping the measured damping"),
+        ("[gimbal]\nmode_damping = 0.0\n", "gimbal.mode_damping", "give the mode its measured damping ratio"),
         ("[gimbal]\ninertia = 1e12\n", "gimbal.inertia", "use a smaller gimbal.inertia"),
         ("[sampling]\nperiod = 1e-9\n", "sampling.period", "or a longer sampling.period"),
     ],
@@ -214,3 +214,12 @@ def test_compare_with_an_unstable_pi_warns_and_tabulates_instead_of_crashing(tmp
     assert row.split()[-2:] == ["unstable", "-"]
     summary = _strict_json((out / "compare.json").read_text(encoding="utf-8"))
     assert summary["pi_notch"]["margins"]["stable"] is False and summary["lqg"]["margins"]["stable"] is True
+
+
+def test_changed_keys_flattens_an_array_of_tables():
+    from gimbalstab.cli.advice import _flat
+
+    doc = {"gimbal": {"inertia": 7.34, "modes": [{"damping": 0.0, "frequency_hz": 166.0}]}, "x": [1.0, 2.0]}
+    assert _flat(doc) == {
+        "gimbal.inertia": 7.34, "gimbal.modes[0].damping": 0.0, "gimbal.modes[0].frequency_hz": 166.0, "x": [1.0, 2.0]
+    }

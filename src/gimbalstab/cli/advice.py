@@ -18,18 +18,19 @@ from gimbalstab.design import LQGDesign, design_scenario
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 
-# What puts each state of the design model out of reach, the keys that set it, and the advice.
+# What puts each state of the design model out of reach: the keys that set it (patterns,
+# so that a mode's keys match however the [gimbal] table spells them) and the advice.
 _CAUSES: dict[str, tuple[tuple[str, ...], str]] = {
     "friction": (
-        ("gimbal.inertia", "sampling.period"),
+        (r"gimbal\.inertia$", r"sampling\.period$"),
         "the gyro cannot see the friction torque change the LOS rate within one sample (the change "
         "scales as sampling.period / gimbal.inertia), so the Kalman filter cannot estimate it; "
         "use a smaller gimbal.inertia or a longer sampling.period",
     ),
     "mode": (
-        ("gimbal.mode_damping", "gimbal.mode_frequency_hz", "sampling.period"),
+        (r"gimbal\.mode.*damping$", r"gimbal\.mode.*frequency_hz$", r"sampling\.period$"),
         "the structural mode is undamped or nearly so: its poles sit on the unit circle, where "
-        "the Kalman filter cannot place them; give gimbal.mode_damping the measured damping ratio "
+        "the Kalman filter cannot place them; give the mode its measured damping ratio "
         "(the brassboard's is 0.01)",
     ),
 }
@@ -38,11 +39,15 @@ _STATE = re.compile(r"mostly in state '([a-z_0-9]+)'")
 
 
 def _flat(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"a.b": value}`` of nested tables; an array of tables as ``a.b[0].c``."""
     out: dict[str, Any] = {}
     for key, value in table.items():
         where = f"{prefix}.{key}" if prefix else key
         if isinstance(value, dict):
             out |= _flat(value, where)
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            for i, item in enumerate(value):
+                out |= _flat(item, f"{where}[{i}]")
         else:
             out[where] = value
     return out
@@ -95,7 +100,7 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
     state = match.group(1) if match else ""
     involved, advice = _CAUSES.get("mode" if state.startswith("mode") else state, ((), _GENERIC))
     changed = changed_keys(scenario)
-    named = [k for k in involved if k in changed] or list(changed) or list(involved)
+    named = [k for k in changed if any(re.match(pattern, k) for pattern in involved)] or list(changed)
     values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in named if k in changed)
     what = str(exc).split(":", 1)[0]  # "Kalman filter", "LQR on x1..x3", ...
     return ConfigError(
