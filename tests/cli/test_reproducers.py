@@ -223,3 +223,20 @@ def test_changed_keys_flattens_an_array_of_tables():
     assert _flat(doc) == {
         "gimbal.inertia": 7.34, "gimbal.modes[0].damping": 0.0, "gimbal.modes[0].frequency_hz": 166.0, "x": [1.0, 2.0]
     }
+
+
+MORE_OPTION_ERRORS = [
+    (["tune", "--train-seed", "-1"], "--train-seed", "must be >= 0, found -1"),
+    (["tune", "--notch", "-5"], "--notch", "each must lie in (0, 200) Hz"),
+    (["tune", "--notch", "166,500"], "--notch", "found 500.0"),
+]
+
+
+@pytest.mark.parametrize(("argv", "option", "message"), MORE_OPTION_ERRORS, ids=[a[0] + " " + a[1] for a, _, _ in MORE_OPTION_ERRORS])
+def test_more_option_errors_name_the_option(tmp_path, capsys, argv, option, message):
+    out = tmp_path / "out"
+    code, _, err = run([*argv, "--out", str(out / "pi.toml") if argv[0] == "tune" else str(out)], capsys)
+    assert code == 2
+    line = one_error(err)
+    assert line.startswith(f"gimbalstab: error: {option}: ") and message in line, line
+    assert not out.exists()

@@ -61,6 +61,16 @@ def tune(
     # Every option is checked here, before the tuning starts.
     if not 0 <= test_seeds <= MAX_TEST_SEEDS:
         raise ConfigError(f"must lie in [0, {MAX_TEST_SEEDS}] (0 skips the evaluation), found {test_seeds}", key="--test-seeds")
+    if train_seed < 0:
+        raise ConfigError(f"must be >= 0, found {train_seed}", key="--train-seed")
+    notches = _floats(notch, "--notch") or ()
+    for f in notches:
+        if not 0.0 < f < s.sampling.nyquist_hz:
+            raise ConfigError(
+                f"each must lie in (0, {s.sampling.nyquist_hz:g}) Hz, below the Nyquist frequency of "
+                f"sampling.period = {s.sampling.period:g} s, found {f!r}",
+                key="--notch",
+            )
     check_run_length(s, train_duration, option="--train-duration")
     check_run_length(s, test_duration, option="--test-duration")
     kw: dict[str, Any] = {}
@@ -80,7 +90,7 @@ def tune(
             min_gain_margin_db=min_gm,
             min_phase_margin_deg=min_pm,
             gain_stabilise=gain_stabilise,
-            notch_frequencies_hz=_floats(notch, "--notch") or (),
+            notch_frequencies_hz=notches,
             training_seed=train_seed,
             duration=train_duration,
             **kw,
