@@ -229,6 +229,7 @@ MORE_OPTION_ERRORS = [
     (["tune", "--train-seed", "-1"], "--train-seed", "must be >= 0, found -1"),
     (["tune", "--notch", "-5"], "--notch", "each must lie in (0, 200) Hz"),
     (["tune", "--notch", "166,500"], "--notch", "found 500.0"),
+    (["codegen", "--name", "x" * 300], "--name", "is 300 characters long; at most 25"),
 ]
 
 

@@ -197,3 +197,9 @@ def test_a_gain_beyond_the_float_range_is_refused_for_a_float_build(lqg_form: Fi
     with pytest.raises(ConfigError, match=r"^real: B_c holds .*beyond the float range .*use --real double$"):
         generate(big, real="float")
     assert "B_c" in generate(big, real="double").source
+
+
+def test_a_name_too_long_for_c99_external_identifiers_is_refused() -> None:
+    assert check_c_name("a" * 25) == "a" * 25  # a..a_reset: 31 characters
+    with pytest.raises(ConfigError, match=r"^name: 'aaaaaaaaaaaaaaaa'\.\.\. is 26 characters long; at most 25 \(C99"):
+        check_c_name("a" * 26)

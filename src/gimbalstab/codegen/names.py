@@ -32,6 +32,10 @@ _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
 EXAMPLE_STEM = "main_example"  # main_example.c is written next to <name>.c
 
+# C99 (5.2.4.1) guarantees 31 significant initial characters in an external identifier;
+# the longest generated one is <name>_reset.
+MAX_NAME_LENGTH = 31 - len("_reset")
+
 
 def check_c_name(name: str) -> str:
     """Return ``name`` if it can prefix the generated C symbols, else raise.
@@ -46,8 +50,8 @@ def check_c_name(name: str) -> str:
     ------
     ConfigError
         If ``name`` is not an identifier of C (letters, digits and ``_``, not starting
-        with a digit), starts with ``_`` (reserved to the implementation), is a C
-        keyword, names a header of the C standard library (``math``, ``stdio``, ...),
+        with a digit), starts with ``_`` (reserved to the implementation), is longer
+        than :data:`MAX_NAME_LENGTH`, is a C keyword, names a header of the C standard library (``math``, ``stdio``, ...),
         or would overwrite ``main_example.c``.
 
     Examples
@@ -62,6 +66,12 @@ def check_c_name(name: str) -> str:
     if not _IDENTIFIER.match(name):
         raise ConfigError(
             f"{name!r} is not a valid C identifier (expected a letter, then letters, digits or '_')", key="name"
+        )
+    if len(name) > MAX_NAME_LENGTH:
+        raise ConfigError(
+            f"{name[:16]!r}... is {len(name)} characters long; at most {MAX_NAME_LENGTH} (C99 guarantees 31 "
+            "significant characters in an external name such as <name>_reset)",
+            key="name",
         )
     if name in C_KEYWORDS:
         raise ConfigError(f"{name!r} is a C keyword", key="name")
