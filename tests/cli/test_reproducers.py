@@ -241,3 +241,15 @@ def test_more_option_errors_name_the_option(tmp_path, capsys, argv, option, mess
     line = one_error(err)
     assert line.startswith(f"gimbalstab: error: {option}: ") and message in line, line
     assert not out.exists()
+
+
+def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
+    import gimbalstab.cli.commands as commands
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(commands, "run_simulation", exhausted)
+    code, _, err = run(["simulate", "--duration", "1"], capsys)
+    assert code == 2
+    assert one_error(err).startswith("gimbalstab: error: not enough memory for this run; shorten it")

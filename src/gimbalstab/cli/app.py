@@ -215,6 +215,11 @@ def run(argv: list[str] | None = None) -> None:
         fail(str(exc))
     except OSError as exc:
         fail(f"{exc.filename}: {exc.strerror or exc}" if exc.filename else str(exc))
+    except MemoryError:
+        fail(
+            "not enough memory for this run; shorten it (--duration, simulation.duration) "
+            "or use fewer sampling.substeps"
+        )
     if code == EXIT_INTERRUPTED:
         interrupted()
     if isinstance(code, int) and code != 0:
