@@ -99,3 +99,11 @@ def test_a_response_that_enters_the_band_as_the_record_ends_has_not_settled():
 def test_a_step_record_without_samples_is_a_named_error():
     with pytest.raises(GimbalstabError, match="at least 2 samples after the step, found 0"):
         step_metrics(np.zeros(0), np.zeros(0), target=1.0)
+
+
+def test_a_run_at_the_saturation_most_of_the_time_is_flagged():
+    los = [0.0, 1.0, -1.0, 1.0, -1.0]
+    half = run_metrics(result(los, control=[0.0, 10.0, -10.0, 1.0, 2.0]), discard=0.5, saturation=10.0)
+    assert half.saturation_fraction == 0.5 and not half.saturated  # half the time is not "most"
+    most = run_metrics(result(los, control=[0.0, 10.0, -10.0, -10.0, 2.0]), discard=0.5, saturation=10.0)
+    assert most.saturation_fraction == 0.75 and most.saturated and not most.diverged

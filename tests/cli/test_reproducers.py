@@ -253,3 +253,32 @@ def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
     code, _, err = run(["simulate", "--duration", "1"], capsys)
     assert code == 2
     assert one_error(err).startswith("gimbalstab: error: not enough memory for this run; shorten it")
+
+
+def test_a_friction_limit_cycle_is_flagged_saturated_and_never_wins_the_study(tmp_path, capsys):
+    # Friction x100 (T_o = 447 in-oz): the LQG sits at +-10 V in a +-4 rad/s limit cycle.
+    # It does not diverge, and its rms is a little below no control's.
+    config = toml(tmp_path, "[friction]\ncoulomb_torque = 447.0\n")
+    out = tmp_path / "sim"
+    code, _, _ = run(["simulate", "--config", config, "--duration", "3", "--out", str(out)], capsys)
+    assert code == 0
+    metrics = _strict_json((out / "metrics.json").read_text(encoding="utf-8"))
+    assert metrics["saturated"] is True and metrics["diverged"] is False
+    assert metrics["saturation_fraction"] > 0.9 and metrics["los_rate_peak"] > 1.0
+
+    study = tmp_path / "study"
+    argv = ["study", "friction", "--config", config, "--laws", "coulomb", "--duration", "3", "--out", str(study)]
+    code, stdout, _ = run(argv, capsys)
+    assert code == 0
+    row = _strict_json((study / "study.json").read_text(encoding="utf-8"))["laws"][0]
+    assert row["none_over_lqg"] > 1.0  # by the rms alone the LQG would "beat" no control
+    assert row["lqg"]["saturated"] is True and row["lqg_beats_none"] is False
+    assert "(saturated 100%)" in stdout
+
+
+def test_the_brassboard_lqg_is_not_flagged_saturated(tmp_path, capsys):
+    out = tmp_path / "sim"
+    code, _, _ = run(["simulate", "--duration", "2", "--out", str(out)], capsys)
+    assert code == 0
+    metrics = _strict_json((out / "metrics.json").read_text(encoding="utf-8"))
+    assert metrics["saturated"] is False and metrics["saturation_fraction"] < 0.01

@@ -11,6 +11,11 @@ from gimbalstab.sim.results import SimResult
 
 Array = np.ndarray
 
+#: A run whose control sits at the saturation for more than this fraction of its samples
+#: is flagged ``saturated``: its loop no longer acts as the linear design (a limit cycle
+#: or a runaway held by the saturation), whatever its rms says.
+SATURATED_FRACTION = 0.5
+
 
 def _window(result: SimResult, discard: float) -> Array:
     keep = result.time >= discard - 1e-12
@@ -43,6 +48,9 @@ class RunMetrics:
         Fraction of samples with |u| at the saturation level.
     diverged
         True if the run left the finite range.
+    saturated
+        True if ``saturation_fraction`` exceeds :data:`SATURATED_FRACTION`: a friction
+        limit cycle at +-u_max is bounded, so not ``diverged``, but it is not control.
     """
 
     los_rate_rms: float
@@ -51,6 +59,7 @@ class RunMetrics:
     control_rms: float
     saturation_fraction: float
     diverged: bool
+    saturated: bool
 
     def to_dict(self) -> dict[str, float | bool]:
         return asdict(self)
@@ -81,13 +90,15 @@ def run_metrics(result: SimResult, *, discard: float, saturation: float) -> RunM
     keep = _window(result, discard)
     los = result.los_rate[keep]
     u = result.control[keep]
+    saturated = float(np.mean(np.abs(u) >= saturation * (1.0 - 1e-12)))
     return RunMetrics(
         los_rate_rms=_rms(los),
         los_rate_peak=float(np.max(np.abs(los))),
         gyro_output_rms=_rms(result.gyro_output[keep]),
         control_rms=_rms(u),
-        saturation_fraction=float(np.mean(np.abs(u) >= saturation * (1.0 - 1e-12))),
+        saturation_fraction=saturated,
         diverged=result.diverged_at is not None,
+        saturated=saturated > SATURATED_FRACTION,
     )
 
 

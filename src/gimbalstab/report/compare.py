@@ -133,6 +133,7 @@ def _summary(scenario: Scenario, pi_spec: PINotchSpec, runs: dict[str, SimResult
                 "control_rms": rm.control_rms,
                 "saturation_fraction": rm.saturation_fraction,
                 "diverged": rm.diverged,
+                "saturated": rm.saturated,
             },
             "margins": m,
         }

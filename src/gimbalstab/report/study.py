@@ -163,7 +163,7 @@ def law_row(scenario: Scenario, runs: dict[str, SimResult]) -> dict[str, Any]:
     second < 1 favour the LQG); ``lqg_beats_none`` and ``lqg_beats_pi``;
     ``friction_rms`` (in-oz, the actual friction under the LQG); ``friction_estimate``
     with ``rms_error`` (in-oz) and ``correlation``. A diverged run's statistics cover
-    the samples before it diverged and never count as a win.
+    the samples before it diverged; a diverged or ``saturated`` run never counts as a win.
     """
     sim, u_max = scenario.simulation, scenario.actuator.saturation
     row: dict[str, Any] = {
@@ -178,8 +178,10 @@ def law_row(scenario: Scenario, runs: dict[str, SimResult]) -> dict[str, Any]:
     lqg, none, pi = row["lqg"], row["no_control"], row["pi_notch"]
     row["none_over_lqg"] = none["los_rate_rms"] / lqg["los_rate_rms"]
     row["lqg_over_pi"] = lqg["los_rate_rms"] / pi["los_rate_rms"]
-    row["lqg_beats_none"] = bool(not lqg["diverged"] and (none["diverged"] or row["none_over_lqg"] > 1.0))
-    row["lqg_beats_pi"] = bool(not lqg["diverged"] and (pi["diverged"] or row["lqg_over_pi"] < 1.0))
+    # A diverged run, or one held at the saturation most of the time (a limit cycle), never wins.
+    failed = {k: bool(row[k]["diverged"] or row[k]["saturated"]) for k in CONTROLLERS}
+    row["lqg_beats_none"] = bool(not failed["lqg"] and (failed["no_control"] or row["none_over_lqg"] > 1.0))
+    row["lqg_beats_pi"] = bool(not failed["lqg"] and (failed["pi_notch"] or row["lqg_over_pi"] < 1.0))
     r = runs["lqg"]
     keep = (r.time >= sim.discard - 1e-12) & np.isfinite(r.friction)
     row["friction_rms"] = _rms(r.friction[keep])
@@ -271,7 +273,9 @@ def friction_study(
 
 def _mrad(m: dict[str, Any]) -> str:
     text = f"{m['los_rate_rms'] * 1e3:.3f}"
-    return f"{text} (diverged at {m['diverged_at']:.3g} s)" if m["diverged"] else text
+    if m["diverged"]:
+        return f"{text} (diverged at {m['diverged_at']:.3g} s)"
+    return f"{text} (saturated {m['saturation_fraction']:.0%})" if m["saturated"] else text
 
 
 def study_table(rows: Sequence[dict[str, Any]]) -> str:
