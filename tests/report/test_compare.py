@@ -33,7 +33,14 @@ def test_compare_json_has_the_margin_keys_of_the_issue(cmp, tmp_path):
         assert {"gyro_error_rms_mV", "gyro_error_mean_square_mV2", "los_rate_rms"} <= set(d[key]["metrics"])
     np.testing.assert_allclose(d["lqg"]["margins"]["gain_margin_upper_db"], 2.7214, atol=1e-3)
     assert d["pi_notch"]["margins"]["gain_margin_lower_db"] == "-inf"
-    np.testing.assert_allclose(d["paper_hardware"]["rms_ratio_pi_over_lqg"], 4.94 / 3.42, rtol=1e-12)
+    # Against the paper's text (Sec. VI), not the module's own literals: "the mean square value
+    # of the error is 11.67 mV^2 (rms = 3.42 mV)", "24.41 mV^2 (rms = 4.94 mV)", "a 44.4%
+    # increase in the rms error". The figures are printed to 2 decimals, hence the tolerances.
+    hw = d["paper_hardware"]
+    for name in ("lqg", "pi_notch"):
+        np.testing.assert_allclose(hw[f"{name}_rms_mV"], np.sqrt(hw[f"{name}_mean_square_mV2"]), atol=0.005)
+    np.testing.assert_allclose(hw["rms_ratio_pi_over_lqg"], 1.444, atol=5e-4)
+    np.testing.assert_allclose(hw["mean_square_ratio_pi_over_lqg"], hw["rms_ratio_pi_over_lqg"] ** 2, rtol=5e-3)
     for stem in ("psd_both", "fig9_psd_lqg", "fig10_psd_pi_notch", "cumulative_rms", "time_histories", "bode", "nyquist"):
         assert (tmp_path / f"{stem}.png").stat().st_size > 10_000
     assert "paper hardware" in (tmp_path / "compare_table.txt").read_text()
