@@ -63,8 +63,16 @@ def test_ratios_and_estimate_metrics_are_those_of_the_runs(study):
                                    rtol=1e-12)
         np.testing.assert_allclose(r["lqg_over_pi"], r["lqg"]["los_rate_rms"] / r["pi_notch"]["los_rate_rms"],
                                    rtol=1e-12)
-        fe = r["friction_estimate"]
-        assert 0.0 < fe["rms_error"] < 10.0 and -1.0 <= fe["correlation"] <= 1.0
+    for law in study.laws:  # the estimate metrics against a direct computation from the LQG run
+        fe = law.row["friction_estimate"]
+        run = law.runs["lqg"]
+        keep = run.time >= study.scenario.simulation.discard - 1e-12
+        est, act = run.friction_estimate[keep], run.friction[keep]
+        d_est, d_act = est - est.mean(), act - act.mean()
+        pearson = float(np.sum(d_est * d_act) / np.sqrt(np.sum(d_est**2) * np.sum(d_act**2)))
+        np.testing.assert_allclose(fe["correlation"], pearson, rtol=1e-9)
+        np.testing.assert_allclose(fe["rms_error"], np.sqrt(np.mean((est - act) ** 2)), rtol=1e-12)
+        assert fe["correlation"] > 0.0, law.law  # the estimate follows the friction, not against it
     # the laws share every random stream, so the uncontrolled base rate is the same in every row
     base = [r.runs["no_control"].base_rate for r in study.laws]
     for b in base[1:]:
