@@ -105,6 +105,28 @@ def test_other_parameters_flow_through(table, key, value):
     assert changed.summary["lqg"]["los_rate_rms"] != base.summary["lqg"]["los_rate_rms"]
 
 
+@pytest.mark.parametrize(
+    ("table", "key", "value", "preset", "power"),
+    [
+        # The LOS-rate error is a sum of parts driven by the friction (in proportion to T_o),
+        # by the gyro noise (to the square root of its PSD) and by the base motion (to its
+        # gain). Scaling one source by s scales the total rms by a factor between 1 and s,
+        # the other parts staying as they were.
+        ("friction", "coulomb_torque", 2.0, 4.47, 1.0),
+        ("gyro_noise", "psd", 2e-6, 5e-7, 0.5),
+        ("base_motion", "gain", 1.5e-2, 0.766e-2, 1.0),
+    ],
+)
+def test_scaling_one_disturbance_moves_the_rms_its_way_and_by_less_than_it(table, key, value, preset, power):
+    base = reproduce(quiet_scenario(simulation={"duration": 1.0}))
+    assert getattr(getattr(base.scenario, table), key) == preset
+    changed = reproduce(quiet_scenario(**{table: {key: value}}, simulation={"duration": 1.0}))
+    ratio = changed.summary["lqg"]["los_rate_rms"] / base.summary["lqg"]["los_rate_rms"]
+    scale = (value / preset) ** power
+    low, high = sorted((1.0, scale))
+    assert low < ratio < high, (ratio, scale)
+
+
 def test_summary_carries_the_paper_designs_margins(rep):
     m = rep.summary["margins"]
     assert m["stable"] and m["delay_margin_s"] < 2.5e-3  # fragile: under one sample of delay
