@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from gimbalstab.cli import main
-from gimbalstab.codegen import config_hash
+from gimbalstab.codegen import c_literal, config_hash
 from gimbalstab.config import scenario_to_dict
 from tests._helpers import load
 from tests.codegen._sil import STRICT, compile_c
@@ -57,6 +57,9 @@ def test_config_and_name_reach_the_output(tmp_path: Path, capsys) -> None:
         (["--name", "9lives"], r"--name: '9lives' is not a valid C identifier"),
         (["--name", "switch"], r"--name: 'switch' is a C keyword"),
         (["--name", "a.b"], r"--name: 'a\.b' is not a valid C identifier"),
+        (["--name", "math"], r"^gimbalstab: error: --name: 'math' would write math\.h, which shadows the C standard header <math\.h>$"),
+        (["--name", "stdio"], r"--name: 'stdio' would write stdio\.h, which shadows the C standard header <stdio\.h>"),
+        (["--name", "String"], r"--name: 'String' would write String\.h, which shadows the C standard header <string\.h>"),
     ],
 )
 def test_bad_arguments_are_one_line_and_exit_2(tmp_path: Path, capsys, argv: list[str], match: str) -> None:
@@ -82,7 +85,8 @@ def test_pi_notch_emits_the_shipped_tuned_design(tmp_path: Path, capsys, real: s
     code, out, errors = run(["codegen", "--controller", "pi-notch", "--real", real, "--out", str(tmp_path)], capsys)
     assert code == 0 and errors == []
     source = (tmp_path / "gs_pi_notch.c").read_text()
-    assert f"{load_pi_design().kp!r}" in source  # the tuned Kp, printed to round-trip precision
+    # The tuned Kp, printed to round-trip precision in the build's own type.
+    assert (f"{load_pi_design().kp!r}" if real == "double" else c_literal(load_pi_design().kp, real="float")) in source
     compile_c([*STRICT, "-c", "gs_pi_notch.c", "-o", "gs_pi_notch.o"], cwd=tmp_path)
 
 
@@ -113,3 +117,54 @@ def test_pi_notch_bad_design_is_one_line_and_exit_2(tmp_path: Path, capsys, argv
     assert code == 2 and len(errors) == 1
     assert re.search(match, errors[0]), errors[0]
     assert not (tmp_path / "c").exists()
+
+
+def test_the_fault_policy_options_reach_the_c(tmp_path: Path, capsys) -> None:
+    argv = ["codegen", "--z-limit", "5", "--cmd-limit", "2.5", "--safe-output", "-0.5", "--out", str(tmp_path)]
+    code, _, errors = run(argv, capsys)
+    assert code == 0 and errors == []
+    source = (tmp_path / "gs_lqg.c").read_text()
+    assert "Z_LIMIT = 5.0;" in source and "CMD_LIMIT = 2.5;" in source and "U_SAFE = -0.5;" in source
+    assert "faults     : |z| <= 5 V, |cmd| <= 2.5 V, safe output -0.5 V" in source
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--z-limit", "0"], r"^gimbalstab: error: --z-limit: must be a finite number > 0 V, found 0.0$"),
+        (["--cmd-limit", "nan"], r"^gimbalstab: error: --cmd-limit: must be a finite number > 0 V"),
+        (["--safe-output", "11"], r"^gimbalstab: error: --safe-output: must lie within the saturation \[-10, 10\] V"),
+    ],
+)
+def test_a_bad_fault_policy_names_its_option(tmp_path: Path, capsys, argv: list[str], match: str) -> None:
+    out = tmp_path / "c"
+    code, _, errors = run(["codegen", *argv, "--out", str(out)], capsys)
+    assert code == 2 and len(errors) == 1
+    assert re.search(match, errors[0]), errors[0]
+    assert not out.exists()
+
+
+def test_codegen_warns_when_the_designs_loop_is_unstable(tmp_path: Path, capsys) -> None:
+    from tests._helpers import UNSTABLE_PI
+
+    design = tmp_path / "unstable_pi.toml"
+    design.write_text(UNSTABLE_PI, encoding="utf-8")
+    out = tmp_path / "c"
+    code = 0
+    try:
+        main(["codegen", "--controller", "pi-notch", "--design", str(design), "--out", str(out)])
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    _, err = capsys.readouterr()
+    warned = [line for line in err.splitlines() if "linear loop is unstable" in line]
+    assert code == 0 and len(warned) == 1
+    assert warned[0].startswith("gimbalstab: warning: the pi-notch design's linear loop is unstable on this plant")
+    assert (out / "gs_pi_notch.c").exists()  # still written: a warning, not a refusal
+
+
+def test_codegen_of_a_stable_design_does_not_warn(tmp_path: Path, capsys) -> None:
+    try:
+        main(["codegen", "--out", str(tmp_path)])
+    except SystemExit as exc:
+        assert not exc.code
+    assert "unstable" not in capsys.readouterr().err

@@ -79,7 +79,7 @@ def test_operation_count_of_a_dense_form() -> None:
     # u_lin: n + 2 products, n + 1 sums; du: 1; each state: n + 3 products, n + 2 sums.
     assert cost.multiplications == (n + 2) + n * (n + 3)
     assert cost.additions == (n + 1) + 1 + n * (n + 2)
-    assert cost.flops == 43 and cost.comparisons == 2 and cost.finiteness_tests == 3
+    assert cost.flops == 43 and cost.comparisons == 6 and cost.finiteness_tests == 3
 
 
 def test_operation_count_follows_the_sparsity(lqg_form: FixedGainForm) -> None:
@@ -166,3 +166,40 @@ def test_example_compiles_and_shows_the_call_sequence(lqg_form: FixedGainForm, t
         out = subprocess.run([str(d / "main_example")], capture_output=True, text=True, timeout=60, check=True).stdout
         assert out.count("u = ") == 10
         assert "fault 0x1 at sample 5 (1 so far): reset" in out
+
+
+@pytest.mark.parametrize("header", ["math", "stdio", "stdlib", "string", "stdint", "limits", "time", "Math"])
+def test_names_that_shadow_a_standard_header_are_refused(header: str) -> None:
+    with pytest.raises(ConfigError, match=rf"^name: '{header}' would write {header}\.h, which shadows the C standard header"):
+        check_c_name(header)
+
+
+def test_names_that_only_contain_a_header_name_pass() -> None:
+    for name in ("gs_math", "mathematics", "stdio2", "my_string"):
+        assert check_c_name(name) == name
+
+
+def test_a_float_build_holds_the_gains_rounded_to_float(lqg_form: FixedGainForm) -> None:
+    src = generate(lqg_form, real="float").source
+    for name in ("A_c", "B_c", "C_c", "D_c", "E_c"):
+        table = c_table(src, name)
+        # Each literal (9 significant digits) names exactly the float nearest the double gain.
+        np.testing.assert_array_equal(table.astype(np.float32), getattr(lqg_form, name).astype(np.float32))
+    assert re.search(r"static const gs_lqg_real A_c\[6\]\[6\] = \{\n    \{[-0-9.e+]+f, ", src)
+    assert "U_MAX = 10.0f;" in src
+
+
+def test_a_gain_beyond_the_float_range_is_refused_for_a_float_build(lqg_form: FixedGainForm) -> None:
+    big = FixedGainForm(
+        A_c=lqg_form.A_c, B_c=lqg_form.B_c * 1e39, C_c=lqg_form.C_c, D_c=lqg_form.D_c, E_c=lqg_form.E_c,
+        saturation=lqg_form.saturation, period=lqg_form.period,
+    )
+    with pytest.raises(ConfigError, match=r"^real: B_c holds .*beyond the float range .*use --real double$"):
+        generate(big, real="float")
+    assert "B_c" in generate(big, real="double").source
+
+
+def test_a_name_too_long_for_c99_external_identifiers_is_refused() -> None:
+    assert check_c_name("a" * 25) == "a" * 25  # a..a_reset: 31 characters
+    with pytest.raises(ConfigError, match=r"^name: 'aaaaaaaaaaaaaaaa'\.\.\. is 26 characters long; at most 25 \(C99"):
+        check_c_name("a" * 26)

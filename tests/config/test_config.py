@@ -25,7 +25,7 @@ def test_preset_holds_table_one(brassboard):
     assert (s.gimbal.modes[0].frequency_hz, s.gyro.frequency_hz, s.gyro.damping) == (166.0, 159.0, 0.5)
     assert (s.actuator.amplifier_gain, s.actuator.torque_constant, s.gyro.scale_factor) == (0.1, 38.0, 8.73)
     assert (s.friction.coulomb_torque, s.estimator.process_noise_psd, s.regulator.control_weight) == (4.47, 250.0, 1e-7)
-    assert s.estimator.measurement_noise_psd == 5e-7 and s.gyro_noise.psd == 5e-7  # DESIGN.md 1.3
+    assert s.estimator.measurement_noise_psd == 5e-7 and s.gyro_noise.psd == 5e-7  # docs/model.md, reading 3
     assert math.isinf(s.estimator.friction_time_constant)
     assert s.sampling.period == 0.0025 and s.actuator.saturation == 10.0
     assert s.base_motion.lead_time_constant == pytest.approx(1 / (8 * math.pi), rel=1e-15)
@@ -117,3 +117,48 @@ def test_delay_outside_the_sample_is_rejected(tmp_path, delay):
 def test_delay_defaults_to_zero_and_may_be_a_whole_sample(brassboard):
     assert brassboard.sampling.delay == 0.0
     assert quiet_scenario(sampling={"delay": 0.0025}).sampling.delay == 0.0025
+
+
+@pytest.mark.parametrize(
+    ("simulation", "match"),
+    [
+        ({"step_rate": 0.0}, r"^simulation\.step_rate: must be non-zero.*found 0\.0$"),
+        ({"step_duration": 0.001}, r"^simulation\.step_duration: must cover at least 20 samples .*found 0\.001 s$"),
+        ({"step_duration": 0.0499}, r"^simulation\.step_duration: must cover at least 20 samples"),
+    ],
+)
+def test_a_step_test_that_cannot_be_measured_is_refused(simulation, match):
+    with pytest.raises(ConfigError, match=match):
+        quiet_scenario(simulation=simulation)
+
+
+def test_the_shortest_measurable_step_test_and_a_negative_step_are_accepted():
+    s = quiet_scenario(simulation={"step_duration": 0.05, "step_rate": -0.05})
+    assert s.simulation.step_duration == 0.05 and s.simulation.step_rate == -0.05
+
+
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf[gimbal]\nmode_frequency_hz = 150.0\n")
+    s = load_scenario(path)
+    assert s.gimbal.modes[0].frequency_hz == 150.0
+
+
+def test_a_byte_order_mark_in_a_data_file_is_accepted(tmp_path):
+    table = tmp_path / "psd.csv"
+    table.write_bytes(b"\xef\xbb\xbf0.1,1e-6\n10,1e-6\n100,1e-8\n")  # no header: the mark sits on a number
+    path = tmp_path / "c.toml"
+    path.write_text('[base_motion]\nmodel = "psd_table"\n[base_motion.psd_table]\nfile = "psd.csv"\n', encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        s = load_scenario(path)
+    assert s.base_motion.psd_table.frequency_hz == (0.1, 10.0, 100.0)
+
+
+def test_a_design_file_with_a_byte_order_mark_is_read(tmp_path):
+    from gimbalstab.config.designs import default_pi_design_path, load_pi_design, load_tuning_metadata
+
+    path = tmp_path / "pi.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + default_pi_design_path().read_bytes())
+    assert load_pi_design(path) == load_pi_design()
+    assert load_tuning_metadata(path) == load_tuning_metadata()

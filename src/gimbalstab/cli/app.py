@@ -6,17 +6,24 @@ traceback shown to a user is a bug.
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import shlex
+import shutil
 import sys
+import tempfile
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 import typer
 from typer.exceptions import TyperException
 
 from gimbalstab import __version__
-from gimbalstab.errors import GimbalstabError
+from gimbalstab.cli import EXIT_INTERRUPTED, interrupted
+from gimbalstab.errors import ConfigError, GimbalstabError
+from gimbalstab.params import Scenario
 
 EXIT_USAGE = 2
 
@@ -118,8 +125,96 @@ def progress_display() -> Iterator[Callable[[str, float], None]]:
         bar.close()
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Entry point of the ``gimbalstab`` script."""
+@contextmanager
+def staged_output(out: Path) -> Iterator[Path]:
+    """A hidden staging directory inside ``out`` whose files move into ``out`` when the work ends.
+
+    Every file is written into the staging directory and moved into place by
+    :func:`os.replace` (atomic on one file system) only after the block has completed.
+    On any exception, Ctrl-C included, the staging directory and whatever was written
+    into it are removed, so an interrupted command leaves no half-written file behind.
+
+    Parameters
+    ----------
+    out
+        The output directory (created if missing, before any work starts).
+
+    Yields
+    ------
+    Path
+        The staging directory: write there, and name a file to the user as
+        ``out / path.relative_to(staging)`` (see :func:`published`).
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out))
+    try:
+        yield stage
+        for path in sorted(stage.rglob("*")):
+            if path.is_file():
+                target = out / path.relative_to(stage)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(path, target)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def published(paths: list[Path], *, stage: Path, out: Path) -> list[Path]:
+    """Where the files written into ``stage`` end up once :func:`staged_output` has moved them."""
+    return [out / path.relative_to(stage) for path in paths]
+
+
+def out_path(value: str | Path) -> Path:
+    """Parse a ``--out`` value (``parser=out_path``): any path but an empty one.
+
+    An empty string would otherwise become ``Path(".")`` and the command would write its
+    files into the working directory.
+    """
+    text = str(value) if isinstance(value, Path) else value
+    if not text.strip():
+        raise typer.BadParameter(f"must be a path, found {value!r}")
+    return Path(text)
+
+
+@contextmanager
+def option_keys(**options: str) -> Iterator[None]:
+    """Name the command-line option, not the field it fills, in a ConfigError raised in the block.
+
+    Parameters
+    ----------
+    options
+        Field name (the error's key) to option, e.g. ``gain_margins_db="--gm"``.
+    """
+    try:
+        yield
+    except ConfigError as exc:
+        if exc.key in options:
+            raise ConfigError(exc.message, key=options[exc.key]) from None
+        raise
+
+
+def check_run_length(scenario: Scenario, value: float | None, *, option: str) -> None:
+    """Refuse, before any work, a run length that the ``[simulation]`` table would refuse as its duration.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``option``, e.g. ``--test-duration: must be shorter ...``.
+    """
+    if value is None:
+        return
+    sim = scenario.simulation
+    try:
+        dataclasses.replace(sim, duration=value)
+    except ConfigError as exc:
+        # The table names its own field; a run length too short is the discard's complaint.
+        message = exc.message if exc.key == "duration" else (
+            f"must be longer than simulation.discard = {sim.discard} s, found {value!r}"
+        )
+        raise ConfigError(message, key=option) from None
+
+
+def run(argv: list[str] | None = None) -> None:
+    """Register the commands and run one; errors end as one line and exit 2 (see :func:`gimbalstab.cli.main`)."""
     from gimbalstab.cli import commands  # noqa: F401  (registers the commands)
     from gimbalstab.cli import compare  # noqa: F401  (registers `tune` and `compare`)
     from gimbalstab.cli import sweep  # noqa: F401  (registers the sweep command)
@@ -130,10 +225,11 @@ def main(argv: list[str] | None = None) -> None:
     warnings.showwarning = _show_warning
     command = typer.main.get_command(app)
     try:
-        command.main(args=argv, prog_name="gimbalstab", standalone_mode=False)
+        # Outside standalone mode typer turns Ctrl-C into the return value 130 and
+        # `typer.Exit(code)` into `code`; neither may be dropped.
+        code = command.main(args=argv, prog_name="gimbalstab", standalone_mode=False)
     except (typer.Abort, KeyboardInterrupt):
-        sys.stderr.write("gimbalstab: interrupted\n")
-        raise SystemExit(130) from None
+        interrupted()
     except TyperException as exc:  # usage errors: unknown option, bad choice, missing value
         ctx = getattr(exc, "ctx", None)
         if type(exc).__name__ == "NoArgsIsHelpError" and ctx is not None:
@@ -144,3 +240,12 @@ def main(argv: list[str] | None = None) -> None:
         fail(str(exc))
     except OSError as exc:
         fail(f"{exc.filename}: {exc.strerror or exc}" if exc.filename else str(exc))
+    except MemoryError:
+        fail(
+            "not enough memory for this run; shorten it (--duration, simulation.duration) "
+            "or use fewer sampling.substeps"
+        )
+    if code == EXIT_INTERRUPTED:
+        interrupted()
+    if isinstance(code, int) and code != 0:
+        raise SystemExit(code)

@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+import warnings
 from enum import Enum
 from pathlib import Path
 
 import typer
 
-from gimbalstab.cli.app import app
+from gimbalstab.analysis.margins import fixed_gain_loop
+from gimbalstab.cli.advice import designed
+from gimbalstab.cli.app import app, option_keys, out_path
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.designs import load_pi_design
-from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
+from gimbalstab.controllers import FaultPolicy
+from gimbalstab.design import FixedGainForm, lqg_fixed_gain
 from gimbalstab.design.pi_notch import check_design_period, pi_notch_fixed_gain
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
@@ -38,7 +42,7 @@ def controller_form(controller: CodegenController, scenario: Scenario, *, design
     if controller is CodegenController.lqg:
         if design is not None:
             raise ConfigError("--design is a PI + notch design file; the LQG is designed from --config", key="--design")
-        return lqg_fixed_gain(design_scenario(scenario))
+        return lqg_fixed_gain(designed(scenario))
     spec = load_pi_design(design)
     check_design_period(spec, scenario.sampling.period)
     return pi_notch_fixed_gain(spec)
@@ -55,22 +59,39 @@ def codegen(
     name: str | None = typer.Option(
         None, "--name", help="C identifier prefixing the files and symbols (default gs_lqg or gs_pi_notch)."
     ),
-    out: Path = typer.Option(Path("generated_c"), "--out", help="Directory for <name>.h, <name>.c, main_example.c."),
+    z_limit: float = typer.Option(10.0, "--z-limit", help="|z| above this, V, is an input fault (the ADC's range)."),
+    cmd_limit: float = typer.Option(10.0, "--cmd-limit", help="|cmd| above this, V, is an input fault."),
+    safe_output: float = typer.Option(0.0, "--safe-output", help="Output after a state fault until reset, V."),
+    out: Path = typer.Option(Path("generated_c"), "--out", parser=out_path, metavar="<path>", help="Directory for <name>.h, <name>.c, main_example.c."),
 ) -> None:
-    """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance."""
+    """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance and fault policy."""
     c_name = name if name is not None else "gs_" + controller.value.replace("-", "_")
     try:
         check_c_name(c_name)  # before the design work
     except ConfigError as exc:
         raise ConfigError(exc.message, key="--name") from None
+    with option_keys(z_limit="--z-limit", cmd_limit="--cmd-limit", safe_output="--safe-output"):
+        faults = FaultPolicy(z_limit=z_limit, cmd_limit=cmd_limit, safe_output=safe_output)
     scenario = load_scenario(config)
-    form = controller_form(controller, scenario, design=design)
-    sources = generate_c(
-        form,
-        name=c_name,
-        real=real.value,
-        provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
-    )
+    with option_keys(safe_output="--safe-output"):
+        faults.check_output(scenario.actuator.saturation)  # before the design work
+        form = controller_form(controller, scenario, design=design)
+        sources = generate_c(
+            form,
+            name=c_name,
+            real=real.value,
+            provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
+            faults=faults,
+        )
+    radius = fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
+    if not radius < 1.0:
+        warnings.warn(
+            f"the {controller.value} design's linear loop is unstable on this plant (closed-loop spectral radius "
+            f"{radius:.4f} at sampling.delay = {scenario.sampling.delay:g} s): the generated controller will not "
+            "stabilise the gimbal",
+            ConfigWarning,
+            stacklevel=1,
+        )
     try:
         written = sources.write(out)
     except ConfigError as exc:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from contextlib import ExitStack
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -10,18 +11,20 @@ from typing import Any
 import numpy as np
 import typer
 
-from gimbalstab.cli.app import app, command_line, progress_display
+from gimbalstab.cli.advice import designed, explain_design_error
+from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.controllers import NoControl, PaperLQG
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, design_scenario
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
 from gimbalstab.report.bundle import write_reproduction_data
 from gimbalstab.report.html import write_reproduction_report
+from gimbalstab.report.jsonio import json_safe, write_json
 from gimbalstab.report.rebuild import write_report
 from gimbalstab.report.pipeline import run_summary
 from gimbalstab.report.tables import claims_table, format_table
@@ -104,11 +107,23 @@ def design(
     delay = s.sampling.delay
     if ltr != 0.0 and not delay_aware:
         raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
-    d = design_scenario(s, delay_aware=delay_aware, input_noise_psd=ltr)
+    d = designed(s)  # a plant no LQG can be designed for is explained in the plant's keys
+    if delay_aware:
+        with option_keys(input_noise_psd="--ltr"):
+            try:
+                d = design_scenario(s, delay_aware=True, input_noise_psd=ltr)
+            except DesignError as exc:
+                if ltr == 0.0:
+                    raise explain_design_error(s, exc) from None
+                raise ConfigError(
+                    f"no stabilising delay-aware design with this loop-transfer recovery, found {ltr:g}; "
+                    "use a smaller --ltr (0 recovers nothing)",
+                    key="--ltr",
+                ) from None
     form = d.controller()
     margins = loop_margins(fixed_gain_loop(s, form, delay=delay))
     if as_json:
-        typer.echo(json.dumps(design_json(d, margins, delay=delay)))
+        typer.echo(json.dumps(json_safe(design_json(d, margins, delay=delay)), allow_nan=False))
         return
     names = [f"x{i + 1} {name}" for i, name in enumerate(d.plant.states.names)]
     rows = [[n, f"{k:+.6e}", f"{g:+.6e}"] for n, k, g in zip(names, d.K, d.G)]
@@ -129,26 +144,28 @@ def simulate(
     controller: ControllerName = typer.Option(ControllerName.lqg, "--controller", help="Controller to run."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default from the config)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream."),
-    out: Path | None = typer.Option(None, "--out", help="Directory for signals.csv, run.json and metrics.json."),
+    out: Path | None = typer.Option(None, "--out", parser=out_path, metavar="<path>", help="Directory for signals.csv, run.json and metrics.json."),
 ) -> None:
     """Simulate the closed loop under base motion, friction and gyro noise."""
     s = _scenario(config, duration=duration, seed=seed)
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)  # fail before the run, not after it
     plant = sampled_plant(s)
-    ctrl = PaperLQG(design_scenario(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
-    with progress_display() as bar:
-        result = run_simulation(
-            plant,
-            ctrl,
-            duration=s.simulation.duration,
-            rng=np.random.default_rng(s.simulation.seed),
-            progress=lambda f: bar(controller.value, f),
-        )
-    metrics = run_summary(result, s)
-    if out is not None:
-        result.save(out)
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+    ctrl = PaperLQG(designed(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
+    with ExitStack() as stack:
+        # The directory is made before the run (so a bad --out fails first); the files
+        # appear in it only once all of them are complete.
+        stage = stack.enter_context(staged_output(out)) if out is not None else None
+        with progress_display() as bar:
+            result = run_simulation(
+                plant,
+                ctrl,
+                duration=s.simulation.duration,
+                rng=np.random.default_rng(s.simulation.seed),
+                progress=lambda f: bar(controller.value, f),
+            )
+        metrics = run_summary(result, s)
+        if stage is not None:
+            result.save(stage)
+            write_json(stage / "metrics.json", metrics)
     rows = [[k, f"{v:.6g}" if isinstance(v, float) else str(v)] for k, v in metrics.items()]
     typer.echo(format_table(["metric", controller.value], rows))
 
@@ -157,7 +174,7 @@ def simulate(
 def reproduce(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("results"), "--out", help="Directory for the figures and summary.json."),
+    out: Path = typer.Option(Path("results"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures and summary.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
     html: bool = typer.Option(
@@ -166,13 +183,15 @@ def reproduce(
 ) -> None:
     """Reproduce the paper's simulations (Figs 3-8), with summary.json, a table of its claims and report.html."""
     s = _scenario(config, duration=duration, seed=seed)
-    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
-    with progress_display() as bar:
-        rep = run_reproduction(s, progress=bar)
-    written = write_reproduction(rep, out)
-    if html:
-        written += write_reproduction_data(rep, out, command=command_line(ctx), config_toml=scenario_to_toml(s))
-        written.append(write_reproduction_report(out))
+    designed(s)  # an impossible plant is refused before the runs
+    with staged_output(out) as stage:  # fail on a bad --out before the runs, not after them
+        with progress_display() as bar:
+            rep = run_reproduction(s, progress=bar)
+        files = write_reproduction(rep, stage)
+        if html:
+            files += write_reproduction_data(rep, stage, command=command_line(ctx), config_toml=scenario_to_toml(s))
+            files.append(write_reproduction_report(stage))
+        written = published(files, stage=stage, out=out)
     typer.echo(claims_table(rep.summary))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
     if html:

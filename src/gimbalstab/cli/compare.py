@@ -7,7 +7,17 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app, command_line, progress_display
+from gimbalstab.cli.advice import designed
+from gimbalstab.cli.app import (
+    app,
+    check_run_length,
+    command_line,
+    option_keys,
+    out_path,
+    progress_display,
+    published,
+    staged_output,
+)
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.config.designs import load_pi_design, save_pi_design
@@ -20,6 +30,7 @@ from gimbalstab.report.compare_html import write_comparison_data, write_comparis
 from gimbalstab.tuning import TuningSpec, evaluate_seeds, tune_pi_notch
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+MAX_TEST_SEEDS = 1000  # each is a full-length run: 1000 of 20 s take minutes, more is a typo
 
 
 def _floats(text: str | None, what: str) -> tuple[float, ...] | None:
@@ -43,7 +54,7 @@ def _scenario(config: Path | None, *, duration: float | None = None, seed: int |
 @app.command()
 def tune(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("pi_notch.toml"), "--out", help="Where to write the tuned design (TOML)."),
+    out: Path = typer.Option(Path("pi_notch.toml"), "--out", parser=out_path, metavar="<path>", help="Where to write the tuned design (TOML)."),
     min_gm: float = typer.Option(6.0, "--min-gm", help="Least gain margin, both ways, dB."),
     min_pm: float = typer.Option(40.0, "--min-pm", help="Least |phase margin|, deg."),
     gain_stabilise: bool = typer.Option(False, "--gain-stabilise", help="Also demand |L| <= -6 dB across the mode band."),
@@ -55,28 +66,51 @@ def tune(
     kp_grid: str | None = typer.Option(None, "--kp-grid", help="Coarse grid of Kp, comma-separated."),
     corner_grid: str | None = typer.Option(None, "--corner-grid", help="Coarse grid of the integral corner, Hz."),
     radius_grid: str | None = typer.Option(None, "--radius-grid", help="Coarse grid of the notch pole radius."),
-    test_seeds: int = typer.Option(8, "--test-seeds", help="Number of test seeds (101, 102, ...); 0 skips the evaluation."),
+    test_seeds: int = typer.Option(8, "--test-seeds", help="Number of test seeds (101, 102, ...), at most 1000; 0 skips the evaluation."),
     test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s (default: the config's)."),
 ) -> None:
     """Tune a PI + notch for least LOS-rate rms under margin limits, evaluate it on test seeds, save it."""
     s = _scenario(config)
+    # Every option is checked here, before the tuning starts.
+    if not 0 <= test_seeds <= MAX_TEST_SEEDS:
+        raise ConfigError(f"must lie in [0, {MAX_TEST_SEEDS}] (0 skips the evaluation), found {test_seeds}", key="--test-seeds")
+    if train_seed < 0:
+        raise ConfigError(f"must be >= 0, found {train_seed}", key="--train-seed")
+    notches = None if notch is None else (_floats(notch, "--notch") or ())  # None: one at each mode
+    for f in notches or ():
+        if not 0.0 < f < s.sampling.nyquist_hz:
+            raise ConfigError(
+                f"each must lie in (0, {s.sampling.nyquist_hz:g}) Hz, below the Nyquist frequency of "
+                f"sampling.period = {s.sampling.period:g} s, found {f!r}",
+                key="--notch",
+            )
+    check_run_length(s, train_duration, option="--train-duration")
+    check_run_length(s, test_duration, option="--test-duration")
     kw: dict[str, Any] = {}
-    for key, text in (("kp_grid", kp_grid), ("corner_grid_hz", corner_grid), ("radius_grid", radius_grid)):
-        values = _floats(text, key)
+    for key, option, text in (
+        ("kp_grid", "--kp-grid", kp_grid), ("corner_grid_hz", "--corner-grid", corner_grid),
+        ("radius_grid", "--radius-grid", radius_grid),
+    ):
+        values = _floats(text, option)
         if values is not None:
             kw[key] = values
-    tuning = TuningSpec(
-        min_gain_margin_db=min_gm,
-        min_phase_margin_deg=min_pm,
-        gain_stabilise=gain_stabilise,
-        notch_frequencies_hz=None if notch is None else (_floats(notch, "--notch") or ()),
-        training_seed=train_seed,
-        duration=train_duration,
-        **kw,
-    )
+    with option_keys(
+        min_gain_margin_db="--min-gm", min_phase_margin_deg="--min-pm", notch_frequencies_hz="--notch",
+        training_seed="--train-seed", duration="--train-duration",
+        kp_grid="--kp-grid", corner_grid_hz="--corner-grid", radius_grid="--radius-grid",
+    ):
+        tuning = TuningSpec(
+            min_gain_margin_db=min_gm,
+            min_phase_margin_deg=min_pm,
+            gain_stabilise=gain_stabilise,
+            notch_frequencies_hz=notches,
+            training_seed=train_seed,
+            duration=train_duration,
+            **kw,
+        )
     seeds = tuple(range(101, 101 + test_seeds)) if test_seeds > 0 else ()
     if train_seed in seeds:
-        raise ConfigError(f"the training seed {train_seed} is among the test seeds 101..{100 + test_seeds}", key="train-seed")
+        raise ConfigError(f"the training seed {train_seed} is among the test seeds 101..{100 + test_seeds}", key="--train-seed")
     out.parent.mkdir(parents=True, exist_ok=True)
     with progress_display() as bar:
         result = tune_pi_notch(s, tuning, progress=bar)
@@ -117,7 +151,7 @@ def compare(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
-    out: Path = typer.Option(Path("results/compare"), "--out", help="Directory for the figures, table and compare.json."),
+    out: Path = typer.Option(Path("results/compare"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, table and compare.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
     html: bool = typer.Option(
@@ -127,13 +161,15 @@ def compare(
     """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins, report.html."""
     s = _scenario(config, duration=duration, seed=seed)
     spec = load_pi_design(design)
-    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
-    with progress_display() as bar:
-        cmp = run_compare(s, spec, progress=bar)
-    written = write_comparison(cmp, out)
-    if html:
-        written += write_comparison_data(cmp, out, command=command_line(ctx), config_toml=scenario_to_toml(s))
-        written.append(write_comparison_report(out))
+    designed(s)  # an impossible plant is refused before the runs
+    with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
+        with progress_display() as bar:
+            cmp = run_compare(s, spec, progress=bar)
+        files = write_comparison(cmp, stage)
+        if html:
+            files += write_comparison_data(cmp, stage, command=command_line(ctx), config_toml=scenario_to_toml(s))
+            files.append(write_comparison_report(stage))
+        written = published(files, stage=stage, out=out)
     typer.echo(comparison_table(cmp.summary))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
     if html:

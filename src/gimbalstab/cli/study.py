@@ -1,7 +1,7 @@
 """``gimbalstab study ...``: studies that answer one of the paper's claims with numbers.
 
 ``study`` is a command group so that later studies join it as sub-commands; its first
-is ``study friction`` (issue 4, part 4).
+is ``study friction``.
 """
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app, command_line, progress_display
+from gimbalstab.cli.advice import designed
+from gimbalstab.cli.app import app, command_line, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.config.designs import load_pi_design
@@ -32,7 +33,7 @@ app.add_typer(study_app, name="study")
 def friction(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("results/study_friction"), "--out", help="Directory for the figures, study.json and the table."),
+    out: Path = typer.Option(Path("results/study_friction"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, study.json and the table."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time of each run, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
     laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),
@@ -50,13 +51,15 @@ def friction(
         sim["seed"] = seed
     s = load_scenario(config, overrides={"simulation": sim} if sim else None)
     spec = load_pi_design(design)
-    out.mkdir(parents=True, exist_ok=True)  # fail before the runs, not after them
-    with progress_display() as bar:
-        study = friction_study(s, spec, laws=chosen, progress=bar)
-    written = write_study(study, out)
-    if html:
-        written += write_study_data(study, out, command=command_line(ctx), config_toml=scenario_to_toml(s))
-        written.append(write_study_report(out))
+    designed(s)  # an impossible plant is refused before the runs
+    with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
+        with progress_display() as bar:
+            study = friction_study(s, spec, laws=chosen, progress=bar)
+        files = write_study(study, stage)
+        if html:
+            files += write_study_data(study, stage, command=command_line(ctx), config_toml=scenario_to_toml(s))
+            files.append(write_study_report(stage))
+        written = published(files, stage=stage, out=out)
     typer.echo(study_table(study.rows))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
     if html:

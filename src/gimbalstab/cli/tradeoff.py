@@ -6,7 +6,17 @@ from pathlib import Path
 
 import typer
 
-from gimbalstab.cli.app import app, command_line, progress_display
+from gimbalstab.cli.advice import designed
+from gimbalstab.cli.app import (
+    app,
+    check_run_length,
+    command_line,
+    option_keys,
+    out_path,
+    progress_display,
+    published,
+    staged_output,
+)
 from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
@@ -23,7 +33,7 @@ CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 def tradeoff(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("tradeoff"), "--out", help="Directory for the figure, tradeoff.json and the table."),
+    out: Path = typer.Option(Path("tradeoff"), "--out", parser=out_path, metavar="<path>", help="Directory for the figure, tradeoff.json and the table."),
     gm: str = typer.Option(",".join(f"{g:g}" for g in GAIN_MARGINS_DB), "--gm", help="Demanded gain margins, dB."),
     pm: float = typer.Option(40.0, "--pm", help="Demanded phase margin, deg."),
     delays: str | None = typer.Option(None, "--delays", help="Delays, s, comma-separated (default: 0 and T)."),
@@ -34,30 +44,36 @@ def tradeoff(
 ) -> None:
     """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""
     s = load_scenario(config)
+    designed(s)  # an impossible plant is refused before the runs
     margins = _floats(gm, "--gm") or ()
-    chosen = _floats(delays, "--delays") or (0.0, s.sampling.period)
+    chosen = _floats(delays, "--delays")
+    if chosen is None:
+        chosen = (0.0, s.sampling.period)
     if not 1 <= test_seeds <= len(DEFAULT_TEST_SEEDS):
         raise ConfigError(f"must lie in [1, {len(DEFAULT_TEST_SEEDS)}], found {test_seeds}", key="--test-seeds")
     for d in chosen:
         if not 0.0 <= d <= s.sampling.period:
             raise ConfigError(f"each must lie in [0, T] = [0, {s.sampling.period}] s, found {d!r}", key="--delays")
-    spec = TradeoffSpec(
-        delays=tuple(chosen),
-        gain_margins_db=tuple(margins),
-        min_phase_margin_deg=pm,
-        test_seeds=DEFAULT_TEST_SEEDS[:test_seeds],
-        test_duration=test_duration,
-        refine=refine,
-    )
-    out.mkdir(parents=True, exist_ok=True)  # fail before the survey, not after it
-    with progress_display() as bar:
-        points = run_tradeoff(s, spec, progress=bar)
-    written = write_tradeoff(points, spec, s, out)
-    if html:
-        seeds = {"lqg training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
-                 "test": list(spec.test_seeds)}
-        written += write_tradeoff_data(out, command=command_line(ctx), config_toml=scenario_to_toml(s), seeds=seeds)
-        written.append(write_tradeoff_report(out))
+    check_run_length(s, test_duration, option="--test-duration")
+    with option_keys(gain_margins_db="--gm", min_phase_margin_deg="--pm", delays="--delays", test_duration="--test-duration"):
+        spec = TradeoffSpec(
+            delays=tuple(chosen),
+            gain_margins_db=tuple(margins),
+            min_phase_margin_deg=pm,
+            test_seeds=DEFAULT_TEST_SEEDS[:test_seeds],
+            test_duration=test_duration,
+            refine=refine,
+        )
+    with staged_output(out) as stage:  # fail on a bad --out before the survey, not after
+        with progress_display() as bar:
+            points = run_tradeoff(s, spec, progress=bar)
+        files = write_tradeoff(points, spec, s, stage)
+        if html:
+            seeds = {"lqg training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
+                     "test": list(spec.test_seeds)}
+            files += write_tradeoff_data(stage, command=command_line(ctx), config_toml=scenario_to_toml(s), seeds=seeds)
+            files.append(write_tradeoff_report(stage))
+        written = published(files, stage=stage, out=out)
     typer.echo(tradeoff_table(points))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
     if html:

@@ -7,8 +7,7 @@ the loop margins, each loop analysed by the same routine.
 
 from __future__ import annotations
 
-import json
-import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +23,11 @@ from gimbalstab.analysis.psd import PSD, band_table, psd_bands, welch_psd
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
+from gimbalstab.errors import ConfigWarning
 from gimbalstab.params import Scenario
 from gimbalstab.report import compare_figures as cf
 from gimbalstab.report.figures import save_figure
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.sim import SimResult, sampled_plant, simulate
 
@@ -85,6 +86,19 @@ def compare(
     sim = scenario.simulation
     design = design_scenario(scenario)
     forms = {"LQG": lqg_fixed_gain(design), "PI + notch": pi_notch_fixed_gain(pi_spec)}
+    # The loops first: an unstable one is said before the runs, whose result it explains.
+    loops = {}
+    for n, f in forms.items():
+        loop = fixed_gain_loop(scenario, f, delay=scenario.sampling.delay)
+        loops[n] = (loop, loop_margins(loop))
+        if not loops[n][1].stable:
+            radius = float(max(abs(loops[n][1].closed_loop_poles)))
+            warnings.warn(
+                f"the {n} loop is unstable on this plant (closed-loop spectral radius {radius:.4f}): "
+                "its margins are undefined, and its run shows an unstable loop held by the saturation or running away",
+                ConfigWarning,
+                stacklevel=2,
+            )
     ctrls: dict[str, Controller] = {"LQG": PaperLQG(design), "PI + notch": FixedGainController(forms["PI + notch"])}
     plant = sampled_plant(scenario)
     runs: dict[str, SimResult] = {}
@@ -93,10 +107,6 @@ def compare(
         runs[name] = simulate(plant, ctrl, duration=sim.duration, rng=np.random.default_rng(sim.seed), progress=stage)
     psds = {n: welch_psd(_error_V(r, sim.discard), period=plant.period, unit="mV", scale=1e3, segment=segment)
             for n, r in runs.items()}
-    loops = {}
-    for n, f in forms.items():
-        loop = fixed_gain_loop(scenario, f, delay=scenario.sampling.delay)
-        loops[n] = (loop, loop_margins(loop))
     summary = _summary(scenario, pi_spec, runs, psds, loops)
     return Comparison(scenario=scenario, pi_spec=pi_spec, runs=runs, psds=psds, loops=loops, summary=summary)
 
@@ -119,6 +129,7 @@ def _summary(scenario: Scenario, pi_spec: PINotchSpec, runs: dict[str, SimResult
                 "control_rms": rm.control_rms,
                 "saturation_fraction": rm.saturation_fraction,
                 "diverged": rm.diverged,
+                "saturated": rm.saturated,
             },
             "margins": m,
         }
@@ -146,6 +157,15 @@ def _db(x: Any) -> str:
     return x if isinstance(x, str) else ("-" if x is None else f"{x:+.2f}")
 
 
+def _ms(x: Any) -> str:
+    return x if isinstance(x, str) else ("-" if x is None else f"{x * 1e3:.3f}")
+
+
+def _margin(margins: dict[str, Any], key: str, show: Any) -> str:
+    """A margin for the table; an unstable loop has none."""
+    return "unstable" if not margins["stable"] else show(margins[key])
+
+
 COMPARISON_HEADER = ("quantity", "LQG", "PI + notch", "PI / LQG", "paper hardware (LQG / PI)")
 BAND_HEADER = ("band (Hz)", "LQG mean square (mV^2)", "PI + notch (mV^2)", "lower")
 
@@ -171,9 +191,9 @@ def comparison_rows(summary: dict[str, Any]) -> list[list[str]]:
     ]
     for key, label in [("gain_margin_upper_db", "upper gain margin (dB)"), ("gain_margin_lower_db", "lower gain margin (dB)"),
                        ("phase_margin_deg", "phase margin, min |PM| (deg)")]:
-        rows.append([label, _db(lq["margins"][key]), _db(pi["margins"][key]), "", "-"])
-    ms = lambda v: v if isinstance(v, str) else f"{v * 1e3:.3f}"  # noqa: E731
-    rows.append(["delay margin (ms)", ms(lq["margins"]["delay_margin_s"]), ms(pi["margins"]["delay_margin_s"]), "", "-"])
+        rows.append([label, _margin(lq["margins"], key, _db), _margin(pi["margins"], key, _db), "", "-"])
+    rows.append(["delay margin (ms)", _margin(lq["margins"], "delay_margin_s", _ms),
+                 _margin(pi["margins"], "delay_margin_s", _ms), "", "-"])
     hz = lambda v: ", ".join(f"{x:.1f}" for x in v)  # noqa: E731
     rows.append(["gain crossovers (Hz)", hz(lq["margins"]["crossovers_hz"]), hz(pi["margins"]["crossovers_hz"]), "", "-"])
     rows.append(["min |1 + L|", f"{lq['margins']['min_return_difference']:.3f}", f"{pi['margins']['min_return_difference']:.3f}", "", "-"])
@@ -205,24 +225,13 @@ def comparison_figures(cmp: Comparison) -> dict[str, Figure]:
     }
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    return value
-
-
 def write_comparison(cmp: Comparison, out: Path) -> list[Path]:
     """Write the figures (PNG and SVG), ``compare.json`` and ``compare_table.txt`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for name, fig in comparison_figures(cmp).items():
         written += save_figure(fig, out / name)
-    j = out / "compare.json"
-    j.write_text(json.dumps(_json_safe(cmp.summary), indent=2) + "\n", encoding="utf-8")
+    j = write_json(out / "compare.json", cmp.summary)
     t = out / "compare_table.txt"
     t.write_text(comparison_table(cmp.summary) + "\n", encoding="utf-8")
     return written + [j, t]

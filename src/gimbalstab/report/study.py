@@ -1,4 +1,4 @@
-"""``gimbalstab study friction``: the paper's LQG against every friction law (issue 4, part 4).
+"""``gimbalstab study friction``: the paper's LQG against every friction law.
 
 The paper designs its estimator on a random-walk friction state (eq. 1 with tau = inf) and
 claims that it compensates the bearing friction "without the need to model stiction and
@@ -16,8 +16,6 @@ laws on the scenario's ``friction.relative_rate``.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,6 +35,7 @@ from gimbalstab.params import Scenario
 from gimbalstab.params_library import FRICTION_LAWS
 from gimbalstab.report import study_figures as sf
 from gimbalstab.report.figures import save_figure
+from gimbalstab.report.jsonio import json_safe, write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.sim import SimResult, sampled_plant, simulate
 
@@ -164,7 +163,7 @@ def law_row(scenario: Scenario, runs: dict[str, SimResult]) -> dict[str, Any]:
     second < 1 favour the LQG); ``lqg_beats_none`` and ``lqg_beats_pi``;
     ``friction_rms`` (in-oz, the actual friction under the LQG); ``friction_estimate``
     with ``rms_error`` (in-oz) and ``correlation``. A diverged run's statistics cover
-    the samples before it diverged and never count as a win.
+    the samples before it diverged; a diverged or ``saturated`` run never counts as a win.
     """
     sim, u_max = scenario.simulation, scenario.actuator.saturation
     row: dict[str, Any] = {
@@ -179,8 +178,10 @@ def law_row(scenario: Scenario, runs: dict[str, SimResult]) -> dict[str, Any]:
     lqg, none, pi = row["lqg"], row["no_control"], row["pi_notch"]
     row["none_over_lqg"] = none["los_rate_rms"] / lqg["los_rate_rms"]
     row["lqg_over_pi"] = lqg["los_rate_rms"] / pi["los_rate_rms"]
-    row["lqg_beats_none"] = bool(not lqg["diverged"] and (none["diverged"] or row["none_over_lqg"] > 1.0))
-    row["lqg_beats_pi"] = bool(not lqg["diverged"] and (pi["diverged"] or row["lqg_over_pi"] < 1.0))
+    # A diverged run, or one held at the saturation most of the time (a limit cycle), never wins.
+    failed = {k: bool(row[k]["diverged"] or row[k]["saturated"]) for k in CONTROLLERS}
+    row["lqg_beats_none"] = bool(not failed["lqg"] and (failed["no_control"] or row["none_over_lqg"] > 1.0))
+    row["lqg_beats_pi"] = bool(not failed["lqg"] and (failed["pi_notch"] or row["lqg_over_pi"] < 1.0))
     r = runs["lqg"]
     keep = (r.time >= sim.discard - 1e-12) & np.isfinite(r.friction)
     row["friction_rms"] = _rms(r.friction[keep])
@@ -268,7 +269,9 @@ def friction_study(
 
 def _mrad(m: dict[str, Any]) -> str:
     text = f"{m['los_rate_rms'] * 1e3:.3f}"
-    return f"{text} (diverged at {m['diverged_at']:.3g} s)" if m["diverged"] else text
+    if m["diverged"]:
+        return f"{text} (diverged at {m['diverged_at']:.3g} s)"
+    return f"{text} (saturated {m['saturation_fraction']:.0%})" if m["saturated"] else text
 
 
 STUDY_HEADER = ("law", "rate", "none", "PI+notch", "LQG", "none/LQG", "LQG/PI",
@@ -304,20 +307,10 @@ def study_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
     return lines
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    return value
-
-
 def study_summary(study: FrictionStudy) -> dict[str, Any]:
     """The contents of ``study.json``: settings, one row per law, and the verdict."""
     rows = study.rows
-    return _json_safe({
+    return json_safe({
         "settings": study.settings,
         "laws": rows,
         "lqg_beats_none_everywhere": all(r["lqg_beats_none"] for r in rows),
@@ -344,7 +337,7 @@ def write_study(study: FrictionStudy, out: Path) -> list[Path]:
     for name, fig in study_figures(study).items():
         written += save_figure(fig, out / name)
     j = out / "study.json"
-    j.write_text(json.dumps(study_summary(study), indent=2) + "\n", encoding="utf-8")
+    write_json(j, study_summary(study))
     t = out / "study_table.txt"
     t.write_text(study_table(study.rows) + "\n", encoding="utf-8")
     return written + [j, t]
