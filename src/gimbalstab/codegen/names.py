@@ -20,13 +20,11 @@ C_KEYWORDS = frozenset(
 
 # The headers of the C standard library (C99, C11, C23): a <name>.h next to the generated
 # source would shadow one of them for any file that includes it with quotes.
-C_STANDARD_HEADERS = frozenset(
-    """
-    assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp signal stdarg
-    stdbool stddef stdint stdio stdlib string tgmath time wchar wctype
-    stdalign stdatomic stdnoreturn threads uchar stdbit stdckdint
-    """.split()
-)
+C_STANDARD_HEADERS = frozenset((
+    "assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp signal stdarg "
+    "stdbool stddef stdint stdio stdlib string tgmath time wchar wctype "
+    "stdalign stdatomic stdnoreturn threads uchar stdbit stdckdint"
+).split())
 
 _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
