@@ -41,6 +41,10 @@ class ConfigWarning(UserWarning):
     """A configuration is valid but suspicious (e.g. a mode close to Nyquist)."""
 
 
+class SweepWarning(UserWarning):
+    """A sweep found damage it can repair (a corrupt part it computes again)."""
+
+
 class DesignError(GimbalstabError, RuntimeError):
     """A design problem has no solution (e.g. a Riccati equation with no stabilising solution)."""
 

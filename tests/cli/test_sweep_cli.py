@@ -128,3 +128,19 @@ def test_scheduler_that_does_not_answer_fails_within_the_timeout(tmp_path, capsy
     assert code == 2 and out == "" and len(lines) == 1
     assert f"cannot connect to the Dask scheduler at tcp://127.0.0.1:{port} within 1 s" in lines[0]
     assert not (tmp_path / "out").exists()  # nothing written before the engine answered
+
+
+def test_a_truncated_part_is_named_on_resume_and_computed_again(tmp_path, capsys):
+    spec = write_spec(tmp_path, SMALL)
+    out = tmp_path / "out"
+    code, _, _ = run(["sweep", str(spec), "--out", str(out), "--serial", "--no-figures", "--chunk-size", "2"], capsys)
+    assert code == 0
+    part = sorted((out / "parts").glob("part-*.parquet"))[0]
+    part.write_bytes(part.read_bytes()[:100])  # a disk that filled up, a copy cut short
+    code, stdout, err = run(["sweep", str(spec), "--out", str(out), "--serial", "--no-figures"], capsys)
+    assert code == 0, err
+    warned = [line for line in err.splitlines() if "does not match its checksum" in line]
+    assert warned == [f"gimbalstab: warning: parts/{part.name} does not match its checksum in manifest.json "
+                      "(truncated or edited); its runs are computed again"]
+    assert "2 runs computed, 4 resumed" in stdout
+    assert pq.read_table(out / "results.parquet").num_rows == 6

@@ -11,13 +11,14 @@ from __future__ import annotations
 import logging
 import math
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from gimbalstab.errors import GimbalstabError, SweepError
+from gimbalstab.errors import GimbalstabError, SweepError, SweepWarning
 from gimbalstab.sweep.runner import nominal_designs, run_chunk
 from gimbalstab.sweep.spec import SweepSpec
 from gimbalstab.sweep.store import SweepStore, check_output, open_store
@@ -261,6 +262,8 @@ def run_sweep(
     check_output(spec, out)  # and before starting a cluster, if the directory is another spec's
     with _client(engine) as client:  # connect before touching the output directory
         store = open_store(spec, out)
+        for note in store.verify_parts():  # a damaged part is named and computed again
+            warnings.warn(note, SweepWarning, stacklevel=2)
         done = store.done_runs()
         pending = [i for i in range(spec.n_runs) if i not in done]
         if progress is not None:

@@ -2,13 +2,17 @@
 
 Layout::
 
-    DIR/manifest.json           spec hash, spec, package version, seed entropy (written first)
+    DIR/manifest.json           spec hash, spec, package version, seed entropy (written first),
+                                and the sha256 of every finished part
     DIR/parts/part-*.parquet    one file per finished chunk, each written to a temporary
                                 name, flushed to disk, then renamed into place
     DIR/results.parquet         every row of every part, sorted by run (rewritten at the end)
 
 A part either exists whole or not at all, and no two parts hold the same run, so a
-SIGKILL loses at most the chunks in flight. Only the coordinator calls these functions.
+SIGKILL loses at most the chunks in flight. A part counts as done only once its checksum
+is in the manifest: on resume, :meth:`SweepStore.verify_parts` removes every part that is
+unrecorded, truncated, empty or edited, so its runs are computed again. Only the
+coordinator calls these functions.
 """
 
 from __future__ import annotations
@@ -68,10 +72,16 @@ def _atomic_write_bytes(path: Path, data: bytes) -> None:
     _fsync_dir(path.parent)
 
 
-def _atomic_write_table(path: Path, table: pa.Table) -> None:
+def _atomic_write_table(path: Path, table: pa.Table) -> bytes:
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink, compression="zstd")
-    _atomic_write_bytes(path, sink.getvalue().to_pybytes())
+    data: bytes = sink.getvalue().to_pybytes()
+    _atomic_write_bytes(path, data)
+    return data
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
 @dataclass(frozen=True)
@@ -103,6 +113,53 @@ class SweepStore:
         """Finished parts (temporary leftovers of a killed write are not parts)."""
         return sorted(p for p in self.parts.glob("part-*.parquet"))
 
+    @property
+    def manifest_path(self) -> Path:
+        return self.root / MANIFEST
+
+    def _manifest(self) -> dict[str, Any]:
+        manifest: dict[str, Any] = json.loads(self.manifest_path.read_text(encoding="utf-8"))
+        return manifest
+
+    def _record_parts(self, parts: dict[str, str]) -> None:
+        """Rewrite the manifest, atomically, with ``parts`` (name -> sha256) as its part checksums."""
+        manifest = self._manifest()
+        manifest["parts"] = dict(sorted(parts.items()))
+        text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+        _atomic_write_bytes(self.manifest_path, text.encode("utf-8"))
+
+    def recorded_parts(self) -> dict[str, str]:
+        """The parts the manifest vouches for: file name -> sha256."""
+        return dict(self._manifest().get("parts", {}))
+
+    def verify_parts(self) -> list[str]:
+        """Remove every part the manifest does not vouch for, so that its runs are computed again.
+
+        A part is removed when it is not recorded (its write was interrupted before its
+        checksum was), or when its sha256 differs from the recorded one (truncated, emptied or
+        edited); a recorded part whose file is gone is forgotten. Returns one message per
+        part removed or forgotten, naming it.
+        """
+        recorded = self.recorded_parts()
+        files = self.part_files()
+        kept: dict[str, str] = {}
+        notes: list[str] = []
+        for path in files:
+            where, digest = f"{PARTS}/{path.name}", recorded.get(path.name)
+            if digest is None:
+                notes.append(f"{where} has no checksum in {MANIFEST} (its write was cut short); its runs are computed again")
+            elif _sha256(path.read_bytes()) != digest:
+                notes.append(f"{where} does not match its checksum in {MANIFEST} (truncated or edited); its runs are computed again")
+            else:
+                kept[path.name] = digest
+                continue
+            path.unlink()
+        for name in sorted(set(recorded) - {p.name for p in files}):
+            notes.append(f"{PARTS}/{name} is recorded in {MANIFEST} but missing; its runs are computed again")
+        if kept != recorded:
+            self._record_parts(kept)
+        return notes
+
     def done_runs(self) -> set[int]:
         """Runs whose rows are on disk."""
         done: set[int] = set()
@@ -124,7 +181,8 @@ class SweepStore:
         path = self.parts / f"part-{runs[0]:08d}-{runs[-1]:08d}-{tag}.parquet"
         if path.exists():
             raise SweepError(f"{path} exists already: runs {runs[0]}..{runs[-1]} were written twice")
-        _atomic_write_table(path, table)
+        data = _atomic_write_table(path, table)
+        self._record_parts({**self.recorded_parts(), path.name: _sha256(data)})  # now it counts as done
         return path
 
     def read(self) -> pa.Table:
@@ -151,6 +209,7 @@ def _manifest(spec: SweepSpec, digest: str, entropy: int) -> dict[str, Any]:
         "numpy_version": np.__version__,
         "pyarrow_version": pa.__version__,
         "spec": spec_document(spec),
+        "parts": {},
     }
 
 
