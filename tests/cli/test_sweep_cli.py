@@ -73,8 +73,12 @@ def test_sigkill_then_rerun_gives_the_uninterrupted_rows(tmp_path, capsys):
     finally:
         proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL
-    before = len(list(parts.glob("part-*.parquet")))
-    assert 1 <= before < 12, "the kill came before the first part or after the last one"
+    # A part is done once its checksum is in the manifest; one killed between its rename and
+    # that record is computed again on resume.
+    recorded = json.loads((out / "manifest.json").read_text())["parts"]
+    before = len([p for p in parts.glob("part-*.parquet") if p.name in recorded])
+    assert len(list(parts.glob("part-*.parquet"))) - before in (0, 1)
+    assert before < 12, "the kill came after the last part"
     assert not (out / "results.parquet").exists()
 
     code, out_text, _ = run(argv[3:], capsys)  # the same command again, in this process
@@ -128,6 +132,44 @@ def test_scheduler_that_does_not_answer_fails_within_the_timeout(tmp_path, capsy
     assert code == 2 and out == "" and len(lines) == 1
     assert f"cannot connect to the Dask scheduler at tcp://127.0.0.1:{port} within 1 s" in lines[0]
     assert not (tmp_path / "out").exists()  # nothing written before the engine answered
+
+
+def test_a_listener_that_is_not_dask_fails_within_the_timeout(tmp_path):
+    import socket
+    import threading
+
+    # Something on the port accepts connections and says nothing: the Dask client's
+    # handshake used to wait for it forever, whatever --connect-timeout said.
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    server.settimeout(30.0)
+    port = server.getsockname()[1]
+    held: list[socket.socket] = []
+
+    def accept() -> None:
+        try:
+            while len(held) < 4:
+                held.append(server.accept()[0])
+        except OSError:
+            pass
+
+    threading.Thread(target=accept, daemon=True).start()
+    spec = write_spec(tmp_path, SMALL)
+    cmd = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(tmp_path / "out"),
+           "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "1"]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)  # a hang fails here
+    finally:
+        server.close()
+        for c in held:
+            c.close()
+    lines = error_lines(done.stderr)
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0] == (f"gimbalstab: error: tcp://127.0.0.1:{port} accepted a connection but sent no Dask handshake "
+                        "within 1 s: it is not a Dask scheduler (check the address and port)")
+    assert held, "the command never connected to the listener"
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_truncated_part_is_named_on_resume_and_computed_again(tmp_path, capsys):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+import socket
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -144,6 +145,41 @@ def check_worker_versions(workers: dict[str, dict[str, str]], address: str) -> N
                              "install the same versions on every worker")
 
 
+def probe_scheduler(address: str, *, timeout: float) -> None:
+    """Check, within ``timeout`` s, that a ``tcp://`` address is a Dask scheduler: one that speaks first.
+
+    A Dask server sends its handshake as soon as a connection opens. Something else that
+    accepts the connection and stays silent would otherwise hold the client's handshake
+    forever, whatever its own timeout. Other protocols (``tls://``, ...) are left to the client.
+
+    Raises
+    ------
+    SweepError
+        When nothing accepts the connection, or nothing arrives on it within ``timeout``.
+    """
+    scheme, _, rest = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return
+    host, _, port = rest.rpartition(":")
+    if not host or not port.isdigit():
+        raise SweepError(f"cannot read the scheduler address {address!r}; expected tcp://HOST:PORT")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout) as sock:
+            sock.settimeout(timeout)
+            first = sock.recv(1)
+    except TimeoutError:
+        raise SweepError(
+            f"{address} accepted a connection but sent no Dask handshake within {timeout:g} s: it is not a Dask "
+            "scheduler (check the address and port)"
+        ) from None
+    except OSError as exc:
+        raise SweepError(
+            f"cannot connect to the Dask scheduler at {address} within {timeout:g} s ({type(exc).__name__})"
+        ) from None
+    if not first:
+        raise SweepError(f"{address} closed the connection without a Dask handshake: it is not a Dask scheduler")
+
+
 @contextmanager
 def _client(engine: Engine) -> Iterator[Any]:
     """A Dask client for the engine (None for "serial"), closed on exit."""
@@ -153,6 +189,7 @@ def _client(engine: Engine) -> Iterator[Any]:
     import distributed
 
     if engine.kind == "address":
+        probe_scheduler(engine.address, timeout=engine.connect_timeout)
         try:
             client = distributed.Client(engine.address, timeout=engine.connect_timeout)
         except (OSError, TimeoutError, ValueError) as exc:
