@@ -186,3 +186,11 @@ def test_a_truncated_part_is_named_on_resume_and_computed_again(tmp_path, capsys
                       "(truncated or edited); its runs are computed again"]
     assert "2 runs computed, 4 resumed" in stdout
     assert pq.read_table(out / "results.parquet").num_rows == 6
+
+
+@pytest.mark.parametrize("option", ["--connect-timeout", "--worker-timeout"])
+def test_a_timeout_that_is_not_positive_names_its_option(tmp_path, capsys, option):
+    spec = write_spec(tmp_path, SMALL)
+    code, out, err = run(["sweep", str(spec), "--out", str(tmp_path / "out"), option, "0"], capsys)
+    assert code == 2 and out == "" and error_lines(err) == [f"gimbalstab: error: {option}: must be > 0 s, found 0.0"]
+    assert not (tmp_path / "out").exists()

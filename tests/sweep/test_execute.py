@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+import threading
+import time
 
 import distributed
 import pyarrow.parquet as pq
@@ -80,3 +82,58 @@ def test_a_worker_with_other_versions_is_refused(tmp_path, monkeypatch):
         with pytest.raises(SweepError, match=r"runs gimbalstab 0\.0\.0 .*install the same versions"):
             run_sweep(spec, tmp_path / "remote", engine=Engine(kind="address", address=cluster.scheduler_address))
     assert not (tmp_path / "remote" / "results.parquet").exists()
+
+
+LONGER = SMALL.replace("samples = 6", "samples = 40").replace("duration = 0.6", "duration = 1.0")
+
+
+def _when_first_part(out, action) -> threading.Thread:
+    """Run ``action`` in a thread once the sweep in ``out`` has written its first part (bounded at 60 s)."""
+
+    def wait() -> None:
+        deadline = time.monotonic() + 60.0
+        while not list((out / "parts").glob("part-*.parquet")) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        action()
+
+    t = threading.Thread(target=wait, daemon=True)
+    t.start()
+    return t
+
+
+def test_a_cluster_left_without_workers_stops_the_sweep(tmp_path):
+    from gimbalstab.errors import SweepError
+
+    spec = load(tmp_path, LONGER)
+    with distributed.LocalCluster(
+        host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
+        dashboard_address=":0", silence_logs=logging.ERROR,
+    ) as cluster:  # fmt: skip
+        gone = _when_first_part(tmp_path / "out", lambda: cluster.scale(0))
+        engine = Engine(kind="address", address=cluster.scheduler_address, worker_timeout=1.0)
+        with pytest.raises(SweepError, match=r"no worker for 1 s; \d+ runs are saved in .*re-run the same command"):
+            run_sweep(spec, tmp_path / "out", engine=engine, chunk_size=1)
+        gone.join(timeout=60)
+    saved = len(list((tmp_path / "out" / "parts").glob("part-*.parquet")))
+    assert 1 <= saved < 40 and not (tmp_path / "out" / "results.parquet").exists()
+
+
+def test_a_worker_that_joins_with_other_versions_is_refused(tmp_path, monkeypatch):
+    from gimbalstab.errors import SweepError
+    from gimbalstab.sweep import execute
+
+    spec = load(tmp_path, LONGER)
+    with distributed.LocalCluster(
+        host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
+        dashboard_address=":0", silence_logs=logging.ERROR,
+    ) as cluster:  # fmt: skip
+        def join_stale() -> None:  # from now on the workers report another numpy; one more joins
+            monkeypatch.setattr(execute, "worker_versions", lambda: dict(execute.package_versions(), numpy="1.0.0"))
+            cluster.scale(2)
+
+        joined = _when_first_part(tmp_path / "out", join_stale)
+        engine = Engine(kind="address", address=cluster.scheduler_address)
+        with pytest.raises(SweepError, match=r"runs numpy 1\.0\.0 \(here .*install the same versions"):
+            run_sweep(spec, tmp_path / "out", engine=engine, chunk_size=1)
+        joined.join(timeout=60)
+    assert not (tmp_path / "out" / "results.parquet").exists()

@@ -6,11 +6,11 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import typer
 
-from gimbalstab.cli.app import app, out_path
+from gimbalstab.cli.app import app, option_keys, out_path
 from gimbalstab.config import load_sweep_spec
 from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import write_json
@@ -113,6 +113,9 @@ def sweep(
     workers: int = typer.Option(2, "--workers", min=0, help="LocalCluster worker processes; 0 runs serially."),
     serial: bool = typer.Option(False, "--serial", help="Run in this process, without Dask."),
     connect_timeout: float = typer.Option(10.0, "--connect-timeout", help="Seconds to wait for --scheduler."),
+    worker_timeout: float = typer.Option(
+        60.0, "--worker-timeout", help="Seconds the cluster may have no worker before the sweep stops (it can resume)."
+    ),
     chunk_size: int | None = typer.Option(None, "--chunk-size", min=1, help="Runs per chunk (default: automatic)."),
     samples: int | None = typer.Option(None, "--samples", help="Override the spec's samples (changes its hash)."),
     duration: float | None = typer.Option(None, "--duration", help="Override the spec's run length, s."),
@@ -125,12 +128,12 @@ def sweep(
     if duration is not None:
         overrides["duration"] = duration
     spec = load_sweep_spec(spec_file, overrides=overrides or None)
-    if serial or workers == 0:
-        engine = Engine(kind="serial", connect_timeout=connect_timeout)
-    elif scheduler is not None:
-        engine = Engine(kind="address", address=scheduler, connect_timeout=connect_timeout)
-    else:
-        engine = Engine(kind="local", workers=workers, connect_timeout=connect_timeout)
+    kind: Literal["serial", "local", "address"] = (
+        "serial" if serial or workers == 0 else "address" if scheduler is not None else "local"
+    )
+    with option_keys(connect_timeout="--connect-timeout", worker_timeout="--worker-timeout"):
+        engine = Engine(kind=kind, workers=max(workers, 1), address=scheduler or "", connect_timeout=connect_timeout,
+                        worker_timeout=worker_timeout)
     bar = SweepProgress()
     try:
         outcome = run_sweep(spec, out, engine=engine, chunk_size=chunk_size, progress=bar)

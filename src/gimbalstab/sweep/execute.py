@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from gimbalstab.errors import GimbalstabError, SweepError, SweepWarning
+from gimbalstab.errors import ConfigError, GimbalstabError, SweepError, SweepWarning
 from gimbalstab.sweep.runner import nominal_designs, run_chunk
 from gimbalstab.sweep.spec import SweepSpec
 from gimbalstab.sweep.store import SweepStore, check_output, open_store
@@ -47,12 +47,15 @@ class Engine:
         Scheduler address for kind "address", e.g. ``tcp://10.0.0.5:8786``.
     connect_timeout
         Seconds to wait for the scheduler before giving up, s.
+    worker_timeout
+        Seconds the cluster may have no worker at all before the sweep gives up, s.
     """
 
     kind: Literal["serial", "local", "address"] = "local"
     workers: int = 2
     address: str = ""
     connect_timeout: float = 10.0  # s
+    worker_timeout: float = 60.0  # s
 
     def __post_init__(self) -> None:
         if self.kind not in ("serial", "local", "address"):
@@ -61,8 +64,10 @@ class Engine:
             raise SweepError(f"a LocalCluster needs at least 1 worker, found {self.workers}")
         if self.kind == "address" and not self.address:
             raise SweepError("engine 'address' needs a scheduler address")
-        if not (math.isfinite(self.connect_timeout) and self.connect_timeout > 0):
-            raise SweepError(f"connect timeout must be > 0 s, found {self.connect_timeout}")
+        for name in ("connect_timeout", "worker_timeout"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"must be > 0 s, found {value}", key=name)
 
 
 @dataclass(frozen=True)
@@ -229,29 +234,64 @@ def _run_serial(store: SweepStore, pending: list[int], size: int, done: int, pro
         done += len(chunk)
 
 
+class _WorkerWatch:
+    """What the coordinator checks while it waits: every worker that joins, and none at all for too long."""
+
+    def __init__(self, client: Any, engine: Engine) -> None:
+        self.client, self.engine = client, engine
+        self.seen = set(client.scheduler_info()["workers"])  # checked when the client connected
+        self.alone_since: float | None = None
+
+    def check(self, *, done: int, root: Path) -> None:
+        workers = set(self.client.scheduler_info()["workers"])
+        joined = sorted(workers - self.seen)
+        if joined and self.engine.kind == "address":  # our own LocalCluster's workers are this process's
+            check_worker_versions(self.client.run(worker_versions, workers=joined), self.engine.address)
+        self.seen |= workers
+        now = time.monotonic()
+        if workers:
+            self.alone_since = None
+            return
+        self.alone_since = self.alone_since if self.alone_since is not None else now
+        if now - self.alone_since > self.engine.worker_timeout:
+            raise SweepError(
+                f"the Dask cluster has had no worker for {self.engine.worker_timeout:g} s; {done} runs are saved in "
+                f"{root}, start workers and re-run the same command to resume"
+            )
+
+
 def _run_dask(
-    client: Any, store: SweepStore, pending: list[int], size: int, done: int, progress: Progress | None
+    client: Any, engine: Engine, store: SweepStore, pending: list[int], size: int, done: int, progress: Progress | None
 ) -> None:
     import distributed
 
     total = store.spec.n_runs
     futures = {client.submit(run_chunk, store.spec, c, pure=False): c for c in chunks(pending, size)}
+    watch = _WorkerWatch(client, engine)
+    poll = min(1.0, engine.worker_timeout / 4)
+    remaining = set(futures)
     try:
-        for future in distributed.as_completed(list(futures)):
+        while remaining:
             try:
-                rows = future.result()
-            except GimbalstabError:
-                raise
-            except Exception as exc:  # a lost worker or scheduler: what is on disk stays valid
-                runs = futures[future]
-                raise SweepError(
-                    f"the chunk of runs {runs[0]}..{runs[-1]} failed on the cluster ({type(exc).__name__}: {exc}); "
-                    f"{done} runs are saved in {store.root}, re-run the same command to resume"
-                ) from exc
-            store.write_part(rows)  # the coordinator alone writes
-            done += len(futures[future])
-            if progress is not None:
-                progress(done, total)
+                finished, remaining = distributed.wait(remaining, timeout=poll, return_when="FIRST_COMPLETED")
+            except TimeoutError:  # nothing finished within the poll: look at the workers
+                finished = set()
+            for future in finished:
+                try:
+                    rows = future.result()
+                except GimbalstabError:
+                    raise
+                except Exception as exc:  # a lost worker or scheduler: what is on disk stays valid
+                    runs = futures[future]
+                    raise SweepError(
+                        f"the chunk of runs {runs[0]}..{runs[-1]} failed on the cluster ({type(exc).__name__}: {exc}); "
+                        f"{done} runs are saved in {store.root}, re-run the same command to resume"
+                    ) from exc
+                store.write_part(rows)  # the coordinator alone writes
+                done += len(futures[future])
+                if progress is not None:
+                    progress(done, total)
+            watch.check(done=done, root=store.root)
     finally:
         client.cancel(list(futures))
 
@@ -310,7 +350,7 @@ def run_sweep(
         if pending and client is None:
             _run_serial(store, pending, size, len(done), progress)
         elif pending:
-            _run_dask(client, store, pending, size, len(done), progress)
+            _run_dask(client, engine, store, pending, size, len(done), progress)
     results = store.consolidate()
     return SweepOutcome(
         store=store,
