@@ -2,6 +2,7 @@
 
 from gimbalstab.controllers.base import Controller, NoControl
 from gimbalstab.controllers.fixed_gain import FixedGainController, fixed_gain_form_of
+from gimbalstab.controllers.injection import InjectionController
 from gimbalstab.controllers.lqg import PaperLQG
 
-__all__ = ["Controller", "FixedGainController", "NoControl", "PaperLQG", "fixed_gain_form_of"]
+__all__ = ["Controller", "FixedGainController", "InjectionController", "NoControl", "PaperLQG", "fixed_gain_form_of"]
