@@ -1,0 +1,137 @@
+"""The plant's frequency response from closed-loop data, with its coherence and its uncertainty.
+
+Under feedback the gyro noise and the friction reach u through the controller, so the
+direct estimate S_uz / S_uu is biased towards the controller's inverse. The excitation r
+is independent of both; the indirect estimate G = S_rz / S_ru = (S_rz / S_rr) / (S_ru / S_rr)
+is therefore unbiased. Spectra come from :func:`scipy.signal.csd` and :func:`scipy.signal.welch`
+with one excitation period per segment (boxcar window, no overlap), so a periodic excitation
+has no leakage; the first period is dropped as a transient.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from gimbalstab.errors import ConfigError
+
+Array = np.ndarray
+
+#: A band whose coherence with the excitation stays below this everywhere is an error.
+MIN_COHERENCE = 0.5
+
+
+@dataclass(frozen=True, kw_only=True)
+class FRFEstimate:
+    """The frequency response from u (V) to z (V) at the excited lines, each array of shape (L,).
+
+    Attributes
+    ----------
+    frequency_hz
+        The excited lines inside the band, Hz, strictly increasing.
+    response
+        The indirect estimate S_rz / S_ru, V/V (complex).
+    direct
+        The direct estimate S_uz / S_uu, V/V (complex), biased under feedback; NaN when not measured.
+    sigma
+        Standard deviation of ``response`` (complex: E|G_hat - G|^2 = sigma^2), V/V.
+    coherence
+        Squared coherence of z with the excitation, |S_rz|^2 / (S_rr S_zz), in [0, 1].
+    averages
+        Number of periods averaged (n_d); 0 for an FRF read from a file, whose sigma is then
+        known only up to a factor.
+    period
+        T, the loop's sample period, s (the response is that of the sampled loop).
+    """
+
+    frequency_hz: Array
+    response: Array
+    direct: Array
+    sigma: Array
+    coherence: Array
+    averages: int
+    period: float  # s
+
+
+def _csd(x: Array, y: Array, nperseg: int, fs: float) -> Array:
+    return np.asarray(scipy.signal.csd(x, y, fs=fs, window="boxcar", nperseg=nperseg, noverlap=0, detrend=False,
+                                       scaling="spectrum")[1])
+
+
+def estimate_frf(
+    *, r: Array, u: Array, z: Array, period: float, samples_per_period: int, band_hz: tuple[float, float],
+    check_coherence: bool = True,
+) -> FRFEstimate:
+    """Estimate G(e^{j w T}) from u to z at the excited lines of the band.
+
+    Parameters
+    ----------
+    r, u, z
+        Excitation, applied command and gyro-error reading, V, shape (N,).
+    period
+        T, s.
+    samples_per_period
+        P, samples in one period of the excitation (one segment).
+    band_hz
+        (low, high), Hz: the lines used.
+    check_coherence
+        Raise when the coherence stays below :data:`MIN_COHERENCE` over the whole band.
+
+    Raises
+    ------
+    ConfigError
+        The log is shorter than three excitation periods or than two periods of the band's
+        lowest frequency; the band holds no excitation; the coherence is below 0.5 throughout.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> r = np.tile(rng.standard_normal(100), 6)
+    >>> z = 2.0 * np.roll(r, 1)  # a pure gain of 2 and one sample of delay
+    >>> est = estimate_frf(r=r, u=r, z=z, period=0.01, samples_per_period=100, band_hz=(1.0, 10.0))
+    >>> bool(np.allclose(est.response, 2.0 * np.exp(-2j * np.pi * est.frequency_hz * 0.01)))
+    True
+    """
+    low, high = band_hz
+    P, fs = int(samples_per_period), 1.0 / period
+    n = len(r)
+    duration = n * period
+    if duration < 2.0 / low:
+        raise ConfigError(f"the log lasts {duration:.4g} s, shorter than two periods ({2.0 / low:.4g} s) of the "
+                          f"band's lowest frequency {low:g} Hz", key="log")
+    periods = n // P
+    if periods < 3:
+        raise ConfigError(f"the log holds {n / P:.3g} excitation periods of {P * period:.4g} s; at least 3 are "
+                          "needed (one transient, two averaged)", key="log")
+    sl = slice(P, periods * P)  # the first period is the transient
+    r_, u_, z_ = r[sl], u[sl], z[sl]
+    f = np.fft.rfftfreq(P, d=period)
+    S_rr = np.asarray(scipy.signal.welch(r_, fs=fs, window="boxcar", nperseg=P, noverlap=0, detrend=False,
+                                         scaling="spectrum")[1])
+    total = float(np.sum(S_rr))
+    lines = np.flatnonzero((f >= low) & (f <= high) & (S_rr > 1e-8 * max(total, np.finfo(float).tiny)))
+    if total <= 0.0 or len(lines) == 0:
+        raise ConfigError(f"the excitation r has no power in the band [{low:g}, {high:g}] Hz", key="band_hz")
+    S_ru, S_rz = _csd(r_, u_, P, fs)[lines], _csd(r_, z_, P, fs)[lines]
+    S_uu = np.asarray(scipy.signal.welch(u_, fs=fs, window="boxcar", nperseg=P, noverlap=0, detrend=False,
+                                         scaling="spectrum")[1])[lines]
+    S_zz = np.asarray(scipy.signal.welch(z_, fs=fs, window="boxcar", nperseg=P, noverlap=0, detrend=False,
+                                         scaling="spectrum")[1])[lines]
+    S_uz = _csd(u_, z_, P, fs)[lines]
+    S_rr = S_rr[lines]
+    G = S_rz / S_ru  # indirect, unbiased under feedback
+    direct = S_uz / S_uu
+    n_d = periods - 1
+    # E|Z - G U|^2: what of z the excitation does not explain, through the estimated G
+    S_ee = np.maximum(S_zz - 2.0 * np.real(np.conj(G) * S_uz) + np.abs(G) ** 2 * S_uu, 0.0)
+    sigma = np.sqrt(S_ee * S_rr / (n_d * np.abs(S_ru) ** 2))  # var(G_hat) = S_ee / (n_d S_uu^r)
+    coherence = np.clip(np.abs(S_rz) ** 2 / (S_rr * S_zz), 0.0, 1.0)
+    if check_coherence and not np.any(coherence >= MIN_COHERENCE):
+        raise ConfigError(f"the coherence of z with the excitation is below {MIN_COHERENCE} over the whole band "
+                          f"[{low:g}, {high:g}] Hz (max {float(coherence.max()):.3g}); raise the excitation's rms "
+                          "or the log's length", key="coherence")
+    return FRFEstimate(frequency_hz=f[lines], response=G, direct=direct, sigma=sigma, coherence=coherence,
+                       averages=n_d, period=period)
