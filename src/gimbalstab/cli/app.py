@@ -101,6 +101,7 @@ def main(argv: list[str] | None = None) -> None:
     from gimbalstab.cli import codegen  # noqa: F401  (registers `codegen`)
     from gimbalstab.cli import tradeoff  # noqa: F401  (registers `tradeoff`)
     from gimbalstab.cli import study  # noqa: F401  (registers the `study` group: `study friction`)
+    from gimbalstab.cli import ident  # noqa: F401  (registers `experiment` and `identify`)
 
     warnings.showwarning = _show_warning
     command = typer.main.get_command(app)
