@@ -19,6 +19,7 @@ from gimbalstab.ident import (
     ExcitationSpec, Identification, design_excitation, identify as run_identify, load_frf, load_log, plant_toml,
     run_experiment,
 )
+from gimbalstab.ident.experiment import DEFAULT_INTEGRAL_CORNER_HZ, DEFAULT_KP
 from gimbalstab.report.tables import format_table
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
@@ -45,8 +46,8 @@ def experiment(
     rms: float = typer.Option(2.0, "--rms", help="rms of the excitation at the motor command, V."),
     period: float = typer.Option(1.0, "--period", help="Length of one excitation period, s (resolution 1/period)."),
     duration: float = typer.Option(30.0, "--duration", help="Length of the experiment, s (whole periods)."),
-    kp: float = typer.Option(0.05, "--kp", help="Proportional gain of the stabilising PI, V/V."),
-    integral_corner: float = typer.Option(0.2, "--integral-corner", help="Integral corner of the PI, Hz."),
+    kp: float = typer.Option(DEFAULT_KP, "--kp", help="Proportional gain of the stabilising PI, V/V."),
+    integral_corner: float = typer.Option(DEFAULT_INTEGRAL_CORNER_HZ, "--integral-corner", help="Integral corner of the PI, Hz."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the base motion and gyro noise (default: config's)."),
 ) -> None:
     """Design an excitation and run the identification experiment on the simulator, in closed loop."""
@@ -108,7 +109,7 @@ def identification_table(result: Identification) -> str:
              f"FRF fit {result.fit.fit_percent:.1f} %, reduced chi-square {result.fit.chi2_reduced:.3g}, "
              f"{len(result.frf.frequency_hz)} lines, {result.frf.averages} averages"]
     if result.candidates:
-        lines.append("modes by AIC: " + ", ".join(f"{n}: {a:.1f}" for n, a in result.candidates))
+        lines.append("modes by BIC: " + ", ".join(f"{n}: {a:.1f}" for n, a in result.candidates))
     return "\n".join(lines)
 
 
@@ -116,7 +117,7 @@ def identification_table(result: Identification) -> str:
 def identify(
     data: Path = typer.Argument(..., help="Experiment log CSV (t, r, u, z, with its .json sidecar) or FRF CSV."),
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP + " Its gyro, gains and period are held."),
-    modes: str = typer.Option(..., "--modes", help="Number of flexible modes, or 'auto' (least AIC over 0-4)."),
+    modes: str = typer.Option(..., "--modes", help="Number of flexible modes, or 'auto' (least BIC over 0-4, every mode resolved)."),
     delay: bool = typer.Option(False, "--delay", help="Fit the computation delay in [0, T]."),
     band: tuple[float, float] | None = typer.Option(None, "--band", help="Lines to fit LOW HIGH, Hz (default: the excitation's band)."),
     out: Path = typer.Option(..., "--out", help="plant.toml to write; the fit report goes beside it as .json."),

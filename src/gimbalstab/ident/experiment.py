@@ -27,6 +27,14 @@ from gimbalstab.sim import sampled_plant, simulate
 
 Array = np.ndarray
 
+#: The stabilising PI's defaults: Kp (V/V) and its integral corner (Hz). On the brassboard the
+#: loop crosses over near 2 Hz and stays below |L| = 0.55 at the 166 Hz mode without a notch.
+#: A loop this stiff holds the LOS against the friction, so the friction's relative rate follows
+#: the base motion and the friction acts on the excitation nearly as a linear damping; with
+#: Kp = 0.05 the gimbal is dragged and the mode's damping comes out up to 30 % high.
+DEFAULT_KP = 0.3
+DEFAULT_INTEGRAL_CORNER_HZ = 1.0
+
 #: Columns of the log, in file order, and their units.
 COLUMNS = {"t": "s", "r": "V", "u": "V", "z": "V"}
 
@@ -85,8 +93,8 @@ def run_experiment(
     excitation: Excitation,
     *,
     rng: np.random.Generator,
-    kp: float = 0.05,
-    integral_corner_hz: float = 0.2,
+    kp: float = DEFAULT_KP,
+    integral_corner_hz: float = DEFAULT_INTEGRAL_CORNER_HZ,
     config_hash: str = "",
     progress: Callable[[float], None] | None = None,
 ) -> ExperimentLog:

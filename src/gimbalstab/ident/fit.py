@@ -19,17 +19,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
 
-from gimbalstab.errors import ConfigError, ConfigWarning, DesignError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.ident.frf import FRFEstimate
 from gimbalstab.ident.model import PlantStructure
 
 Array = np.ndarray
+
+#: The damping a mode the linear fit cannot place starts from.
+UNRESOLVED_DAMPING = 0.05
 
 #: Damping ratio bounds of the fit.
 DAMPING_BOUNDS = (1e-5, 2.0)
@@ -54,8 +58,10 @@ class FitResult:
         to within its noise.
     fit_percent
         100 (1 - ||G - G_hat|| / ||G_hat - mean G_hat||), the NRMSE fit on the FRF, %.
-    aic
-        chi^2 + 2 p, the criterion ``modes="auto"`` minimises.
+    bic
+        chi^2 + p ln(2 L), the Bayesian information criterion ``modes="auto"`` minimises.
+    resolved
+        Whether every mode's gain exceeds its standard error.
     """
 
     structure: PlantStructure
@@ -65,7 +71,8 @@ class FitResult:
     start: Array
     chi2_reduced: float
     fit_percent: float
-    aic: float
+    bic: float
+    resolved: bool
 
 
 def _sk_modes(frf: FRFEstimate, structure: PlantStructure, *, iterations: int = 30) -> Array:
@@ -96,14 +103,18 @@ def _sk_modes(frf: FRFEstimate, structure: PlantStructure, *, iterations: int = 
     roots = np.roots(np.concatenate([[1.0], c[::-1]]))
     s = np.log(roots.astype(complex)) / T
     pairs = s[s.imag > 0]
-    if len(pairs) < N:  # real roots: no oscillatory mode there; start the missing ones at the largest residual
-        raise DesignError(f"the linear fit finds {len(pairs)} oscillatory modes of the {N} requested; "
-                          "request fewer modes", )
     pairs = pairs[np.argsort(-np.abs(pairs.real / np.abs(pairs)))][-N:]  # the N most lightly damped
     f = np.abs(pairs) / (2.0 * np.pi)
     zeta = np.clip(-pairs.real / np.abs(pairs), *DAMPING_BOUNDS)
-    order = np.argsort(f)
-    return np.column_stack([f[order], zeta[order]])
+    found = np.column_stack([f, zeta])
+    while len(found) < N:  # real roots hold no mode: start the missing ones where the fit misses most
+        partial = dataclasses.replace(structure, modes=len(found))
+        theta = _gains(frf, partial, found, structure.scenario.sampling.delay)
+        miss = np.abs(partial.response(theta, frf.frequency_hz) - frf.response) / frf.sigma
+        for fm in found[:, 0]:
+            miss[np.abs(frf.frequency_hz - fm) < 0.05 * fm] = -1.0
+        found = np.vstack([found, [frf.frequency_hz[int(np.argmax(miss))], UNRESOLVED_DAMPING]])
+    return found[np.argsort(found[:, 0])]
 
 
 def _gains(frf: FRFEstimate, structure: PlantStructure, modes: Array, delay: float) -> Array:
@@ -123,10 +134,18 @@ def _gains(frf: FRFEstimate, structure: PlantStructure, modes: Array, delay: flo
     M = np.column_stack(cols) / frf.sigma[:, None]
     rhs = frf.response / frf.sigma
     x = np.linalg.lstsq(np.vstack([M.real, M.imag]), np.concatenate([rhs.real, rhs.imag]), rcond=None)[0]
-    if not x[0] > 0:
-        raise DesignError(f"the linear fit gives a rigid-body gain {x[0]:.4g} <= 0: the FRF does not look like a "
-                          "rigid body at low frequency (check the sign of u and z, and the band)")
-    return theta_of(float(x[0]), x[1:])
+    b0 = float(x[0])
+    if not b0 > 0:  # poles too far from the data's (too few modes): start from the lowest line's magnitude
+        b0 = float(np.abs(frf.response[0]) / np.abs(rigid[0]))
+    return theta_of(b0, x[1:])
+
+
+def _by_frequency(theta: Array, structure: PlantStructure) -> Array:
+    """The permutation of theta that puts the modes in increasing frequency."""
+    idx = np.arange(len(theta))
+    modes = np.argsort(theta[1 : 1 + 3 * structure.modes : 3], kind="stable")
+    idx[1 : 1 + 3 * structure.modes] = (1 + 3 * modes[:, None] + np.arange(3)[None, :]).ravel()
+    return idx
 
 
 def _residuals(theta: Array, frf: FRFEstimate, structure: PlantStructure) -> Array:
@@ -144,10 +163,11 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
     structure
         The model order and what is fixed.
 
+    A mode the linear fit does not find starts at the line the model with the others misses
+    most; a mode whose gain's standard error exceeds its value gives a :class:`ConfigWarning`.
+
     Raises
     ------
-    DesignError
-        The linear start finds fewer modes than requested, or a non-positive rigid-body gain.
     ConfigError
         More parameters than the FRF has real values.
     """
@@ -166,21 +186,26 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
     x0 = np.clip(start, np.array(lo) + 1e-12 * np.abs(start), hi)
     sol = scipy.optimize.least_squares(_residuals, x0, bounds=(lo, hi), x_scale="jac", args=(frf, structure),
                                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200 * p)
+    order = _by_frequency(sol.x, structure)
+    theta, jac = sol.x[order], sol.jac[:, order]
     m = len(sol.fun)
     chi2 = float(sol.fun @ sol.fun)
     dof = max(m - p, 1)
     s2 = chi2 / dof
-    JtJ = sol.jac.T @ sol.jac
+    JtJ = jac.T @ jac
     cov = np.linalg.pinv(JtJ) * (s2 if frf.averages == 0 else max(1.0, s2))  # 0: sigma known only in shape
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    G_fit = structure.response(sol.x, frf.frequency_hz)
+    G_fit = structure.response(theta, frf.frequency_hz)
     G = frf.response
     fit = 100.0 * (1.0 - np.linalg.norm(G_fit - G) / np.linalg.norm(G - G.mean()))
+    resolved = True
     for i in range(structure.modes):
         j = 3 + 3 * i
-        if se[j] > abs(sol.x[j]):
-            warnings.warn(f"mode {i} ({sol.x[j - 2]:.4g} Hz): its gain's standard error {se[j]:.3g} exceeds its "
-                          f"value {sol.x[j]:.3g}; the data do not resolve {structure.modes} modes", ConfigWarning,
-                          stacklevel=2)
-    return FitResult(structure=structure, theta=sol.x, standard_errors=se, covariance=cov, start=start,
-                     chi2_reduced=s2, fit_percent=float(fit), aic=chi2 + 2.0 * p)
+        if se[j] > abs(theta[j]):
+            resolved = False
+            warnings.warn(f"gimbal.modes[{i}] ({theta[j - 2]:.4g} Hz): its gain's standard error {se[j]:.3g} "
+                          f"exceeds its value {abs(theta[j]):.3g}; the data do not resolve {structure.modes} modes",
+                          ConfigWarning, stacklevel=2)
+    return FitResult(structure=structure, theta=theta, standard_errors=se, covariance=cov, start=start,
+                     chi2_reduced=s2, fit_percent=float(fit), bic=chi2 + p * np.log(m),
+                     resolved=resolved)

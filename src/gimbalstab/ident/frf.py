@@ -5,7 +5,13 @@ direct estimate S_uz / S_uu is biased towards the controller's inverse. The exci
 is independent of both; the indirect estimate G = S_rz / S_ru = (S_rz / S_rr) / (S_ru / S_rr)
 is therefore unbiased. Spectra come from :func:`scipy.signal.csd` and :func:`scipy.signal.welch`
 with one excitation period per segment (boxcar window, no overlap), so a periodic excitation
-has no leakage; the first period is dropped as a transient.
+has no leakage. The three signals first pass one
+high-pass filter (second order, at half the band's lowest frequency): the ratio of spectra is
+unchanged by it, and the slow drift of the LOS rate no longer leaks into the band. (Without it
+that leakage, which telescopes across consecutive periods, inflates the period-to-period
+scatter and so each line's standard deviation, about twice over on the brassboard.) The
+loop's and the filter's transients are dropped: whole periods covering at least 16 time
+constants of the filter (one period of 1 s for a band from 5 Hz).
 """
 
 from __future__ import annotations
@@ -19,8 +25,11 @@ from gimbalstab.errors import ConfigError
 
 Array = np.ndarray
 
-#: A band whose coherence with the excitation stays below this everywhere is an error.
+#: A band whose coherence with the excitation stays below MIN_COHERENCE is an error: fewer than
+#: MIN_COHERENT_FRACTION of its lines may reach it (an estimate from n_d averages of pure noise
+#: exceeds 0.5 with probability 2^-(n_d - 1), so a few lines do by chance).
 MIN_COHERENCE = 0.5
+MIN_COHERENT_FRACTION = 0.1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -77,21 +86,22 @@ def estimate_frf(
     band_hz
         (low, high), Hz: the lines used.
     check_coherence
-        Raise when the coherence stays below :data:`MIN_COHERENCE` over the whole band.
+        Raise when the coherence stays below :data:`MIN_COHERENCE` over the band.
 
     Raises
     ------
     ConfigError
-        The log is shorter than three excitation periods or than two periods of the band's
-        lowest frequency; the band holds no excitation; the coherence is below 0.5 throughout.
+        The log holds fewer than two excitation periods past the transient, or is shorter than two periods of the band's
+        lowest frequency; the band holds no excitation; the coherence is below 0.5 at more
+        than 90 % of the band's lines.
 
     Examples
     --------
     >>> import numpy as np
     >>> rng = np.random.default_rng(0)
-    >>> r = np.tile(rng.standard_normal(100), 6)
+    >>> r = np.tile(rng.standard_normal(100), 8)
     >>> z = 2.0 * np.roll(r, 1)  # a pure gain of 2 and one sample of delay
-    >>> est = estimate_frf(r=r, u=r, z=z, period=0.01, samples_per_period=100, band_hz=(1.0, 10.0))
+    >>> est = estimate_frf(r=r, u=r, z=z, period=0.01, samples_per_period=100, band_hz=(3.0, 10.0))
     >>> bool(np.allclose(est.response, 2.0 * np.exp(-2j * np.pi * est.frequency_hz * 0.01)))
     True
     """
@@ -103,11 +113,16 @@ def estimate_frf(
         raise ConfigError(f"the log lasts {duration:.4g} s, shorter than two periods ({2.0 / low:.4g} s) of the "
                           f"band's lowest frequency {low:g} Hz", key="log")
     periods = n // P
-    if periods < 3:
-        raise ConfigError(f"the log holds {n / P:.3g} excitation periods of {P * period:.4g} s; at least 3 are "
-                          "needed (one transient, two averaged)", key="log")
-    sl = slice(P, periods * P)  # the first period is the transient
-    r_, u_, z_ = r[sl], u[sl], z[sl]
+    corner = 0.5 * low  # Hz, the high-pass below
+    settle = 16.0 / (np.sqrt(0.5) * 2.0 * np.pi * corner)  # s: its transient decays to e^-16
+    drop = max(1, int(np.ceil(settle / (P * period) - 1e-9)))
+    if periods < drop + 2:
+        raise ConfigError(f"the log holds {n / P:.3g} excitation periods of {P * period:.4g} s; at least {drop + 2} "
+                          f"are needed ({drop} transient, two averaged)", key="log")
+    # One high-pass on r, u and z alike leaves S_rz / S_ru unchanged, and keeps the LOS drift
+    # below the band from leaking into the band through the boxcar's sidelobes.
+    sos = scipy.signal.butter(2, corner, btype="highpass", fs=fs, output="sos")
+    r_, u_, z_ = (scipy.signal.sosfilt(sos, x)[drop * P : periods * P] for x in (r, u, z))
     f = np.fft.rfftfreq(P, d=period)
     S_rr = np.asarray(scipy.signal.welch(r_, fs=fs, window="boxcar", nperseg=P, noverlap=0, detrend=False,
                                          scaling="spectrum")[1])
@@ -124,14 +139,16 @@ def estimate_frf(
     S_rr = S_rr[lines]
     G = S_rz / S_ru  # indirect, unbiased under feedback
     direct = S_uz / S_uu
-    n_d = periods - 1
+    n_d = periods - drop
     # E|Z - G U|^2: what of z the excitation does not explain, through the estimated G
     S_ee = np.maximum(S_zz - 2.0 * np.real(np.conj(G) * S_uz) + np.abs(G) ** 2 * S_uu, 0.0)
     sigma = np.sqrt(S_ee * S_rr / (n_d * np.abs(S_ru) ** 2))  # var(G_hat) = S_ee / (n_d S_uu^r)
     coherence = np.clip(np.abs(S_rz) ** 2 / (S_rr * S_zz), 0.0, 1.0)
-    if check_coherence and not np.any(coherence >= MIN_COHERENCE):
-        raise ConfigError(f"the coherence of z with the excitation is below {MIN_COHERENCE} over the whole band "
-                          f"[{low:g}, {high:g}] Hz (max {float(coherence.max()):.3g}); raise the excitation's rms "
-                          "or the log's length", key="coherence")
+    good = float(np.mean(coherence >= MIN_COHERENCE))
+    if check_coherence and good < MIN_COHERENT_FRACTION:
+        raise ConfigError(f"the coherence of z with the excitation is below {MIN_COHERENCE} over the band "
+                          f"[{low:g}, {high:g}] Hz ({100 * good:.0f} % of its lines reach it, median "
+                          f"{float(np.median(coherence)):.3g}); raise the excitation's rms or the log's length",
+                          key="coherence")
     return FRFEstimate(frequency_hz=f[lines], response=G, direct=direct, sigma=sigma, coherence=coherence,
                        averages=n_d, period=period)

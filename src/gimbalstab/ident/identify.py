@@ -46,7 +46,7 @@ class Identification:
     scenario
         The config the fit held fixed (gyro, actuator, sampling), with the identified gimbal in it.
     candidates
-        For ``modes="auto"``: (N, AIC) of every order tried; else empty.
+        For ``modes="auto"``: (N, BIC) of every order tried; else empty.
     """
 
     gimbal: GimbalParams
@@ -128,13 +128,13 @@ class Identification:
             "modes": st.modes,
             "chi2_reduced": self.fit.chi2_reduced,
             "fit_percent": self.fit.fit_percent,
-            "aic": self.fit.aic,
+            "bic": self.fit.bic,
             "lines": int(len(self.frf.frequency_hz)),
             "averages": self.frf.averages,
             "band_hz": [float(self.frf.frequency_hz[0]), float(self.frf.frequency_hz[-1])],
             "coherence_median": float(np.nanmedian(self.frf.coherence)) if np.any(np.isfinite(self.frf.coherence))
             else None,
-            "candidates": [{"modes": n, "aic": a} for n, a in self.candidates],
+            "candidates": [{"modes": n, "bic": b} for n, b in self.candidates],
         })
 
 
@@ -176,8 +176,9 @@ def identify(
     scenario
         The config: its gyro, actuator gains and sampling are held fixed.
     modes
-        N, the number of flexible modes, or ``"auto"``: the N in 0..4 of least AIC
-        (chi^2 + 2 p, with chi^2 weighted by the FRF's own standard deviations).
+        N, the number of flexible modes, or ``"auto"``: among the N in 0..4 whose every mode's
+        gain exceeds its standard error, the one of least BIC (chi^2 + p ln(2 L), chi^2
+        weighted by the FRF's own standard deviations, L lines, p parameters).
     fit_delay
         Fit the computation delay in [0, T] instead of taking the config's.
     friction_damping
@@ -193,10 +194,10 @@ def identify(
     >>> from gimbalstab.ident import ExcitationSpec, design_excitation, run_experiment
     >>> s = load_scenario(overrides={"sampling": {"substeps": 4}})
     >>> e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0,
-    ...                                      periods=4, sample_period=s.sampling.period))
+    ...                                      periods=6, sample_period=s.sampling.period))
     >>> result = identify(run_experiment(s, e, rng=np.random.default_rng(1)), scenario=s, modes=1)
-    >>> round(result.gimbal.modes[0].frequency_hz)
-    166
+    >>> bool(abs(result.gimbal.modes[0].frequency_hz - 166.0) < 1.0)
+    True
     """
     frf = frf_of_log(data, band_hz=band_hz) if isinstance(data, ExperimentLog) else data
     if modes == "auto":
@@ -208,10 +209,10 @@ def identify(
                     warnings.simplefilter("ignore")
                     trial = fit_structure(frf, PlantStructure(scenario=scenario, modes=n, fit_delay=fit_delay,
                                                               friction_damping=friction_damping))
-            except (DesignError, ConfigError):
+            except ConfigError:
                 continue
-            candidates.append((n, trial.aic))
-            if best is None or trial.aic < best.aic:
+            candidates.append((n, trial.bic))
+            if trial.resolved and (best is None or trial.bic < best.bic):
                 best = trial
         if best is None:
             raise DesignError("no model order from 0 to 4 modes fits this FRF")

@@ -1,0 +1,97 @@
+"""The fit on FRFs computed from the structure itself: exact recovery from no guess, order selection."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from gimbalstab.errors import ConfigError, ConfigWarning
+from gimbalstab.ident import FRFEstimate, PlantStructure, identify
+from tests._helpers import load
+from tests._plants import two_mode
+from tests.ident._data import true_theta
+
+
+def synthetic(structure: PlantStructure, theta: np.ndarray, *, rel_noise: float, seed: int = 0) -> FRFEstimate:
+    T = structure.scenario.sampling.period
+    f = np.arange(5.0, 0.95 * 0.5 / T, 1.0)
+    G = structure.response(theta, f)
+    sigma = np.maximum(rel_noise, 1e-9) * np.abs(G)
+    rng = np.random.default_rng(seed)
+    noise = sigma / np.sqrt(2.0) * (rng.standard_normal(len(f)) + 1j * rng.standard_normal(len(f)))
+    return FRFEstimate(frequency_hz=f, response=G + (noise if rel_noise > 0 else 0.0), direct=np.full(len(f), np.nan),
+                       sigma=sigma, coherence=np.ones(len(f)), averages=29, period=T)
+
+
+@pytest.mark.parametrize("which", ["brassboard", "two_mode"])
+def test_noise_free_frf_gives_the_true_plant_without_a_guess(which: str) -> None:
+    s = load() if which == "brassboard" else two_mode()
+    st = PlantStructure(scenario=s, modes=len(s.gimbal.modes), friction_damping=True)
+    truth = true_theta(s, friction_damping=40.0)
+    theta = np.array([truth[n] for n in st.names])
+    result = identify(synthetic(st, theta, rel_noise=0.0), scenario=s, modes=len(s.gimbal.modes))
+    assert result.fit.theta == pytest.approx(theta, rel=1e-6)
+    assert result.gimbal.inertia == pytest.approx(s.gimbal.inertia, rel=1e-6)
+    for got, want in zip(result.gimbal.modes, s.gimbal.modes):
+        assert got.modal_gain == pytest.approx(want.modal_gain, rel=1e-6)
+
+
+def test_the_delay_is_fitted_when_asked() -> None:
+    s = load({"sampling": {"delay": 0.0008}})
+    st = PlantStructure(scenario=s, modes=1, fit_delay=True)
+    truth = true_theta(s, friction_damping=40.0)
+    theta = np.array([*(truth[n] for n in st.names[:-1]), 0.0008])
+    frf = synthetic(st, theta, rel_noise=0.0)
+    result = identify(frf, scenario=load(), modes=1, fit_delay=True)  # the config's delay (0) is not used
+    assert result.parameter("delay")[0] == pytest.approx(0.0008, rel=1e-5)
+    assert result.scenario.sampling.delay == pytest.approx(0.0008, rel=1e-5)
+
+
+def test_standard_errors_cover_the_truth_on_noisy_data() -> None:
+    s = two_mode()
+    st = PlantStructure(scenario=s, modes=2)
+    truth = true_theta(s, friction_damping=40.0)
+    theta = np.array([truth[n] for n in st.names])
+    z = []
+    for seed in range(6):
+        result = identify(synthetic(st, theta, rel_noise=0.05, seed=seed), scenario=s, modes=2)
+        z.append((result.fit.theta - theta) / result.fit.standard_errors)
+    z_all = np.concatenate(z)
+    assert np.all(np.abs(z_all) < 4.0)
+    assert 0.5 < np.sqrt(np.mean(z_all**2)) < 1.5  # standard errors of the right size, not merely large
+
+
+def test_auto_picks_the_true_number_of_modes() -> None:
+    s = two_mode()
+    st = PlantStructure(scenario=s, modes=2)
+    truth = true_theta(s, friction_damping=40.0)
+    frf = synthetic(st, np.array([truth[n] for n in st.names]), rel_noise=0.05, seed=1)
+    result = identify(frf, scenario=s, modes="auto")
+    assert result.fit.structure.modes == 2
+    bic = dict(result.candidates)
+    assert bic[2] == min(bic[n] for n in bic if n <= 2) and bic[1] > bic[2] + 10.0
+
+
+def test_a_mode_the_data_cannot_resolve_is_named_in_a_warning() -> None:
+    s = load()
+    st = PlantStructure(scenario=s, modes=1)
+    truth = true_theta(s, friction_damping=40.0)
+    frf = synthetic(st, np.array([truth[n] for n in st.names]), rel_noise=0.05, seed=2)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        identify(frf, scenario=s, modes=3)
+    messages = [str(w.message) for w in caught if issubclass(w.category, ConfigWarning) and "resolve" in str(w.message)]
+    assert messages and all("gimbal.modes[" in m and "standard error" in m for m in messages)
+
+
+def test_more_parameters_than_lines_is_an_error() -> None:
+    s = load()
+    st = PlantStructure(scenario=s, modes=1)
+    truth = true_theta(s, friction_damping=40.0)
+    frf = synthetic(st, np.array([truth[n] for n in st.names]), rel_noise=0.0)
+    few = FRFEstimate(frequency_hz=frf.frequency_hz[:2], response=frf.response[:2], direct=frf.direct[:2],
+                      sigma=frf.sigma[:2], coherence=frf.coherence[:2], averages=29, period=frf.period)
+    with pytest.raises(ConfigError, match="1 modes need more than 2 lines"):
+        identify(few, scenario=s, modes=1)
