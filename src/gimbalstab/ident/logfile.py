@@ -59,7 +59,7 @@ def _increasing(values: Array, *, key: str) -> None:
     bad = np.flatnonzero(np.diff(values) <= 0)
     if len(bad):
         i = int(bad[0])
-        raise ConfigError(f"must increase strictly; row {i + 3} has {values[i + 1]!r} after {values[i]!r}", key=key)
+        raise ConfigError(f"must increase strictly; row {i + 3} has {float(values[i + 1])!r} after {float(values[i])!r}", key=key)
 
 
 def load_log(path: Path) -> ExperimentLog:

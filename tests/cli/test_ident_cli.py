@@ -1,0 +1,169 @@
+"""``gimbalstab experiment`` and ``identify`` from the command line: the files, the workflow, bad input."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from tests._helpers import error_lines, run_cli as run
+
+#: A short experiment at reduced substeps: 6 s of one-second periods (two of them the transient).
+FAST = "[sampling]\nsubsteps = 8\n"
+
+
+def strict_json(path: Path) -> dict:
+    def no_constants(name: str) -> None:
+        raise AssertionError(f"{path.name} holds {name}")
+
+    return json.loads(path.read_text(encoding="utf-8"), parse_constant=no_constants)
+
+
+@pytest.fixture(scope="module")
+def logged(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("ident")
+    cfg = root / "fast.toml"
+    cfg.write_text(FAST, encoding="utf-8")
+    out = root / "run"
+    from gimbalstab.cli import main
+
+    try:
+        main(["experiment", "--config", str(cfg), "--duration", "6", "--out", str(out)])
+    except SystemExit as exc:
+        assert not exc.code
+    return cfg, out
+
+
+def test_experiment_writes_the_log_its_sidecar_and_the_excitation(logged: tuple[Path, Path]) -> None:
+    _, out = logged
+    assert sorted(p.name for p in out.iterdir()) == ["excitation.csv", "excitation.h", "experiment.csv",
+                                                     "experiment.json"]
+    lines = (out / "experiment.csv").read_text(encoding="utf-8").splitlines()
+    assert lines[0] == "t,r,u,z" and len(lines) == 1 + 6 * 400
+    side = strict_json(out / "experiment.json")
+    assert side["period"] == 0.0025 and side["samples"] == 2400
+    assert side["units"] == {"t": "s", "r": "V", "u": "V", "z": "V"}
+    assert side["excitation"]["band_hz"] == [5.0, 190.0] and side["excitation"]["periods"] == 6
+    assert len(side["config_hash"]) == 64
+    assert "#define GIMBALSTAB_EXCITATION_LENGTH 400" in (out / "excitation.h").read_text(encoding="utf-8")
+    assert len((out / "excitation.csv").read_text(encoding="utf-8").splitlines()) == 401
+
+
+def test_identify_writes_a_plant_that_design_loads(logged: tuple[Path, Path], tmp_path: Path, capsys) -> None:
+    cfg, out = logged
+    plant = tmp_path / "plant.toml"
+    code, stdout, err = run(["identify", str(out / "experiment.csv"), "--config", str(cfg), "--modes", "1",
+                             "--out", str(plant)], capsys)
+    assert code == 0, err
+    assert "modes[0].frequency_hz" in stdout and "rigid_body_gain" in stdout
+    report = strict_json(tmp_path / "plant.json")
+    f = report["physical"]["modes"][0]["frequency_hz"]
+    assert abs(f["value"] - 166.0) < 2.0 and f["standard_error"] > 0
+    code, stdout, err = run(["design", "--config", str(plant)], capsys)
+    assert code == 0 and "loop at the plant input" in stdout, err
+
+
+def _copy(logged: tuple[Path, Path], tmp_path: Path) -> Path:
+    _, out = logged
+    for name in ("experiment.csv", "experiment.json"):
+        shutil.copy(out / name, tmp_path / name)
+    return tmp_path / "experiment.csv"
+
+
+def _edit_csv(path: Path, *, keep_rows: int | None = None, drop_column: str | None = None,
+              nan_at: tuple[int, str] | None = None) -> None:
+    rows = [line.split(",") for line in path.read_text(encoding="utf-8").splitlines()]
+    header = rows[0]
+    if keep_rows is not None:
+        rows = rows[: 1 + keep_rows]
+    if nan_at is not None:
+        rows[nan_at[0]][header.index(nan_at[1])] = "nan"
+    if drop_column is not None:
+        j = header.index(drop_column)
+        rows = [r[:j] + r[j + 1 :] for r in rows]
+    path.write_text("\n".join(",".join(r) for r in rows) + "\n", encoding="utf-8")
+
+
+@pytest.mark.parametrize(
+    "edit, extra, message",
+    [
+        ({"keep_rows": 100}, [], "log: the log lasts 0.25 s, shorter than two periods (0.4 s) of the band's lowest"),
+        ({"nan_at": (7, "z")}, [], "experiment.csv:z: row 8: must be finite, found 'nan'"),
+        ({"drop_column": "u"}, [], "experiment.csv: missing column(s) u; found t, r, z"),
+        ({}, ["--band", "195", "199"], "band_hz: the excitation r has no power in the band [195, 199] Hz"),
+        ({}, ["--modes", "two"], None),
+    ],
+)
+def test_bad_logs_give_one_line_exit_2_and_write_nothing(logged, tmp_path, capsys, edit, extra, message) -> None:
+    cfg, _ = logged
+    data = _copy(logged, tmp_path)
+    _edit_csv(data, **edit)
+    plant = tmp_path / "out" / "plant.toml"
+    argv = ["identify", str(data), "--config", str(cfg), "--out", str(plant)]
+    argv += extra if "--modes" in extra else ["--modes", "1", *extra]
+    code, out, err = run(argv, capsys)
+    lines = error_lines(err)
+    assert code == 2 and out == "" and len(lines) == 1, err
+    expected = message or "--modes: must be an integer >= 0 or 'auto', found 'two'"
+    assert lines[0] == f"gimbalstab: error: {expected}" or expected in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_missing_sidecar_is_named(logged, tmp_path, capsys) -> None:
+    cfg, _ = logged
+    data = _copy(logged, tmp_path)
+    (tmp_path / "experiment.json").unlink()
+    code, _, err = run(["identify", str(data), "--config", str(cfg), "--modes", "1", "--out",
+                        str(tmp_path / "p.toml")], capsys)
+    assert code == 2 and "experiment.json is missing" in error_lines(err)[0]
+
+
+def test_an_frf_with_a_non_increasing_frequency_column_is_an_error(tmp_path, capsys) -> None:
+    frf = tmp_path / "frf.csv"
+    frf.write_text("frequency_hz,re,im,coherence\n10,1,0,0.9\n20,0.5,0.1,0.9\n20,0.4,0.1,0.9\n30,0.3,0.1,0.9\n",
+                   encoding="utf-8")
+    code, out, err = run(["identify", str(frf), "--modes", "0", "--out", str(tmp_path / "p.toml")], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1
+    assert lines[0] == "gimbalstab: error: frf.csv:frequency_hz: must increase strictly; row 4 has 20.0 after 20.0"
+    assert not (tmp_path / "p.toml").exists()
+
+
+def test_an_frf_csv_is_fitted(tmp_path, capsys) -> None:
+    """A measured FRF (magnitude and phase) goes through the same fit as a log."""
+    import numpy as np
+
+    from gimbalstab.ident import PlantStructure
+    from tests._helpers import load
+    from tests.ident._data import true_theta
+
+    s = load()
+    st = PlantStructure(scenario=s, modes=1, friction_damping=False)
+    f = np.arange(5.0, 190.0, 1.0)
+    G = st.response(np.array(list(true_theta(s).values())), f)
+    rows = "".join(f"{float(fi)!r},{float(20 * np.log10(abs(g)))!r},{float(np.degrees(np.angle(g)))!r}\n" for fi, g in zip(f, G))
+    frf = tmp_path / "frf.csv"
+    frf.write_text("frequency_hz,magnitude_db,phase_deg\n" + rows, encoding="utf-8")
+    code, out, err = run(["identify", str(frf), "--modes", "1", "--out", str(tmp_path / "p.toml")], capsys)
+    assert code == 0, err
+    report = strict_json(tmp_path / "p.json")
+    assert report["physical"]["modes"][0]["frequency_hz"]["value"] == pytest.approx(166.0, rel=1e-6)
+    assert report["physical"]["inertia"]["value"] == pytest.approx(7.34, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--band", "1", "300"], "--band: needs 0 < low < high < Nyquist = 200 Hz, found [1.0, 300.0]"),
+        (["--duration", "1"], "--duration: must be an integer >= 2"),
+        (["--rms", "-1"], "--rms: must be a finite number > 0"),
+    ],
+)
+def test_bad_experiment_options_give_one_line_and_write_nothing(tmp_path, capsys, argv, message) -> None:
+    out = tmp_path / "run"
+    code, stdout, err = run(["experiment", "--out", str(out), *argv], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and message in lines[0], err
+    assert not out.exists()
