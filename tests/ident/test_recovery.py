@@ -42,3 +42,23 @@ def test_identify_recovers_the_plant_within_tolerance_and_three_standard_errors(
         assert abs(value - true) <= tol * abs(true), f"{name}: {value:.6g} vs {true:.6g} (tolerance {tol:.0%})"
         assert abs(value - true) <= 3.0 * se, f"{name}: {value:.6g} vs {true:.6g}, standard error {se:.3g}"
     assert result.gimbal.inertia == pytest.approx(s.gimbal.inertia, rel=0.03)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 3])
+def test_at_the_presets_substeps_frequency_and_gains_still_hold(seed: int) -> None:
+    """At 64 substeps the rigid body, the frequency and the modal gain meet their tolerances.
+
+    The damping does not on these two seeds (+27 % and -23 %, 4.7 and 3.9 standard errors;
+    docs/identification.md, "What friction does to the mode"), so it is not asserted here.
+    """
+    s = load()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        result = identify(experiment(s, seconds=30, seed=seed), scenario=s, modes=1)
+    for name, true in true_theta(s).items():
+        if name.endswith("damping"):
+            continue
+        value, se = result.parameter(name)
+        tol = TOLERANCE[name.split(".")[-1]]
+        assert abs(value - true) <= tol * abs(true) and abs(value - true) <= 3.0 * se, (name, value, true, se)
