@@ -100,7 +100,8 @@ def identification_table(result: Identification) -> str:
     """Every fitted parameter with its standard error, and the fit's figures."""
     rows = [[n, f"{v:+.6g}", f"{e:.3g}"] for n, v, e in
             zip(result.fit.structure.names, result.fit.theta, result.fit.standard_errors)]
-    J, J_se = result.report()["physical"]["inertia"]["value"], result.report()["physical"]["inertia"]["standard_error"]
+    inertia = result.report()["physical"]["inertia"]
+    J, J_se = inertia["value"], inertia["standard_error"]
     rows.append(["inertia (in-oz-s^2)", f"{J:+.6g}", f"{J_se:.3g}"])
     for i, m in enumerate(result.gimbal.modes):
         rows.append([f"modes[{i}].modal_gain ((rad/s)/(in-oz s))", f"{m.modal_gain:+.6g}",
@@ -125,7 +126,10 @@ def identify(
     """Fit the gimbal's rigid body and modes to a closed-loop log or an FRF, and write plant.toml."""
     s = load_scenario(config)
     n = _parse_modes(modes)
-    header = data.open(encoding="utf-8").readline() if data.is_file() else ""
+    if not data.is_file():
+        raise ConfigError(f"file not found: {data}")
+    with data.open(encoding="utf-8") as fh:
+        header = fh.readline().strip()
     if "frequency_hz" in header.split(","):
         source = load_frf(data, period=s.sampling.period)
         if band is not None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,6 +149,4 @@ def run_experiment(
         "saturated_fraction": saturated,
         "config_hash": config_hash,
     }
-    if not math.isfinite(saturated):
-        raise SimulationError("the experiment produced non-finite commands")
     return ExperimentLog(t=res.time, r=excitation.r[:n].copy(), u=res.control, z=res.measurement, period=T, meta=meta)

@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from gimbalstab.errors import ConfigError, DesignError
+from gimbalstab.errors import ConfigError, DesignError, GimbalstabError
 from gimbalstab.ident.experiment import ExperimentLog
 from gimbalstab.ident.fit import FitResult, fit_structure
 from gimbalstab.ident.frf import FRFEstimate, estimate_frf
@@ -94,8 +94,11 @@ class Identification:
 
     def to_frd(self) -> Any:
         """The measured FRF (u to z) as a python-control ``FrequencyResponseData`` (omega in rad/s)."""
-        import control
-
+        try:
+            import control
+        except ImportError:
+            raise GimbalstabError("to_frd() needs python-control; install it with: pip install "
+                                  "'gimbalstab[control]'") from None
         return control.frd(self.frf.response, 2.0 * np.pi * self.frf.frequency_hz, dt=self.frf.period)
 
     def to_ss(self) -> Any:
