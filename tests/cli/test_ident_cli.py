@@ -55,8 +55,9 @@ def test_identify_writes_a_plant_that_design_loads(logged: tuple[Path, Path], tm
     cfg, out = logged
     plant = tmp_path / "plant.toml"
     code, stdout, err = run(["identify", str(out / "experiment.csv"), "--config", str(cfg), "--modes", "1",
-                             "--out", str(plant)], capsys)
+                             "--out", str(plant), "--figure"], capsys)
     assert code == 0, err
+    assert (tmp_path / "plant_frf.png").stat().st_size > 0 and (tmp_path / "plant_frf.svg").exists()
     assert "modes[0].frequency_hz" in stdout and "rigid_body_gain" in stdout
     report = strict_json(tmp_path / "plant.json")
     f = report["physical"]["modes"][0]["frequency_hz"]

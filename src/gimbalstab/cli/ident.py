@@ -122,6 +122,7 @@ def identify(
     delay: bool = typer.Option(False, "--delay", help="Fit the computation delay in [0, T]."),
     band: tuple[float, float] | None = typer.Option(None, "--band", help="Lines to fit LOW HIGH, Hz (default: the excitation's band)."),
     out: Path = typer.Option(..., "--out", help="plant.toml to write; the fit report goes beside it as .json."),
+    figure: bool = typer.Option(False, "--figure", help="Also write the FRF against the fit as STEM_frf.png/.svg."),
 ) -> None:
     """Fit the gimbal's rigid body and modes to a closed-loop log or an FRF, and write plant.toml."""
     s = load_scenario(config)
@@ -146,5 +147,11 @@ def identify(
     out.write_text(text, encoding="utf-8")
     report = out.with_suffix(".json")
     report.write_text(json.dumps(result.report(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    written = [out, report]
+    if figure:
+        from gimbalstab.report.figures import save_figure
+        from gimbalstab.report.ident_figures import identification_figure
+
+        written += save_figure(identification_figure(result), out.with_name(f"{out.stem}_frf"))
     typer.echo(identification_table(result))
-    typer.echo(f"wrote {out} and {report}")
+    typer.echo(f"wrote {', '.join(str(p) for p in written)}")
