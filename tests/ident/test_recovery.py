@@ -62,3 +62,22 @@ def test_at_the_presets_substeps_frequency_and_gains_still_hold(seed: int) -> No
         value, se = result.parameter(name)
         tol = TOLERANCE[name.split(".")[-1]]
         assert abs(value - true) <= tol * abs(true) and abs(value - true) <= 3.0 * se, (name, value, true, se)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signal", ["chirp", "prbs"])
+def test_chirp_and_prbs_experiments_find_the_mode_and_the_rigid_body(signal: str) -> None:
+    import numpy as np
+
+    from gimbalstab.ident import ExcitationSpec, design_excitation, run_experiment
+
+    s = scenario("brassboard")
+    e = design_excitation(ExcitationSpec(signal=signal, band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0,
+                                         periods=30, sample_period=s.sampling.period))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        result = identify(run_experiment(s, e, rng=np.random.default_rng(1)), scenario=s, modes=1)
+    truth = true_theta(s)
+    for name in ("rigid_body_gain", "modes[0].frequency_hz", "modes[0].gain_per_volt"):
+        value, _ = result.parameter(name)
+        assert value == pytest.approx(truth[name], rel=TOLERANCE[name.split(".")[-1]])
