@@ -2,6 +2,7 @@
 
 from gimbalstab.controllers.base import Controller, NoControl
 from gimbalstab.controllers.fixed_gain import FAULT_INPUT, FAULT_STATE, FaultPolicy, FixedGainController, fixed_gain_form_of
+from gimbalstab.controllers.injection import InjectionController
 from gimbalstab.controllers.lqg import PaperLQG
 
 __all__ = [
@@ -10,6 +11,7 @@ __all__ = [
     "Controller",
     "FaultPolicy",
     "FixedGainController",
+    "InjectionController",
     "NoControl",
     "PaperLQG",
     "fixed_gain_form_of",
