@@ -31,6 +31,14 @@ from gimbalstab.params_library import (
 )
 
 
+#: Most plant substeps per controller sample: T/4096 resolves far more than any mode below Nyquist.
+MAX_SUBSTEPS = 4096
+#: Most memory one simulated run may keep, bytes: its per-sample signals and its base-rate record.
+MAX_RUN_BYTES = 4 * 2**30
+#: Bytes a run keeps per sample at most: ten float64 signals, and the base rate at every substep.
+BYTES_PER_SAMPLE = 80
+BYTES_PER_SUBSTEP = 8
+
 #: Rate gyro models of :class:`GyroParams`.
 GYRO_MODELS = ("second_order", "ideal")
 
@@ -270,6 +278,12 @@ class SamplingParams:
     def __post_init__(self) -> None:
         _check_finite(self)
         _positive(self, "period", "substeps")
+        if self.substeps > MAX_SUBSTEPS:
+            raise ConfigError(
+                f"must be at most {MAX_SUBSTEPS} (each substep is an exact ZOH step, so more resolve nothing "
+                f"more), found {self.substeps}",
+                key="substeps",
+            )
         if not 0.0 <= self.delay <= self.period:
             raise ConfigError(f"must lie in [0, T] = [0, {self.period}] s, found {self.delay!r}", key="delay")
 
@@ -320,6 +334,7 @@ class Scenario:
     simulation: SimulationParams = field()
 
     def __post_init__(self) -> None:
+        self._check_run_size()
         self._check_model_library()
         nyquist = self.sampling.nyquist_hz
         modes = {f"gimbal.modes[{i}].frequency_hz": m.frequency_hz for i, m in enumerate(self.gimbal.modes)}
@@ -339,6 +354,23 @@ class Scenario:
                     ConfigWarning,
                     stacklevel=3,
                 )
+
+    def run_bytes(self) -> float:
+        """What one simulated run of ``simulation.duration`` keeps at most, bytes (signals and base-rate record)."""
+        samples = self.simulation.duration / self.sampling.period
+        return samples * (BYTES_PER_SAMPLE + BYTES_PER_SUBSTEP * self.sampling.substeps)
+
+    def _check_run_size(self) -> None:
+        need = self.run_bytes()
+        if need > MAX_RUN_BYTES:
+            longest = MAX_RUN_BYTES / need * self.simulation.duration
+            raise ConfigError(
+                f"a run of {self.simulation.duration:g} s at sampling.period = {self.sampling.period:g} s with "
+                f"{self.sampling.substeps} substeps holds up to about {need / 2**30:.3g} GiB of signals, more than the "
+                f"{MAX_RUN_BYTES / 2**30:g} GiB a run may use; at most {longest:.3g} s at this period, found "
+                f"{self.simulation.duration:g}",
+                key="sampling.period, simulation.duration",
+            )
 
     def _check_model_library(self) -> None:
         """Checks that need two tables: the friction, base-motion and gyro blocks against the plant and run."""

@@ -20,7 +20,7 @@ def test_three_engines_write_bit_identical_results(tmp_path):
     local = run_sweep(spec, tmp_path / "local", engine=Engine(kind="local", workers=2), chunk_size=2)
     with distributed.LocalCluster(
         host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
-        dashboard_address=":0", silence_logs=logging.ERROR,
+        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
     ) as cluster:  # fmt: skip
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         remote = run_sweep(
@@ -77,7 +77,7 @@ def test_a_worker_with_other_versions_is_refused(tmp_path, monkeypatch):
     spec = load(tmp_path, SMALL)
     with distributed.LocalCluster(
         host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
-        dashboard_address=":0", silence_logs=logging.ERROR,
+        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
     ) as cluster:  # fmt: skip
         with pytest.raises(SweepError, match=r"runs gimbalstab 0\.0\.0 .*install the same versions"):
             run_sweep(spec, tmp_path / "remote", engine=Engine(kind="address", address=cluster.scheduler_address))
@@ -107,7 +107,7 @@ def test_a_cluster_left_without_workers_stops_the_sweep(tmp_path):
     spec = load(tmp_path, LONGER)
     with distributed.LocalCluster(
         host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
-        dashboard_address=":0", silence_logs=logging.ERROR,
+        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
     ) as cluster:  # fmt: skip
         gone = _when_first_part(tmp_path / "out", lambda: cluster.scale(0))
         engine = Engine(kind="address", address=cluster.scheduler_address, worker_timeout=1.0)
@@ -125,7 +125,7 @@ def test_a_worker_that_joins_with_other_versions_is_refused(tmp_path, monkeypatc
     spec = load(tmp_path, LONGER)
     with distributed.LocalCluster(
         host="127.0.0.1", protocol="tcp", n_workers=1, threads_per_worker=1, processes=False,
-        dashboard_address=":0", silence_logs=logging.ERROR,
+        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
     ) as cluster:  # fmt: skip
         def join_stale() -> None:  # from now on the workers report another numpy; one more joins
             monkeypatch.setattr(execute, "worker_versions", lambda: dict(execute.package_versions(), numpy="1.0.0"))

@@ -212,7 +212,8 @@ def _client(engine: Engine) -> Iterator[Any]:
         n_workers=engine.workers,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=":0",
+        host="127.0.0.1",  # a local cluster listens on this machine only, its dashboard too
+        dashboard_address="127.0.0.1:0",
         silence_logs=logging.ERROR,
     )
     try:
@@ -254,10 +255,13 @@ class _WorkerWatch:
             return
         self.alone_since = self.alone_since if self.alone_since is not None else now
         if now - self.alone_since > self.engine.worker_timeout:
-            raise SweepError(
-                f"the Dask cluster has had no worker for {self.engine.worker_timeout:g} s; {done} runs are saved in "
-                f"{root}, start workers and re-run the same command to resume"
-            )
+            raise self.no_workers(done=done, root=root)
+
+    def no_workers(self, *, done: int, root: Path) -> SweepError:
+        return SweepError(
+            f"the Dask cluster has had no worker for {self.engine.worker_timeout:g} s; {done} runs are saved in "
+            f"{root}, start workers and re-run the same command to resume"
+        )
 
 
 def _run_dask(
@@ -277,10 +281,19 @@ def _run_dask(
             except TimeoutError:  # nothing finished within the poll: look at the workers
                 finished = set()
             for future in finished:
-                try:
-                    rows = future.result()
+                try:  # a finished chunk's rows live on a worker: if it has gone, they may never come
+                    rows = future.result(timeout=engine.worker_timeout)
                 except GimbalstabError:
                     raise
+                except TimeoutError:
+                    if not client.scheduler_info()["workers"]:  # waited worker_timeout with no worker left
+                        raise watch.no_workers(done=done, root=store.root) from None
+                    runs = futures[future]
+                    raise SweepError(
+                        f"the rows of runs {runs[0]}..{runs[-1]} did not arrive within {engine.worker_timeout:g} s "
+                        f"(the worker that held them left); {done} runs are saved in {store.root}, re-run the same "
+                        "command to resume"
+                    ) from None
                 except Exception as exc:  # a lost worker or scheduler: what is on disk stays valid
                     runs = futures[future]
                     raise SweepError(

@@ -8,14 +8,16 @@ puts the TOML table in front of it, as for :mod:`gimbalstab.params`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Literal, Union
 
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
 #: Controllers a sweep can test. "pi-notch" runs the design named by the spec's ``pi_notch_design``
@@ -32,6 +34,8 @@ METRICS = (
     "friction_estimate_rms_error",  # in-oz (NaN for controllers without an estimate)
     "friction_estimate_correlation",
 )
+#: Most runs per controller in one sweep (its results table has a row per run and controller).
+MAX_RUNS = 10_000_000
 DEFAULT_METRICS = ("los_rate_rms", "los_rate_peak", "control_rms", "saturation_fraction")
 
 
@@ -186,6 +190,13 @@ class SweepSpec:
     def __post_init__(self) -> None:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
             raise ConfigError(f"must be an integer >= 1, found {self.samples!r}", key="samples")
+        if self.samples > MAX_RUNS:
+            raise ConfigError(
+                f"must be at most {MAX_RUNS:,} runs per controller (their parameters alone would take about "
+                f"{self.samples * 8 * max(len(self.parameters), 1) / 2**30:.3g} GiB before the first run), "
+                f"found {self.samples:,}; split the sweep",
+                key="samples",
+            )
         keys = [p.key for p in self.parameters]
         if len(set(keys)) != len(keys):
             raise ConfigError(f"a parameter is listed twice: {keys}", key="parameters")
@@ -214,6 +225,12 @@ class SweepSpec:
             raise ConfigError(
                 f"must be longer than simulation.discard = {discard} s, found {self.duration}", key="duration"
             )
+        with warnings.catch_warnings():  # the base scenario has said its warnings already
+            warnings.simplefilter("ignore", ConfigWarning)
+            try:  # each run is the base scenario at this duration: the same limits
+                dataclasses.replace(self.base, simulation=dataclasses.replace(self.base.simulation, duration=self.duration))
+            except ConfigError as exc:
+                raise ConfigError(exc.message, key="duration") from None
         if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0):
             raise ConfigError(f"must be an integer >= 0, found {self.seed!r}", key="seed")
 
