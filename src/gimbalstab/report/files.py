@@ -20,7 +20,7 @@ from gimbalstab.sim import SimResult
 Array = np.ndarray
 
 #: Packages whose versions a report records.
-PACKAGES = ("gimbalstab", "numpy", "scipy", "numba", "matplotlib", "plotly", "jinja2")
+PACKAGES = ("gimbalstab", "numpy", "scipy", "numba", "matplotlib", "plotly", "jinja2", "pyarrow", "dask")
 
 
 @dataclass(frozen=True)
@@ -80,27 +80,31 @@ def package_versions() -> dict[str, str]:
     return out
 
 
-def write_provenance(out: Path, *, command: str, seeds: Mapping[str, object], config_toml: str) -> list[Path]:
-    """Write ``provenance.json`` (command, time, seeds, versions) and ``config.toml`` into ``out``."""
+def write_provenance(
+    out: Path, *, command: str, seeds: Mapping[str, object], config_toml: str, config_name: str = "config.toml"
+) -> list[Path]:
+    """Write ``provenance.json`` (command, time, seeds, versions) and the config (``config_name``) into ``out``."""
     provenance = {
         "command": command,
         "created_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M:%S"),
         "seeds": dict(seeds),
         "versions": package_versions(),
     }
-    paths = [out / "provenance.json", out / "config.toml"]
+    paths = [out / "provenance.json", out / config_name]
     paths[0].write_text(json.dumps(provenance, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     paths[1].write_text(config_toml, encoding="utf-8")
     return paths
 
 
-def read_provenance(directory: Path) -> tuple[dict[str, Any], str]:
-    """``provenance.json`` and the text of ``config.toml``; a ReportError names a bad one."""
+def read_provenance(directory: Path, *, config_name: str = "config.toml") -> tuple[dict[str, Any], str]:
+    """``provenance.json`` and the text of the config (``config_name``); a ReportError names a bad one."""
     provenance = read_json(directory / "provenance.json", required=("command", "created_utc", "seeds", "versions"))
+    if not isinstance(provenance["seeds"], dict) or not isinstance(provenance["versions"], dict):
+        raise ReportError(f"{directory / 'provenance.json'}: 'seeds' and 'versions' must be objects")
     try:
-        config_toml = (directory / "config.toml").read_text(encoding="utf-8")
+        config_toml = (directory / config_name).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ReportError(f"{directory / 'config.toml'}: cannot read it ({exc.__class__.__name__})") from None
+        raise ReportError(f"{directory / config_name}: cannot read it ({exc.__class__.__name__})") from None
     return provenance, config_toml
 
 
@@ -116,6 +120,17 @@ def read_json(path: Path, *, required: tuple[str, ...] = ()) -> dict[str, Any]:
     ReportError
         Naming the file: missing, unreadable, not JSON, not an object, or lacking a key.
     """
+    data = read_json_value(path)
+    if not isinstance(data, dict):
+        raise ReportError(f"{path}: expected a JSON object, found {type(data).__name__}")
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise ReportError(f"{path}: missing key {missing[0]!r}")
+    return data
+
+
+def read_json_value(path: Path) -> Any:
+    """Any strict JSON value from ``path`` (no NaN or Infinity); a ReportError names a bad file."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -126,11 +141,6 @@ def read_json(path: Path, *, required: tuple[str, ...] = ()) -> dict[str, Any]:
         data = json.loads(text, parse_constant=_reject_constant)
     except ValueError as exc:
         raise ReportError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(data, dict):
-        raise ReportError(f"{path}: expected a JSON object, found {type(data).__name__}")
-    missing = [k for k in required if k not in data]
-    if missing:
-        raise ReportError(f"{path}: missing key {missing[0]!r}")
     return data
 
 

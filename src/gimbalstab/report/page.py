@@ -64,12 +64,16 @@ class Page:
         The scenario of record.
     tables, figures
         In page order.
+    tables_after
+        Tables shown after the figures (long lists a reader scrolls to).
     png
         Matplotlib PNG bytes by file stem, in page order (the print fallback).
     missing_png
         Stems whose PNG was not found.
     data_note
         Where the full data are, after the page's opening line.
+    config_name
+        The file in the directory that ``config_toml`` was read from.
     """
 
     title: str
@@ -80,6 +84,8 @@ class Page:
     png: dict[str, bytes] = field(default_factory=dict)
     missing_png: Sequence[str] = ()
     data_note: str = RUNS_NOTE
+    config_name: str = "config.toml"
+    tables_after: Sequence[PageTable] = ()
 
 
 def verdict_class(verdict: str) -> str:
@@ -106,10 +112,12 @@ def render_page(page: Page) -> str:
         provenance=page.provenance,
         versions=dict(page.provenance["versions"]),
         tables=page.tables,
+        tables_after=page.tables_after,
         figures=page.figures,
         png=[(stem, base64.b64encode(data).decode("ascii")) for stem, data in page.png.items()],
         missing_png=list(page.missing_png),
         config_toml=page.config_toml,
+        config_name=page.config_name,
         data_note=page.data_note,
         verdict_class=verdict_class,
     )
