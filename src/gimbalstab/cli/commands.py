@@ -181,7 +181,7 @@ def reproduce(
 
 @app.command()
 def report(
-    directory: Path = typer.Argument(..., metavar="DIR", help="A directory written by `reproduce` or `compare`."),
+    directory: Path = typer.Argument(..., metavar="DIR", help="A directory written by reproduce, compare, tradeoff, study friction or sweep."),
 ) -> None:
     """Rebuild DIR/report.html from the JSON and signal files in DIR, without running anything."""
     path = write_report(directory)

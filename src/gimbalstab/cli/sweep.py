@@ -11,10 +11,11 @@ from typing import Any
 
 import typer
 
-from gimbalstab.cli.app import app
+from gimbalstab.cli.app import app, command_line
 from gimbalstab.config import load_sweep_spec
 from gimbalstab.report.figures import save_figure
 from gimbalstab.report.sweep_figures import sweep_figures
+from gimbalstab.report.sweep_html import write_sweep_data, write_sweep_report
 from gimbalstab.report.tables import format_table
 from gimbalstab.sweep import ControllerSummary, Engine, read_results, run_sweep, summarise
 
@@ -107,6 +108,7 @@ def _summary_json(summaries: list[ControllerSummary]) -> list[dict[str, Any]]:
 
 @app.command()
 def sweep(
+    ctx: typer.Context,
     spec_file: Path = typer.Argument(..., metavar="SPEC.toml", help="The sweep spec (see the shipped example)."),
     out: Path = typer.Option(..., "--out", help="Output directory; re-running on it resumes."),
     scheduler: str | None = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler."),
@@ -117,8 +119,9 @@ def sweep(
     samples: int | None = typer.Option(None, "--samples", help="Override the spec's samples (changes its hash)."),
     duration: float | None = typer.Option(None, "--duration", help="Override the spec's run length, s."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write the figures."),
+    html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, spec.toml and report.html."),
 ) -> None:
-    """Run a robustness sweep: sampled plants, Monte Carlo runs, a results table, figures."""
+    """Run a robustness sweep: sampled plants, Monte Carlo runs, a results table, figures, report.html."""
     overrides: dict[str, Any] = {}
     if samples is not None:
         overrides["samples"] = samples
@@ -145,9 +148,15 @@ def sweep(
         (out / "figures").mkdir(exist_ok=True)
         for name, fig in sweep_figures(table, metrics=spec.metrics, grid=[p.key for p in spec.grid]).items():
             save_figure(fig, out / "figures" / name)
+    if html:
+        spec_toml = spec_file.read_text(encoding="utf-8")
+        write_sweep_data(out, command=command_line(ctx), spec_toml=spec_toml, seed_entropy=outcome.store.spec.seed)
+        write_sweep_report(out)
     typer.echo(text)
     per_run = f", {outcome.elapsed / outcome.computed:.3g} s per run" if outcome.computed else ""
     typer.echo(
         f"\n{outcome.computed} runs computed, {outcome.resumed} resumed from {out}/ "
         f"({outcome.elapsed:.1f} s{per_run}, chunks of {outcome.chunk_size}); results in {outcome.results}"
     )
+    if html:
+        typer.echo(f"open {out / 'report.html'} in a browser")

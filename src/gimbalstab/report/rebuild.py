@@ -8,10 +8,14 @@ from gimbalstab.errors import ReportError
 from gimbalstab.report.compare_html import write_comparison_report
 from gimbalstab.report.html import write_reproduction_report
 from gimbalstab.report.study_html import write_study_report
+from gimbalstab.report.sweep_html import write_sweep_report
 from gimbalstab.report.tradeoff_html import write_tradeoff_report
 
-#: The JSON file that says which command wrote a directory, and the page builder for it.
+#: The file that says which command wrote a directory, and the page builder for it. A sweep's
+#: directory holds a summary.json too, so its manifest.json or results.parquet is looked for first.
 KINDS = {
+    "manifest.json": write_sweep_report,
+    "results.parquet": write_sweep_report,
     "summary.json": write_reproduction_report,
     "compare.json": write_comparison_report,
     "tradeoff.json": write_tradeoff_report,
@@ -20,9 +24,9 @@ KINDS = {
 
 
 def write_report(directory: Path) -> Path:
-    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare``, ``tradeoff`` or ``study friction``.
+    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare``, ``tradeoff``, ``study friction`` or ``sweep``.
 
-    Which command wrote it is told by its JSON file (:data:`KINDS`), the first found in that order.
+    Which command wrote it is told by its files (:data:`KINDS`), the first found in that order.
 
     Raises
     ------
@@ -35,6 +39,6 @@ def write_report(directory: Path) -> Path:
         if (directory / name).exists():
             return build(directory)
     raise ReportError(
-        f"{directory / 'summary.json'}: file not found, nor compare.json, tradeoff.json or study.json: "
-        "the directory holds no reproduction, comparison, trade-off or study to report"
+        f"{directory / 'summary.json'}: file not found, nor compare.json, tradeoff.json, study.json or manifest.json: "
+        "the directory holds no reproduction, comparison, trade-off, study or sweep to report"
     )

@@ -1,0 +1,196 @@
+"""The sweep's HTML page: every run in its figures, the worst and unstable runs, rebuilt from the directory."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import numpy as np
+import plotly.offline
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from gimbalstab.errors import ReportError
+from gimbalstab.report.sweep_html import UNSTABLE_ROWS, WORST_ROWS, load_sweep_bundle
+from gimbalstab.report.sweep_interactive import histogram_edges
+from tests._helpers import error_lines, run_cli
+from tests.report._sweep_dir import PARAMETERS, array, figure_data, make_sweep_dir, table_rows
+
+NAMES = {"lqg": "LQG", "pi-notch": "PI + notch"}
+METRICS = ("los_rate_rms", "los_rate_peak", "control_rms", "saturation_fraction")
+SCALE = {"los_rate_rms": 1e3, "los_rate_peak": 1e3, "control_rms": 1.0, "saturation_fraction": 100.0}
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    """30 runs of the LQG (some unstable) and of the PI + notch."""
+    return make_sweep_dir(tmp_path_factory.mktemp("sweep"), samples=30, controllers=("lqg", "pi-notch"))
+
+
+def _page(out) -> str:
+    return (out / "report.html").read_text(encoding="utf-8")
+
+
+def _rows(out, controller: str) -> pa.Table:
+    table = pq.read_table(out / "results.parquet")
+    return table.filter(pa.array([c == controller for c in table.column("controller").to_pylist()]))
+
+
+def _col(rows: pa.Table, name: str) -> np.ndarray:
+    return np.asarray(rows.column(name).to_numpy(zero_copy_only=False))
+
+
+def test_page_has_its_figures_plotly_once_and_its_provenance(made):
+    page = _page(made)
+    assert page.count(plotly.offline.get_plotlyjs()) == 1
+    assert re.findall(r'<div id="(fig-[a-z_-]+)" class="plotly-graph-div"', page) == ["fig-distributions", "fig-parameters"]
+    provenance = json.loads((made / "provenance.json").read_text())
+    assert provenance["command"].startswith("gimbalstab sweep ") and "--serial" in provenance["command"]
+    assert f"<code>{provenance['command']}</code>" in page
+    assert "in the seed column): 7</td>" in page  # the root entropy
+    assert "<h3>Config (spec.toml)</h3>" in page and 'distribution = &#34;tolerance&#34;' in page
+    assert (made / "spec.toml").read_text() == (made.parent / "spec.toml").read_text()
+    for name in ("gimbalstab", "numpy", "pyarrow", "plotly"):
+        assert f"<tr><th>{name}</th>" in page
+    assert 'alt="hist_los_rate_rms"' in page and 'alt="los_rate_rms_vs_parameters"' in page
+
+
+def test_scatter_holds_every_run_in_single_precision(made):
+    traces = figure_data(_page(made), "fig-parameters")
+    assert {t["type"] for t in traces} == {"scattergl"}
+    for k, parameter in enumerate(PARAMETERS):
+        axis = "x" if k == 0 else f"x{k + 1}"
+        for controller, name in NAMES.items():
+            rows = _rows(made, controller)
+            stable = _col(rows, "stable").astype(bool)
+            shown = {t["name"]: t for t in traces if t["xaxis"] == axis and t["legendgroup"].startswith(controller)}
+            points = shown[name]
+            assert points["x"]["dtype"] == "f4" and points["y"]["dtype"] == "f4" and points["customdata"]["dtype"] == "i4"
+            np.testing.assert_array_equal(array(points["customdata"]), _col(rows, "run")[stable])
+            np.testing.assert_array_equal(array(points["x"]), _col(rows, parameter)[stable].astype(np.float32))
+            np.testing.assert_array_equal(array(points["y"]), (_col(rows, "los_rate_rms")[stable] * 1e3).astype(np.float32))
+            if np.all(stable):
+                assert f"{name} unstable" not in shown
+            else:
+                np.testing.assert_array_equal(array(shown[f"{name} unstable"]["customdata"]), _col(rows, "run")[~stable])
+    assert 0 < int(np.sum(~_col(_rows(made, "lqg"), "stable"))) < 30  # the page shows both kinds
+
+
+def test_histograms_count_every_stable_run_of_each_metric(made):
+    traces = figure_data(_page(made), "fig-distributions")
+    assert len(traces) == len(METRICS) * len(NAMES)
+    for k, metric in enumerate(METRICS):
+        axis = "x" if k == 0 else f"x{k + 1}"
+        for controller, name in NAMES.items():
+            rows = _rows(made, controller)
+            values = _col(rows, metric)[_col(rows, "stable").astype(bool)] * SCALE[metric]
+            (trace,) = [t for t in traces if t["xaxis"] == axis and t["name"] == name]
+            edges, counts = array(trace["x"]), array(trace["y"])[:-1]  # a step: the last count is repeated
+            assert counts.sum() == np.isfinite(values).sum()
+            assert edges[0] <= np.float32(values.min()) and edges[-1] >= np.float32(values.max()) * (1 - 1e-6)
+            assert counts.dtype == np.int32 and len(edges) == len(counts) + 1
+            assert trace["text"][int(np.argmax(counts))].startswith(f"{name}: {counts.max()} of {len(values)} stable runs")
+
+
+def test_histogram_edges_go_logarithmic_for_a_wide_spread():
+    edges, log = histogram_edges(np.array([1e-4, 1e-3, 5e-2]), bins=4)
+    assert log and np.allclose(np.diff(np.log(edges)), np.log(500.0) / 4, rtol=1e-12)
+    edges, log = histogram_edges(np.array([0.0, 1.0, 5.0]), bins=5)  # a zero: linear
+    assert not log and edges.tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    edges, log = histogram_edges(np.full(3, 2.0), bins=2)  # one value: a bin around it
+    assert not log and edges.tolist() == [1.0, 2.0, 3.0]
+
+
+def test_worst_runs_are_the_largest_rms_and_unstable_runs_are_listed_apart(made):
+    page = _page(made)
+    worst = table_rows(page, "worst")
+    for controller, name in NAMES.items():
+        rows = _rows(made, controller)
+        stable = _col(rows, "stable").astype(bool)
+        rms = np.where(stable, _col(rows, "los_rate_rms"), -np.inf)
+        expected = _col(rows, "run")[np.argsort(-rms, kind="stable")][: min(WORST_ROWS, int(stable.sum()))]
+        listed = [r for r in worst if r[0] == name]
+        assert [int(r[1]) for r in listed] == expected.tolist()
+        first = int(np.argmax(rms))
+        assert listed[0][2] == str(_col(rows, "seed")[first])
+        assert listed[0][3:5] == [f"{_col(rows, p)[first]:.6g}" for p in PARAMETERS]
+        assert float(listed[0][5]) == pytest.approx(rms[first] * 1e3, rel=1e-3)
+    unstable = table_rows(page, "unstable")
+    rows = _rows(made, "lqg")
+    bad = ~_col(rows, "stable").astype(bool)
+    assert len(unstable) == min(UNSTABLE_ROWS, int(bad.sum()))
+    assert [int(r[1]) for r in unstable] == _col(rows, "run")[bad][:UNSTABLE_ROWS].tolist()
+    assert all(r[-1].startswith("linear closed loop unstable: spectral radius") or "diverged" in r[-1] for r in unstable)
+    assert f"Unstable runs ({int(bad.sum())} of 60)" in page
+    assert page.index('id="fig-parameters"') < page.index('<table id="unstable">')  # the long list comes last
+
+
+def test_report_command_rebuilds_the_same_sweep_page(made, capsys):
+    before = _page(made)
+    (made / "report.html").unlink()
+    code, out, _ = run_cli(["report", str(made)], capsys)
+    assert code == 0 and out.strip() == f"wrote {made / 'report.html'}"
+    assert _page(made) == before
+
+
+def test_page_is_built_from_the_three_sweep_files_alone(made, tmp_path, capsys):
+    target = tmp_path / "bare"
+    target.mkdir()
+    for name in ("manifest.json", "results.parquet", "summary.json"):
+        shutil.copy(made / name, target / name)
+    code, _, err = run_cli(["report", str(target)], capsys)
+    assert code == 0, err
+    page = _page(target)
+    assert "<code>not recorded (the sweep ran without --html)</code>" in page
+    assert "<h3>Config (manifest.json, spec)</h3>" in page and "&#34;percent&#34;: 10.0" in page
+    assert "Not found: hist_los_rate_rms, los_rate_rms_vs_parameters." in page
+    assert table_rows(page, "worst") == table_rows(_page(made), "worst")
+
+
+def _no_metric(path):
+    table = pq.read_table(path)
+    pq.write_table(table.drop_columns(["los_rate_peak"]), path)
+
+
+DAMAGE = [
+    ("manifest.json", "{", r"manifest\.json: not valid JSON"),
+    ("manifest.json", None, r"manifest\.json: file not found"),
+    ("manifest.json", '{"format": "other/1", "spec_hash": "", "package_version": "", "seed_entropy": "1", '
+                      '"controllers": [], "spec": {}}', r"manifest\.json: format 'other/1'"),
+    ("summary.json", "[]", r"summary\.json: expected a non-empty list"),
+    ("summary.json", None, r"summary\.json: file not found"),
+    ("results.parquet", "not parquet", r"results\.parquet: not a readable Parquet table"),
+    ("results.parquet", None, r"results\.parquet: file not found"),
+    ("results.parquet", _no_metric, r"results\.parquet: the results table has no column 'los_rate_peak'"),
+    ("provenance.json", "{", r"provenance\.json: not valid JSON"),
+]
+
+
+@pytest.mark.parametrize(("name", "damage", "match"), DAMAGE, ids=[m for _, _, m in DAMAGE])
+def test_report_on_a_damaged_sweep_is_one_line_naming_the_file(made, tmp_path, capsys, name, damage, match):
+    target = tmp_path / "copy"
+    shutil.copytree(made, target)
+    if damage is None:
+        (target / name).unlink()
+    elif callable(damage):
+        damage(target / name)
+    else:
+        (target / name).write_text(damage, encoding="utf-8")
+    with pytest.raises(ReportError, match=match):
+        load_sweep_bundle(target)
+    code, _, err = run_cli(["report", str(target)], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and re.search(match, lines[0]), lines
+
+
+def test_no_html_writes_no_page(tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text("samples = 2\nseed = 1\nduration = 0.6\n", encoding="utf-8")
+    code, out, err = run_cli(["sweep", str(spec), "--out", str(tmp_path / "out"), "--serial", "--no-html"], capsys)
+    assert code == 0, err
+    assert "report.html" not in out
+    for name in ("report.html", "provenance.json", "spec.toml"):
+        assert not (tmp_path / "out" / name).exists()
+    assert (tmp_path / "out" / "summary.json").exists()
