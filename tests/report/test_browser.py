@@ -1,4 +1,4 @@
-"""Every command's page (reproduce, compare, tradeoff, study), opened in headless Chromium, network blocked.
+"""Every command's page (reproduce, compare, tradeoff, study, sweep), opened in headless Chromium, network blocked.
 
 The browser is the system's (Debian's ``chromium``), driven by Playwright; these tests fail,
 never skip, when it is missing.
@@ -13,9 +13,12 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
+import pyarrow.parquet as pq
 import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
+from tests.report._sweep_dir import make_sweep_dir
 from tests.report._tradeoff_dir import make_tradeoff_dir
 
 INSTALL = "apt-get update && apt-get install -y chromium"
@@ -32,8 +35,11 @@ def chromium_executable() -> str:
 
 
 #: The pages checked, and their figures: ``reproduce``, ``compare`` and ``study friction`` at their
-#: defaults (20 s, seed 1), a trade-off at reduced grids (the command's defaults take a minute).
+#: defaults (20 s, seed 1), a trade-off at reduced grids (the command's defaults take a minute), and
+#: a sweep of 1,000 short runs (0.6 s: the page's size and drawing depend on the runs, not their length).
+SWEEP_RUNS = 1000
 PAGES = {
+    "sweep": ("fig-distributions", "fig-parameters"),
     "reproduce": ("fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step"),
     "compare": ("fig-traces", "fig-psd", "fig-bode", "fig-nyquist"),
     "tradeoff": ("fig-tradeoff",),
@@ -50,6 +56,8 @@ def written(request, tmp_path_factory) -> tuple[str, Path]:
     out = tmp_path_factory.mktemp(request.param)
     if request.param == "tradeoff":
         make_tradeoff_dir(out)
+    elif request.param == "sweep":
+        out = make_sweep_dir(out, samples=SWEEP_RUNS)
     elif request.param == "study":
         main(["study", "friction", "--out", str(out)])
     else:
@@ -58,7 +66,11 @@ def written(request, tmp_path_factory) -> tuple[str, Path]:
 
 
 def expected_hover(command: str, out: Path) -> tuple[str, str, list[str]]:
-    """Which figure and trace to hover (its first point), and what its label must say."""
+    """Which figure and trace to hover (its first point; a sweep's worst stable run), and what its label must say."""
+    if command == "sweep":
+        run, rms, value = worst_stable_run(out)
+        return "fig-parameters", "LQG", [f"LQG, run {run}", f"los_rate_rms {float(np.float32(rms * 1e3)):.4g} mrad/s",
+                                          f"friction.coulomb_torque {float(np.float32(value)):.5g}"]
     if command == "tradeoff":
         points = json.loads((out / "tradeoff.json").read_text())["points"]
         first = min((p for p in points if p["family"] == "lqg" and p["found"] and p["delay"] == min(q["delay"] for q in points)),
@@ -74,6 +86,33 @@ def expected_hover(command: str, out: Path) -> tuple[str, str, list[str]]:
         margins = json.loads((out / "compare.json").read_text())["lqg"]["margins"]
     f_c, pm = margins["crossovers_hz"][0], margins["phase_margins_deg"][0]
     return "fig-bode", "LQG gain crossover (phase margin)", [f"LQG gain crossover {f_c:.2f} Hz", f"phase margin {pm:+.1f} deg"]
+
+
+def worst_stable_run(out: Path) -> tuple[int, float, float]:
+    """The sweep's stable run with the largest LOS-rate rms: its run, rms (rad/s) and first parameter."""
+    t = pq.read_table(out / "results.parquet").to_pydict()
+    stable = [i for i, ok in enumerate(t["stable"]) if ok]
+    i = max(stable, key=lambda k: t["los_rate_rms"][k])
+    return t["run"][i], t["los_rate_rms"][i], t["friction.coulomb_torque"][i]
+
+
+#: Where a marker is drawn: an SVG point from its path; a WebGL point (the sweep's) from the axes.
+POINTER = {
+    "svg": """([div, name]) => {
+        const gd = document.getElementById(div);
+        const trace = Array.from(gd.querySelectorAll('.scatterlayer .trace'))
+            .find(g => g.__data__[0].trace.name === name);
+        const r = trace.querySelector('path.point').getBoundingClientRect();
+        return [r.left + r.width / 2, r.top + r.height / 2];
+    }""",
+    "gl": """([div, name, run]) => {
+        const gd = document.getElementById(div);
+        const t = gd._fullData.find(t => t.name === name && t.xaxis === 'x');
+        const i = Array.from(t.customdata).indexOf(run);
+        const xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis, r = gd.getBoundingClientRect();
+        return [r.left + xa._offset + xa.c2p(t.x[i]), r.top + ya._offset + ya.c2p(t.y[i])];
+    }""",
+}
 
 
 @pytest.fixture(scope="module")
@@ -128,12 +167,23 @@ def test_every_figure_has_drawn_its_traces(opened, written):
             traces: gd.data.length,
             drawn: Array.from(gd.querySelectorAll('.scatterlayer .trace path.js-line, .scatterlayer .trace path.point'))
                 .filter(p => (p.getAttribute('d') || '').length > 10).length,
+            painted: Array.from(gd.querySelectorAll('canvas.gl-canvas-context')).map(c => {  // WebGL traces
+                const copy = document.createElement('canvas');
+                copy.width = c.width;
+                copy.height = c.height;
+                copy.getContext('2d').drawImage(c, 0, 0);
+                return copy.getContext('2d').getImageData(0, 0, c.width, c.height).data.filter((v, i) => i % 4 === 3 && v > 0).length;
+            }).reduce((a, b) => a + b, 0),
+            gl: gd._fullData.filter(t => t.type === 'scattergl').length,
             width: gd.getBoundingClientRect().width,
         }))"""
     )
     assert tuple(f["id"] for f in figures) == PAGES[written[0]]
     for f in figures:
-        assert f["traces"] >= 1 and f["drawn"] >= 1, f
+        if f["gl"]:  # every trace WebGL, painted on its canvas: thousands of pixels for a thousand runs
+            assert f["gl"] == f["traces"] and f["painted"] > 1000, f
+        else:
+            assert f["traces"] >= 1 and f["drawn"] >= 1, f
         assert f["width"] > 600, f
 
 
@@ -142,17 +192,11 @@ def test_hover_shows_the_value_under_the_pointer(opened, written):
     page, _, _ = opened
     div, trace, wanted = expected_hover(*written)
     page.locator(f"#{div}").scroll_into_view_if_needed()
-    # The centre of the trace's first marker as drawn, from the SVG itself.
-    x, y = page.evaluate(
-        """([div, name]) => {
-            const gd = document.getElementById(div);
-            const trace = Array.from(gd.querySelectorAll('.scatterlayer .trace'))
-                .find(g => g.__data__[0].trace.name === name);
-            const r = trace.querySelector('path.point').getBoundingClientRect();
-            return [r.left + r.width / 2, r.top + r.height / 2];
-        }""",
-        [div, trace],
-    )
+    # The centre of the trace's first marker as drawn, from the SVG itself (a sweep's worst run, from its axes).
+    if written[0] == "sweep":
+        x, y = page.evaluate(POINTER["gl"], [div, trace, worst_stable_run(written[1])[0]])
+    else:
+        x, y = page.evaluate(POINTER["svg"], [div, trace])
     page.mouse.move(x - 40, y - 40)
     page.mouse.move(x, y)
     try:
@@ -170,6 +214,8 @@ def test_hover_shows_the_value_under_the_pointer(opened, written):
     assert label, labels
     for text in wanted[1:]:
         assert text in label[0], label[0]
+    if written[0] == "sweep":  # that run, not one whose number starts with its digits
+        assert re.match(r"LQG, run (\d+)", label[0]).group(0) == wanted[0], label[0]
     if div == "fig-bode":  # and the curve's own value beside it, near 0 dB
         curve = [m for m in (re.fullmatch(r"\|L\| LQG([\d.]+) Hz(-?[\d.]+) dB", t) for t in labels) if m]
         assert curve and abs(float(curve[0].group(2))) < 1.0, labels
