@@ -72,7 +72,9 @@ def test_the_fig8_row_follows_step_rate(tmp_path, capsys):
     [
         ("[gimbal]\nmode_damping = 0.0\n", "gimbal.modes[0].damping", "give the mode its measured damping ratio"),
         ("[gimbal]\ninertia = 1e12\n", "gimbal.inertia", "use a smaller gimbal.inertia"),
-        ("[sampling]\nperiod = 1e-9\n", "sampling.period", "or a longer sampling.period"),
+        # a run short enough to fit in memory at this period (a 20 s one is refused before the design)
+        ("[sampling]\nperiod = 1e-9\n[simulation]\nduration = 1e-3\ndiscard = 1e-4\nstep_duration = 1e-5\n",
+         "sampling.period", "or a longer sampling.period"),
     ],
 )
 @pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
