@@ -35,7 +35,7 @@ from gimbalstab.report.files import (
     write_loop_response,
     write_provenance,
 )
-from gimbalstab.report.page import REPORT_NAME, Page, PageFigure, PageTable, figure_div, render_page
+from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.tables import margins_rows
 from gimbalstab.sim import SimResult
 
@@ -140,10 +140,4 @@ def write_comparison_report(directory: Path) -> Path:
         Naming the first missing or malformed file.
     """
     bundle = load_comparison_bundle(directory)
-    try:
-        page = render_page(comparison_page(bundle))
-    except (KeyError, TypeError, ValueError) as exc:  # a compare.json with the keys but wrong contents
-        raise ReportError(f"{directory / 'compare.json'}: malformed ({exc.__class__.__name__}: {exc})") from None
-    path = directory / REPORT_NAME
-    path.write_text(page, encoding="utf-8")
-    return path
+    return write_page(directory, lambda: comparison_page(bundle), source="compare.json")

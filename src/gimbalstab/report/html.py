@@ -5,10 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from gimbalstab.analysis.psd import welch_psd
-from gimbalstab.errors import ReportError
 from gimbalstab.report import interactive
 from gimbalstab.report.bundle import ReproductionBundle, load_reproduction_bundle
-from gimbalstab.report.page import REPORT_NAME, Page, PageFigure, PageTable, figure_div, render_page
+from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.tables import CLAIMS_HEADER, claims_rows, margins_rows
 
 TITLE = "gimbalstab: reproduction of Li, Hullender & DiRenzo (1998), Sec. V"
@@ -64,10 +63,4 @@ def write_reproduction_report(directory: Path) -> Path:
         Naming the first missing or malformed file.
     """
     bundle = load_reproduction_bundle(directory)
-    try:
-        page = render_page(reproduction_page(bundle))
-    except (KeyError, TypeError, ValueError) as exc:  # a summary.json with the keys but wrong contents
-        raise ReportError(f"{directory / 'summary.json'}: malformed ({exc.__class__.__name__}: {exc})") from None
-    path = directory / REPORT_NAME
-    path.write_text(page, encoding="utf-8")
-    return path
+    return write_page(directory, lambda: reproduction_page(bundle), source="summary.json")

@@ -9,14 +9,17 @@ figures a printer gets. Each command's page module (``html`` for ``reproduce``,
 from __future__ import annotations
 
 import base64
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import jinja2
 import plotly.graph_objects as go
 import plotly.offline
 from markupsafe import Markup
+
+from gimbalstab.errors import ReportError
 
 REPORT_NAME = "report.html"
 RUNS_NOTE = Markup(
@@ -121,3 +124,24 @@ def render_page(page: Page) -> str:
         data_note=page.data_note,
         verdict_class=verdict_class,
     )
+
+
+def write_page(
+    directory: Path,
+    build: Callable[[], Page],
+    *,
+    source: str,
+    malformed: tuple[type[Exception], ...] = (KeyError, TypeError, ValueError),
+) -> Path:
+    """Render ``build()`` into ``directory``'s ``report.html`` and return its path.
+
+    ``source`` names the file the page is built from: an error of a kind in ``malformed`` while
+    building (a file with the keys but the wrong contents) is a one-line ReportError naming it.
+    """
+    try:
+        page = render_page(build())
+    except malformed as exc:
+        raise ReportError(f"{directory / source}: malformed ({exc.__class__.__name__}: {exc})") from None
+    path = directory / REPORT_NAME
+    path.write_text(page, encoding="utf-8")
+    return path

@@ -22,7 +22,7 @@ from gimbalstab.errors import ReportError
 from gimbalstab.params_library import FRICTION_LAWS
 from gimbalstab.report.files import read_json, read_png, read_provenance, read_run, write_provenance
 from gimbalstab.report.interactive import LQG_COLOR, MARK_COLOR, MRAD, NONE_COLOR, TRUTH_COLOR, finish_layout
-from gimbalstab.report.page import REPORT_NAME, Page, PageFigure, PageTable, figure_div, render_page
+from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.envelope import minmax_envelope
 from gimbalstab.report.study import CONTROLLERS, STUDY_HEADER, STUDY_NOTE, FrictionStudy, study_rows
 from gimbalstab.sim import SimResult
@@ -154,10 +154,4 @@ def write_study_report(directory: Path) -> Path:
         Naming the first missing or malformed file.
     """
     bundle = load_study_bundle(directory)
-    try:
-        page = render_page(study_page(bundle))
-    except (KeyError, TypeError, ValueError) as exc:  # a study.json with the keys but wrong contents
-        raise ReportError(f"{directory / 'study.json'}: malformed ({exc.__class__.__name__}: {exc})") from None
-    path = directory / REPORT_NAME
-    path.write_text(page, encoding="utf-8")
-    return path
+    return write_page(directory, lambda: study_page(bundle), source="study.json")

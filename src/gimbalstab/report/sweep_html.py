@@ -22,7 +22,7 @@ import pyarrow.parquet as pq
 
 from gimbalstab.errors import ReportError
 from gimbalstab.report.files import read_json, read_json_value, read_png, read_provenance, write_provenance
-from gimbalstab.report.page import REPORT_NAME, Page, PageFigure, PageTable, figure_div, render_page
+from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.sweep_interactive import (
     Runs,
     controller_runs,
@@ -290,7 +290,5 @@ def write_sweep_report(directory: Path) -> Path:
     ReportError
         Naming the first missing or malformed file.
     """
-    page = render_page(sweep_page(load_sweep_bundle(directory)))  # every file is checked on reading
-    path = directory / REPORT_NAME
-    path.write_text(page, encoding="utf-8")
-    return path
+    bundle = load_sweep_bundle(directory)  # every file is checked on reading
+    return write_page(directory, lambda: sweep_page(bundle), source="results.parquet", malformed=())

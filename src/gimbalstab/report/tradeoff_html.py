@@ -20,7 +20,7 @@ from plotly.subplots import make_subplots
 from gimbalstab.errors import ReportError
 from gimbalstab.report.files import read_json, read_png, read_provenance, write_provenance
 from gimbalstab.report.interactive import LQG_COLOR, MRAD, NONE_COLOR, finish_layout
-from gimbalstab.report.page import REPORT_NAME, Page, PageFigure, PageTable, figure_div, render_page
+from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.tradeoff import TRADEOFF_HEADER, tradeoff_rows
 from gimbalstab.tuning.tradeoff import TradeoffPoint
 
@@ -174,10 +174,4 @@ def write_tradeoff_report(directory: Path) -> Path:
         Naming the first missing or malformed file.
     """
     bundle = load_tradeoff_bundle(directory)
-    try:
-        page = render_page(tradeoff_page(bundle))
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:  # tradeoff.json with the keys, wrong contents
-        raise ReportError(f"{directory / 'tradeoff.json'}: malformed ({exc.__class__.__name__}: {exc})") from None
-    path = directory / REPORT_NAME
-    path.write_text(page, encoding="utf-8")
-    return path
+    return write_page(directory, lambda: tradeoff_page(bundle), source="tradeoff.json", malformed=(KeyError, TypeError, ValueError, AttributeError))
