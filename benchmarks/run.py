@@ -14,8 +14,11 @@ Every ratio is against a baseline measured in the same run, on the same machine.
 (e) one controller step: compiled (timed inside a compiled loop, and called from Python),
     and the Python FixedGainController, against the 2.5 ms sample budget
 (f) peak memory of a 1024-run, 20 s, metrics-only batch (fresh subprocess)
-(g) (a) and (d) for the two-mode gimbal of examples/two_mode.toml (T = 1 ms, 64 substeps), which
-    runs the kernel's general path: ms per simulated s, and simulated s per wall s
+(g) (a) and (d) for the two-mode gimbal of examples/two_mode.toml (T = 1 ms, 64 substeps, 7 plant
+    states): ms per simulated s, and simulated s per wall s
+
+(a), (d) and (g) are also given in CPU time (``cpu_*``), which a shared machine's load moves far
+less than the wall time.
 """
 
 from __future__ import annotations
@@ -45,13 +48,22 @@ HERE = Path(__file__).resolve().parent
 BUDGET = 2.5e-3  # s, one sample at 400 Hz
 
 
+CPU_TIMES: list[float] = []  # the process CPU time of each call timed by `best`, s (the last call's last)
+
+
 def best(fn: Any, repeat: int) -> tuple[float, float]:
-    """(min, median) wall time of ``fn()`` over ``repeat`` calls, s."""
+    """(min, median) wall time of ``fn()`` over ``repeat`` calls, s; their CPU times go to CPU_TIMES.
+
+    On a shared machine the wall time of a run grows with the load, its CPU time much less:
+    every figure is given both ways, the CPU time as ``cpu_*``.
+    """
     times = []
+    CPU_TIMES.clear()
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         times.append(time.perf_counter() - t0)
+        CPU_TIMES.append(time.process_time() - c0)
     return min(times), float(np.median(times))
 
 
@@ -76,9 +88,12 @@ def bench_single(plant: Any, design: Any, *, duration: float, repeat: int) -> di
     simulate(plant, PaperLQG(design), duration=0.1, rng=np.random.default_rng(0))  # load the compile cache
     stepped()
     lo, med = best(lambda: simulate(plant, PaperLQG(design), duration=duration, rng=np.random.default_rng(1)), repeat)
+    cpu = min(CPU_TIMES)
     lo_s, _ = best(stepped, repeat)
     return {"ms_per_sim_s_min": 1e3 * lo / duration, "ms_per_sim_s_median": 1e3 * med / duration,
-            "ms_per_sim_s_min_every_substep_stepped": 1e3 * lo_s / duration, "duration_s": duration}
+            "ms_per_sim_s_min_every_substep_stepped": 1e3 * lo_s / duration, "duration_s": duration,
+            "cpu_ms_per_sim_s_min": 1e3 * cpu / duration,
+            "cpu_ms_per_sim_s_min_every_substep_stepped": 1e3 * min(CPU_TIMES) / duration}
 
 
 def python_control_loop(plant: Any, design: Any, *, duration: float, seed: int) -> tuple[float, float]:
@@ -152,6 +167,7 @@ def bench_batch(plant: Any, design: Any, *, runs: int, duration: float, repeat: 
         "duration_s": duration,
         "sim_s_per_wall_s_best": runs * duration / lo,
         "sim_s_per_wall_s_median": runs * duration / med,
+        "cpu_sim_s_per_2_cpu_s_best": runs * duration / (min(CPU_TIMES) / 2),  # 2 workers busy for the CPU time / 2
     }
 
 
@@ -260,14 +276,15 @@ def main() -> None:
     a2 = bench_single(plant, design, duration=20.0, repeat=5 if q else 15)
     res["a_single_run"] = a = {
         "ms_per_sim_s_min": min(a["ms_per_sim_s_min"], a2["ms_per_sim_s_min"]),
+        "cpu_ms_per_sim_s_min": min(a["cpu_ms_per_sim_s_min"], a2["cpu_ms_per_sim_s_min"]),
         "ms_per_sim_s_median": float(np.median([a["ms_per_sim_s_median"], a2["ms_per_sim_s_median"]])),
         "ms_per_sim_s_min_every_substep_stepped": min(a["ms_per_sim_s_min_every_substep_stepped"],
                                                       a2["ms_per_sim_s_min_every_substep_stepped"]),
         "duration_s": a["duration_s"], "rounds": [a, a2],
     }
     print(f"(a) compiled single run: {a['ms_per_sim_s_min']:.3f} ms per simulated s "
-          f"(median {a['ms_per_sim_s_median']:.3f}), 64 substeps; every substep stepped: "
-          f"{a['ms_per_sim_s_min_every_substep_stepped']:.3f}", flush=True)
+          f"(median {a['ms_per_sim_s_median']:.3f}; CPU {a['cpu_ms_per_sim_s_min']:.3f}), 64 substeps; "
+          f"every substep stepped: {a['ms_per_sim_s_min_every_substep_stepped']:.3f}", flush=True)
     b["ratio_b_over_a"] = b["ms_per_sim_s"] / a["ms_per_sim_s_min"]
     print(f"(b) python-control nlsys + input_output_response: {b['ms_per_sim_s']:.1f} ms per simulated s; "
           f"LOS-rate rms differs by {b['los_rate_rms_relative_difference']:.1e} (relative); "
@@ -281,7 +298,8 @@ def main() -> None:
         d = bench_batch(plant, design, runs=runs, duration=20.0 if not q or runs == 64 else 2.0, repeat=2 if q else 3)
         res["d_batch"].append(d)
         print(f"(d) batch of {runs} x {d['duration_s']:g} s, 2 workers: {d['sim_s_per_wall_s_best']:.0f} simulated s "
-              f"per wall s (median {d['sim_s_per_wall_s_median']:.0f})", flush=True)
+              f"per wall s (median {d['sim_s_per_wall_s_median']:.0f}; per 2 CPU s {d['cpu_sim_s_per_2_cpu_s_best']:.0f})",
+              flush=True)
     res["e_controller_step"] = e = bench_step(design)
     print(f"(e) one controller step: {e['compiled_in_loop_ns']:.0f} ns compiled in a loop, "
           f"{e['compiled_called_from_python_ns']:.0f} ns compiled called from Python, "

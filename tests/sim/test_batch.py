@@ -28,12 +28,12 @@ def test_each_run_is_its_single_run_and_metrics_match(scenario: Scenario, design
     )
     assert b.runs == 3 and b.time.shape == (600,)
     for r, (g, h) in enumerate(zip(np.random.default_rng(11).spawn(3), np.random.default_rng(11).spawn(3))):
-        # a batch steps every substep: bit for bit the single run stepped so, and to rounding
-        # the single run as `simulate` makes it (saturated samples in closed form)
-        stepped = simulate_compiled(plant, form, duration=1.5, rng=g, closed_form=False)
+        # a batch runs the single run's function: bit for bit the single run as `simulate` makes it,
+        # and to rounding the single run stepped substep by substep (no closed-form samples)
         one = simulate(plant, PaperLQG(design), duration=1.5, rng=h, engine="compiled")
+        stepped = simulate_compiled(plant, form, duration=1.5, rng=g, closed_form=False)
         for name in BATCH_SIGNALS:
-            np.testing.assert_array_equal(b.signals[name][r], getattr(stepped, name), err_msg=name)
+            np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
         assert_close(one, stepped, names=SIGNALS, friction_slope=SLOPE)
         m = run_metrics(one, discard=DISCARD, saturation=design.saturation)
         fe = friction_estimate_metrics(one, discard=DISCARD)
@@ -78,7 +78,8 @@ def test_metrics_only_by_default_and_substeps_on_request(scenario: Scenario) -> 
     s = simulate_batch([plant], [form], duration=0.1, rngs=np.random.default_rng(1).spawn(3), discard=0.0,
                        record_substeps=True)
     assert s.substep_los_rate.shape == (3, 40 * plant.substeps)
-    np.testing.assert_array_equal(s.los_rate_rms, b.los_rate_rms)
+    # a substep record steps every substep, so to rounding of the closed-form samples
+    np.testing.assert_allclose(s.los_rate_rms, b.los_rate_rms, rtol=1e-12, atol=0.0)
 
 
 def test_diverged_runs_are_flagged(scenario: Scenario, design: LQGDesign) -> None:
@@ -100,7 +101,21 @@ def test_batch_errors(scenario: Scenario, design: LQGDesign) -> None:
         simulate_batch([plant], [form], duration=0.1, rngs=[g], discard=0.0, signals=("speed",))
     with pytest.raises(SimulationError, match="forms must have 1 or 3 entries"):
         simulate_batch([plant], [form, form], duration=0.1, rngs=g.spawn(3), discard=0.0)
-    none = fixed_gain_form_of(NoControl(period=plant.period))
+    fine = dataclasses.replace(plant, substeps=2 * plant.substeps)
+    with pytest.raises(SimulationError, match="share its period and substeps"):
+        simulate_batch([plant, fine], [form], duration=0.1, rngs=g.spawn(2), discard=0.0)
+
+
+def test_a_batch_may_mix_controller_orders_and_plant_sizes(scenario: Scenario, design: LQGDesign) -> None:
+    from tests._plants import rigid
+
+    plants = [sampled_plant(scenario), sampled_plant(rigid())]
+    none = fixed_gain_form_of(NoControl(period=plants[0].period))
     assert none is not None
-    with pytest.raises(SimulationError, match="must have order 6"):
-        simulate_batch([plant], [form, none], duration=0.1, rngs=g.spawn(2), discard=0.0)
+    forms = [lqg_fixed_gain(design, friction_estimate=True), none]
+    b = simulate_batch(plants, forms, duration=0.3, rngs=np.random.default_rng(6).spawn(2), discard=0.0,
+                       signals=("los_rate",))
+    for r, g in enumerate(np.random.default_rng(6).spawn(2)):
+        one = simulate_compiled(plants[r], forms[r], duration=0.3, rng=g)
+        np.testing.assert_array_equal(b.signals["los_rate"][r], one.los_rate)
+    assert plants[1].Phi.shape[0] < plants[0].Phi.shape[0] and forms[1].order != forms[0].order

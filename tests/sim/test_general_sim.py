@@ -31,7 +31,7 @@ def test_two_mode_batch_equals_its_single_runs() -> None:
     b = simulate_batch([plant], [form], duration=0.5, rngs=np.random.default_rng(4).spawn(2), discard=0.1,
                        signals=BATCH_SIGNALS, workers=2)
     for r, g in enumerate(np.random.default_rng(4).spawn(2)):
-        one = simulate_compiled(plant, form, duration=0.5, rng=g, closed_form=False)
+        one = simulate_compiled(plant, form, duration=0.5, rng=g)
         for name in BATCH_SIGNALS:
             np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
 

@@ -14,7 +14,6 @@ from gimbalstab.errors import SimulationError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import Command, SimResult, sampled_plant, simulate
 from gimbalstab.sim import kernel
-from gimbalstab.sim.packing import generator_addresses
 from tests._helpers import load
 
 REL = 1e-12  # the kernel equals the reference to this, relative to each signal's peak
@@ -47,18 +46,18 @@ def both(plant, controller, **kw) -> tuple[SimResult, SimResult]:
     return fast, ref
 
 
-def test_standard_normal_is_numpys_bit_for_bit() -> None:
-    n = 300_000  # enough to visit the ziggurat's wedges and its tail many times
-    g = np.random.default_rng(123)
-    out = np.empty(n)
-    kernel.fill_normal(generator_addresses(g), out)
-    expected = np.random.default_rng(123).standard_normal(n)
-    np.testing.assert_array_equal(out, expected)
-    assert np.max(np.abs(out)) > 3.6  # the tail branch was taken
-    # the generator advanced in place: the next draw is NumPy's next draw
-    h = np.random.default_rng(123)
-    h.standard_normal(n)
-    assert g.standard_normal() == h.standard_normal()
+@pytest.mark.parametrize("bit_generator", [np.random.MT19937, np.random.Philox])
+def test_other_bit_generators_run_on_the_models_records(
+    scenario: Scenario, design: LQGDesign, bit_generator: type
+) -> None:
+    """The kernel draws only from a PCG64; any other stream is drawn by the models' NumPy code."""
+    plant = sampled_plant(scenario)
+    ctl = FixedGainController(lqg_fixed_gain(design, friction_estimate=True))
+    kw: dict = dict(duration=0.5, record_substeps=True)
+    fast = simulate(plant, ctl, engine="compiled", rng=np.random.Generator(bit_generator(7)), **kw)
+    ref = simulate(plant, ctl, engine="reference", rng=np.random.Generator(bit_generator(7)), **kw)
+    assert_close(fast, ref, friction_slope=SLOPE)
+    assert np.std(fast.base_rate) > 0 and np.std(fast.measurement) > 0
 
 
 @pytest.mark.parametrize("kind", ["paper", "fixed_gain", "none"])

@@ -1,11 +1,11 @@
 """Compiled runs of the closed loop: one run as a :class:`SimResult`, or a batch of runs.
 
-A batch holds many seeds or parameter sets (plants and fixed-gain controllers) and runs
-them in parallel on numba threads; runs in the default configuration go
-:data:`~gimbalstab.sim.kernel_block.LANES` at a time, vectorised across runs
-(:mod:`gimbalstab.sim.kernel_block`). By default it keeps only the summary metrics; the
-per-sample signals and the substep history are kept only when asked for, so its memory
-is a few hundred bytes per run plus what the caller requests.
+A batch holds many seeds or parameter sets (plants and fixed-gain controllers, of any
+sizes) and runs them in parallel on numba threads, each with the very function a single
+run uses, so run r of a batch equals the single run with its inputs, bit for bit. By
+default it keeps only the summary metrics; the per-sample signals and the substep history
+are kept only when asked for, so its memory is a few hundred bytes per run plus what the
+caller requests.
 """
 
 from __future__ import annotations
@@ -19,8 +19,7 @@ import numpy as np
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import SimulationError
 from gimbalstab.sim import kernel as K
-from gimbalstab.sim import kernel_block as KB
-from gimbalstab.sim.packing import Run, friction_arrays, pack, supported  # noqa: F401 - part of this API
+from gimbalstab.sim.packing import friction_arrays, pack, supported  # noqa: F401 - part of this API
 from gimbalstab.sim.plant import SampledPlant
 from gimbalstab.sim.results import SimResult
 
@@ -71,36 +70,28 @@ def simulate_compiled(
     progress
         Called with the fraction done, about a hundred times per run.
     closed_form
-        Step a sample in closed form when its friction stays saturated throughout
-        (default configuration only; :mod:`gimbalstab.sim.kernel_substeps`). The results
-        differ from stepping every substep by rounding only; ``False`` steps every
-        substep, with the operations of a batch run, bit for bit.
+        Step a sample in closed form when its friction torque stays constant throughout
+        (:func:`gimbalstab.sim.kernel._closed_sample`). The results
+        differ from stepping every substep by rounding only; ``False`` steps every substep.
     """
     _check_period(plant, form)
     T, m = plant.period, plant.substeps
     N = _samples(duration, T)
-    run = pack(plant, form, N=N, rng=rng, command=command, discard=np.inf, record=True,
-               record_substeps=record_substeps, closed_form=closed_form)
-    x, x_c = np.zeros(plant.Phi.shape[0]), np.zeros(form.order)
-    status, acc = np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC)
+    packed = pack(plant, form, N=N, rng=rng, command=command, discard=np.inf, record=True,
+                  record_substeps=record_substeps, closed_form=closed_form)
     out = np.full((6, N), np.nan)
     sub = np.full((3, N * m if record_substeps else 0), np.nan)
-    args = (run.ints, run.reals, run.Phi, run.Gamma, run.Phi_s, run.Gamma_s, run.rel_rows, run.blk, run.fric_p, *run.form,
-            run.base_c, run.record, run.gyro_record, run.gens, x, x_c, run.q, run.fric_s, np.zeros(1), status, acc,
-            out, sub)
-    if progress is None:
-        K.advance(0, N, *args)
-    else:
-        tick = max(1, N // 100)
-        for k0 in range(0, N, tick):
-            k1 = min(N, k0 + tick)
-            K.advance(k0, k1, *args)
-            if status[0]:
-                break
-            if k1 % tick == 0:
-                progress(k1 / N)
-        if status[0]:  # the base-rate record goes on to the end, as in the reference
-            K.advance(k1, N, *args)
+    run, st, rec = packed.run, packed.state, K.Record(out, sub)
+    tick = N if progress is None else max(1, N // 100)
+    for k0 in range(0, N, tick):
+        k1 = min(N, k0 + tick)
+        K.advance(k0, k1, run, st, rec)
+        if st.status[0]:
+            K.advance(k1, N, run, st, rec)  # the base-rate record goes on to the end, as in the reference
+            break
+        if progress is not None and k1 % tick == 0:
+            progress(k1 / N)
+    status = st.status
     time = np.arange(N) * T
     cmd = np.where(time >= command[1], command[0], 0.0)
     base = out[5] if plant.base_motion is not None else np.zeros(N)
@@ -178,14 +169,6 @@ def _broadcast(name: str, items: Sequence[object], runs: int) -> list[object]:
     raise SimulationError(f"{name} must have 1 or {runs} entries, found {len(items)}")
 
 
-def _stack(arrays: list[Array], width: int) -> Array:
-    """Stack per-run arrays, zero-padding the last axis to ``width``."""
-    out = np.zeros((len(arrays),) + arrays[0].shape[:-1] + (width,))
-    for r, a in enumerate(arrays):
-        out[r, ..., : a.shape[-1]] = a
-    return out
-
-
 def simulate_batch(
     plants: Sequence[SampledPlant],
     forms: Sequence[FixedGainForm],
@@ -206,8 +189,8 @@ def simulate_batch(
     Parameters
     ----------
     plants, forms
-        Truth plants (same state size, period and substeps) and controllers in
-        fixed-gain form (same order), one per run or one for all.
+        Truth plants (same period and substeps) and controllers in fixed-gain form,
+        one per run or one for all.
     duration
         Simulated time, s.
     rngs
@@ -244,49 +227,35 @@ def simulate_batch(
         raise SimulationError(f"unknown signals {unknown}; expected a subset of {list(BATCH_SIGNALS)}")
     plant_list: list[SampledPlant] = _broadcast("plants", plants, runs)  # type: ignore[assignment]
     form_list: list[FixedGainForm] = _broadcast("forms", forms, runs)  # type: ignore[assignment]
-    p0, f0 = plant_list[0], form_list[0]
+    p0 = plant_list[0]
     for p, f in zip(plant_list, form_list):
         _check_period(p, f)
-        if (p.period, p.substeps, p.Phi.shape) != (p0.period, p0.substeps, p0.Phi.shape):
-            raise SimulationError("every plant of a batch must share its period, substeps and state size")
-        if f.order != f0.order:
-            raise SimulationError(f"every controller of a batch must have order {f0.order}, found {f.order}")
+        if (p.period, p.substeps) != (p0.period, p0.substeps):
+            raise SimulationError("every plant of a batch must share its period and substeps")
     T, m, N = p0.period, p0.substeps, _samples(duration, p0.period)
     keep = len(signals) > 0
-    packs = [
-        pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps,
-             closed_form=False)  # every run stepped substep by substep, as a block of lanes steps it
-        for p, f, g in zip(plant_list, form_list, rngs)
-    ]
-    nb = max(r.q.shape[1] for r in packs)
-    nrec = max(r.record.shape[0] for r in packs)
-    ngy = max(r.gyro_record.shape[1] for r in packs)
-    ints = np.stack([r.ints for r in packs])
-    form_args = [np.stack([r.form[i] for r in packs]) for i in range(7)]
     out = np.full((runs, 6, N if keep else 0), np.nan)
     sub = np.full((runs, 1, N * m if record_substeps else 0), np.nan)
-    status, acc = np.zeros((runs, 1), dtype=np.int64), np.zeros((runs, K.N_ACC))
-    acc[:, K.ACC_LOSMAX] = 0.0
-    import numba  # the batch is the one caller that sets the thread count
+    import numba  # on first use: the batch is the one caller that sets the thread count
+    from numba.typed import List
 
+    packs = [pack(p, f, N=N, rng=g, command=command, discard=discard, record=keep, record_substeps=record_substeps)
+             for p, f, g in zip(plant_list, form_list, rngs)]
+    runs_, states, recs = List(), List(), List()
+    for r, pk in enumerate(packs):
+        runs_.append(pk.run)
+        states.append(pk.state)
+        recs.append(K.Record(out[r], sub[r]))
     previous = numba.get_num_threads()
     numba.set_num_threads(workers or int(getattr(numba.config, "NUMBA_NUM_THREADS")))
-    run_batch: Any = KB.advance_batch
+    run_batch: Any = K.advance_batch
     try:
-        run_batch(
-            0, N, ints, np.stack([r.reals for r in packs]),
-            np.stack([r.Phi for r in packs]), np.stack([r.Gamma for r in packs]),
-            np.stack([r.Phi_s for r in packs]), np.stack([r.Gamma_s for r in packs]),
-            np.stack([r.rel_rows for r in packs]), np.stack([r.blk for r in packs]), np.stack([r.fric_p for r in packs]),
-            *form_args,
-            _stack([r.base_c for r in packs], nb), _stack([r.record[None, :] for r in packs], nrec)[:, 0],
-            _stack([r.gyro_record for r in packs], ngy), np.stack([r.gens for r in packs]),
-            np.zeros((runs, p0.Phi.shape[0])), np.zeros((runs, f0.order)), _stack([r.q for r in packs], nb),
-            np.stack([r.fric_s for r in packs]), np.zeros((runs, 1)), status, acc, out, sub,
-        )
+        run_batch(0, N, runs_, states, recs)
     finally:
         numba.set_num_threads(previous)
-    return _batch_result(acc, status[:, 0], T=T, N=N, out=out, signals=signals, sub=sub[:, 0])
+    acc = np.stack([pk.state.acc for pk in packs])
+    status = np.array([pk.state.status[0] for pk in packs])
+    return _batch_result(acc, status, T=T, N=N, out=out, signals=signals, sub=sub[:, 0])
 
 
 def _batch_result(

@@ -1,7 +1,7 @@
 """The eq. (17) base-rate loop of one sample, written in LLVM IR: PCG64, ziggurat and modal filter fused.
 
-This is the single run's hot loop (:func:`gimbalstab.sim.kernel_substeps._base_block` is the
-same loop in numba, for every other generator). Per substep it draws one deviate from the
+This is the kernel's one implementation of the eq. (17) recursion, for a PCG64 stream (any
+other bit generator, or a filter of another shape, runs on the model's own record). Per substep it draws one deviate from the
 run's PCG64 (its 128-bit state in a register; the ziggurat's fast path inline, its rare
 branches in :func:`_ziggurat_rest`, a C callback), and steps the two modal recursions
 ``q_i <- lam_i q_i + beta_i w``, ``theta_dot_B = Re(cv_0 q_0 + cv_1 q_1)``.
@@ -169,29 +169,12 @@ def _base_loop_intrinsic(typingctx, m, bsd, coef, q, pcg, tb, ki, wi, rest):  # 
 _base_loop: Any = _base_loop_intrinsic
 
 
-@numba.njit(cache=True)
-def modal_coefficients(base_c: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
-    """The loop's ``coef`` for two modal recursions (``base_c`` of :func:`gimbalstab.sim.packing.pack`, (6, 2)).
-
-    a1 = (lr0, lr0, lr1, lr1), a2 = (-li0, li0, -li1, li1), b = (br0, bi0, br1, bi1) and
-    c = (cr0, -ci0, cr1, -ci1), in the order of z; zeros for any other shape.
-    """
-    coef = np.zeros(16)
-    if base_c.shape[0] == 6 and base_c.shape[1] == 2:
-        lr, li, br, bi, cr, ci = base_c[0], base_c[1], base_c[2], base_c[3], base_c[4], base_c[5]
-        coef[0], coef[1], coef[2], coef[3] = lr[0], lr[0], lr[1], lr[1]
-        coef[4], coef[5], coef[6], coef[7] = -li[0], li[0], -li[1], li[1]
-        coef[8], coef[9], coef[10], coef[11] = br[0], bi[0], br[1], bi[1]
-        coef[12], coef[13], coef[14], coef[15] = cr[0], -ci[0], cr[1], -ci[1]
-    return coef
-
-
 @numba.njit(cache=True, inline="always")
 def base_block_pcg64(
     m: int, bsd: float, coef: np.ndarray, q: np.ndarray, pcg: int, rest: int, tb: np.ndarray
 ) -> None:  # pragma: no cover - compiled
     """One sample's base rates ``tb[:m]`` and q advanced over it, for the PCG64 at ``pcg``.
 
-    ``rest`` is :func:`ziggurat_rest_address`; ``coef`` is :func:`modal_coefficients`.
+    ``rest`` is :func:`ziggurat_rest_address`; ``coef`` is :func:`gimbalstab.sim.packing.modal_coefficients`.
     """
     _base_loop(m, bsd, coef, q, pcg, tb, _KI, _WI, rest)

@@ -32,6 +32,7 @@ FRICTION_NPARAM = 8  # length of every law's (zero-padded) parameter vector
 
 @numba.njit(cache=True, inline="always")
 def _sat(q: float) -> float:  # pragma: no cover - compiled
+    """q clipped to [-1, 1] (branches, which predict well: a substep is mostly saturated like the last)."""
     return 1.0 if q > 1.0 else -1.0 if q < -1.0 else q
 
 
@@ -104,8 +105,7 @@ def friction_torque(
     torque (in-oz) that Karnopp reads.
     """
     if code == FRICTION_SMOOTHED_COULOMB:
-        q = rel / p[1]
-        return p[0] * (1.0 if q > 1.0 else -1.0 if q < -1.0 else q), s
+        return p[0] * _sat(rel / p[1]), s
     if code == FRICTION_COULOMB_VISCOUS:
         return p[0] * _sat(rel / p[1]) + p[2] * rel, s
     if code == FRICTION_STRIBECK:

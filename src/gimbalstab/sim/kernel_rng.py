@@ -1,15 +1,14 @@
 """Normal deviates inside compiled code, bit for bit NumPy's ``Generator.standard_normal``.
 
-The kernel draws from the very bit generator (PCG64 or any other NumPy BitGenerator)
-that the reference loop would use, through its C function pointers, and turns the bits
-into N(0, 1) deviates by NumPy's ziggurat algorithm, so both paths see the same numbers.
-
-For PCG64, NumPy's default, the hot loop can instead step the generator itself
-(:func:`pcg64_normal`): the 128-bit state lives in two registers, the LCG step is one
-128-bit multiply-add, and the output is PCG64's XSL-RR, exactly as NumPy's C code does
-it. That saves the call through a function pointer per deviate (and the spills of the
-loop's registers around it). :func:`pcg64_address` checks the state's memory layout
-against the generator's own account of its state before the kernel may use it.
+The kernel steps a PCG64 generator (NumPy's default) itself: the 128-bit state lives in two
+registers, the LCG step is one 128-bit multiply-add, and the output is PCG64's XSL-RR,
+exactly as NumPy's C code does it; NumPy's ziggurat turns the bits into N(0, 1) deviates.
+Both rest on details that are not NumPy's public API: the layout of the generator's state
+in memory, and the ziggurat's tables (numba's copy of NumPy's). :func:`pcg64_address`
+checks the layout against the generator's own account of its state, and returns 0 when it
+differs or the generator is not a PCG64; the packing then draws the run's records with the
+models' own NumPy code instead (:func:`gimbalstab.sim.packing.pack`). The tests hold the
+deviates equal to NumPy's bit for bit, which also guards the tables.
 
 The kernel inlines this module's functions; :mod:`gimbalstab.sim.kernel_cache` drops numba's
 cached kernel when any kernel module's source changes.
@@ -36,37 +35,6 @@ _ZIG_R = zc.ziggurat_nor_r
 _ZIG_INV_R = zc.ziggurat_nor_inv_r
 
 
-@intrinsic
-def _next_uint64_intrinsic(typingctx, fn_addr, state_addr):  # type: ignore[no-untyped-def]
-    """Call a BitGenerator's ``next_uint64(void *state)`` through its C function pointer."""
-    sig = types.uint64(types.intp, types.intp)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        fnty = ir.FunctionType(ir.IntType(64), [ir.IntType(8).as_pointer()])
-        fn = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(fn, [builder.inttoptr(args[1], ir.IntType(8).as_pointer())])
-
-    return sig, codegen
-
-
-@intrinsic
-def _next_double_intrinsic(typingctx, fn_addr, state_addr):  # type: ignore[no-untyped-def]
-    """Call a BitGenerator's ``next_double(void *state)`` through its C function pointer."""
-    sig = types.float64(types.intp, types.intp)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        fnty = ir.FunctionType(ir.DoubleType(), [ir.IntType(8).as_pointer()])
-        fn = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(fn, [builder.inttoptr(args[1], ir.IntType(8).as_pointer())])
-
-    return sig, codegen
-
-
-# Typed as Any for mypy, which sees the intrinsics' typing signatures, not their call signatures.
-_next_uint64: Any = _next_uint64_intrinsic
-_next_double: Any = _next_double_intrinsic
-
-
 @numba.njit(cache=True, inline="always")
 def _ziggurat_box(r: Any) -> tuple[Any, Any, float]:  # pragma: no cover - compiled
     """The ziggurat's box index, the mantissa bits and the candidate deviate of one uint64."""
@@ -77,38 +45,6 @@ def _ziggurat_box(r: Any) -> tuple[Any, Any, float]:  # pragma: no cover - compi
     if r & np.uint64(1):
         x = -x
     return idx, rabs, x
-
-
-@numba.njit(cache=True, inline="always")
-def standard_normal(fn_u64: int, fn_dbl: int, state: int) -> float:  # pragma: no cover - compiled
-    """One N(0, 1) deviate, bit for bit NumPy's ``Generator.standard_normal`` (ziggurat).
-
-    The arguments are the addresses of the bit generator's ``next_uint64`` and
-    ``next_double`` functions and of its state. (Scalars, not an array: array arguments
-    cost reference counting on every call in the hot loop.)
-    """
-    while True:
-        idx, rabs, x = _ziggurat_box(_next_uint64(fn_u64, state))
-        if rabs < _KI[idx]:
-            return x
-        if idx == 0:
-            while True:
-                xx = -_ZIG_INV_R * np.log1p(-_next_double(fn_dbl, state))
-                yy = -np.log1p(-_next_double(fn_dbl, state))
-                if yy + yy > xx * xx:
-                    if (rabs >> np.uint64(8)) & np.uint64(1):
-                        return -(_ZIG_R + xx)
-                    return _ZIG_R + xx
-        else:
-            if (_FI[idx - 1] - _FI[idx]) * _next_double(fn_dbl, state) + _FI[idx] < np.exp(-0.5 * x * x):
-                return x
-
-
-@numba.njit(cache=True)
-def fill_normal(gen: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """Fill ``out`` with deviates of :func:`standard_normal` (used by the tests)."""
-    for i in range(out.shape[0]):
-        out[i] = standard_normal(gen[0], gen[1], gen[2])
 
 
 # PCG64 (NumPy's pcg64.h): state <- state * MULT + inc (mod 2^128); output XSL-RR of the new state.
@@ -220,10 +156,9 @@ def _pcg64_normal_slow(idx: Any, rabs: Any, x: float, hi: Any, lo: Any, ih: Any,
 
 @numba.njit(cache=True, inline="always")
 def pcg64_normal(hi: Any, lo: Any, ih: Any, il: Any) -> tuple[float, Any, Any]:  # pragma: no cover - compiled
-    """:func:`standard_normal` for a PCG64 held in registers: (deviate, new state hi, lo).
+    """One N(0, 1) deviate of a PCG64 held in registers: (deviate, new state hi, lo).
 
-    ``ih``, ``il`` are the generator's increment. The same ziggurat as :func:`standard_normal`,
-    so the same deviates as NumPy, bit for bit.
+    ``ih``, ``il`` are the generator's increment. NumPy's ziggurat, so NumPy's deviates, bit for bit.
     """
     r, hi, lo = _pcg_next(hi, lo, ih, il)
     idx, rabs, x = _ziggurat_box(r)
@@ -233,30 +168,14 @@ def pcg64_normal(hi: Any, lo: Any, ih: Any, il: Any) -> tuple[float, Any, Any]: 
 
 
 @numba.njit(cache=True, inline="always")
-def fill_scaled_normal(gen: np.ndarray, scale: float, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """``out[j] = scale * N(0, 1)`` in turn, from the generator whose kernel addresses are ``gen``.
+def fill_scaled_normal(pcg: int, scale: float, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out[j] = scale * N(0, 1)`` in turn, from the PCG64 whose words are at ``pcg`` (:func:`pcg64_address`).
 
-    (:func:`gimbalstab.sim.packing.generator_addresses`.) A PCG64 is stepped in registers, any
-    other bit generator through its function pointers; the deviates are NumPy's either way.
+    The deviates are NumPy's ``standard_normal``, bit for bit, and the generator's state is advanced in place.
     """
-    pcg = gen[3]
-    if pcg != 0:
-        lo, hi, il, ih = load_u64(pcg), load_u64(pcg + 8), load_u64(pcg + 16), load_u64(pcg + 24)
-        for j in range(out.shape[0]):
-            g, hi, lo = pcg64_normal(hi, lo, ih, il)
-            out[j] = scale * g
-        store_u64(pcg, lo)
-        store_u64(pcg + 8, hi)
-    else:
-        for j in range(out.shape[0]):
-            out[j] = scale * standard_normal(gen[0], gen[1], gen[2])
-
-
-@numba.njit(cache=True)
-def fill_normal_pcg64(addr: int, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """Fill ``out`` with :func:`pcg64_normal` deviates of the PCG64 at ``addr`` (used by the tests)."""
-    lo, hi, il, ih = load_u64(addr), load_u64(addr + 8), load_u64(addr + 16), load_u64(addr + 24)
-    for i in range(out.shape[0]):
-        out[i], hi, lo = pcg64_normal(hi, lo, ih, il)
-    store_u64(addr, lo)
-    store_u64(addr + 8, hi)
+    lo, hi, il, ih = load_u64(pcg), load_u64(pcg + 8), load_u64(pcg + 16), load_u64(pcg + 24)
+    for j in range(out.shape[0]):
+        g, hi, lo = pcg64_normal(hi, lo, ih, il)
+        out[j] = scale * g
+    store_u64(pcg, lo)
+    store_u64(pcg + 8, hi)

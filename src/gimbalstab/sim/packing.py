@@ -1,15 +1,16 @@
 """One run's inputs and state as the compiled kernel takes them (:mod:`gimbalstab.sim.kernel`).
 
 :func:`pack` turns a :class:`~gimbalstab.sim.plant.SampledPlant`, a fixed-gain form and a
-root generator into the kernel's flat arrays, drawing the same random streams in the
-same order as the reference loop: base motion and gyro noise from two children of the
-root, the eq. (17) filter stepped in the kernel, every other model's record drawn here.
+root generator into the kernel's records, drawing the same random streams in the same
+order as the reference loop: base motion and gyro noise from two children of the root.
+With PCG64 streams (NumPy's default) the kernel draws eq. (17)'s drive and the white gyro
+noise itself; with any other bit generator, or another base-motion model, the models'
+own NumPy code draws the run's records here.
 """
 
 from __future__ import annotations
 
-import ctypes
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,77 +47,72 @@ def friction_arrays(plant: SampledPlant) -> tuple[int, Array] | None:
     return int(code), p
 
 
-def _gyro_known(plant: SampledPlant) -> bool:
-    return plant.gyro_noise is None or type(plant.gyro_noise) in (WhiteGyroNoise, InertialGyro)
-
-
 def supported(plant: SampledPlant) -> bool:
     """Whether the kernel knows the plant's friction law and gyro model (every base-motion model runs)."""
-    return friction_arrays(plant) is not None and _gyro_known(plant)
+    gyro_known = plant.gyro_noise is None or type(plant.gyro_noise) in (WhiteGyroNoise, InertialGyro)
+    return friction_arrays(plant) is not None and gyro_known
 
 
-def generator_addresses(rng: np.random.Generator) -> Array:
-    """``[next_uint64, next_double, state, PCG64 words, ziggurat rest]`` addresses for the kernel.
+def closed_form_blocks(Phi: Array, Gamma: Array, c: Array, m: int) -> tuple[Array, Array, Array]:
+    """The constants of one sample's closed-form step under a constant drive d.
 
-    The first three are the bit generator's; the fourth is
-    :func:`~gimbalstab.sim.kernel_rng.pcg64_address` (0 unless PCG64), the fifth
-    :func:`~gimbalstab.sim.kernel_base.ziggurat_rest_address` (used with the fourth).
+    ``blk`` (n + 1, m): column j holds ``c Phi^j`` (rows 0 .. n-1) and ``c S_j Gamma`` (row n),
+    with ``S_j = I + Phi + ... + Phi^(j-1)``: the relative rate's plant part at substep j is
+    ``blk[:n, j] . x + blk[n, j] d``. ``Phi^m`` and ``S_m Gamma``: the state at the end of the
+    sample is ``Phi^m x + S_m Gamma d``.
     """
-    c = rng.bit_generator.ctypes
-    fn_u64 = ctypes.cast(c.next_uint64, ctypes.c_void_p).value
-    fn_dbl = ctypes.cast(c.next_double, ctypes.c_void_p).value
-    return np.array([fn_u64, fn_dbl, c.state_address, pcg64_address(rng), ziggurat_rest_address()], dtype=np.intp)
-
-
-def closed_form_blocks(Phi: Array, Gamma: Array, m: int) -> Array:
-    """The constants of one sample's closed-form step under a constant drive d: (n_x + 1, m + n_x).
-
-    Column j < m holds row 0 of ``Phi^j`` (rows 0-4) and of ``S_j Gamma`` (row 5), with
-    ``S_j = I + Phi + ... + Phi^(j-1)``: the LOS rate at substep j is
-    ``blk[:5, j] . x + blk[5, j] d``. Column m + r holds row r of ``Phi^m`` and of
-    ``S_m Gamma``: the state at the end of the sample is ``blk[:5, m:].T x + blk[5, m:] d``.
-    """
-    key = (Phi.tobytes(), Gamma.tobytes(), m)
+    key = (Phi.tobytes(), Gamma.tobytes(), c.tobytes(), m)  # a batch's runs mostly share one plant
     hit = _BLOCK_CACHE.get(key)
-    if hit is not None:
-        return hit
-    nx = Phi.shape[0]
-    blk = np.zeros((nx + 1, m + nx))
-    P, g = np.eye(nx), np.zeros(nx)
-    for j in range(m):
-        blk[:nx, j], blk[nx, j] = P[0], g[0]
-        P, g = Phi @ P, Phi @ g + Gamma
-    blk[:nx, m:], blk[nx, m:] = P.T, g
-    if len(_BLOCK_CACHE) > 64:
-        _BLOCK_CACHE.clear()
-    _BLOCK_CACHE[key] = blk
-    return blk
+    if hit is None:
+        n = Phi.shape[0]
+        blk = np.zeros((n + 1, m))
+        P, g = np.eye(n), np.zeros(n)
+        for j in range(m):
+            blk[:n, j], blk[n, j] = c @ P, c @ g
+            P, g = Phi @ P, Phi @ g + Gamma
+        hit = (blk, np.ascontiguousarray(P), g)
+        if len(_BLOCK_CACHE) > 64:
+            _BLOCK_CACHE.clear()
+        _BLOCK_CACHE[key] = hit
+    return hit
 
 
-_BLOCK_CACHE: dict[tuple[bytes, bytes, int], Array] = {}
+_BLOCK_CACHE: dict[tuple[bytes, bytes, bytes, int], tuple[Array, Array, Array]] = {}
+
+
+def modal_coefficients(lam: Array, beta: Array, cv: Array) -> Array:
+    """The IR base loop's ``coef`` for two modal recursions (:mod:`gimbalstab.sim.kernel_base`).
+
+    a1 = (lr0, lr0, lr1, lr1), a2 = (-li0, li0, -li1, li1), b = (br0, bi0, br1, bi1) and
+    c = (cr0, -ci0, cr1, -ci1), in the order of z = (Re q0, Im q0, Re q1, Im q1).
+    """
+    return np.concatenate([
+        np.repeat(lam.real, 2), np.ravel(np.column_stack([-lam.imag, lam.imag])),
+        np.ravel(np.column_stack([beta.real, beta.imag])), np.ravel(np.column_stack([cv.real, -cv.imag])),
+    ])
 
 
 @dataclass
-class Run:
-    """One run's inputs, as the kernel takes them (see :func:`gimbalstab.sim.kernel.advance`)."""
+class Packed:
+    """A run as the kernel takes it, its initial state, and the generators it draws from (kept alive)."""
 
-    ints: Array
-    reals: Array
-    Phi: Array
-    Gamma: Array
-    Phi_s: Array
-    Gamma_s: Array
-    rel_rows: Array
-    blk: Array
-    fric_p: Array
-    form: tuple[Array, ...]
-    base_c: Array
-    q: Array
-    record: Array
-    gyro_record: Array
-    gens: Array
-    fric_s: Array
-    keep: tuple[np.random.Generator, ...] = field(default=())
+    run: K.Run
+    state: K.State
+    keep: tuple[np.random.Generator, ...]
+
+
+def _base_streams(plant: SampledPlant, N: int, base_rng: np.random.Generator) -> tuple[int, float, Array, Array, Array]:
+    """(mode, drive sd, coef, q, record) of the base motion: eq. (17) in the kernel, or the model's record."""
+    m, bm = plant.substeps, plant.base_motion
+    if bm is None:
+        return K.BASE_NONE, 0.0, np.zeros(16), np.zeros((2, 2)), np.zeros(0)
+    modal = _modal(bm) if isinstance(bm, ShapedBaseMotion) else None
+    if isinstance(bm, ShapedBaseMotion) and modal is not None and pcg64_address(base_rng) != 0:
+        lam, Vinv, beta, cv, keep = modal  # ShapedBaseMotion.generate in modal coordinates, stepped in the kernel
+        q0 = (Vinv @ draw_stationary(bm.stationary_cov, base_rng))[keep]
+        return (K.BASE_MODAL, float(np.sqrt(bm.drive_variance)), modal_coefficients(lam, beta, cv),
+                np.array([q0.real, q0.imag]), np.zeros(0))
+    return K.BASE_RECORD, 0.0, np.zeros(16), np.zeros((2, 2)), np.asarray(bm.generate(N * m + 1, base_rng), dtype=float)
 
 
 def pack(  # noqa: PLR0913
@@ -130,43 +126,28 @@ def pack(  # noqa: PLR0913
     record: bool,
     record_substeps: bool,
     closed_form: bool = True,
-) -> Run:
+) -> Packed:
     """The kernel's inputs for ``N`` samples of ``plant`` under ``form``, with the reference's streams.
 
-    ``closed_form`` lets the default configuration step a sample whose friction stays
-    saturated in one piece (:func:`~gimbalstab.sim.kernel_substeps._substeps_closed`);
-    without it every substep is stepped, with the reference's operations.
+    ``closed_form`` lets a sample whose friction torque stays constant be stepped in one
+    piece (:func:`~gimbalstab.sim.kernel._closed_sample`); without it every substep is stepped.
     """
-    T, m = plant.period, plant.substeps
+    T, m, nx = plant.period, plant.substeps, plant.Phi.shape[0]
     base_rng, noise_rng = rng.spawn(2)  # the reference's stream layout
-    mode, base_c, q, rec = K.BASE_NONE, np.zeros((6, 0)), np.zeros((2, 0)), np.zeros(0)
-    bsd = 0.0
-    bm = plant.base_motion
-    if bm is not None:
-        modal = _modal(bm) if isinstance(bm, ShapedBaseMotion) else None
-        if modal is None or not isinstance(bm, ShapedBaseMotion):  # another model, or a defective filter:
-            # the reference's own record
-            mode, rec = K.BASE_RECORD, np.asarray(bm.generate(N * m + 1, base_rng), dtype=float)
-        else:  # ShapedBaseMotion.generate in modal coordinates, step by step in the kernel
-            lam, Vinv, beta, cv, keep = modal
-            x0 = draw_stationary(bm.stationary_cov, base_rng)
-            q0 = (Vinv @ x0)[keep]
-            mode, bsd = K.BASE_MODAL, float(np.sqrt(bm.drive_variance))
-            base_c = np.array([lam.real, lam.imag, beta.real, beta.imag, cv.real, cv.imag])
-            q = np.array([q0.real, q0.imag])
+    bmode, bsd, coef, q, base_record = _base_streams(plant, N, base_rng)
     gyro, gmode, nsd, gyro_record, gparams = plant.gyro_noise, K.GYRO_DRAW, 0.0, np.zeros((2, 0)), (1.0, 0.0)
-    if isinstance(gyro, InertialGyro):  # drawn up front, as the model draws it
+    if gyro is not None and not isinstance(gyro, (InertialGyro, WhiteGyroNoise)):
+        raise SimulationError(f"the compiled kernel has no gyro model {type(gyro).__name__}")
+    if isinstance(gyro, WhiteGyroNoise) and pcg64_address(noise_rng) != 0:  # drawn in the kernel, as generate draws it
+        nsd = float(np.sqrt(gyro.psd / T))
+    elif gyro is not None:  # drawn up front, as the model draws it
         g = gyro.sample(N, T, noise_rng)
         gmode, gyro_record = K.GYRO_RECORD, np.array([g.voltage, g.rate_error])
-        gparams = (float(gyro.measure_params[0]), float(gyro.measure_params[1]))
-    elif isinstance(gyro, WhiteGyroNoise):  # drawn in the kernel, as WhiteGyroNoise.generate draws it
-        nsd = float(np.sqrt(gyro.psd / T))
-    elif gyro is not None:
-        raise SimulationError(f"the compiled kernel has no gyro model {type(gyro).__name__}")
+        if isinstance(gyro, InertialGyro):
+            gparams = (float(gyro.measure_params[0]), float(gyro.measure_params[1]))
     law = friction_arrays(plant)
     if law is None:
         raise SimulationError(f"the compiled kernel has no friction law {type(plant.friction).__name__}")
-    code, fric_p = law
     c = np.asarray(plant.relative_rate, dtype=float)
     sticks = plant.friction is not None and bool(plant.friction.needs_external_torque)
     cg = float(c @ plant.Gamma)
@@ -178,39 +159,50 @@ def pack(  # noqa: PLR0913
     wb, wa = split_drive_weights(plant) if plant.split is not None else (0.0, 1.0)
     has_diag = form.F_c is not None and form.F_d is not None
     n = form.order
-    F_c = np.asarray(form.F_c, dtype=float) if has_diag else np.zeros(n)
-    F_d = np.asarray(form.F_d, dtype=float) if has_diag else np.zeros(2)
-    ints = np.array([m, code, mode, int(has_diag), int(record), int(record and mode != K.BASE_NONE),
-                     int(record_substeps), plant.switch_substep, int(plant.split is not None), gmode,
-                     int(plant.relative_rate_is_los), int(sticks), int(closed_form), plant.gyro_rate], dtype=np.int64)
-    reals = np.array([T, plant.torque_gain, plant.error_gain, plant.scale_factor, form.saturation,
-                      command[0], command[1], discard, bsd, nsd, T / m, gparams[0], gparams[1], cg, wb, wa])
-    nx = plant.Phi.shape[0]
+    settings = K.settings(
+        substeps=m, friction_code=law[0], base_mode=bmode, gyro_mode=gmode, gyro_state=plant.gyro_rate,
+        switch_substep=plant.switch_substep, split=plant.split is not None, los_row=plant.relative_rate_is_los,
+        sticks=sticks, closed_form=closed_form, has_diag=has_diag, record=record,
+        record_base=record and bmode != K.BASE_NONE, record_substeps=record_substeps, period=T,
+        torque_gain=plant.torque_gain, error_gain=plant.error_gain, scale_factor=plant.scale_factor,
+        saturation=form.saturation, cmd_amplitude=command[0], cmd_start=command[1], discard=discard, base_sd=bsd,
+        noise_sd=nsd, gyro_gain=gparams[0], gyro_quantum=gparams[1], c_gamma=cg, w_before=wb, w_after=wa,
+        base_pcg=pcg64_address(base_rng) if bmode == K.BASE_MODAL else 0,
+        noise_pcg=pcg64_address(noise_rng) if nsd != 0.0 else 0, zig_rest=ziggurat_rest_address(), friction=law[1],
+    )
     Phi_s, Gamma_s = np.zeros((2, nx, nx)), np.zeros((2, nx))
     if plant.split is not None:
         Phi_s[0], Phi_s[1] = plant.split.Phi_before, plant.split.Phi_after
         Gamma_s[0], Gamma_s[1] = plant.split.Gamma_before, plant.split.Gamma_after
-    mats = (
-        np.ascontiguousarray(form.A_c, dtype=float).reshape(n, n),
-        np.ascontiguousarray(form.B_c, dtype=float).reshape(n, 2),
-        np.asarray(form.C_c, dtype=float).reshape(n), np.asarray(form.D_c, dtype=float).reshape(2),
-        np.asarray(form.E_c, dtype=float).reshape(n), F_c.reshape(n), F_d.reshape(2),
+    Phi, Gamma = np.ascontiguousarray(plant.Phi, dtype=float), np.ascontiguousarray(plant.Gamma, dtype=float)
+    blk, Phi_m, Gamma_m = closed_form_blocks(Phi, Gamma, c, m) if closed_form else (
+        np.zeros((nx + 1, m)), np.zeros((nx, nx)), np.zeros(nx))
+    active = np.flatnonzero(np.any(blk[:nx] != 0.0, axis=1)).astype(np.int64)
+    plant_arrays = K.PlantArrays(Phi, Gamma, Phi_s, Gamma_s, np.array([c, c @ Phi]), blk, active, Phi_m, Gamma_m)
+
+    def vec(a: object, size: int) -> Array:
+        return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(size))
+
+    form_arrays = K.FormArrays(
+        np.ascontiguousarray(np.asarray(form.A_c, dtype=float).reshape(n, n)),
+        np.ascontiguousarray(np.asarray(form.B_c, dtype=float).reshape(n, 2)),
+        vec(form.C_c, n), vec(form.D_c, 2), vec(form.E_c, n),
+        vec(form.F_c, n) if has_diag else np.zeros(n), vec(form.F_d, 2) if has_diag else np.zeros(2),
     )
     fric_s = np.zeros(1)
     if plant.friction is not None and plant.friction.state_size:
         fric_s[:] = plant.friction.initial_state()
-    gens = np.stack([generator_addresses(base_rng), generator_addresses(noise_rng)])
-    blk = closed_form_blocks(plant.Phi, plant.Gamma, m) if closed_form else np.zeros((nx + 1, m + nx))
-    return Run(ints, reals, np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma), Phi_s, Gamma_s,
-               np.array([c, c @ plant.Phi]), blk, fric_p, mats, base_c, q, rec, gyro_record, gens, fric_s,
-               keep=(base_rng, noise_rng))
+    run = K.Run(settings, plant_arrays, form_arrays, K.Streams(coef, base_record, gyro_record))
+    state = K.State(np.zeros(nx), np.zeros(n), q, fric_s, np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC))
+    return Packed(run, state, keep=(base_rng, noise_rng))
 
 
 def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | None:
-    """eq. (17) in the modal coordinates of ShapedBaseMotion.generate, one mode per conjugate pair.
+    """eq. (17) in the modal coordinates of ShapedBaseMotion.generate, one recursion per conjugate pair.
 
-    Returns (lam, V^-1, beta, cv, kept modes), or None when the eigenvectors are
-    ill-conditioned (the reference then runs the plain recursion). Cached per filter.
+    Returns (lam, V^-1, beta, cv, kept modes) for a filter of two conjugate pairs with
+    well-conditioned eigenvectors, the case the kernel's loop serves; else None (the model's
+    record is used). Cached per filter.
     """
     key = id(bm)
     hit = _MODAL_CACHE.get(key)
@@ -219,10 +211,10 @@ def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | N
     Phi_b, gamma, c = bm.filter.A, bm.filter.B[:, 0], bm.filter.C[0]
     lam, V = np.linalg.eig(Phi_b)
     out: tuple[Array, Array, Array, Array, Array] | None = None
-    if np.linalg.cond(V) <= 1e8:
-        Vinv = np.linalg.inv(V)
-        keep, weight = _conjugate_pairs(lam)  # one recursion per pair: 2 Re(cv q)
-        out = (lam[keep], Vinv, (Vinv @ gamma)[keep], (c @ V)[keep] * weight, keep)
+    upper = np.flatnonzero(lam.imag > 0)
+    if np.linalg.cond(V) <= 1e8 and len(lam) == 4 and len(upper) == 2 and np.sum(lam.imag < 0) == 2:
+        Vinv = np.linalg.inv(V)  # one recursion per pair, its output doubled: 2 Re(cv q)
+        out = (lam[upper], Vinv, (Vinv @ gamma)[upper], (c @ V)[upper] * 2.0, upper)
     if len(_MODAL_CACHE) > 64:
         _MODAL_CACHE.clear()
     _MODAL_CACHE[key] = (bm, out)
@@ -230,12 +222,3 @@ def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | N
 
 
 _MODAL_CACHE: dict[int, tuple[ShapedBaseMotion, tuple[Array, Array, Array, Array, Array] | None]] = {}
-
-
-def _conjugate_pairs(lam: Array) -> tuple[Array, Array]:
-    """Indices of the eigenvalues to keep (real ones, and the upper member of each pair) and their weights."""
-    upper, lower, real = lam.imag > 0, lam.imag < 0, lam.imag == 0
-    if upper.sum() != lower.sum():
-        return np.arange(len(lam)), np.ones(len(lam))
-    keep = np.flatnonzero(upper | real)
-    return keep, np.where(upper[keep], 2.0, 1.0)
