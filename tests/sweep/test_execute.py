@@ -46,14 +46,15 @@ def test_rerun_resumes_and_adds_nothing(tmp_path):
 def test_summary_percentiles_and_worst_case(tmp_path):
     spec = load(tmp_path, SMALL)
     table = pq.read_table(run_sweep(spec, tmp_path / "out", engine=Engine(kind="serial")).results)
-    (s,) = summarise(table, metrics=spec.metrics)
+    (s,) = summarise(table, metrics=spec.metrics, max_saturation_fraction=spec.max_saturation_fraction)
     rms = table.column("los_rate_rms").to_numpy()
     stable = table.column("stable").to_numpy(zero_copy_only=False)
     assert s.controller == "lqg" and s.runs == 6 and s.stable_fraction == pytest.approx(stable.mean())
-    score = [r if ok else float("inf") for r, ok in zip(rms, stable)]
-    assert s.worst_rms == max(score) and s.worst_run == score.index(max(score))
-    assert s.los_rate_rms[50] == sorted(score)[2]  # inverted CDF: the 3rd of 6
-    assert s.los_rate_rms[99] == max(score)
+    finite = sorted(r for r, ok in zip(rms, stable) if ok)
+    assert s.worst_rms == finite[-1] and s.worst_run == list(rms).index(finite[-1])
+    assert s.los_rate_rms[50] == finite[(len(finite) + 1) // 2 - 1]  # inverted CDF over the stable runs
+    assert s.los_rate_rms[99] == finite[-1]
+    assert s.unstable == 6 - len(finite)
     assert set(s.worst_parameters) == {"friction.coulomb_torque", "gimbal.modes[0].frequency_hz"}
 
 

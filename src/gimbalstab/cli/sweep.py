@@ -16,8 +16,8 @@ from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.sweep_figures import sweep_figures
 from gimbalstab.report.sweep_html import write_sweep_data, write_sweep_report
-from gimbalstab.report.tables import format_table
-from gimbalstab.sweep import ControllerSummary, Engine, read_results, run_sweep, summarise
+from gimbalstab.report.sweep_summary import summary_document, summary_text
+from gimbalstab.sweep import Engine, read_results, run_sweep, summarise
 
 
 class SweepProgress:
@@ -59,53 +59,6 @@ class SweepProgress:
             sys.stderr.flush()
 
 
-def _mrad(value: float) -> str:
-    return "unstable" if not math.isfinite(value) else f"{value * 1e3:.4g}"
-
-
-def summary_table(summaries: list[ControllerSummary]) -> str:
-    """The per-controller table (fraction stable, LOS-rate rms percentiles), then each worst case."""
-    header = ["controller", "runs", "stable", "rms p50", "rms p90", "rms p99", "worst rms", "worst run"]
-    rows, worst = [], []
-    for s in summaries:
-        rows.append(
-            [
-                s.controller,
-                str(s.runs),
-                f"{s.stable_fraction:.2%}",
-                *(_mrad(s.los_rate_rms[q]) for q in (50, 90, 99)),
-                _mrad(s.worst_rms),
-                str(s.worst_run),
-            ]
-        )
-        params = ", ".join(f"{k} = {v:.6g}" for k, v in s.worst_parameters.items()) or "the nominal plant"
-        why = f" ({s.worst_failure})" if s.worst_failure else ""
-        worst.append(f"worst case of {s.controller}: run {s.worst_run}{why} at {params}")
-    note = "(LOS-rate rms in mrad/s over all runs; an unstable run counts as an infinite rms)"
-    return "\n".join([format_table(header, rows), note, "", *worst])
-
-
-def _summary_json(summaries: list[ControllerSummary]) -> list[dict[str, Any]]:
-    def safe(v: float) -> float | None:
-        return v if math.isfinite(v) else None
-
-    return [
-        {
-            "controller": s.controller,
-            "runs": s.runs,
-            "stable_fraction": s.stable_fraction,
-            "los_rate_rms_percentiles": {f"p{q}": safe(v) for q, v in s.los_rate_rms.items()},
-            "worst": {
-                "run": s.worst_run,
-                "los_rate_rms": safe(s.worst_rms),
-                "failure": s.worst_failure,
-                "parameters": s.worst_parameters,
-            },
-        }
-        for s in summaries
-    ]
-
-
 @app.command()
 def sweep(
     ctx: typer.Context,
@@ -143,9 +96,10 @@ def sweep(
     finally:
         bar.close()
     table = read_results(out)
-    summaries = summarise(table, metrics=spec.metrics)
-    write_json(out / "summary.json", _summary_json(summaries))
-    text = summary_table(summaries)
+    limit = spec.max_saturation_fraction
+    summaries = summarise(table, metrics=spec.metrics, max_saturation_fraction=limit)
+    write_json(out / "summary.json", summary_document(summaries, max_saturation_fraction=limit))
+    text = summary_text(summaries, max_saturation_fraction=limit)
     (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
     if figures:
         (out / "figures").mkdir(exist_ok=True)

@@ -23,6 +23,7 @@ from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 from gimbalstab.sweep.sampling import sweepable_keys
 from gimbalstab.sweep.spec import (
+    DEFAULT_MAX_SATURATION,
     DEFAULT_METRICS,
     Choice,
     Distribution,
@@ -93,6 +94,7 @@ class _SpecFile(_Table):
     mode: Literal["nominal", "redesign"] = "nominal"
     controllers: list[str] = Field(default_factory=lambda: ["lqg"])
     pi_notch_design: str | None = None
+    max_saturation_fraction: float = DEFAULT_MAX_SATURATION
     metrics: list[str] = Field(default_factory=lambda: list(DEFAULT_METRICS))
     duration: float | None = None
     scenario: _ScenarioRef = Field(default_factory=_ScenarioRef)
@@ -239,6 +241,7 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
         duration=base.simulation.duration if doc.duration is None else doc.duration,
         seed=doc.seed,
         pi_notch=_pi_design(doc.pi_notch_design, folder=path.parent) if "pi-notch" in doc.controllers else None,
+        max_saturation_fraction=doc.max_saturation_fraction,
     )
 
 

@@ -22,6 +22,7 @@ import pyarrow.parquet as pq
 
 from gimbalstab.errors import ReportError
 from gimbalstab.report.files import read_json, read_json_value, read_png, read_provenance, write_provenance
+from gimbalstab.report import sweep_summary
 from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.sweep_interactive import (
     Runs,
@@ -37,7 +38,7 @@ from gimbalstab.sweep.store import FORMAT, MANIFEST, RESULTS
 SPEC_NAME = "spec.toml"
 SUMMARY_NAME = "summary.json"
 MANIFEST_KEYS = ("format", "spec_hash", "package_version", "seed_entropy", "controllers", "spec")
-SUMMARY_KEYS = ("controller", "runs", "stable_fraction", "los_rate_rms_percentiles", "worst")
+SUMMARY_KEYS = ("controller", "runs", "stable_fraction", "los_rate_rms_percentiles", "worst", "failed")
 #: Worst stable runs listed per controller, and unstable runs listed in all.
 WORST_ROWS, UNSTABLE_ROWS = 10, 30
 
@@ -54,9 +55,9 @@ class SweepBundle:
         The parameters that are grid axes.
     runs
         Each controller's rows.
-    summary_rows, spec_rows, spec_note
+    summary_rows, summary_note, spec_rows, spec_note
         The per-controller summary (from ``summary.json``) and the swept parameters (from the
-        manifest's spec), as table rows, checked on reading.
+        manifest's spec), as table rows with a note, checked on reading.
     """
 
     directory: Path
@@ -65,6 +66,7 @@ class SweepBundle:
     grid: list[str]
     runs: list[Runs]
     summary_rows: list[list[str]]
+    summary_note: str
     spec_rows: list[list[str]]
     spec_note: str
     provenance: dict[str, Any]
@@ -155,7 +157,7 @@ def load_sweep_bundle(directory: Path) -> SweepBundle:
     if not isinstance(summary, list) or not summary or not all(isinstance(s, dict) and all(k in s for k in SUMMARY_KEYS) for s in summary):
         raise ReportError(f"{summary_path}: expected a non-empty list of objects with keys {', '.join(SUMMARY_KEYS)}")
     try:
-        summaries = summary_rows(summary)
+        summaries, summary_note = summary_rows(summary), sweep_summary.summary_note(summary)
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ReportError(f"{summary_path}: malformed ({exc.__class__.__name__}: {exc})") from None
     results_path = directory / RESULTS
@@ -174,25 +176,13 @@ def load_sweep_bundle(directory: Path) -> SweepBundle:
     stems = figure_stems(metrics, parameters, grid, [r.controller for r in runs])
     png, missing = read_png(directory / "figures", stems)
     return SweepBundle(directory=directory, parameters=parameters, metrics=metrics, grid=grid, runs=runs,
-                       summary_rows=summaries, spec_rows=specs, spec_note=note, provenance=provenance, config_toml=config_toml,
+                       summary_rows=summaries, summary_note=summary_note, spec_rows=specs, spec_note=note, provenance=provenance, config_toml=config_toml,
                        config_name=config_name, png=png, missing_png=missing)
 
 
-def _g(value: Any, spec: str = ".4g") -> str:
-    return "unstable" if value is None else format(value, spec)
-
-
 def summary_rows(summary: Sequence[dict[str, Any]]) -> list[list[str]]:
-    """One row per controller: runs, fraction stable, LOS-rate rms percentiles and the worst run."""
-    rows = []
-    for s in summary:
-        pct = s["los_rate_rms_percentiles"]
-        worst = s["worst"]
-        rms = [None if pct.get(q) is None else pct[q] * 1e3 for q in ("p50", "p90", "p99")]
-        worst_rms = None if worst["los_rate_rms"] is None else worst["los_rate_rms"] * 1e3
-        rows.append([display_name(str(s["controller"])), str(s["runs"]), f"{s['stable_fraction']:.2%}",
-                     *(_g(v) for v in rms), _g(worst_rms), str(worst["run"])])
-    return rows
+    """The summary table's rows (:func:`~gimbalstab.report.sweep_summary.summary_rows`), controllers by display name."""
+    return [[display_name(row[0]), *row[1:]] for row in sweep_summary.summary_rows(summary)]
 
 
 def spec_rows(manifest: dict[str, Any]) -> list[list[str]]:
@@ -227,16 +217,20 @@ def worst_rows(bundle: SweepBundle, *, metric: str, count: int = WORST_ROWS) -> 
 
 
 def unstable_rows(bundle: SweepBundle, *, count: int = UNSTABLE_ROWS) -> tuple[list[list[str]], int]:
-    """The first ``count`` unstable runs (by controller, then run) with why they failed, and how many there are."""
-    rows: list[list[str]] = []
-    total = 0
-    for r in bundle.runs:
-        for i in np.flatnonzero(~r.stable):
-            total += 1
-            if len(rows) < count:
-                rows.append([display_name(r.controller), str(r.run[i]), str(r.seed[i]),
-                             *(f"{r.columns[p][i]:.6g}" for p in bundle.parameters), r.failure[i]])
-    return rows, total
+    """The ``count`` unstable runs with the largest closed-loop spectral radius, with why they failed, and how many there are.
+
+    Ties and runs without a radius (an invalid plant, a failed design: listed last) go by controller, then run.
+    """
+    found = [(r, i) for r in bundle.runs for i in np.flatnonzero(~r.stable)]
+    radius = np.array([r.radius[i] for r, i in found], dtype=float)
+    order = np.lexsort((np.arange(len(found)), np.where(np.isfinite(radius), -radius, np.inf)))[:count]
+    rows = []
+    for k in order:
+        r, i = found[k]
+        rows.append([display_name(r.controller), str(r.run[i]), str(r.seed[i]),
+                     *(f"{r.columns[p][i]:.6g}" for p in bundle.parameters),
+                     f"{r.radius[i]:.6g}" if np.isfinite(r.radius[i]) else "-", r.failure[i]])
+    return rows, len(found)
 
 
 def sweep_page(bundle: SweepBundle) -> Page:
@@ -245,20 +239,21 @@ def sweep_page(bundle: SweepBundle) -> Page:
     params = bundle.parameters
     unstable, n_unstable = unstable_rows(bundle)
     n_runs = sum(len(r.run) for r in bundle.runs)
-    listed = f"the first {len(unstable)} of {n_unstable} are listed; every one" if n_unstable > len(unstable) else "each"
+    listed = f"{len(unstable)} of {n_unstable} are listed; every one" if n_unstable > len(unstable) else "each"
     tables = [
         PageTable(id="summary", title="Stability and LOS-rate rms per controller",
-                  header=("controller", "runs", "stable", "rms p50 (mrad/s)", "rms p90", "rms p99", "worst rms", "worst run"),
-                  rows=bundle.summary_rows,
-                  note="Percentiles over all runs; an unstable run counts as an infinite rms."),
+                  header=("controller", "runs", "stable", "failed", "rms p50 (mrad/s)", "rms p90", "rms p99", "worst rms",
+                          "worst run"),
+                  rows=bundle.summary_rows, note=bundle.summary_note + "."),
         PageTable(id="worst", title=f"The worst runs by {metric}", header=("controller", "run", "seed", *params,
                   *(metric_label(m) for m in bundle.metrics)), rows=worst_rows(bundle, metric=metric),
                   note=f"The {WORST_ROWS} stable runs of each controller with the largest {metric}, worst first."),
     ]
     after = [
         PageTable(id="unstable", title=f"Unstable runs ({n_unstable} of {n_runs})",
-                  header=("controller", "run", "seed", *params, "failure"), rows=unstable,
-                  note=f"Runs that could not be built or were unstable: {listed} is in {RESULTS}." if n_unstable
+                  header=("controller", "run", "seed", *params, "spectral radius", "failure"), rows=unstable,
+                  note=f"Runs that could not be built or were unstable, the largest closed-loop spectral radius first: "
+                       f"{listed} is in {RESULTS}." if n_unstable
                   else "Every run was stable."),
         PageTable(id="sweep", title="The swept parameters", header=("parameter", "nominal", "distribution"),
                   rows=bundle.spec_rows, note=bundle.spec_note),

@@ -31,7 +31,7 @@ METRIC_UNITS = {
     "friction_estimate_rms_error": (1.0, "in-oz"),
     "friction_estimate_correlation": (1.0, "-"),
 }
-CONTROLLER_NAMES = {"lqg": "LQG", "pi-notch": "PI + notch"}
+CONTROLLER_NAMES = {"lqg": "LQG", "pi-notch": "PI + notch", "none": "no control"}
 COLORS = (LQG_COLOR, MARK_COLOR, TRUTH_COLOR)
 UNSTABLE_COLOR = NONE_COLOR
 HISTOGRAM_BINS = 40
@@ -51,6 +51,8 @@ class Runs:
         Run numbers and simulation seeds, shape (n,).
     stable
         True where the run was stable and valid, shape (n,).
+    radius
+        Closed-loop spectral radius, shape (n,) (NaN where the run could not be built).
     failure
         Why an unstable run failed ("" if stable), n strings.
     columns
@@ -61,6 +63,7 @@ class Runs:
     run: Array
     seed: Array
     stable: Array
+    radius: Array
     failure: list[str]
     columns: dict[str, Array]
 
@@ -73,7 +76,7 @@ def controller_runs(table: pa.Table, *, columns: Sequence[str]) -> list[Runs]:
     ReportError
         When a column is missing (the caller puts the file's name in front).
     """
-    needed = ("run", "controller", "seed", "stable", "failure", *columns)
+    needed = ("run", "controller", "seed", "stable", "failure", "closed_loop_radius", *columns)
     missing = [c for c in needed if c not in table.column_names]
     if missing:
         raise ReportError(f"the results table has no column {missing[0]!r}")
@@ -87,6 +90,7 @@ def controller_runs(table: pa.Table, *, columns: Sequence[str]) -> list[Runs]:
             run=np.asarray(rows.column("run").to_numpy(zero_copy_only=False), dtype=np.int64),
             seed=np.asarray(rows.column("seed").to_numpy(zero_copy_only=False), dtype=np.uint64),
             stable=np.asarray(rows.column("stable").to_numpy(zero_copy_only=False), dtype=bool),
+            radius=np.asarray(rows.column("closed_loop_radius").to_numpy(zero_copy_only=False), dtype=float),
             failure=[str(f or "") for f in rows.column("failure").to_pylist()],
             columns={c: np.asarray(rows.column(c).to_numpy(zero_copy_only=False), dtype=float) for c in columns},
         ))

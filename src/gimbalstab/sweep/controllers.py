@@ -2,7 +2,9 @@
 
 "lqg" is the paper's design, made on the plant the mode says. "pi-notch" is the tuned
 PI + notch design the spec carries (``gimbalstab tune``; by default the shipped one),
-tested unchanged on every sampled plant.
+tested unchanged on every sampled plant. "none" is the uncontrolled gimbal (u = 0): its
+linear loop is the open-loop plant, whose rigid body is a pole at z = 1, so its radius is
+recorded but does not make the run unstable (friction holds the gimbal back).
 """
 
 from __future__ import annotations
@@ -13,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbalstab.analysis.loop import fixed_gain_loop
-from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
+from gimbalstab.controllers import Controller, FixedGainController, NoControl, PaperLQG
+from gimbalstab.controllers.fixed_gain import fixed_gain_form_of
 from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
 from gimbalstab.errors import SweepError
@@ -27,6 +30,7 @@ class SweepController:
     name: str
     form: FixedGainForm
     lqg: LQGDesign | None = None  # the paper-form design, for the readable PaperLQG
+    closes_loop: bool = True  # False for "none": its radius does not make a run unstable
 
     def runtime(self) -> Controller:
         """A fresh runtime object, for the per-run reference simulation."""
@@ -55,7 +59,16 @@ def design_function(name: str, *, pi_notch: PINotchSpec | None = None) -> Callab
             raise SweepError("controller 'pi-notch' needs a PI + notch design (gimbalstab tune)")
         form = pi_notch_fixed_gain(pi_notch)
         return lambda scenario: SweepController(name="pi-notch", form=form)
-    raise SweepError(f"unknown controller {name!r}; expected lqg or pi-notch")
+    if name == "none":
+        return _none
+    raise SweepError(f"unknown controller {name!r}; expected lqg, pi-notch or none")
+
+
+def _none(scenario: Scenario) -> SweepController:
+    form = fixed_gain_form_of(NoControl(period=scenario.sampling.period))
+    if form is None:
+        raise SweepError("no fixed-gain form for NoControl")
+    return SweepController(name="none", form=form, closes_loop=False)
 
 
 def closed_loop_radius(scenario: Scenario, form: FixedGainForm) -> float:

@@ -121,7 +121,7 @@ def _prepare(spec: SweepSpec, run: int, designs: dict[str, SweepController] | No
         except (np.linalg.LinAlgError, FloatingPointError) as exc:
             row["failure"] = f"{type(exc).__name__}: {exc}"
             continue
-        if not radius < 1.0:
+        if ctrl.closes_loop and not radius < 1.0:
             row["failure"] = f"linear closed loop unstable: spectral radius {radius:.6g}"
             continue
         jobs.append(_Job(row=row, scenario=scenario, plant=plant, ctrl=ctrl, seed=seed))

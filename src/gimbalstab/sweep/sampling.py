@@ -144,8 +144,12 @@ def _plain(value: Any) -> Any:
 
 
 def spec_document(spec: SweepSpec) -> dict[str, Any]:
-    """The spec as plain JSON data: what the hash covers and the manifest records."""
+    """The spec as plain JSON data: what the hash covers and the manifest records.
+
+    ``max_saturation_fraction`` is left out: it judges the results, it does not make them.
+    """
     doc: dict[str, Any] = _plain(spec)
+    doc.pop("max_saturation_fraction", None)
     return doc
 
 

@@ -21,8 +21,9 @@ from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
 #: Controllers a sweep can test. "pi-notch" runs the design named by the spec's ``pi_notch_design``
-#: (default: the shipped tuned one).
-CONTROLLERS = ("lqg", "pi-notch")
+#: (default: the shipped tuned one); "none" is the uncontrolled gimbal (u = 0), the reference a
+#: controlled run's rms is judged against.
+CONTROLLERS = ("lqg", "pi-notch", "none")
 MODES = ("nominal", "redesign")
 #: Metrics a run can record, all computed after the scenario's discard time.
 METRICS = (
@@ -37,6 +38,8 @@ METRICS = (
 #: Most runs per controller in one sweep (its results table has a row per run and controller).
 MAX_RUNS = 10_000_000
 DEFAULT_METRICS = ("los_rate_rms", "los_rate_peak", "control_rms", "saturation_fraction")
+#: A stable run that saturates on more than this fraction of its samples is flagged as failed.
+DEFAULT_MAX_SATURATION = 0.05
 
 
 def _finite(name: str, value: float) -> None:
@@ -175,6 +178,10 @@ class SweepSpec:
     pi_notch
         The tuned PI + notch design that "pi-notch" runs (required when it is listed).
         It is a fixed design, so it is tested as it is on every sampled plant.
+    max_saturation_fraction
+        A stable run that saturates on more than this fraction of its samples (0 to 1) is
+        flagged as failed in the summary. It judges results and does not change them, so
+        it is not part of the spec's hash.
     """
 
     base: Scenario
@@ -186,6 +193,7 @@ class SweepSpec:
     duration: float  # s
     seed: int | None = field(default=None)
     pi_notch: PINotchSpec | None = None
+    max_saturation_fraction: float = DEFAULT_MAX_SATURATION
 
     def __post_init__(self) -> None:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
@@ -231,6 +239,10 @@ class SweepSpec:
                 dataclasses.replace(self.base, simulation=dataclasses.replace(self.base.simulation, duration=self.duration))
             except ConfigError as exc:
                 raise ConfigError(exc.message, key="duration") from None
+        _finite("max_saturation_fraction", self.max_saturation_fraction)
+        if not 0.0 <= self.max_saturation_fraction <= 1.0:
+            raise ConfigError(f"must be a fraction in [0, 1], found {self.max_saturation_fraction!r}",
+                              key="max_saturation_fraction")
         if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0):
             raise ConfigError(f"must be an integer >= 0, found {self.seed!r}", key="seed")
 
