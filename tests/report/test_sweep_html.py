@@ -15,6 +15,7 @@ import pytest
 from gimbalstab.errors import ReportError
 from gimbalstab.report.sweep_html import UNSTABLE_ROWS, WORST_ROWS, load_sweep_bundle
 from gimbalstab.report.sweep_interactive import histogram_edges
+from gimbalstab.report.sweep_parameters import UNSTABLE_MARKERS, WORST_MARKERS
 from tests._helpers import error_lines, run_cli
 from tests.report._sweep_dir import PARAMETERS, array, figure_data, make_sweep_dir, table_rows
 
@@ -57,25 +58,46 @@ def test_page_has_its_figures_plotly_once_and_its_provenance(made):
     assert 'alt="hist_los_rate_rms"' in page and 'alt="los_rate_rms_vs_parameters"' in page
 
 
-def test_scatter_holds_every_run_in_single_precision(made):
+def test_parameter_panels_count_every_run_and_mark_the_worst_and_the_most_unstable(made):
     traces = figure_data(_page(made), "fig-parameters")
-    assert {t["type"] for t in traces} == {"scattergl"}
-    for k, parameter in enumerate(PARAMETERS):
-        axis = "x" if k == 0 else f"x{k + 1}"
-        for controller, name in NAMES.items():
-            rows = _rows(made, controller)
-            stable = _col(rows, "stable").astype(bool)
-            shown = {t["name"]: t for t in traces if t["xaxis"] == axis and t["legendgroup"].startswith(controller)}
+    assert {t["type"] for t in traces} == {"heatmap", "scatter"}  # no WebGL: it is what cost the first render
+    n_marked = 0
+    for controller, name in NAMES.items():
+        rows = _rows(made, controller)
+        stable = _col(rows, "stable").astype(bool)
+        rms = _col(rows, "los_rate_rms") * 1e3
+        runs, radius = _col(rows, "run"), _col(rows, "closed_loop_radius")
+        mine = [t for t in traces if t["name"].startswith(name)]
+        axes = list(dict.fromkeys(t["xaxis"] for t in mine))
+        assert len(axes) == len(PARAMETERS)
+        for axis, parameter in zip(axes, PARAMETERS):
+            shown = {t["name"]: t for t in mine if t["xaxis"] == axis}
+            x = _col(rows, parameter)
+            density = shown[f"{name}: stable runs"]
+            edges_x, edges_y = array(density["x"]).astype(float), array(density["y"]).astype(float)
+            z = np.nan_to_num(array(density["z"]).reshape(len(edges_y) - 1, len(edges_x) - 1))
+            # an independent count: every stable run in exactly one cell, the last edge included
+            ix = np.clip(np.searchsorted(edges_x, x[stable].astype(np.float32), side="right") - 1, 0, len(edges_x) - 2)
+            iy = np.clip(np.searchsorted(edges_y, rms[stable].astype(np.float32), side="right") - 1, 0, len(edges_y) - 2)
+            expected = np.zeros_like(z)
+            np.add.at(expected, (iy, ix), 1)
+            assert z.sum() == stable.sum()
+            np.testing.assert_array_equal(z, expected)
+            worst = runs[stable][np.argsort(-rms[stable], kind="stable")][:WORST_MARKERS]
             points = shown[name]
-            assert points["x"]["dtype"] == "f4" and points["y"]["dtype"] == "f4" and points["customdata"]["dtype"] == "i4"
-            np.testing.assert_array_equal(array(points["customdata"]), _col(rows, "run")[stable])
-            np.testing.assert_array_equal(array(points["x"]), _col(rows, parameter)[stable].astype(np.float32))
-            np.testing.assert_array_equal(array(points["y"]), (_col(rows, "los_rate_rms")[stable] * 1e3).astype(np.float32))
+            np.testing.assert_array_equal(array(points["customdata"]), worst)
+            np.testing.assert_array_equal(array(points["x"]), x[np.searchsorted(runs, worst)].astype(np.float32))
+            np.testing.assert_array_equal(array(points["y"]), rms[np.searchsorted(runs, worst)].astype(np.float32))
             if np.all(stable):
-                assert f"{name} unstable" not in shown
-            else:
-                np.testing.assert_array_equal(array(shown[f"{name} unstable"]["customdata"]), _col(rows, "run")[~stable])
-    assert 0 < int(np.sum(~_col(_rows(made, "lqg"), "stable"))) < 30  # the page shows both kinds
+                assert f"{name} unstable" not in shown and f"{name}: unstable runs" not in shown
+                continue
+            band = shown[f"{name}: unstable runs"]
+            assert np.nansum(array(band["z"])) == (~stable).sum()
+            ranked = sorted(runs[~stable], key=lambda r: -radius[r] if np.isfinite(radius[r]) else np.inf)
+            crosses = array(shown[f"{name} unstable"]["customdata"])
+            assert crosses.tolist() == ranked[:UNSTABLE_MARKERS]
+            n_marked += len(crosses)
+    assert 0 < int(np.sum(~_col(_rows(made, "lqg"), "stable"))) < 30 and n_marked > 0  # the page shows both kinds
 
 
 def test_histograms_count_every_stable_run_of_each_metric(made):
@@ -121,7 +143,11 @@ def test_worst_runs_are_the_largest_rms_and_unstable_runs_are_listed_apart(made)
     rows = _rows(made, "lqg")
     bad = ~_col(rows, "stable").astype(bool)
     assert len(unstable) == min(UNSTABLE_ROWS, int(bad.sum()))
-    assert [int(r[1]) for r in unstable] == _col(rows, "run")[bad][:UNSTABLE_ROWS].tolist()
+    radius = dict(zip(_col(rows, "run").tolist(), _col(rows, "closed_loop_radius").tolist()))
+    ranked = sorted(_col(rows, "run")[bad].tolist(), key=lambda r: -radius[r] if np.isfinite(radius[r]) else np.inf)
+    assert [int(r[1]) for r in unstable] == ranked[:UNSTABLE_ROWS]  # the largest spectral radius first
+    shown = [float(r[-2]) for r in unstable if r[-2] != "-"]
+    assert shown == sorted(shown, reverse=True) and shown[0] > 1.0
     assert all(r[-1].startswith("linear closed loop unstable: spectral radius") or "diverged" in r[-1] for r in unstable)
     assert f"Unstable runs ({int(bad.sum())} of 60)" in page
     assert page.index('id="fig-parameters"') < page.index('<table id="unstable">')  # the long list comes last

@@ -30,9 +30,10 @@ from gimbalstab.report.sweep_interactive import (
     display_name,
     distributions_figure,
     metric_label,
-    parameters_figure,
+    parameter_label,
     scaled,
 )
+from gimbalstab.report.sweep_parameters import UNSTABLE_MARKERS, WORST_MARKERS, parameters_figure
 from gimbalstab.sweep.store import FORMAT, MANIFEST, RESULTS
 
 SPEC_NAME = "spec.toml"
@@ -199,7 +200,7 @@ def spec_rows(manifest: dict[str, Any]) -> list[list[str]]:
             text = f"normal, mean {d['mean']:.6g}, std {d['std']:.6g}"
         else:
             text = f"{kind} of {len(d['values'])}: " + ", ".join(f"{v:.6g}" for v in d["values"])
-        rows.append([str(p["key"]), f"{p['nominal']:.6g}", text])
+        rows.append([parameter_label(str(p["key"])), f"{p['nominal']:.6g}", text])
     return rows
 
 
@@ -237,6 +238,7 @@ def sweep_page(bundle: SweepBundle) -> Page:
     """The sweep's tables and figures."""
     metric = "los_rate_rms" if "los_rate_rms" in bundle.metrics else bundle.metrics[0]
     params = bundle.parameters
+    labels = [parameter_label(p) for p in params]
     unstable, n_unstable = unstable_rows(bundle)
     n_runs = sum(len(r.run) for r in bundle.runs)
     listed = f"{len(unstable)} of {n_unstable} are listed; every one" if n_unstable > len(unstable) else "each"
@@ -245,13 +247,13 @@ def sweep_page(bundle: SweepBundle) -> Page:
                   header=("controller", "runs", "stable", "failed", "rms p50 (mrad/s)", "rms p90", "rms p99", "worst rms",
                           "worst run"),
                   rows=bundle.summary_rows, note=bundle.summary_note + "."),
-        PageTable(id="worst", title=f"The worst runs by {metric}", header=("controller", "run", "seed", *params,
+        PageTable(id="worst", title=f"The worst runs by {metric}", header=("controller", "run", "seed", *labels,
                   *(metric_label(m) for m in bundle.metrics)), rows=worst_rows(bundle, metric=metric),
                   note=f"The {WORST_ROWS} stable runs of each controller with the largest {metric}, worst first."),
     ]
     after = [
         PageTable(id="unstable", title=f"Unstable runs ({n_unstable} of {n_runs})",
-                  header=("controller", "run", "seed", *params, "spectral radius", "failure"), rows=unstable,
+                  header=("controller", "run", "seed", *labels, "spectral radius", "failure"), rows=unstable,
                   note=f"Runs that could not be built or were unstable, the largest closed-loop spectral radius first: "
                        f"{listed} is in {RESULTS}." if n_unstable
                   else "Every run was stable."),
@@ -263,12 +265,14 @@ def sweep_page(bundle: SweepBundle) -> Page:
     if params:
         fig = parameters_figure(bundle.runs, parameters=params, metric=metric)
         figures.append(PageFigure(html=figure_div(fig, div_id="fig-parameters"),
-                                  caption=f"Hover a point for its run; every run's row is in {RESULTS}."))
+                                  caption=f"Hover a cell for how many runs fall in it, a point or a cross for its run "
+                                          f"(the {WORST_MARKERS} worst stable runs, the {UNSTABLE_MARKERS} unstable ones with "
+                                          f"the largest spectral radius); every run's row is in {RESULTS}."))
     names = ", ".join(display_name(r.controller) for r in bundle.runs)
     return Page(title=f"gimbalstab: robustness sweep, {len(bundle.runs[0].run)} runs of {names}",
                 provenance=bundle.provenance, config_toml=bundle.config_toml, config_name=bundle.config_name,
                 tables=tables, tables_after=after, figures=figures, png=bundle.png, missing_png=bundle.missing_png,
-                data_note=f"Every run's row, at full precision, is in {RESULTS}; the scatters show every run in single precision.")
+                data_note=f"Every run's row, at full precision, is in {RESULTS}; the figures hold counts and the marked runs.")
 
 
 def _spec_note(manifest: dict[str, Any]) -> str:

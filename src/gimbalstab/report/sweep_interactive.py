@@ -1,9 +1,9 @@
 """Interactive (plotly) figures of a robustness sweep, for its HTML page.
 
 A sweep of 10,000 runs must still give a page of a few MB that opens in a second or two, so
-the numbers are stored compactly: the distributions are binned here and only the counts go
-into the page; the scatters hold every run, in single precision (ample for a screen), with
-the run number (int32) to read on hover. The full-precision rows stay in ``results.parquet``.
+the distributions are binned here and only the counts go into the page (the metric against
+the parameters is :mod:`gimbalstab.report.sweep_parameters`, binned too). The full-precision
+rows stay in ``results.parquet``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from plotly.subplots import make_subplots
 
 from gimbalstab.errors import ReportError
 from gimbalstab.report.interactive import LQG_COLOR, MARK_COLOR, NONE_COLOR, TRUTH_COLOR, finish_layout
+from gimbalstab.sweep.sampling import parameter_unit
 
 Array = np.ndarray
 #: Each metric's display scale and unit (a metric not listed is shown as recorded).
@@ -107,6 +108,12 @@ def metric_label(metric: str) -> str:
     return f"{metric} ({METRIC_UNITS.get(metric, (1.0, '-'))[1]})"
 
 
+def parameter_label(key: str) -> str:
+    """The key path with its unit, e.g. ``"gimbal.inertia (in-oz-s^2)"``; a unit not known is left out."""
+    unit = parameter_unit(key)
+    return f"{key} ({unit})" if unit else key
+
+
 def scaled(metric: str, values: Array) -> Array:
     """The metric's values in its display unit (:data:`METRIC_UNITS`)."""
     return values * METRIC_UNITS.get(metric, (1.0, "-"))[0]
@@ -150,7 +157,8 @@ def histogram_edges(values: Array, *, bins: int = HISTOGRAM_BINS) -> tuple[Array
     return np.linspace(lo, hi, bins + 1), False
 
 
-def _rgba(color: str, alpha: float) -> str:
+def rgba(color: str, alpha: float) -> str:
+    """``"rgba(r,g,b,alpha)"`` of a ``"#rrggbb"`` colour."""
     r, g, b = (int(color[i:i + 2], 16) for i in (1, 3, 5))
     return f"rgba({r},{g},{b},{alpha})"
 
@@ -179,7 +187,7 @@ def distributions_figure(runs: Sequence[Runs], *, metrics: Sequence[str], bins: 
                     for c, a, b in zip(counts, edges[:-1], edges[1:])]
             fig.add_trace(go.Scatter(
                 x=edges.astype(np.float32), y=np.append(counts, counts[-1]).astype(np.int32), mode="lines",
-                line={"shape": "hv", "color": color, "width": 1.5}, fill="tozeroy", fillcolor=_rgba(color, 0.25),
+                line={"shape": "hv", "color": color, "width": 1.5}, fill="tozeroy", fillcolor=rgba(color, 0.25),
                 name=name, legendgroup=r.controller, showlegend=k == 0, text=[*text, text[-1]],
                 hovertemplate="%{text}<extra></extra>"), row=row, col=col)
         if log:
@@ -187,49 +195,3 @@ def distributions_figure(runs: Sequence[Runs], *, metrics: Sequence[str], bins: 
         fig.update_yaxes(title_text="runs" if col == 1 else None, row=row, col=col)
     fig.update_layout(hovermode="closest")
     return finish_layout(fig, title="Distribution of each metric over the stable runs", height=300 * n_rows + 80)
-
-
-def parameters_figure(runs: Sequence[Runs], *, parameters: Sequence[str], metric: str) -> go.Figure:
-    """A metric against each swept parameter, one panel per parameter and one point per run.
-
-    Unstable runs are crosses along the top of each panel. Hovering a point shows its
-    controller, run number, parameter value and metric. The points are drawn with WebGL
-    (``scattergl``): one page then draws 10,000 runs per controller in about a second, where SVG
-    markers take several, and all panels share one WebGL context (a browser allows a few per page).
-    """
-    if not parameters:
-        raise ReportError("the sweep has no swept parameters to plot against")
-    unit = METRIC_UNITS.get(metric, (1.0, "-"))[1]
-    stable_y = [scaled(metric, r.columns[metric][r.stable]) for r in runs]
-    finite = np.concatenate([y[np.isfinite(y)] for y in stable_y])
-    log = _is_log(finite)
-    top = float(finite.max()) * (1.5 if log else 1.05) if len(finite) else 1.0
-    cols = min(len(parameters), 3)
-    n_rows = math.ceil(len(parameters) / cols)
-    fig = make_subplots(rows=n_rows, cols=cols, shared_yaxes=True, horizontal_spacing=0.03,
-                        vertical_spacing=0.3 / n_rows if n_rows > 1 else 0.1)
-    for k, parameter in enumerate(parameters):
-        row, col = k // cols + 1, k % cols + 1
-        for j, (r, y) in enumerate(zip(runs, stable_y)):
-            name = display_name(r.controller)
-            x = r.columns[parameter]
-            fig.add_trace(go.Scattergl(
-                x=x[r.stable].astype(np.float32), y=y.astype(np.float32), customdata=r.run[r.stable].astype(np.int32),
-                mode="markers", name=name, legendgroup=r.controller, showlegend=k == 0,
-                marker={"color": COLORS[j % len(COLORS)], "size": 4, "opacity": 0.6},
-                hovertemplate=f"{name}, run %{{customdata}}<br>{parameter} %{{x:.5~g}}<br>{metric} %{{y:.4~g}} {unit}<extra></extra>"),
-                row=row, col=col)
-            if np.any(~r.stable):
-                fig.add_trace(go.Scattergl(
-                    x=x[~r.stable].astype(np.float32), y=np.full(int(np.sum(~r.stable)), top, dtype=np.float32),
-                    customdata=r.run[~r.stable].astype(np.int32), mode="markers", name=f"{name} unstable",
-                    legendgroup=f"{r.controller} unstable", showlegend=k == 0,
-                    marker={"color": UNSTABLE_COLOR, "symbol": "x", "size": 6},
-                    hovertemplate=f"{name}, run %{{customdata}}: unstable<br>{parameter} %{{x:.5~g}}<extra></extra>"),
-                    row=row, col=col)
-        fig.update_xaxes(title_text=parameter, row=row, col=col)
-        fig.update_yaxes(title_text=metric_label(metric) if col == 1 else None, type="log" if log else "linear",
-                         row=row, col=col)
-    fig.update_layout(hovermode="closest")
-    return finish_layout(fig, title=f"{metric} against each swept parameter, one point per run (crosses: unstable)",
-                         height=340 * n_rows + 80)

@@ -47,6 +47,52 @@ def _float_fields(obj: Any, prefix: str) -> dict[str, float]:
 
 _MODE_KEY = re.compile(r"^gimbal\.modes\[(\d+)\]\.(\w+)$")
 
+#: The unit of each sweepable key path (a mode's as ``gimbal.modes[].name``), as in :mod:`gimbalstab.params`.
+PARAMETER_UNITS = {
+    "gimbal.inertia": "in-oz-s^2",
+    "gimbal.modes[].frequency_hz": "Hz",
+    "gimbal.modes[].damping": "-",
+    "gimbal.modes[].modal_gain": "(rad/s)/(in-oz s)",
+    "gyro.frequency_hz": "Hz",
+    "gyro.damping": "-",
+    "gyro.scale_factor": "V/(rad/s)",
+    "gyro.error_gain": "V/V",
+    "actuator.amplifier_gain": "A/V",
+    "actuator.torque_constant": "in-oz/A",
+    "actuator.saturation": "V",
+    "friction.coulomb_torque": "in-oz",
+    "friction.smoothing_rate": "rad/s",
+    "base_motion.gain": "rad/s per unit drive",
+    "base_motion.lead_time_constant": "s",
+    "base_motion.frequency1_hz": "Hz",
+    "base_motion.damping1": "-",
+    "base_motion.frequency2_hz": "Hz",
+    "base_motion.damping2": "-",
+    "base_motion.drive_psd": "1/Hz",
+    "gyro_noise.psd": "V^2/Hz",
+    "estimator.process_noise_psd": "(in-oz)^2/s",
+    "estimator.measurement_noise_psd": "V^2/Hz",
+    "estimator.friction_time_constant": "s",
+    "regulator.control_weight": "(rad/s)^2/V^2",
+    "sampling.period": "s",
+    "sampling.delay": "s",
+    "simulation.duration": "s",
+    "simulation.discard": "s",
+    "simulation.step_rate": "rad/s",
+    "simulation.step_duration": "s",
+}
+
+
+def parameter_unit(key: str) -> str:
+    """The unit of a sweepable key path, "" if not known (a friction law's own parameters, say).
+
+    Examples
+    --------
+    >>> parameter_unit("gimbal.modes[1].frequency_hz"), parameter_unit("friction.coulomb_torque")
+    ('Hz', 'in-oz')
+    """
+    return PARAMETER_UNITS.get(re.sub(r"^gimbal\.modes\[\d+\]", "gimbal.modes[]", key), "")
+
 
 def with_values(base: Scenario, values: dict[str, float]) -> Scenario:
     """``base`` with the parameters at the given key paths replaced, validated again.
