@@ -220,3 +220,42 @@ def test_no_html_writes_no_page(tmp_path, capsys):
     for name in ("report.html", "provenance.json", "spec.toml"):
         assert not (tmp_path / "out" / name).exists()
     assert (tmp_path / "out" / "summary.json").exists()
+
+
+GRID = """
+samples = 2
+seed = 2
+duration = 0.6
+controllers = ["lqg", "none"]
+[parameters."gimbal.modes[0].frequency_hz"]
+distribution = "grid"
+values = [120.0, 150.0, 166.0]
+[parameters."gimbal.inertia"]
+distribution = "grid"
+values = [5.0, 7.34]
+"""
+
+
+def test_a_two_d_grid_with_no_control_gets_a_stability_map(tmp_path, capsys):
+    spec = tmp_path / "grid.toml"
+    spec.write_text(GRID, encoding="utf-8")
+    code, out, err = run_cli(["sweep", str(spec), "--out", str(tmp_path / "out"), "--serial"], capsys)
+    assert code == 0, err
+    page = _page(tmp_path / "out")
+    assert re.findall(r'<div id="(fig-[a-z_-]+)" class="plotly-graph-div"', page) == [
+        "fig-distributions", "fig-parameters", "fig-stability_map"]
+    table = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+    assert all(r["stable"] for r in table if r["controller"] == "none")  # its rigid-body pole at 1 is no instability
+    traces = figure_data(page, "fig-stability_map")
+    for controller, trace in zip(("lqg", "none"), traces):
+        assert trace["name"].startswith({"lqg": "LQG", "none": "no control"}[controller])
+        xs, ys = array(trace["x"]).tolist(), array(trace["y"]).tolist()
+        assert xs == [5.0, 7.34] and ys == [120.0, 150.0, 166.0]  # x: the first grid key in key order
+        z = array(trace["z"]).reshape(len(ys), len(xs))
+        for a, f in enumerate(ys):
+            for b, j in enumerate(xs):
+                at = [r["stable"] for r in table if r["controller"] == controller
+                      and r["gimbal.inertia"] == j and r["gimbal.modes[0].frequency_hz"] == f]
+                assert len(at) == 2 and z[a, b] == sum(at) / 2
+    lqg = [r for r in table if r["controller"] == "lqg"]
+    assert 0 < sum(r["stable"] for r in lqg) < len(lqg)

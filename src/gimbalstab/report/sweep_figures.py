@@ -17,10 +17,13 @@ import pyarrow as pa  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from gimbalstab.errors import GimbalstabError  # noqa: E402
+from gimbalstab.report.sweep_interactive import histogram_edges, parameter_label  # noqa: E402
 from gimbalstab.sweep.summary import parameter_columns  # noqa: E402
 
 MRAD = 1e3
 STABLE_COLOR, UNSTABLE_COLOR = "#1f5aa6", "#c0392b"
+#: Above this many stable runs per panel, the metric against a parameter is drawn as a density (hexagonal bins).
+DENSITY_ABOVE = 2000
 
 
 def _column(table: pa.Table, name: str) -> np.ndarray:
@@ -44,18 +47,27 @@ def _scale(metric: str) -> tuple[float, str]:
 
 
 def histogram_figure(table: pa.Table, *, metric: str = "los_rate_rms", bins: int = 40) -> Figure:
-    """Histogram of a metric over the stable runs, one panel per controller."""
+    """Histogram of a metric over the stable runs, one panel per controller.
+
+    The bins are common to the controllers, and log-spaced on a log axis when the values span
+    more than :data:`~gimbalstab.report.sweep_interactive.LOG_SPAN` (as on the page).
+    """
     names = _controllers(table)
     fig = Figure(figsize=(8.0, 3.2 * len(names)), layout="constrained")
     axes = fig.subplots(len(names), 1, squeeze=False)[:, 0]
     scale, label = _scale(metric)
-    for ax, name in zip(axes, names):
+    stable_values = {}
+    for name in names:
         rows = _of(table, name)
-        stable = _column(rows, "stable").astype(bool)
-        values = _column(rows, metric).astype(float)[stable] * scale
-        values = values[np.isfinite(values)]
+        v = _column(rows, metric).astype(float)[_column(rows, "stable").astype(bool)] * scale
+        stable_values[name] = (rows, v[np.isfinite(v)])
+    edges, log = histogram_edges(np.concatenate([v for _, v in stable_values.values()]), bins=bins)
+    for ax, name in zip(axes, names):
+        rows, values = stable_values[name]
         if len(values):
-            ax.hist(values, bins=bins, color=STABLE_COLOR, alpha=0.85)
+            ax.hist(values, bins=edges, color=STABLE_COLOR, alpha=0.85)
+        if log:
+            ax.set_xscale("log")
         ax.set_title(f"{name}: {len(values)} stable of {rows.num_rows} runs")
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
@@ -72,19 +84,26 @@ def metric_vs_parameters_figure(table: pa.Table, *, metrics: Sequence[str], metr
     fig = Figure(figsize=(4.0 * len(params), 3.2 * len(names)), layout="constrained")
     axes = fig.subplots(len(names), len(params), squeeze=False)
     scale, label = _scale(metric)
+    every = _column(table, metric).astype(float)[_column(table, "stable").astype(bool)] * scale
+    log = histogram_edges(every[np.isfinite(every)])[1]
     for i, name in enumerate(names):
         rows = _of(table, name)
-        stable = _column(rows, "stable").astype(bool)
+        stable = _column(rows, "stable").astype(bool) & np.isfinite(_column(rows, metric).astype(float))
         y = _column(rows, metric).astype(float) * scale
-        top = np.nanmax(y[stable]) if np.any(stable & np.isfinite(y)) else 1.0
+        top = np.nanmax(y[stable]) * (1.3 if log else 1.0) if np.any(stable) else 1.0
         for j, p in enumerate(params):
             ax = axes[i, j]
             x = _column(rows, p).astype(float)
-            ax.plot(x[stable], y[stable], ".", ms=3, color=STABLE_COLOR, label="stable")
+            if int(np.sum(stable)) > DENSITY_ABOVE:
+                ax.hexbin(x[stable], y[stable], gridsize=40, mincnt=1, cmap="Blues", yscale="log" if log else "linear")
+            else:
+                ax.plot(x[stable], y[stable], ".", ms=3, color=STABLE_COLOR, label="stable")
+            if log:
+                ax.set_yscale("log")
             if np.any(~stable):
                 ax.plot(x[~stable], np.full(int(np.sum(~stable)), top), "x", color=UNSTABLE_COLOR, label="unstable")
                 ax.legend(loc="upper left", fontsize=8)
-            ax.set_xlabel(p)
+            ax.set_xlabel(parameter_label(p))
             ax.set_ylabel(f"{name}: {label}" if j == 0 else "")
             ax.grid(True, alpha=0.3)
     return fig
@@ -108,8 +127,8 @@ def stability_map_figure(table: pa.Table, *, x: str, y: str, controller: str) ->
     ax = fig.subplots()
     mesh = ax.pcolormesh(ux, uy, frac, shading="nearest", cmap="RdYlBu", vmin=0.0, vmax=1.0)
     fig.colorbar(mesh, ax=ax, label="fraction stable")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(parameter_label(x))
+    ax.set_ylabel(parameter_label(y))
     ax.set_title(f"{controller}: stability over the grid")
     return fig
 

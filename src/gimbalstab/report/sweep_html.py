@@ -33,7 +33,7 @@ from gimbalstab.report.sweep_interactive import (
     parameter_label,
     scaled,
 )
-from gimbalstab.report.sweep_parameters import UNSTABLE_MARKERS, WORST_MARKERS, parameters_figure
+from gimbalstab.report.sweep_parameters import UNSTABLE_MARKERS, WORST_MARKERS, parameters_figure, stability_map_figure
 from gimbalstab.sweep.store import FORMAT, MANIFEST, RESULTS
 
 SPEC_NAME = "spec.toml"
@@ -268,6 +268,10 @@ def sweep_page(bundle: SweepBundle) -> Page:
                                   caption=f"Hover a cell for how many runs fall in it, a point or a cross for its run "
                                           f"(the {WORST_MARKERS} worst stable runs, the {UNSTABLE_MARKERS} unstable ones with "
                                           f"the largest spectral radius); every run's row is in {RESULTS}."))
+    if len(bundle.grid) == 2:
+        fig = stability_map_figure(bundle.runs, x=bundle.grid[0], y=bundle.grid[1], metric=metric)
+        figures.append(PageFigure(html=figure_div(fig, div_id="fig-stability_map"),
+                                  caption="Each cell is one grid point; hover it for its runs."))
     names = ", ".join(display_name(r.controller) for r in bundle.runs)
     return Page(title=f"gimbalstab: robustness sweep, {len(bundle.runs[0].run)} runs of {names}",
                 provenance=bundle.provenance, config_toml=bundle.config_toml, config_name=bundle.config_name,

@@ -130,3 +130,37 @@ def parameters_figure(runs: Sequence[Runs], *, parameters: Sequence[str], metric
     fig.update_layout(hovermode="closest")
     return finish_layout(fig, title=f"{metric} against each swept parameter (red band: unstable runs)",
                          height=250 * n_rows + 90)
+
+
+def stability_map_figure(runs: Sequence[Runs], *, x: str, y: str, metric: str) -> go.Figure:
+    """Fraction of stable runs at each point of a 2-D grid of ``x`` and ``y``, one panel per controller.
+
+    Hovering a cell shows how many of its runs were stable and the median of ``metric`` over them.
+    """
+    unit = METRIC_UNITS.get(metric, (1.0, "-"))[1]
+    xs = np.unique(np.concatenate([r.columns[x] for r in runs]))
+    ys = np.unique(np.concatenate([r.columns[y] for r in runs]))
+    fig = make_subplots(rows=1, cols=len(runs), shared_yaxes=True, horizontal_spacing=0.05,
+                        subplot_titles=[display_name(r.controller) for r in runs])
+    for j, r in enumerate(runs):
+        ix, iy = np.searchsorted(xs, r.columns[x]), np.searchsorted(ys, r.columns[y])
+        total, stable = np.zeros((len(ys), len(xs))), np.zeros((len(ys), len(xs)))
+        np.add.at(total, (iy, ix), 1)
+        np.add.at(stable, (iy, ix), r.stable)
+        values = scaled(metric, r.columns[metric])
+        median = np.full(total.shape, np.nan)
+        for a, b in zip(*np.nonzero(stable)):
+            at = (iy == a) & (ix == b) & r.stable & np.isfinite(values)
+            median[a, b] = np.median(values[at]) if np.any(at) else np.nan
+        text = [[f"{int(stable[a, b])} of {int(total[a, b])} stable, median {metric} "
+                 + (f"{median[a, b]:.4g} {unit}" if np.isfinite(median[a, b]) else "-") for b in range(len(xs))]
+                for a in range(len(ys))]
+        fig.add_trace(go.Heatmap(
+            x=xs, y=ys, z=np.where(total > 0, stable / np.maximum(total, 1), np.nan), zmin=0.0, zmax=1.0,
+            colorscale="RdYlBu", showscale=j == len(runs) - 1, colorbar={"title": {"text": "stable"}}, text=text,
+            name=f"{display_name(r.controller)}: fraction stable", hoverongaps=False,
+            hovertemplate=f"{display_name(r.controller)}: %{{text}}<br>{x} %{{x:.5~g}}<br>{y} %{{y:.5~g}}<extra></extra>"),
+            row=1, col=j + 1)
+        fig.update_xaxes(title_text=parameter_label(x), row=1, col=j + 1)
+    fig.update_yaxes(title_text=parameter_label(y), row=1, col=1)
+    return finish_layout(fig, title="Fraction of stable runs over the grid", height=420)
