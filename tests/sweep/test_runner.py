@@ -152,3 +152,26 @@ def test_closed_loop_radius_sees_the_computation_delay():
     late = quiet_scenario(sampling={"delay": 0.0025})
     ctrl = design_function("lqg")(late)
     assert closed_loop_radius(late, ctrl.form) > 1.2  # the paper's design does not survive a sample of delay
+
+
+def test_none_rows_are_the_uncontrolled_gimbal_of_the_reference_simulator(tmp_path):
+    """Each "none" row is simulate(plant, NoControl) with the run's seed, through the reference loop."""
+    from gimbalstab.analysis import run_metrics
+    from gimbalstab.controllers import NoControl
+    from gimbalstab.sim import simulate
+    from gimbalstab.sweep.sampling import with_values
+
+    spec = load(tmp_path, 'controllers = ["lqg", "none"]\n' + SMALL)
+    rows = run_chunk(spec, [0, 1])
+    assert [r["controller"] for r in rows] == ["lqg", "none", "lqg", "none"]
+    for row in rows[1::2]:
+        values = {p.key: row[p.key] for p in spec.parameters}
+        scenario = with_values(spec.base, values)
+        result = simulate(sampled_plant(scenario), NoControl(period=scenario.sampling.period), duration=spec.duration,
+                          rng=np.random.default_rng(row["seed"]))
+        expected = run_metrics(result, discard=scenario.simulation.discard, saturation=scenario.actuator.saturation)
+        assert row["stable"] and row["failure"] == "" and row["closed_loop_radius"] == pytest.approx(1.0, abs=1e-9)
+        assert row["los_rate_rms"] == pytest.approx(expected.los_rate_rms, rel=1e-9)
+        assert row["saturation_fraction"] == 0.0
+    stable = [(r, n) for r, n in zip(rows[::2], rows[1::2]) if r["stable"]]
+    assert stable and all(r["los_rate_rms"] < n["los_rate_rms"] for r, n in stable)  # control helps
