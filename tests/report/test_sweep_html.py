@@ -139,6 +139,10 @@ def test_worst_runs_are_the_largest_rms_and_unstable_runs_are_listed_apart(made)
         assert listed[0][2] == str(_col(rows, "seed")[first])
         assert listed[0][3:5] == [f"{_col(rows, p)[first]:.6g}" for p in PARAMETERS]
         assert float(listed[0][5]) == pytest.approx(rms[first] * 1e3, rel=1e-3)
+        saturation = dict(zip(_col(rows, "run").tolist(), _col(rows, "saturation_fraction").tolist()))
+        for row in listed:  # no "none" in this sweep: a run fails by its saturation alone
+            assert (row[-1] != "") == (saturation[int(row[1])] > 0.05), row
+            assert row[-1] == "" or row[-1].startswith(f"saturated {100 * saturation[int(row[1])]:.3g} % of samples")
     unstable = table_rows(page, "unstable")
     rows = _rows(made, "lqg")
     bad = ~_col(rows, "stable").astype(bool)

@@ -35,6 +35,7 @@ from gimbalstab.report.sweep_interactive import (
 )
 from gimbalstab.report.sweep_parameters import UNSTABLE_MARKERS, WORST_MARKERS, parameters_figure, stability_map_figure
 from gimbalstab.sweep.store import FORMAT, MANIFEST, RESULTS
+from gimbalstab.sweep.summary import failure_flags
 
 SPEC_NAME = "spec.toml"
 SUMMARY_NAME = "summary.json"
@@ -75,6 +76,7 @@ class SweepBundle:
     config_name: str
     png: dict[str, bytes]
     missing_png: list[str]
+    failed: dict[tuple[str, int], str]  # (controller, run) -> why a stable run failed, for the flagged runs
 
 
 def write_sweep_data(out: Path, *, command: str, spec_toml: str, seed_entropy: int | None) -> list[Path]:
@@ -159,12 +161,16 @@ def load_sweep_bundle(directory: Path) -> SweepBundle:
         raise ReportError(f"{summary_path}: expected a non-empty list of objects with keys {', '.join(SUMMARY_KEYS)}")
     try:
         summaries, summary_note = summary_rows(summary), sweep_summary.summary_note(summary)
+        limit = float(summary[0]["failed"]["max_saturation_fraction"])
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ReportError(f"{summary_path}: malformed ({exc.__class__.__name__}: {exc})") from None
     results_path = directory / RESULTS
     table = _read_table(results_path)
     try:
         runs = controller_runs(table, columns=[*parameters, *metrics])
+        flags = failure_flags(table, max_saturation_fraction=limit)
+        failed = {(str(c), int(r)): f for c, r, f in zip(table.column("controller").to_pylist(),
+                                                          table.column("run").to_pylist(), flags) if f}
     except ReportError as exc:
         raise ReportError(f"{results_path}: {exc}") from None
     if not runs:
@@ -178,7 +184,7 @@ def load_sweep_bundle(directory: Path) -> SweepBundle:
     png, missing = read_png(directory / "figures", stems)
     return SweepBundle(directory=directory, parameters=parameters, metrics=metrics, grid=grid, runs=runs,
                        summary_rows=summaries, summary_note=summary_note, spec_rows=specs, spec_note=note, provenance=provenance, config_toml=config_toml,
-                       config_name=config_name, png=png, missing_png=missing)
+                       config_name=config_name, png=png, missing_png=missing, failed=failed)
 
 
 def summary_rows(summary: Sequence[dict[str, Any]]) -> list[list[str]]:
@@ -213,7 +219,8 @@ def worst_rows(bundle: SweepBundle, *, metric: str, count: int = WORST_ROWS) -> 
         for i in order[np.isfinite(values[order])]:
             rows.append([display_name(r.controller), str(r.run[i]), str(r.seed[i]),
                          *(f"{r.columns[p][i]:.6g}" for p in bundle.parameters),
-                         *(f"{scaled(m, r.columns[m][i]):.4g}" for m in bundle.metrics)])
+                         *(f"{scaled(m, r.columns[m][i]):.4g}" for m in bundle.metrics),
+                         bundle.failed.get((r.controller, int(r.run[i])), "")])
     return rows
 
 
@@ -248,8 +255,9 @@ def sweep_page(bundle: SweepBundle) -> Page:
                           "worst run"),
                   rows=bundle.summary_rows, note=bundle.summary_note + "."),
         PageTable(id="worst", title=f"The worst runs by {metric}", header=("controller", "run", "seed", *labels,
-                  *(metric_label(m) for m in bundle.metrics)), rows=worst_rows(bundle, metric=metric),
-                  note=f"The {WORST_ROWS} stable runs of each controller with the largest {metric}, worst first."),
+                  *(metric_label(m) for m in bundle.metrics), "failed"), rows=worst_rows(bundle, metric=metric),
+                  note=f"The {WORST_ROWS} stable runs of each controller with the largest {metric}, worst first; "
+                       f"failed: why a stable run is flagged."),
     ]
     after = [
         PageTable(id="unstable", title=f"Unstable runs ({n_unstable} of {n_runs})",
