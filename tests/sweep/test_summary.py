@@ -9,7 +9,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pytest
 
-from gimbalstab.sweep.summary import LISTED, PERCENTILES, failure_flags, summarise
+from gimbalstab.sweep.summary import LISTED, PERCENTILES, failure_criteria, failure_flags, summarise
 
 LIMIT = 0.05
 N = 200
@@ -97,6 +97,10 @@ def test_each_flag_says_why_and_needs_its_column():
         f.split("; ")[-1] if "above no control" in f else "" for f in flags]
     only_lqg = table.filter(pc.equal(table.column("controller"), "lqg"))
     assert all("above no control" not in f for f in failure_flags(only_lqg, max_saturation_fraction=LIMIT))
+    # the summary says which tests it applied
+    assert failure_criteria(table, max_saturation_fraction=LIMIT) == (
+        "saturated on more than 5 % of its samples", "an rms above no control's on the same run")
+    assert failure_criteria(only_lqg.drop_columns(["saturation_fraction"]), max_saturation_fraction=LIMIT) == ()
 
 
 def test_a_controller_with_no_stable_run_has_no_worst_case_and_no_percentiles():

@@ -96,10 +96,9 @@ def sweep(
     finally:
         bar.close()
     table = read_results(out)
-    limit = spec.max_saturation_fraction
-    summaries = summarise(table, metrics=spec.metrics, max_saturation_fraction=limit)
-    write_json(out / "summary.json", summary_document(summaries, max_saturation_fraction=limit))
-    text = summary_text(summaries, max_saturation_fraction=limit)
+    summaries = summarise(table, metrics=spec.metrics, max_saturation_fraction=spec.max_saturation_fraction)
+    write_json(out / "summary.json", summary_document(summaries))
+    text = summary_text(summaries)
     (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
     if figures:
         (out / "figures").mkdir(exist_ok=True)

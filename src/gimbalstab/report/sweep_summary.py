@@ -11,11 +11,10 @@ from collections.abc import Sequence
 from typing import Any
 
 from gimbalstab.report.tables import format_table
-from gimbalstab.sweep.summary import PERCENTILES, ControllerSummary, ListedRun
+from gimbalstab.sweep.summary import NO_CONTROL, PERCENTILES, ControllerSummary, ListedRun
 
 HEADER = ("controller", "runs", "stable", "failed", "rms p50", "rms p90", "rms p99", "worst rms", "worst run")
-NOTE = ("LOS-rate rms in mrad/s, percentiles over the stable runs; worst: the stable run with the largest rms; "
-        "failed: stable, but saturated on more than {limit:.3g} % of its samples{none}")
+NOTE = "LOS-rate rms in mrad/s, percentiles over the stable runs; worst: the stable run with the largest rms; {failed}"
 
 
 def _safe(value: float) -> float | None:
@@ -26,7 +25,7 @@ def _listed(runs: Sequence[ListedRun], value: str) -> list[dict[str, Any]]:
     return [{"run": r.run, value: _safe(r.value), "why": r.reason} for r in runs]
 
 
-def summary_document(summaries: Sequence[ControllerSummary], *, max_saturation_fraction: float) -> list[dict[str, Any]]:
+def summary_document(summaries: Sequence[ControllerSummary]) -> list[dict[str, Any]]:
     """What ``summary.json`` holds: one object per controller."""
     return [
         {
@@ -42,8 +41,8 @@ def summary_document(summaries: Sequence[ControllerSummary], *, max_saturation_f
                 "parameters": s.worst_parameters,
             },
             "unstable": {"count": s.unstable, "largest_radius": _listed(s.unstable_runs, "closed_loop_radius")},
-            "failed": {"count": s.failed, "max_saturation_fraction": max_saturation_fraction,
-                       "largest_rms": _listed(s.failed_runs, "los_rate_rms")},
+            "failed": {"count": s.failed, "max_saturation_fraction": s.max_saturation_fraction,
+                       "criteria": list(s.criteria), "largest_rms": _listed(s.failed_runs, "los_rate_rms")},
         }
         for s in summaries
     ]
@@ -66,15 +65,16 @@ def summary_rows(summary: Sequence[dict[str, Any]]) -> list[list[str]]:
 
 def summary_note(summary: Sequence[dict[str, Any]]) -> str:
     """What the summary's columns mean, with the saturation limit it was judged by."""
-    limit = next((s["failed"]["max_saturation_fraction"] for s in summary if isinstance(s.get("failed"), dict)), math.nan)
-    none = any(s["controller"] == "none" for s in summary)
-    return NOTE.format(limit=100 * limit, none=", or with an rms above no control's on the same run" if none else
-                       " (add \"none\" to the controllers to also flag runs worse than no control)")
+    criteria = [str(c) for c in summary[0]["failed"]["criteria"]]
+    failed = "failed: stable, but " + " or ".join(criteria) if criteria else "failed: no test applies to these metrics"
+    if not any(s["controller"] == NO_CONTROL for s in summary):
+        failed += " (add \"none\" to the controllers to also flag runs worse than no control)"
+    return NOTE.format(failed=failed)
 
 
-def summary_text(summaries: Sequence[ControllerSummary], *, max_saturation_fraction: float) -> str:
+def summary_text(summaries: Sequence[ControllerSummary]) -> str:
     """The terminal table, then each controller's worst case and its most unstable runs."""
-    doc = summary_document(summaries, max_saturation_fraction=max_saturation_fraction)
+    doc = summary_document(summaries)
     lines = [format_table(list(HEADER), summary_rows(doc)), f"({summary_note(doc)})", ""]
     for s in summaries:
         if s.worst_run < 0:

@@ -68,6 +68,10 @@ class ControllerSummary:
         Its parameter values by key path.
     unstable, failed
         How many runs were unstable, and how many were failed.
+    criteria
+        What made a stable run failed in this table (a test whose column is missing is left out).
+    max_saturation_fraction
+        The saturation limit it was judged by.
     unstable_runs
         The :data:`LISTED` unstable runs with the largest spectral radius (value: the radius;
         a run that has none, an invalid plant or a failed design, comes last), with why.
@@ -86,6 +90,8 @@ class ControllerSummary:
     worst_parameters: dict[str, float]
     unstable: int
     failed: int
+    criteria: tuple[str, ...]
+    max_saturation_fraction: float
     unstable_runs: tuple[ListedRun, ...]
     failed_runs: tuple[ListedRun, ...]
 
@@ -132,6 +138,22 @@ def failure_flags(table: pa.Table, *, max_saturation_fraction: float) -> list[st
     return flags
 
 
+def failure_criteria(table: pa.Table, *, max_saturation_fraction: float) -> tuple[str, ...]:
+    """The tests :func:`failure_flags` can apply to ``table``, in words.
+
+    Examples
+    --------
+    >>> failure_criteria(pa.table({"controller": ["lqg"], "saturation_fraction": [0.0]}), max_saturation_fraction=0.05)
+    ('saturated on more than 5 % of its samples',)
+    """
+    out = []
+    if "saturation_fraction" in table.column_names:
+        out.append(f"saturated on more than {100 * max_saturation_fraction:.3g} % of its samples")
+    if "los_rate_rms" in table.column_names and NO_CONTROL in table.column("controller").to_pylist():
+        out.append("an rms above no control's on the same run")
+    return tuple(out)
+
+
 def _listed(runs: np.ndarray, value: np.ndarray, reasons: list[str], at: np.ndarray) -> tuple[ListedRun, ...]:
     """The rows ``at``, largest ``value`` first (NaN last, then by run), the first :data:`LISTED`."""
     key = np.where(np.isfinite(value[at]), -value[at], np.inf)
@@ -163,6 +185,7 @@ def summarise(table: pa.Table, *, metrics: tuple[str, ...], max_saturation_fract
     params = parameter_columns(table, metrics=metrics)
     names = table.column("controller").to_pylist()
     all_flags = failure_flags(table, max_saturation_fraction=max_saturation_fraction)
+    criteria = failure_criteria(table, max_saturation_fraction=max_saturation_fraction)
     out = []
     for name in dict.fromkeys(names):
         at = np.flatnonzero([n == name for n in names])
@@ -191,6 +214,8 @@ def summarise(table: pa.Table, *, metrics: tuple[str, ...], max_saturation_fract
                 worst_parameters={p: float(rows.column(p)[worst].as_py()) for p in params} if worst >= 0 else {},
                 unstable=len(unstable),
                 failed=len(failed),
+                criteria=criteria,
+                max_saturation_fraction=max_saturation_fraction,
                 unstable_runs=_listed(runs, _floats(rows, "closed_loop_radius"), failures, unstable),
                 failed_runs=_listed(runs, rms, flags, failed),
             )
