@@ -231,12 +231,8 @@ samples = 2
 seed = 2
 duration = 0.6
 controllers = ["lqg", "none"]
-[parameters."gimbal.modes[0].frequency_hz"]
-distribution = "grid"
-values = [120.0, 150.0, 166.0]
-[parameters."gimbal.inertia"]
-distribution = "grid"
-values = [5.0, 7.34]
+parameters."gimbal.modes[0].frequency_hz" = {distribution = "grid", values = [120.0, 150.0, 166.0]}
+parameters."gimbal.inertia" = {distribution = "grid", values = [5.0, 7.34]}
 """
 
 
