@@ -22,6 +22,7 @@ import pyarrow.parquet as pq
 
 from gimbalstab.errors import ReportError
 from gimbalstab.report.files import read_json, read_json_value, read_png, read_provenance, write_provenance
+from gimbalstab.report import sweep_summary
 from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
 from gimbalstab.report.sweep_interactive import (
     Runs,
@@ -29,15 +30,17 @@ from gimbalstab.report.sweep_interactive import (
     display_name,
     distributions_figure,
     metric_label,
-    parameters_figure,
+    parameter_label,
     scaled,
 )
+from gimbalstab.report.sweep_parameters import UNSTABLE_MARKERS, WORST_MARKERS, parameters_figure, stability_map_figure
 from gimbalstab.sweep.store import FORMAT, MANIFEST, RESULTS
+from gimbalstab.sweep.summary import failure_flags
 
 SPEC_NAME = "spec.toml"
 SUMMARY_NAME = "summary.json"
 MANIFEST_KEYS = ("format", "spec_hash", "package_version", "seed_entropy", "controllers", "spec")
-SUMMARY_KEYS = ("controller", "runs", "stable_fraction", "los_rate_rms_percentiles", "worst")
+SUMMARY_KEYS = ("controller", "runs", "stable_fraction", "los_rate_rms_percentiles", "worst", "failed")
 #: Worst stable runs listed per controller, and unstable runs listed in all.
 WORST_ROWS, UNSTABLE_ROWS = 10, 30
 
@@ -54,9 +57,9 @@ class SweepBundle:
         The parameters that are grid axes.
     runs
         Each controller's rows.
-    summary_rows, spec_rows, spec_note
+    summary_rows, summary_note, spec_rows, spec_note
         The per-controller summary (from ``summary.json``) and the swept parameters (from the
-        manifest's spec), as table rows, checked on reading.
+        manifest's spec), as table rows with a note, checked on reading.
     """
 
     directory: Path
@@ -65,6 +68,7 @@ class SweepBundle:
     grid: list[str]
     runs: list[Runs]
     summary_rows: list[list[str]]
+    summary_note: str
     spec_rows: list[list[str]]
     spec_note: str
     provenance: dict[str, Any]
@@ -72,6 +76,7 @@ class SweepBundle:
     config_name: str
     png: dict[str, bytes]
     missing_png: list[str]
+    failed: dict[tuple[str, int], str]  # (controller, run) -> why a stable run failed, for the flagged runs
 
 
 def write_sweep_data(out: Path, *, command: str, spec_toml: str, seed_entropy: int | None) -> list[Path]:
@@ -155,13 +160,17 @@ def load_sweep_bundle(directory: Path) -> SweepBundle:
     if not isinstance(summary, list) or not summary or not all(isinstance(s, dict) and all(k in s for k in SUMMARY_KEYS) for s in summary):
         raise ReportError(f"{summary_path}: expected a non-empty list of objects with keys {', '.join(SUMMARY_KEYS)}")
     try:
-        summaries = summary_rows(summary)
+        summaries, summary_note = summary_rows(summary), sweep_summary.summary_note(summary)
+        limit = float(summary[0]["failed"]["max_saturation_fraction"])
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ReportError(f"{summary_path}: malformed ({exc.__class__.__name__}: {exc})") from None
     results_path = directory / RESULTS
     table = _read_table(results_path)
     try:
         runs = controller_runs(table, columns=[*parameters, *metrics])
+        flags = failure_flags(table, max_saturation_fraction=limit)
+        failed = {(str(c), int(r)): f for c, r, f in zip(table.column("controller").to_pylist(),
+                                                          table.column("run").to_pylist(), flags) if f}
     except ReportError as exc:
         raise ReportError(f"{results_path}: {exc}") from None
     if not runs:
@@ -174,25 +183,13 @@ def load_sweep_bundle(directory: Path) -> SweepBundle:
     stems = figure_stems(metrics, parameters, grid, [r.controller for r in runs])
     png, missing = read_png(directory / "figures", stems)
     return SweepBundle(directory=directory, parameters=parameters, metrics=metrics, grid=grid, runs=runs,
-                       summary_rows=summaries, spec_rows=specs, spec_note=note, provenance=provenance, config_toml=config_toml,
-                       config_name=config_name, png=png, missing_png=missing)
-
-
-def _g(value: Any, spec: str = ".4g") -> str:
-    return "unstable" if value is None else format(value, spec)
+                       summary_rows=summaries, summary_note=summary_note, spec_rows=specs, spec_note=note, provenance=provenance, config_toml=config_toml,
+                       config_name=config_name, png=png, missing_png=missing, failed=failed)
 
 
 def summary_rows(summary: Sequence[dict[str, Any]]) -> list[list[str]]:
-    """One row per controller: runs, fraction stable, LOS-rate rms percentiles and the worst run."""
-    rows = []
-    for s in summary:
-        pct = s["los_rate_rms_percentiles"]
-        worst = s["worst"]
-        rms = [None if pct.get(q) is None else pct[q] * 1e3 for q in ("p50", "p90", "p99")]
-        worst_rms = None if worst["los_rate_rms"] is None else worst["los_rate_rms"] * 1e3
-        rows.append([display_name(str(s["controller"])), str(s["runs"]), f"{s['stable_fraction']:.2%}",
-                     *(_g(v) for v in rms), _g(worst_rms), str(worst["run"])])
-    return rows
+    """The summary table's rows (:func:`~gimbalstab.report.sweep_summary.summary_rows`), controllers by display name."""
+    return [[display_name(row[0]), *row[1:]] for row in sweep_summary.summary_rows(summary)]
 
 
 def spec_rows(manifest: dict[str, Any]) -> list[list[str]]:
@@ -209,7 +206,7 @@ def spec_rows(manifest: dict[str, Any]) -> list[list[str]]:
             text = f"normal, mean {d['mean']:.6g}, std {d['std']:.6g}"
         else:
             text = f"{kind} of {len(d['values'])}: " + ", ".join(f"{v:.6g}" for v in d["values"])
-        rows.append([str(p["key"]), f"{p['nominal']:.6g}", text])
+        rows.append([parameter_label(str(p["key"])), f"{p['nominal']:.6g}", text])
     return rows
 
 
@@ -222,43 +219,51 @@ def worst_rows(bundle: SweepBundle, *, metric: str, count: int = WORST_ROWS) -> 
         for i in order[np.isfinite(values[order])]:
             rows.append([display_name(r.controller), str(r.run[i]), str(r.seed[i]),
                          *(f"{r.columns[p][i]:.6g}" for p in bundle.parameters),
-                         *(f"{scaled(m, r.columns[m][i]):.4g}" for m in bundle.metrics)])
+                         *(f"{scaled(m, r.columns[m][i]):.4g}" for m in bundle.metrics),
+                         bundle.failed.get((r.controller, int(r.run[i])), "")])
     return rows
 
 
 def unstable_rows(bundle: SweepBundle, *, count: int = UNSTABLE_ROWS) -> tuple[list[list[str]], int]:
-    """The first ``count`` unstable runs (by controller, then run) with why they failed, and how many there are."""
-    rows: list[list[str]] = []
-    total = 0
-    for r in bundle.runs:
-        for i in np.flatnonzero(~r.stable):
-            total += 1
-            if len(rows) < count:
-                rows.append([display_name(r.controller), str(r.run[i]), str(r.seed[i]),
-                             *(f"{r.columns[p][i]:.6g}" for p in bundle.parameters), r.failure[i]])
-    return rows, total
+    """The ``count`` unstable runs with the largest closed-loop spectral radius, with why they failed, and how many there are.
+
+    Ties and runs without a radius (an invalid plant, a failed design: listed last) go by controller, then run.
+    """
+    found = [(r, i) for r in bundle.runs for i in np.flatnonzero(~r.stable)]
+    radius = np.array([r.radius[i] for r, i in found], dtype=float)
+    order = np.lexsort((np.arange(len(found)), np.where(np.isfinite(radius), -radius, np.inf)))[:count]
+    rows = []
+    for k in order:
+        r, i = found[k]
+        rows.append([display_name(r.controller), str(r.run[i]), str(r.seed[i]),
+                     *(f"{r.columns[p][i]:.6g}" for p in bundle.parameters),
+                     f"{r.radius[i]:.6g}" if np.isfinite(r.radius[i]) else "-", r.failure[i]])
+    return rows, len(found)
 
 
 def sweep_page(bundle: SweepBundle) -> Page:
     """The sweep's tables and figures."""
     metric = "los_rate_rms" if "los_rate_rms" in bundle.metrics else bundle.metrics[0]
     params = bundle.parameters
+    labels = [parameter_label(p) for p in params]
     unstable, n_unstable = unstable_rows(bundle)
     n_runs = sum(len(r.run) for r in bundle.runs)
-    listed = f"the first {len(unstable)} of {n_unstable} are listed; every one" if n_unstable > len(unstable) else "each"
+    listed = f"{len(unstable)} of {n_unstable} are listed; every one" if n_unstable > len(unstable) else "each"
     tables = [
         PageTable(id="summary", title="Stability and LOS-rate rms per controller",
-                  header=("controller", "runs", "stable", "rms p50 (mrad/s)", "rms p90", "rms p99", "worst rms", "worst run"),
-                  rows=bundle.summary_rows,
-                  note="Percentiles over all runs; an unstable run counts as an infinite rms."),
-        PageTable(id="worst", title=f"The worst runs by {metric}", header=("controller", "run", "seed", *params,
-                  *(metric_label(m) for m in bundle.metrics)), rows=worst_rows(bundle, metric=metric),
-                  note=f"The {WORST_ROWS} stable runs of each controller with the largest {metric}, worst first."),
+                  header=("controller", "runs", "stable", "failed", "rms p50 (mrad/s)", "rms p90", "rms p99", "worst rms",
+                          "worst run"),
+                  rows=bundle.summary_rows, note=bundle.summary_note + "."),
+        PageTable(id="worst", title=f"The worst runs by {metric}", header=("controller", "run", "seed", *labels,
+                  *(metric_label(m) for m in bundle.metrics), "failed"), rows=worst_rows(bundle, metric=metric),
+                  note=f"The {WORST_ROWS} stable runs of each controller with the largest {metric}, worst first; "
+                       f"failed: why a stable run is flagged."),
     ]
     after = [
         PageTable(id="unstable", title=f"Unstable runs ({n_unstable} of {n_runs})",
-                  header=("controller", "run", "seed", *params, "failure"), rows=unstable,
-                  note=f"Runs that could not be built or were unstable: {listed} is in {RESULTS}." if n_unstable
+                  header=("controller", "run", "seed", *labels, "spectral radius", "failure"), rows=unstable,
+                  note=f"Runs that could not be built or were unstable, the largest closed-loop spectral radius first: "
+                       f"{listed} is in {RESULTS}." if n_unstable
                   else "Every run was stable."),
         PageTable(id="sweep", title="The swept parameters", header=("parameter", "nominal", "distribution"),
                   rows=bundle.spec_rows, note=bundle.spec_note),
@@ -268,12 +273,18 @@ def sweep_page(bundle: SweepBundle) -> Page:
     if params:
         fig = parameters_figure(bundle.runs, parameters=params, metric=metric)
         figures.append(PageFigure(html=figure_div(fig, div_id="fig-parameters"),
-                                  caption=f"Hover a point for its run; every run's row is in {RESULTS}."))
+                                  caption=f"Hover a cell for how many runs fall in it, a point or a cross for its run "
+                                          f"(the {WORST_MARKERS} worst stable runs, the {UNSTABLE_MARKERS} unstable ones with "
+                                          f"the largest spectral radius); every run's row is in {RESULTS}."))
+    if len(bundle.grid) == 2:
+        fig = stability_map_figure(bundle.runs, x=bundle.grid[0], y=bundle.grid[1], metric=metric)
+        figures.append(PageFigure(html=figure_div(fig, div_id="fig-stability_map"),
+                                  caption="Each cell is one grid point; hover it for its runs."))
     names = ", ".join(display_name(r.controller) for r in bundle.runs)
     return Page(title=f"gimbalstab: robustness sweep, {len(bundle.runs[0].run)} runs of {names}",
                 provenance=bundle.provenance, config_toml=bundle.config_toml, config_name=bundle.config_name,
                 tables=tables, tables_after=after, figures=figures, png=bundle.png, missing_png=bundle.missing_png,
-                data_note=f"Every run's row, at full precision, is in {RESULTS}; the scatters show every run in single precision.")
+                data_note=f"Every run's row, at full precision, is in {RESULTS}; the figures hold counts and the marked runs.")
 
 
 def _spec_note(manifest: dict[str, Any]) -> str:
