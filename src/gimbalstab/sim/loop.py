@@ -21,6 +21,7 @@ import numpy as np
 from gimbalstab.controllers.base import Controller
 from gimbalstab.controllers.fixed_gain import fixed_gain_form_of
 from gimbalstab.errors import SimulationError
+from gimbalstab.model.faults import Fault, FaultInjector
 from gimbalstab.model.friction import stick_torque
 from gimbalstab.model.noise import GyroSamples
 from gimbalstab.sim.plant import SampledPlant, split_drive_weights
@@ -63,6 +64,7 @@ def simulate(
     record_substeps: bool = False,
     progress: Callable[[float], None] | None = None,
     engine: Literal["auto", "compiled", "reference"] = "auto",
+    faults: tuple[Fault, ...] = (),
 ) -> SimResult:
     """Run the closed loop for ``duration`` seconds.
 
@@ -91,6 +93,9 @@ def simulate(
     engine
         ``"auto"`` (compiled when possible), ``"compiled"`` (an error when not possible)
         or ``"reference"`` (this module's readable NumPy loop).
+    faults
+        Applied to z before the controller and to u after it (:mod:`gimbalstab.model.faults`);
+        ``measurement`` and ``control`` then hold the faulted values. Runs the reference loop.
 
     Examples
     --------
@@ -111,7 +116,10 @@ def simulate(
         )
     if engine not in ("auto", "compiled", "reference"):
         raise SimulationError(f"engine must be 'auto', 'compiled' or 'reference', found {engine!r}")
-    if engine != "reference":
+    if faults and engine == "compiled":
+        raise SimulationError("the compiled engine runs no faults; use engine='reference' or 'auto'")
+    inject = FaultInjector(faults, period=plant.period) if faults else None
+    if engine != "reference" and inject is None:
         from gimbalstab.sim import batch  # numba is imported on first use
 
         form = fixed_gain_form_of(controller)
@@ -166,7 +174,9 @@ def simulate(
     for k in range(N):
         reading = gyro.measure(x[gi], noise.rate_error[k]) if gyro else x[gi]
         z = plant.error_gain * (cmd[k] - plant.scale_factor * reading) + noise.voltage[k]
+        z = inject.measurement(k, float(z)) if inject else z
         u = controller.step(float(z), float(cmd[k]))
+        u = inject.control(k, u) if inject else u
         los[k], ctrl[k], meas[k] = x[0], u, z
         fhat[k] = getattr(controller, "friction_estimate", np.nan)
         j0 = k * m
