@@ -11,7 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from gimbalstab import params
-from gimbalstab.config.schema import FILE_KEYS, build_scenario
+from gimbalstab.config.faults import build_faults
+from gimbalstab.config.schema import FILE_KEYS, ScenarioFile, build_scenario
+from gimbalstab.model.faults import Fault
 from gimbalstab.errors import ConfigError
 
 PRESETS = ("brassboard",)
@@ -135,12 +137,34 @@ def load_scenario(
     >>> s.gimbal.modes[0].frequency_hz
     150.0
     """
+    return build_scenario(_document(config, preset=preset, overrides=overrides))
+
+
+def _document(config: Path | None, *, preset: str, overrides: dict[str, Any] | None) -> dict[str, Any]:
     data = read_toml(preset_path(preset))
     if config is not None:
         data = _overlay_doc(data, _resolve_files(read_toml(Path(config)), Path(config).parent))
     if overrides:
         data = _overlay_doc(data, overrides)
-    return build_scenario(data)
+    return data
+
+
+def load_faults(
+    config: Path | None = None,
+    *,
+    preset: str = "brassboard",
+    overrides: dict[str, Any] | None = None,
+) -> tuple[Fault, ...]:
+    """The ``[[faults]]`` tables of a config, as :func:`load_scenario` reads and checks them (docs/faults.md).
+
+    Examples
+    --------
+    >>> load_faults(overrides={"faults": [{"kind": "nan", "start": 1.0, "end": 1.05}]})[0].describe()
+    'nan, 1-1.05 s'
+    """
+    data = _document(config, preset=preset, overrides=overrides)
+    scenario = build_scenario(data)
+    return build_faults(ScenarioFile.model_validate(data).faults, period=scenario.sampling.period)
 
 
 def scenario_to_dict(scenario: params.Scenario) -> dict[str, Any]:

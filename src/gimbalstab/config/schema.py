@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from gimbalstab import params
 from gimbalstab.config.datafiles import read_two_columns
+from gimbalstab.config.faults import FaultTable, build_faults
 from gimbalstab.errors import ConfigError
 
 
@@ -167,6 +168,7 @@ class ScenarioFile(_Table):
     regulator: Regulator
     sampling: Sampling
     simulation: Simulation
+    faults: list[FaultTable] = []
 
 
 _TARGETS: dict[str, type] = {
@@ -211,6 +213,7 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
     tables = {name: _construct(target, getattr(doc, name).model_dump(), name) for name, target in _TARGETS.items()}
     scenario = params.Scenario(**tables)
     check_step_test(scenario)
+    build_faults(doc.faults, period=scenario.sampling.period)  # checked here, built by load_faults
     return scenario
 
 
