@@ -38,7 +38,7 @@ def recovery_time(
     >>> import numpy as np
     >>> t = np.arange(400) * 0.005
     >>> nominal = np.zeros(400); faulted = np.where(t >= 0.5, np.exp(-(t - 0.5) / 0.1), 0.0)
-    >>> round(recovery_time(faulted, nominal, end=100, period=0.005, tolerance=np.exp(-3)), 3)  # 3 time constants
+    >>> round(recovery_time(faulted, nominal, end=100, period=0.005, tolerance=np.exp(-3.02)), 3)  # 3.02 time constants, to the next sample
     0.305
     """
     off = ~(np.abs(los_rate[end:] - nominal_los_rate[end:]) <= tolerance)
