@@ -35,7 +35,10 @@ def faults(
     check_run_length(scenario, duration, option="--duration")
     T = scenario.sampling.period
     chosen = load_faults(config) or standard_faults(start=start, window=window, period=T)
-    check_faults(chosen, period=T, key="--start/--window")
+    try:  # a config's [[faults]] are checked by load_faults; the standard ones take the options
+        check_faults(chosen, period=T)
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key="--start, --window") from None
     last = max(f.end for f in chosen)
     if duration < last + 0.5:
         raise ConfigError(f"must reach 0.5 s past the last fault's end ({last:g} s) to measure the recovery, "
