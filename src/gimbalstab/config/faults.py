@@ -34,7 +34,7 @@ def build_faults(tables: list[FaultTable], *, period: float) -> tuple[Fault, ...
     faults = []
     for i, table in enumerate(tables):
         try:
-            faults.append(Fault(**table.model_dump()))  # type: ignore[arg-type]  # kind is checked by Fault
+            faults.append(Fault(**table.model_dump()))  # Fault checks kind against FAULT_KINDS
         except ConfigError as exc:
             raise exc.with_prefix(f"faults[{i}]") from None
     check_faults(faults, period=period)
