@@ -86,7 +86,7 @@ class FaultRow:
     fault, controller, language
         :meth:`Fault.describe`, the controller's name, ``"python"`` or ``"c"``.
     flags
-        The fault bits raised from the start of the run to the end of the window.
+        The fault bits raised in the run (the fault-free run raises none).
     rejected
         Samples the controller rejected in the run.
     peak_los_rate
@@ -137,7 +137,7 @@ def fault_study(
                 window = fault.samples(plant.period)
                 rows.append(FaultRow(
                     fault=fault.describe(), controller=name, language=language,
-                    flags=flag_names(rec.bits[min(window.stop, len(rec.bits)) - 1]),
+                    flags=flag_names(rec.bits[-1]),  # sticky: every bit raised in the run
                     rejected=int(rec.inner.n_faults),
                     peak_los_rate=peak_during(res, fault),
                     recovery=recovery_time(res.los_rate, nominal.los_rate, end=window.stop,
