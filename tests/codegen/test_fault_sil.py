@@ -115,3 +115,11 @@ def test_cli_refuses_bad_options_in_one_line(argv: list[str], message: str, caps
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1
     assert re.match(message, lines[0]), lines
+
+
+def test_cli_without_a_compiler_says_so_before_the_runs(monkeypatch: pytest.MonkeyPatch,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    code, out, err = run_cli(["faults"], capsys)
+    assert code == 2 and out == ""
+    assert error_lines(err) == ["gimbalstab: error: cannot run the C compiler /nonexistent/cc: FileNotFoundError"]

@@ -9,6 +9,7 @@ import typer
 
 from gimbalstab.cli.app import app, check_run_length, out_path, staged_output
 from gimbalstab.cli.codegen import CONFIG_HELP, CodegenController, controller_form
+from gimbalstab.codegen.sil import compiled_controller
 from gimbalstab.config import load_faults, load_scenario
 from gimbalstab.errors import ConfigError
 from gimbalstab.model.faults import check_faults
@@ -45,6 +46,8 @@ def faults(
                           f"found {duration:g} s", key="--duration")
     forms = {"LQG": controller_form(CodegenController.lqg, scenario),
              "PI + notch": controller_form(CodegenController.pi_notch, scenario)}
+    if c:
+        compiled_controller(forms["LQG"])  # no compiler, or one that fails: say so before the runs
     rows = fault_study(sampled_plant(scenario), forms, chosen, duration=duration, seed=scenario.simulation.seed,
                        discard=scenario.simulation.discard, languages=LANGUAGES if c else ("python",))
     typer.echo(fault_table_markdown(rows), nl=False)
