@@ -21,6 +21,7 @@ from gimbalstab.params_library import (
     InertialGyroParams,
     KarnoppParams,
     LuGreParams,
+    MonitorParams,
     PsdTableParams,
     RELATIVE_RATES,
     RecordedParams,
@@ -332,6 +333,7 @@ class Scenario:
     regulator: RegulatorParams
     sampling: SamplingParams
     simulation: SimulationParams = field()
+    monitor: MonitorParams = field(default_factory=MonitorParams)  # the LQG's innovation monitor
 
     def __post_init__(self) -> None:
         self._check_run_size()

@@ -235,3 +235,32 @@ class InertialGyroParams:
             raise ConfigError(f"must be > 0, found {self.bias_time_constants!r}", key="bias_time_constants")
         if not self.scale_factor_error > -1.0:
             raise ConfigError(f"must be > -1, found {self.scale_factor_error!r}", key="scale_factor_error")
+
+
+#: Most samples the innovation monitor's window may hold (the generated C keeps them in a static array).
+MAX_MONITOR_WINDOW = 1000
+
+
+@dataclass(frozen=True, kw_only=True)
+class MonitorParams:
+    """The LQG's innovation monitor: a chi-square gate on the normalized Kalman innovation.
+
+    See :mod:`gimbalstab.controllers.monitor`; docs/testing.md gives the false-alarm rate
+    of the defaults on the nominal brassboard run.
+    """
+
+    window: int = 20  # W, samples in the sliding sum of normalized squared innovations
+    false_alarm: float = 1e-6  # the gate is chi2.isf(false_alarm, W): its rate on white innovations of variance m S
+    variance_margin: float = 50.0  # m: innovations up to m (C P C' + R_d) in variance pass the gate
+    reset_after: int = 40  # consecutive violations after which the estimator is re-initialised
+
+    def __post_init__(self) -> None:
+        for name, top in (("window", MAX_MONITOR_WINDOW), ("reset_after", 10**9)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= top:
+                raise ConfigError(f"must be a whole number of samples in [1, {top}], found {value!r}", key=name)
+        if not (isinstance(self.false_alarm, (int, float)) and 0.0 < self.false_alarm < 0.5):
+            raise ConfigError(f"must be a probability in (0, 0.5), found {self.false_alarm!r}", key="false_alarm")
+        margin = self.variance_margin
+        if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 1.0):
+            raise ConfigError(f"must be a finite number >= 1, found {margin!r}", key="variance_margin")

@@ -156,6 +156,13 @@ class Simulation(_Table):
     step_duration: float
 
 
+class Monitor(_Table):
+    window: int
+    false_alarm: float
+    variance_margin: float
+    reset_after: int
+
+
 class ScenarioFile(_Table):
     gimbal: Gimbal
     gyro: Gyro
@@ -167,6 +174,7 @@ class ScenarioFile(_Table):
     regulator: Regulator
     sampling: Sampling
     simulation: Simulation
+    monitor: Monitor
 
 
 _TARGETS: dict[str, type] = {
@@ -180,6 +188,7 @@ _TARGETS: dict[str, type] = {
     "regulator": params.RegulatorParams,
     "sampling": params.SamplingParams,
     "simulation": params.SimulationParams,
+    "monitor": params.MonitorParams,
 }
 
 

@@ -10,6 +10,9 @@ around which the controller applies a :class:`FaultPolicy`: a sample whose z or 
 not finite or lies outside its span is rejected (input fault: the state is left as it
 was and the last output is held), and a state that has overflowed (u_lin not finite)
 sets the output to the policy's safe value until :meth:`FixedGainController.reset`.
+An :class:`~gimbalstab.controllers.monitor.InnovationMonitor`, when given, watches the
+estimator's innovation of every accepted sample and re-initialises the estimator when it
+stays implausible (:mod:`gimbalstab.controllers.monitor`).
 The generated C (:mod:`gimbalstab.codegen`) does the same, operation for operation.
 """
 
@@ -20,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.controllers.monitor import FAULT_INNOVATION, InnovationMonitor, MonitorState
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import ConfigError
 
@@ -79,13 +83,18 @@ class FixedGainController:
     faults
         What to reject and the output after a state fault (default :class:`FaultPolicy`).
         None runs the bare form, with no fault handling, as the compiled simulator does.
+    monitor
+        The innovation monitor of an estimator-based form (for the LQG,
+        :func:`~gimbalstab.controllers.lqg_innovation_monitor`); None (default) for none.
 
     Attributes
     ----------
     fault
-        ``FAULT_INPUT | FAULT_STATE`` bits raised since the last reset.
+        ``FAULT_INPUT | FAULT_STATE | FAULT_INNOVATION`` bits raised since the last reset.
     n_faults
         Rejected samples since construction (kept by :meth:`reset`).
+    monitor_state
+        The monitor's window and counts (``n_violations``, ``n_reinits``), or None.
 
     Notes
     -----
@@ -103,18 +112,29 @@ class FixedGainController:
     (1.0, 1.0, True)
     """
 
-    def __init__(self, form: FixedGainForm, *, faults: FaultPolicy | None = FaultPolicy()) -> None:
+    def __init__(
+        self,
+        form: FixedGainForm,
+        *,
+        faults: FaultPolicy | None = FaultPolicy(),
+        monitor: InnovationMonitor | None = None,
+    ) -> None:
         self.form = form
         self.period = form.period
         self.faults = faults
         if faults is not None:
             faults.check_output(form.saturation)
+        if monitor is not None:
+            monitor.check_form(form.order)
+        self.monitor_state = MonitorState(monitor) if monitor is not None else None
         self.n_faults = 0
         self.reset()
 
     def reset(self) -> None:
-        """Zero the state, hold the safe output, clear the fault bits (``n_faults`` is kept)."""
+        """Zero the state, hold the safe output, clear the fault bits and the monitor's window (counts are kept)."""
         self.x_c = np.zeros(self.form.order)
+        if self.monitor_state is not None:
+            self.monitor_state.reset()
         self.diagnostic = float("nan")
         self.u_last = self.faults.safe_output if self.faults is not None else 0.0
         self.fault = 0
@@ -146,7 +166,12 @@ class FixedGainController:
             u = min(max(u_lin, -f.saturation), f.saturation)
             if f.F_c is not None and f.F_d is not None:
                 self.diagnostic = float(f.F_c @ self.x_c + f.F_d @ e)
+            watch = self.monitor_state
+            if watch is not None and watch.observe(float(watch.monitor.H_c @ self.x_c + watch.monitor.H_d @ e)):
+                self.fault |= FAULT_INNOVATION
             self.x_c = f.A_c @ self.x_c + f.B_c @ e + f.E_c * (u - u_lin)
+            if watch is not None and watch.reinit_due():
+                self.x_c[: watch.monitor.estimator_order] = 0.0  # re-initialise the estimator
         self.u_last = u
         return u
 
