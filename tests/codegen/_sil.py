@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from gimbalstab.codegen import CSources, Provenance, generate_c
-from gimbalstab.controllers import FaultPolicy
+from gimbalstab.controllers import FaultPolicy, InnovationMonitor
 from gimbalstab.design import FixedGainForm
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wdouble-promotion"]
@@ -71,31 +71,45 @@ def compile_c(args: list[str], *, cwd: Path) -> None:
 
 
 def write_sources(
-    form: FixedGainForm, directory: Path, *, name: str, real: str, faults: FaultPolicy | None = None
+    form: FixedGainForm,
+    directory: Path,
+    *,
+    name: str,
+    real: str,
+    faults: FaultPolicy | None = None,
+    monitor: InnovationMonitor | None = None,
 ) -> CSources:
-    src = generate_c(form, name=name, real=real, provenance=PROVENANCE, faults=faults)
+    src = generate_c(form, name=name, real=real, provenance=PROVENANCE, faults=faults, monitor=monitor)
     src.write(directory)
     return src
 
 
-def state_type(name: str, order: int, real: type[ctypes._SimpleCData]) -> type[ctypes.Structure]:
-    """ctypes mirror of ``<name>_state``, field for field as the header declares it."""
+def state_type(name: str, order: int, real: type[ctypes._SimpleCData], *, window: int = 0) -> type[ctypes.Structure]:
+    """ctypes mirror of ``<name>_state``, field for field as the header declares it (``window``: the monitor's W, 0 if none)."""
     fields = [
         ("x", real * max(order, 1)),
         ("u_last", real),
         ("fault", ctypes.c_uint),
         ("n_faults", ctypes.c_ulong),
     ]
+    if window:
+        fields += [
+            ("chi", real * window),
+            ("head", ctypes.c_uint),
+            ("run", ctypes.c_uint),
+            ("n_violations", ctypes.c_ulong),
+            ("n_reinits", ctypes.c_ulong),
+        ]
     return type(f"{name}_state", (ctypes.Structure,), {"_fields_": fields})
 
 
 class CController:
     """A compiled controller behind the Python controller protocol (``reset``, ``step``, ``period``)."""
 
-    def __init__(self, library: Path, *, name: str, order: int, real: str, period: float) -> None:
+    def __init__(self, library: Path, *, name: str, order: int, real: str, period: float, window: int = 0) -> None:
         self.lib = ctypes.CDLL(str(library))
         ctype = ctypes.c_double if real == "double" else ctypes.c_float
-        self.State = state_type(name, order, ctype)
+        self.State = state_type(name, order, ctype, window=window)
         self.state = self.State()
         self.period = period
         self.order = order
@@ -136,6 +150,7 @@ class Built:
     sources: CSources
     library: Path
     form: FixedGainForm
+    monitor: InnovationMonitor | None = None
 
     def controller(self) -> CController:
         return CController(
@@ -144,17 +159,24 @@ class Built:
             order=self.form.order,
             real=self.sources.real,
             period=self.form.period,
+            window=self.monitor.window if self.monitor is not None else 0,
         )
 
 
 def build_shared(
-    form: FixedGainForm, directory: Path, *, name: str, real: str, faults: FaultPolicy | None = None
+    form: FixedGainForm,
+    directory: Path,
+    *,
+    name: str,
+    real: str,
+    faults: FaultPolicy | None = None,
+    monitor: InnovationMonitor | None = None,
 ) -> Built:
     directory.mkdir(parents=True, exist_ok=True)
-    src = write_sources(form, directory, name=name, real=real, faults=faults)
+    src = write_sources(form, directory, name=name, real=real, faults=faults, monitor=monitor)
     lib = directory / f"lib{name}.so"
     compile_c([*STRICT, "-O2", "-fPIC", "-shared", f"{name}.c", "-o", lib.name], cwd=directory)
-    return Built(directory=directory, sources=src, library=lib, form=form)
+    return Built(directory=directory, sources=src, library=lib, form=form, monitor=monitor)
 
 
 def build_sanitized_driver(form: FixedGainForm, directory: Path, *, name: str, real: str) -> Path:

@@ -30,8 +30,11 @@ def test_codegen_writes_compilable_c_with_provenance(tmp_path: Path, capsys, rea
     code, out, errors = run(["codegen", "--real", real, "--out", str(tmp_path)], capsys)
     assert code == 0 and errors == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gs_lqg.c", "gs_lqg.h", "main_example.c"]
-    assert "98 flops" in out and "wrote" in out
+    # 98 for the controller; the preset's innovation monitor adds 5 multiplications (three terms
+    # of nu, nu * nu * WEIGHT) and 2 + 20 additions (nu, the 20-sample window).
+    assert f"{98 + 5 + 22} flops" in out and "wrote" in out
     header = (tmp_path / "gs_lqg.h").read_text()
+    assert "#define GS_LQG_WINDOW 20u" in header and "innovation monitor: window 20" in header
     assert f"typedef {real} gs_lqg_real;" in header
     assert "sha256 " + config_hash(scenario_to_dict(load())) in header
     compile_c([*STRICT, "-c", "gs_lqg.c", "-o", "gs_lqg.o"], cwd=tmp_path)
@@ -168,3 +171,15 @@ def test_codegen_of_a_stable_design_does_not_warn(tmp_path: Path, capsys) -> Non
     except SystemExit as exc:
         assert not exc.code
     assert "unstable" not in capsys.readouterr().err
+
+
+def test_the_monitor_keys_reach_the_lqg_and_the_pi_notch_has_no_monitor(tmp_path: Path, capsys) -> None:
+    cfg = tmp_path / "monitor.toml"
+    cfg.write_text("[monitor]\nwindow = 7\nreset_after = 3\n", encoding="utf-8")
+    code, _, errors = run(["codegen", "--config", str(cfg), "--out", str(tmp_path / "lqg")], capsys)
+    assert code == 0 and errors == []
+    header = (tmp_path / "lqg" / "gs_lqg.h").read_text()
+    assert "#define GS_LQG_WINDOW 7u" in header and "#define GS_LQG_RESET_AFTER 3u" in header
+    code, _, errors = run(["codegen", "--controller", "pi-notch", "--out", str(tmp_path / "pi")], capsys)
+    assert code == 0 and errors == []
+    assert "_WINDOW" not in (tmp_path / "pi" / "gs_pi_notch.h").read_text()

@@ -14,7 +14,7 @@ from gimbalstab.cli.app import app, option_keys, out_path
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.designs import load_pi_design
-from gimbalstab.controllers import FaultPolicy
+from gimbalstab.controllers import FaultPolicy, InnovationMonitor, lqg_innovation_monitor
 from gimbalstab.design import FixedGainForm, lqg_fixed_gain
 from gimbalstab.design.pi_notch import check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
@@ -33,19 +33,23 @@ class RealType(str, Enum):
     float = "float"
 
 
-def controller_form(controller: CodegenController, scenario: Scenario, *, design: Path | None = None) -> FixedGainForm:
-    """The fixed-gain form of the chosen controller, designed for ``scenario``.
+def controller_form(
+    controller: CodegenController, scenario: Scenario, *, design: Path | None = None
+) -> tuple[FixedGainForm, InnovationMonitor | None]:
+    """The fixed-gain form of the chosen controller, designed for ``scenario``, and its innovation monitor.
 
-    The LQG is designed from the scenario; the PI + notch is read from a design file
-    (``gimbalstab tune --out``; default: the shipped tuned brassboard design).
+    The LQG is designed from the scenario, with the monitor of its ``[monitor]`` keys; the
+    PI + notch is read from a design file (``gimbalstab tune --out``; default: the shipped
+    tuned brassboard design) and has no estimator, so no monitor.
     """
     if controller is CodegenController.lqg:
         if design is not None:
             raise ConfigError("--design is a PI + notch design file; the LQG is designed from --config", key="--design")
-        return lqg_fixed_gain(designed(scenario))
+        lqg = designed(scenario)
+        return lqg_fixed_gain(lqg), lqg_innovation_monitor(lqg, scenario.monitor)
     spec = load_pi_design(design)
     check_design_period(spec, scenario.sampling.period)
-    return pi_notch_fixed_gain(spec)
+    return pi_notch_fixed_gain(spec), None
 
 
 @app.command()
@@ -75,13 +79,14 @@ def codegen(
     scenario = load_scenario(config)
     with option_keys(safe_output="--safe-output"):
         faults.check_output(scenario.actuator.saturation)  # before the design work
-        form = controller_form(controller, scenario, design=design)
+        form, monitor = controller_form(controller, scenario, design=design)
         sources = generate_c(
             form,
             name=c_name,
             real=real.value,
             provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
             faults=faults,
+            monitor=monitor,
         )
     radius = fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
     if not radius < 1.0:

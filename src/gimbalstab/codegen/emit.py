@@ -23,8 +23,11 @@ import numpy as np
 from gimbalstab import __version__
 from gimbalstab.codegen.names import EXAMPLE_STEM, check_c_name
 from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
+from gimbalstab.codegen.literals import c_literal, c_table, group_sums
+from gimbalstab.codegen.monitor import monitor_parts
 from gimbalstab.codegen.templates import EXAMPLE, HEADER, PROVENANCE, SOURCE
 from gimbalstab.controllers.fixed_gain import FaultPolicy
+from gimbalstab.controllers.monitor import InnovationMonitor
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import ConfigError
 
@@ -58,26 +61,6 @@ def gains_hash(form: FixedGainForm) -> str:
         h.update(np.ascontiguousarray(getattr(form, name), dtype="<f8").tobytes())
     h.update(struct.pack("<2d", float(form.saturation), float(form.period)))
     return h.hexdigest()
-
-
-def c_literal(value: float, *, real: str = "double") -> str:
-    """A C literal of type ``real`` that round-trips.
-
-    For ``"double"``: ``%.17g``, with ``.0`` added to integral values. For ``"float"``:
-    the value rounded to the nearest float, printed with ``%.9g`` and the suffix ``f``,
-    so that the compiler converts nothing (clean under ``-Wconversion``) and the float
-    build holds exactly ``float32(value)``.
-
-    Examples
-    --------
-    >>> c_literal(0.1), c_literal(0.1, real="float"), c_literal(10.0, real="float")
-    ('0.10000000000000001', '0.100000001f', '10.0f')
-    """
-    if real == "float":
-        text, suffix = "%.9g" % float(np.float32(value)), "f"
-    else:
-        text, suffix = "%.17g" % float(value), ""
-    return (text if any(c in text for c in ".en") else text + ".0") + suffix
 
 
 _FLOAT_MAX = float(np.finfo(np.float32).max)
@@ -149,33 +132,15 @@ class CSources:
         return written
 
 
-def _table(name: str, values: np.ndarray, real_t: str, real: str) -> str:
-    dims = "".join(f"[{d}]" for d in values.shape)
-    if values.ndim == 1:
-        body = "{" + ", ".join(c_literal(v, real=real) for v in values) + "}"
-    else:
-        rows = ",\n".join("    {" + ", ".join(c_literal(v, real=real) for v in row) + "}" for row in values)
-        body = "{\n" + rows + "\n}"
-    return f"/* {name}: {_TABLE_COMMENTS[name]} */\nstatic const {real_t} {name}{dims} = {body};\n"
-
-
 def _tables(form: FixedGainForm, real_t: str, real: str) -> str:
     out = []
     for name in _TABLES:
         values = np.asarray(getattr(form, name), dtype=float)
         if np.any(values != 0.0):
-            out.append(_table(name, values, real_t, real))
+            out.append(c_table(name, values, real_t=real_t, real=real, comment=_TABLE_COMMENTS[name]))
         else:  # never referenced: an unused static const would not compile with -Werror
             out.append(f"/* {name}: {_TABLE_COMMENTS[name]}, all zero: left out */\n")
     return "\n".join(out)
-
-
-def _group(*sums: str) -> str:
-    """``(a) + (b)`` of the non-empty sums, left to right, as in NumPy's ``a + b``."""
-    parts = [s for s in sums if s]
-    if len(parts) == 1:
-        return parts[0]
-    return " + ".join(f"({p})" for p in parts)
 
 
 def _update(plan: StepPlan) -> str:
@@ -183,7 +148,7 @@ def _update(plan: StepPlan) -> str:
     if plan.uses_excess:
         lines.append("    du = u - u_lin;")
     for i in range(plan.order):
-        expr = _group(plan.state_state[i].c_expression(), plan.state_input[i].c_expression())
+        expr = group_sums(plan.state_state[i].c_expression(), plan.state_input[i].c_expression())
         if plan.state_excess[i]:
             expr = f"{expr} + E_c[{i}] * du" if expr else f"E_c[{i}] * du"
         lines.append(f"    xn[{i}] = {expr or '0'};")
@@ -209,6 +174,7 @@ def generate_c(
     provenance: Provenance,
     real: str = "double",
     faults: FaultPolicy | None = None,
+    monitor: InnovationMonitor | None = None,
 ) -> CSources:
     """Generate the C99 sources of a fixed-gain controller.
 
@@ -226,6 +192,9 @@ def generate_c(
     faults
         The spans of z and cmd and the safe output (default
         :class:`~gimbalstab.controllers.FaultPolicy`), as in the Python controller.
+    monitor
+        The innovation monitor (:func:`~gimbalstab.controllers.lqg_innovation_monitor`), run
+        as :class:`~gimbalstab.controllers.FixedGainController` runs it; None for none.
 
     Raises
     ------
@@ -253,9 +222,10 @@ def generate_c(
     policy = FaultPolicy() if faults is None else faults
     policy.check_output(form.saturation)
     spans = f"|z| <= {policy.z_limit:g} V, |cmd| <= {policy.cmd_limit:g} V"
-    cost = step_cost(form)
     real_t = f"{name}_real"
     common = {"name": name, "NAME": name.upper(), "order": plan.order, "state_size": max(plan.order, 1)}
+    parts = monitor_parts(monitor, form=form, common=common, real=real)
+    cost = parts.cost(step_cost(form))
 
     def provenance_for(filename: str) -> str:
         return PROVENANCE.substitute(
@@ -269,7 +239,7 @@ def generate_c(
             order=plan.order,
             real=real,
             cost=cost.summary(),
-            faults=f"{spans}, safe output {policy.safe_output:g} V",
+            faults=f"{spans}, safe output {policy.safe_output:g} V{parts.summary}",
         ).rstrip("\n")
 
     header = HEADER.substitute(
@@ -279,6 +249,10 @@ def generate_c(
         period_literal=c_literal(form.period),
         spans=spans,
         safe=f"{policy.safe_output:g}",
+        monitor_macros=parts.macros,
+        monitor_fields=parts.fields,
+        reset_doc=parts.reset_doc,
+        step_doc=parts.step_doc,
     )
     source = SOURCE.substitute(
         common,
@@ -288,9 +262,14 @@ def generate_c(
         z_limit_literal=c_literal(policy.z_limit, real=real),
         cmd_limit_literal=c_literal(policy.cmd_limit, real=real),
         u_safe_literal=c_literal(policy.safe_output, real=real),
-        declarations=_declarations(plan, real_t),
-        output=_group(plan.output_state.c_expression(), plan.output_input.c_expression()) or "0",
+        declarations=_declarations(plan, real_t) + parts.declarations,
+        output=group_sums(plan.output_state.c_expression(), plan.output_input.c_expression()) or "0",
         update=_update(plan),
+        monitor_tables=parts.tables,
+        monitor_init=parts.init,
+        monitor_reset=parts.reset,
+        monitor_observe=parts.observe,
+        monitor_reinit=parts.reinit,
     )
     example = EXAMPLE.substitute(common)
     files = {f"{name}.h": header, f"{name}.c": source, f"{EXAMPLE_STEM}.c": example}

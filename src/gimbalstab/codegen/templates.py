@@ -53,18 +53,19 @@ typedef $real ${name}_real;
 /* Bits of ${name}_state.fault. */
 #define ${NAME}_FAULT_INPUT 1u /* z or cmd was not finite or outside its span: the sample was rejected */
 #define ${NAME}_FAULT_STATE 2u /* u_lin was not finite: x_c has overflowed; the output is the safe value until ${name}_reset */
-
+#define ${NAME}_FAULT_INNOVATION 4u /* the windowed normalized innovation passed the chi-square gate (never, without a monitor) */
+$monitor_macros
 typedef struct {
     ${name}_real x[$state_size];     /* x_c, the controller state */
     ${name}_real u_last;   /* the output held on a rejected sample, V */
     unsigned int fault;    /* ${NAME}_FAULT_* bits, sticky until ${name}_reset */
     unsigned long n_faults; /* rejected samples since ${name}_init */
-} ${name}_state;
+$monitor_fields} ${name}_state;
 
-/* Zero the state, clear the fault bits and the fault counter. Call once before use. */
+/* Zero the state, clear the fault bits and the fault counters. Call once before use. */
 void ${name}_init(${name}_state *s);
 
-/* Zero the state, hold the safe output, clear the fault bits (n_faults is kept). */
+/* Zero the state, hold the safe output, clear the fault bits$reset_doc (the counters are kept). */
 void ${name}_reset(${name}_state *s);
 
 /*
@@ -73,7 +74,7 @@ void ${name}_reset(${name}_state *s);
  * sample is rejected: the state is left unchanged, the last output is returned again
  * and ${NAME}_FAULT_INPUT is raised; the next good sample proceeds normally. If the
  * state has overflowed, ${NAME}_FAULT_STATE is raised and the output goes to the safe
- * value ($safe V) for every sample until ${name}_reset.
+ * value ($safe V) for every sample until ${name}_reset.$step_doc
  */
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd);
 
@@ -96,11 +97,11 @@ static const ${name}_real U_MAX = $u_max_literal; /* V */
 static const ${name}_real Z_LIMIT = $z_limit_literal; /* V: |z| beyond is an input fault */
 static const ${name}_real CMD_LIMIT = $cmd_limit_literal; /* V: |cmd| beyond is an input fault */
 static const ${name}_real U_SAFE = $u_safe_literal; /* V: the output after a state fault */
-
+$monitor_tables
 void ${name}_init(${name}_state *s)
 {
     ${name}_reset(s);
-    s->n_faults = 0ul;
+    s->n_faults = 0ul;$monitor_init
 }
 
 void ${name}_reset(${name}_state *s)
@@ -110,7 +111,7 @@ void ${name}_reset(${name}_state *s)
         s->x[i] = 0;
     }
     s->u_last = U_SAFE;
-    s->fault = 0u;
+    s->fault = 0u;$monitor_reset
 }
 
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd)
@@ -139,7 +140,9 @@ $declarations
     } else if (u < -U_MAX) {
         u = -U_MAX;
     }
+$monitor_observe
 $update
+$monitor_reinit
     s->u_last = u;
     return u;
 }
@@ -182,4 +185,66 @@ int main(void)
     return 0;
 }
 """
+)
+
+# The innovation monitor's parts of the C, filled when the controller has one (else empty).
+MONITOR_MACROS = Template(
+    """#define ${NAME}_WINDOW ${window}u      /* W, samples in the innovation monitor's window */
+#define ${NAME}_RESET_AFTER ${reset_after}u /* consecutive violations that re-initialise the estimator */
+"""
+)
+
+MONITOR_FIELDS = Template(
+    """    ${name}_real chi[${NAME}_WINDOW]; /* nu^2 / (m S) of the last W accepted samples */
+    unsigned int head;     /* the slot of chi written next */
+    unsigned int run;      /* consecutive violations */
+    unsigned long n_violations; /* samples that passed the gate since ${name}_init */
+    unsigned long n_reinits;    /* re-initialisations of the estimator since ${name}_init */
+"""
+)
+
+MONITOR_TABLES = Template(
+    """
+/* The innovation monitor: nu = H_c x_c + H_d [z, cmd], d = nu^2 WEIGHT, q = sum of the last W d. */
+$tables
+static const ${name}_real WEIGHT = $weight_literal; /* 1 / (m S), 1/V^2; S = C P C' + R_d = $variance V^2 */
+static const ${name}_real GATE = $gate_literal; /* chi-square(W) quantile of tail probability $false_alarm */
+
+static void ${name}_clear_window(${name}_state *s)
+{
+    unsigned int j;
+    for (j = 0u; j < ${NAME}_WINDOW; ++j) {
+        s->chi[j] = 0;
+    }
+    s->head = 0u;
+    s->run = 0u;
+}
+"""
+)
+
+MONITOR_OBSERVE = Template(
+    """    nu = $innovation;
+    s->chi[s->head] = nu * nu * WEIGHT;
+    s->head = (s->head + 1u) % ${NAME}_WINDOW;
+    q = 0;
+    for (j = 0u; j < ${NAME}_WINDOW; ++j) {
+        q += s->chi[j];
+    }
+    if (q <= GATE) { /* a NaN is a violation */
+        s->run = 0u;
+    } else {
+        s->fault |= ${NAME}_FAULT_INNOVATION;
+        s->n_violations++;
+        s->run++;
+    }"""
+)
+
+MONITOR_REINIT = Template(
+    """    if (s->run >= ${NAME}_RESET_AFTER) { /* re-initialise the estimator's states */
+        for (j = 0u; j < ${estimator_order}u; ++j) {
+            s->x[j] = 0;
+        }
+        ${name}_clear_window(s);
+        s->n_reinits++;
+    }"""
 )
