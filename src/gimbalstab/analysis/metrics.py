@@ -6,7 +6,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from gimbalstab.analysis.loop import fixed_gain_loop
+from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import GimbalstabError
+from gimbalstab.params import Scenario
 from gimbalstab.sim.results import SimResult
 
 Array = np.ndarray
@@ -100,6 +103,50 @@ def run_metrics(result: SimResult, *, discard: float, saturation: float) -> RunM
         diverged=result.diverged_at is not None,
         saturated=saturated > SATURATED_FRACTION,
     )
+
+
+@dataclass(frozen=True)
+class LinearLoopCheck:
+    """Whether a controller's linear region stabilises the plant (at the scenario's delay).
+
+    Attributes
+    ----------
+    linear_loop_spectral_radius
+        Largest closed-loop |pole| of the loop with u = u_lin (no saturation).
+    linear_loop_stable
+        Radius below 1. A run of an unstable loop shows it held by the saturation (a limit
+        cycle) or running away, not the design: it is flagged wherever it is reported.
+    """
+
+    linear_loop_spectral_radius: float
+    linear_loop_stable: bool
+
+    def to_dict(self) -> dict[str, float | bool]:
+        return asdict(self)
+
+    def warning(self, controller: str, *, delay: float) -> str:
+        """The one-line warning that an unstable loop gets, naming ``controller``."""
+        return (
+            f"the {controller} design's linear loop is unstable on this plant (closed-loop spectral radius "
+            f"{self.linear_loop_spectral_radius:.4f} at sampling.delay = {delay:g} s): its run shows the "
+            "saturation or a runaway, not the design"
+        )
+
+
+def linear_loop_check(scenario: Scenario, form: FixedGainForm) -> LinearLoopCheck:
+    """The :class:`LinearLoopCheck` of ``form`` on the scenario's plant, at ``sampling.delay``.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> from gimbalstab.design import design_scenario
+    >>> import warnings; warnings.simplefilter("ignore")
+    >>> s = load_scenario(overrides={"sampling": {"delay": 0.00125}})
+    >>> linear_loop_check(s, design_scenario(s).controller()).linear_loop_stable
+    False
+    """
+    radius = fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
+    return LinearLoopCheck(linear_loop_spectral_radius=radius, linear_loop_stable=bool(radius < 1.0))
 
 
 @dataclass(frozen=True)

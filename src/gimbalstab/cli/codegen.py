@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from gimbalstab.analysis.margins import fixed_gain_loop
+from gimbalstab.analysis import linear_loop_check
 from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, option_keys, out_path
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
@@ -88,11 +88,10 @@ def codegen(
             faults=faults,
             monitor=monitor,
         )
-    radius = fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
-    if not radius < 1.0:
+    check = linear_loop_check(scenario, form)
+    if not check.linear_loop_stable:
         warnings.warn(
-            f"the {controller.value} design's linear loop is unstable on this plant (closed-loop spectral radius "
-            f"{radius:.4f} at sampling.delay = {scenario.sampling.delay:g} s): the generated controller will not "
+            check.warning(controller.value, delay=scenario.sampling.delay) + "; the generated controller will not "
             "stabilise the gimbal",
             ConfigWarning,
             stacklevel=1,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from contextlib import ExitStack
 from enum import Enum
 from pathlib import Path
@@ -16,9 +17,10 @@ from gimbalstab.cli.app import app, command_line, option_keys, out_path, progres
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.controllers import NoControl, PaperLQG
+from gimbalstab.analysis import linear_loop_check
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, design_scenario
-from gimbalstab.errors import ConfigError, DesignError
+from gimbalstab.errors import ConfigError, ConfigWarning, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
@@ -150,6 +152,9 @@ def simulate(
     s = _scenario(config, duration=duration, seed=seed)
     plant = sampled_plant(s)
     ctrl = PaperLQG(designed(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
+    loop = linear_loop_check(s, ctrl.design.controller()) if isinstance(ctrl, PaperLQG) else None
+    if loop is not None and not loop.linear_loop_stable:  # said before the run, whose result it explains
+        warnings.warn(loop.warning("LQG", delay=s.sampling.delay), ConfigWarning, stacklevel=1)
     with ExitStack() as stack:
         # The directory is made before the run (so a bad --out fails first); the files
         # appear in it only once all of them are complete.
@@ -163,6 +168,8 @@ def simulate(
                 progress=lambda f: bar(controller.value, f),
             )
         metrics = run_summary(result, s)
+        if loop is not None:
+            metrics.update(loop.to_dict())
         if stage is not None:
             result.save(stage)
             write_json(stage / "metrics.json", metrics)

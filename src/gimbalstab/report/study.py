@@ -26,9 +26,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from gimbalstab import __version__
-from gimbalstab.analysis.metrics import friction_estimate_metrics, run_metrics
+from gimbalstab.analysis.metrics import LinearLoopCheck, friction_estimate_metrics, linear_loop_check, run_metrics
 from gimbalstab.controllers import Controller, FixedGainController, NoControl, PaperLQG
-from gimbalstab.design import LQGDesign, design_scenario
+from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
@@ -154,16 +154,20 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
 
 
-def law_row(scenario: Scenario, runs: dict[str, SimResult]) -> dict[str, Any]:
+def law_row(
+    scenario: Scenario, runs: dict[str, SimResult], *, loops: dict[str, LinearLoopCheck] | None = None
+) -> dict[str, Any]:
     """The metrics of one law's three runs.
 
     Keys: ``law``, ``relative_rate``, ``parameters``; ``<controller>`` with the run metrics
-    of :func:`gimbalstab.analysis.metrics.run_metrics` (and ``diverged_at``, s or None);
+    of :func:`gimbalstab.analysis.metrics.run_metrics` (and ``diverged_at``, s or None;
+    for the controllers in ``loops``, their :class:`~gimbalstab.analysis.LinearLoopCheck`);
     ``none_over_lqg`` and ``lqg_over_pi`` (LOS-rate rms ratios: the first > 1 and the
     second < 1 favour the LQG); ``lqg_beats_none`` and ``lqg_beats_pi``;
     ``friction_rms`` (in-oz, the actual friction under the LQG); ``friction_estimate``
     with ``rms_error`` (in-oz) and ``correlation``. A diverged run's statistics cover
-    the samples before it diverged; a diverged or ``saturated`` run never counts as a win.
+    the samples before it diverged; a diverged or ``saturated`` run, or one whose linear loop
+    is unstable, never counts as a win.
     """
     sim, u_max = scenario.simulation, scenario.actuator.saturation
     row: dict[str, Any] = {
@@ -174,12 +178,16 @@ def law_row(scenario: Scenario, runs: dict[str, SimResult]) -> dict[str, Any]:
     for key in CONTROLLERS:
         m: dict[str, Any] = dict(run_metrics(runs[key], discard=sim.discard, saturation=u_max).to_dict())
         m["diverged_at"] = runs[key].diverged_at
+        if loops is not None and key in loops:
+            m.update(loops[key].to_dict())
         row[key] = m
     lqg, none, pi = row["lqg"], row["no_control"], row["pi_notch"]
     row["none_over_lqg"] = none["los_rate_rms"] / lqg["los_rate_rms"]
     row["lqg_over_pi"] = lqg["los_rate_rms"] / pi["los_rate_rms"]
-    # A diverged run, or one held at the saturation most of the time (a limit cycle), never wins.
-    failed = {k: bool(row[k]["diverged"] or row[k]["saturated"]) for k in CONTROLLERS}
+    # A diverged run, one held at the saturation most of the time (a limit cycle), or one of an
+    # unstable linear loop never wins.
+    failed = {k: bool(row[k]["diverged"] or row[k]["saturated"] or not row[k].get("linear_loop_stable", True))
+              for k in CONTROLLERS}
     row["lqg_beats_none"] = bool(not failed["lqg"] and (failed["no_control"] or row["none_over_lqg"] > 1.0))
     row["lqg_beats_pi"] = bool(not failed["lqg"] and (failed["pi_notch"] or row["lqg_over_pi"] < 1.0))
     r = runs["lqg"]
@@ -195,6 +203,12 @@ def _controllers(design: LQGDesign, pi_spec: PINotchSpec, *, period: float) -> d
         "pi_notch": FixedGainController(pi_notch_fixed_gain(pi_spec)),
         "lqg": PaperLQG(design),
     }
+
+
+def _loops(scenario: Scenario, design: LQGDesign, pi_spec: PINotchSpec) -> dict[str, LinearLoopCheck]:
+    """The linear-loop check of the two feedback controllers on ``scenario``'s plant."""
+    forms = {"pi_notch": pi_notch_fixed_gain(pi_spec), "lqg": lqg_fixed_gain(design)}
+    return {key: linear_loop_check(scenario, form) for key, form in forms.items()}
 
 
 def friction_study(
@@ -236,6 +250,11 @@ def friction_study(
     check_design_period(pi_spec, scenario.sampling.period)
     sim = scenario.simulation
     design = design_scenario(scenario)  # eq. (1) with the estimator's tau: the same for every law
+    # The linear loops do not depend on the friction law: an unstable one is said once, before the runs.
+    loops = _loops(scenario, design, pi_spec)
+    for key, check in loops.items():
+        if not check.linear_loop_stable:
+            warnings.warn(check.warning(CONTROLLERS[key], delay=scenario.sampling.delay), ConfigWarning, stacklevel=2)
     results = []
     for law in laws:
         s = law_scenario(scenario, law)
@@ -246,7 +265,7 @@ def friction_study(
             report = (lambda f, st=stage: progress(st, f)) if progress is not None else None
             runs[key] = simulate(plant, ctrl, duration=sim.duration, rng=np.random.default_rng(sim.seed),
                                  record_substeps=key == "lqg", progress=report)  # the LQG's law trace, per substep
-        results.append(LawResult(law=law, scenario=s, runs=runs, row=law_row(s, runs)))
+        results.append(LawResult(law=law, scenario=s, runs=runs, row=law_row(s, runs, loops=loops)))
     settings = {
         "duration": sim.duration,
         "seed": sim.seed,
@@ -270,8 +289,10 @@ def friction_study(
 def _mrad(m: dict[str, Any]) -> str:
     text = f"{m['los_rate_rms'] * 1e3:.3f}"
     if m["diverged"]:
-        return f"{text} (diverged at {m['diverged_at']:.3g} s)"
-    return f"{text} (saturated {m['saturation_fraction']:.0%})" if m["saturated"] else text
+        text = f"{text} (diverged at {m['diverged_at']:.3g} s)"
+    elif m["saturated"]:
+        text = f"{text} (saturated {m['saturation_fraction']:.0%})"
+    return text if m.get("linear_loop_stable", True) else f"{text} (unstable loop)"
 
 
 STUDY_HEADER = ("law", "rate", "none", "PI+notch", "LQG", "none/LQG", "LQG/PI",
