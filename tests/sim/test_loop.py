@@ -123,9 +123,12 @@ def test_gyro_noise_std(scenario: Scenario) -> None:
     T = scenario.sampling.period
     expected = np.sqrt(scenario.gyro_noise.psd / T)  # sqrt(R/T)
     assert expected == pytest.approx(14.142e-3, rel=1e-4)  # about 14.1 mV (docs/model.md)
-    noise = sampled_plant(scenario).gyro_noise.generate(200_000, T, np.random.default_rng(9))
-    np.testing.assert_allclose(np.std(noise), expected, rtol=0.03, atol=0.0)
-    assert abs(np.mean(noise)) < 0.01 * expected
+    n = 200_000
+    noise = sampled_plant(scenario).gyro_noise.generate(n, T, np.random.default_rng(9))
+    # Within 5 standard errors: sigma / sqrt(2 n) for the standard deviation of normal draws,
+    # sigma / sqrt(n) for their mean.
+    assert abs(np.std(noise) - expected) < 5 * expected / np.sqrt(2 * n)
+    assert abs(np.mean(noise)) < 5 * expected / np.sqrt(n)
 
 
 def test_gyro_noise_reaches_the_measurement(scenario: Scenario) -> None:
@@ -134,7 +137,7 @@ def test_gyro_noise_reaches_the_measurement(scenario: Scenario) -> None:
     r = simulate(plant, NoControl(period=plant.period), duration=5.0, rng=np.random.default_rng(4))
     np.testing.assert_array_equal(r.los_rate, np.zeros(2000))
     expected = np.sqrt(scenario.gyro_noise.psd / scenario.sampling.period)
-    np.testing.assert_allclose(np.std(r.measurement), expected, rtol=0.03, atol=0.0)
+    assert abs(np.std(r.measurement) - expected) < 5 * expected / np.sqrt(2 * 2000)  # 5 standard errors
 
 
 def test_everything_off_stays_exactly_zero(scenario: Scenario, design: LQGDesign) -> None:

@@ -60,12 +60,17 @@ def test_draws_follow_their_distributions(tmp_path):
     assert np.all(np.abs(j / 7.34 - 1.0) <= 0.1) and np.ptp(j) > 0.15 * 7.34
     a = col["gimbal.modes[0].modal_gain"]
     assert np.all((a >= -0.2) & (a < -0.1))
+    n = len(j)
+    # Sample means within 5 standard errors: sigma / sqrt(n) for a mean, sigma / sqrt(2 n) for a
+    # normal sample's standard deviation, and the uniform's sigma = width / sqrt(12).
     q = np.log10(col["estimator.process_noise_psd"])
     assert np.all((q >= 1.0) & (q < 3.0))
-    np.testing.assert_allclose(np.mean(q), 2.0, atol=0.1)  # uniform in log: mean of log10 is 2
+    assert abs(np.mean(q) - 2.0) < 5 * (2.0 / np.sqrt(12)) / np.sqrt(n)  # uniform in log: mean of log10 is 2
+    assert abs(np.mean(a) + 0.15) < 5 * (0.1 / np.sqrt(12)) / np.sqrt(n)
     assert set(col["friction.coulomb_torque"]) == {2.0, 4.47, 9.0}
     z = col["gimbal.modes[0].damping"]
-    np.testing.assert_allclose([np.mean(z), np.std(z)], [0.01, 0.001], rtol=0.15)
+    assert abs(np.mean(z) - 0.01) < 5 * 0.001 / np.sqrt(n)
+    assert abs(np.std(z, ddof=1) - 0.001) < 5 * 0.001 / np.sqrt(2 * n)
 
 
 def test_grid_runs_are_grid_point_major_in_key_order(tmp_path):

@@ -9,9 +9,12 @@ import control
 import numpy as np
 import pytest
 
+from gimbalstab.analysis import run_metrics
+from gimbalstab.controllers import NoControl
 from gimbalstab.design.lqg import discretize_model
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.model import build_model
+from gimbalstab.sim import sampled_plant, simulate
 from gimbalstab.tuning.lqg import LQGTuningSpec, design_with_weights, tune_lqg
 from tests.conftest import quiet_scenario
 
@@ -41,12 +44,18 @@ def closed_loop_radius(s, form, *, gain: float) -> float:
 
 
 def phase_margins_by_python_control(s, form) -> list[float]:
-    """|PM| at every |L| = 1 crossing of the undelayed loop, from python-control's frequency response."""
+    """|PM| at every |L| = 1 crossing of the loop, from python-control's frequency response.
+
+    The plant is python-control's ZOH of the continuous one, times z^-1 for a delay of one sample.
+    """
     m = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=s.estimator)
     T = s.sampling.period
     P = control.sample_system(
         control.ss(m.truth.A, m.truth.B * m.torque_gain, -10 * m.scale_factor * m.truth.C[1:2], 0), T, method="zoh"
     )
+    assert s.sampling.delay in (0.0, T)
+    if s.sampling.delay == T:
+        P = P * control.tf([1.0], [1.0, 0.0], T)
     K = control.ss(form.A_c, form.B_c[:, :1], form.C_c[None, :], form.D_c[:1][None, :], T)
     f = np.linspace(0.01, 0.5 / T * (1 - 1e-6), 200_001)
     L = -np.asarray(control.frequency_response(K * P, 2 * np.pi * f).complex).ravel()
@@ -54,7 +63,7 @@ def phase_margins_by_python_control(s, form) -> list[float]:
     return [abs((math.degrees(np.angle(L[k])) + 360.0) % 360.0 - 180.0) for k in i]
 
 
-@pytest.mark.parametrize("delay", [0.0])
+@pytest.mark.parametrize("delay", [0.0, 0.0025])  # none, and one whole sample (delta = T)
 def test_tuned_lqg_meets_its_margins_by_an_independent_check(delay):
     s = quiet_scenario(sampling={"delay": delay})
     r = tune_lqg(s, SMALL)
@@ -64,7 +73,14 @@ def test_tuned_lqg_meets_its_margins_by_an_independent_check(delay):
     pms = phase_margins_by_python_control(s, r.form)
     assert pms and min(pms) >= SMALL.min_phase_margin_deg - 0.05
     assert r.margins.phase_margin_deg >= SMALL.min_phase_margin_deg
-    assert math.isfinite(r.candidate.rms) and r.candidate.rms < 2e-3
+    # The size of the result: on the training run (seed 1, 1 s) the tuned loop holds the LOS rate
+    # to under a tenth of what no control gives on the same run, and without delay to 2 mrad/s.
+    plant = sampled_plant(s)
+    none = simulate(plant, NoControl(period=plant.period), duration=SMALL.duration, rng=np.random.default_rng(1))
+    none_rms = run_metrics(none, discard=s.simulation.discard, saturation=s.actuator.saturation).los_rate_rms
+    assert math.isfinite(r.candidate.rms) and r.candidate.rms < 0.1 * none_rms
+    if delay == 0.0:
+        assert r.candidate.rms < 2e-3
 
 
 def test_the_paper_weights_do_not_meet_the_margins():
