@@ -1,10 +1,11 @@
 """Base-motion models: the PSD synthesis reproduces its table, the deterministic models are
-exact, and the default eq. (17) generator is the Core's, number for number."""
+exact, and the default eq. (17) generator has the filter's stationary variance."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.signal
 
 from gimbalstab.errors import ConfigError, SimulationError
@@ -89,10 +90,26 @@ def test_recorded_series_is_resampled_linearly_onto_the_substep_grid():
         m.generate(18, np.random.default_rng(0))
 
 
-def test_default_model_is_the_cores_shaped_filter_number_for_number(scenario):
+def test_default_model_has_the_stationary_variance_of_eq17_under_white_noise(scenario):
+    # Independent value: eq. (17) as a transfer function (numerator and denominator written out
+    # here), driven by white noise of two-sided PSD q, has variance q C X C' with
+    # A X + X A' + B B' = 0 (scipy's continuous Lyapunov solver). The generator holds the drive
+    # over substeps of 39 us, far shorter than the filter's 0.16 s and 0.11 s time constants.
+    p = scenario.base_motion
     h = scenario.sampling.period / scenario.sampling.substeps
-    model = base_motion_model(scenario.base_motion, substep=h)
+    model = base_motion_model(p, substep=h)
     assert isinstance(model, ShapedBaseMotion)
-    core = ShapedBaseMotion.build(scenario.base_motion, substep=h)
-    np.testing.assert_array_equal(model.generate(5000, np.random.default_rng(4)), core.generate(5000, np.random.default_rng(4)))
-    assert core.stationary_rms == pytest.approx(0.089, abs=0.0005)  # docs/model.md: 89 mrad/s
+    w1, w2 = 2 * np.pi * p.frequency1_hz, 2 * np.pi * p.frequency2_hz
+    num = [p.gain * p.lead_time_constant, p.gain, 0.0, 0.0]  # K s^2 (tau s + 1)
+    den = np.polymul([1 / w1**2, 2 * p.damping1 / w1, 1.0], [1 / w2**2, 2 * p.damping2 / w2, 1.0])
+    A, B, C, _ = scipy.signal.tf2ss(num, den)
+    X = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    variance = p.drive_psd * float((C @ X @ C.T)[0, 0])
+    assert np.sqrt(variance) == pytest.approx(0.089, abs=0.0005)  # docs/model.md: 89 mrad/s
+    # Each record starts from the stationary distribution and stays in it: the first and the
+    # 2000th sample over 3000 independent records have the variance, within 5 standard errors
+    # (sqrt(2 / n) of it for a normal sample's variance).
+    rng = np.random.default_rng(4)
+    records = np.array([model.generate(2001, rng)[[0, 2000]] for _ in range(3000)])
+    for column in records.T:
+        assert abs(np.mean(column**2) / variance - 1.0) < 5 * np.sqrt(2 / len(column))

@@ -59,7 +59,9 @@ def delay_aware_form(scenario: Scenario, model: GimbalModel, delay: float):  # t
 
 # `simulate` at delta = 0 on the brassboard, 0.5 s, seed 21, a 0.05 rad/s step at 0.1 s:
 # samples 1, 57, 199 and the sum of each signal, as float.hex, recorded with commit 1e6fbaa
-# (before the simulator knew delays). Both engines must reproduce them bit for bit.
+# (before the simulator knew delays). Both engines must reproduce them to rounding: 1e-12 of
+# each signal's peak (of its peak times the sample count for the sum). Bit for bit would pin how
+# the CPU's BLAS orders and fuses its sums, which is not the simulator's to decide.
 GOLDEN = {
     "compiled": {
         "los_rate": ["0x1.58c6301f6843bp-10", "0x1.9a16f2f4b134fp-5", "0x1.97a2e5f70fbe2p-5", "0x1.f6f3f2c7e2c8ep+2"],
@@ -81,7 +83,7 @@ GOLDEN = {
 
 
 @pytest.mark.parametrize("engine", ["compiled", "reference"])
-def test_zero_delay_is_bit_for_bit_the_previous_simulator(scenario: Scenario, design: LQGDesign, engine: str) -> None:
+def test_zero_delay_is_the_previous_simulator_to_rounding(scenario: Scenario, design: LQGDesign, engine: str) -> None:
     plant = delayed(scenario, 0.0)
     assert plant.delay == 0.0 and plant.switch_substep == 0 and plant.split is None
     cmd = Command.rate_step(0.05, scale_factor=scenario.gyro.scale_factor, start=0.1)
@@ -91,24 +93,26 @@ def test_zero_delay_is_bit_for_bit_the_previous_simulator(scenario: Scenario, de
     else:
         r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine="reference",
                      command=cmd)
-    for name, expected in GOLDEN[engine].items():
-        x = getattr(r, name)
-        got = [float(x[i]).hex() for i in (1, 57, 199)] + [float(np.sum(x)).hex()]
-        assert got == expected, name  # tolerance 0: bit for bit
+    assert_matches_golden(r, GOLDEN[engine])
 
 
-def test_zero_delay_closed_form_is_the_previous_simulator_to_rounding(scenario: Scenario, design: LQGDesign) -> None:
-    # `simulate` takes saturated samples in closed form since: the pinned values to 1e-12 of each peak
-    plant = delayed(scenario, 0.0)
-    cmd = Command.rate_step(0.05, scale_factor=scenario.gyro.scale_factor, start=0.1)
-    r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine="compiled", command=cmd)
-    for name, expected in GOLDEN["compiled"].items():
+def assert_matches_golden(r: SimResult, golden: dict[str, list[str]]) -> None:
+    """Samples 1, 57, 199 and the sum of each pinned signal, to 1e-12 of its peak."""
+    for name, expected in golden.items():
         x = getattr(r, name)
         peak = float(np.max(np.abs(x)))
         got = [float(x[i]) for i in (1, 57, 199)]
         np.testing.assert_allclose(got, [float.fromhex(v) for v in expected[:3]], rtol=0.0, atol=1e-12 * peak,
                                    err_msg=name)
         assert float(np.sum(x)) == pytest.approx(float.fromhex(expected[3]), rel=0.0, abs=1e-12 * peak * x.size)
+
+
+def test_zero_delay_closed_form_is_the_previous_simulator_to_rounding(scenario: Scenario, design: LQGDesign) -> None:
+    # `simulate` takes saturated samples in closed form since
+    plant = delayed(scenario, 0.0)
+    cmd = Command.rate_step(0.05, scale_factor=scenario.gyro.scale_factor, start=0.1)
+    r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine="compiled", command=cmd)
+    assert_matches_golden(r, GOLDEN["compiled"])
 
 
 def test_delay_of_one_sample_is_the_one_sample_late_controller(scenario: Scenario, design: LQGDesign) -> None:
