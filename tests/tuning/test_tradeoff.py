@@ -5,13 +5,20 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
+from gimbalstab.analysis import run_metrics
+from gimbalstab.controllers import FixedGainController
+from gimbalstab.design import pi_notch_fixed_gain
 from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
+from gimbalstab.sim import sampled_plant, simulate
 from gimbalstab.tuning import TuningSpec
-from gimbalstab.tuning.lqg import LQGTuningSpec
-from gimbalstab.tuning.tradeoff import TradeoffSpec, best_by, refine, tradeoff
+from gimbalstab.tuning.lqg import LQGTuningSpec, design_with_weights
+from gimbalstab.tuning.search import make_spec
+from gimbalstab.tuning.tradeoff import TradeoffSpec, refine, tradeoff
 from tests.conftest import quiet_scenario
+from tests.tuning.test_lqg_tuner import closed_loop_radius
 
 SPEC = TradeoffSpec(
     delays=(0.0,),
@@ -44,11 +51,33 @@ def test_each_point_meets_its_demand(points):
         assert m["phase_margin_deg"] >= 40.0
 
 
-def test_a_stricter_demand_never_does_better_in_training(points):
-    for fam in ("lqg", "pi-notch"):
-        loose = best_by(points, family=fam, delay=0.0, gain_margin_db=4.0)
-        strict = best_by(points, family=fam, delay=0.0, gain_margin_db=8.0)
-        assert strict.training_rms >= loose.training_rms
+def _form_of(point, scenario):
+    """The design a point's parameters give, rebuilt here."""
+    q = point.parameters
+    if point.family == "lqg":
+        return design_with_weights(scenario, control_weight=q["control_weight"], process_noise=q["process_noise_psd"],
+                                   input_noise=q["input_noise_psd"]).controller()
+    return pi_notch_fixed_gain(make_spec(scenario, SPEC.pi, kp=q["kp"], corner_hz=q["integral_corner_hz"],
+                                         radius=q["notch_radius"]))
+
+
+def test_each_point_is_the_design_its_parameters_give(points):
+    # Independently of the tuner: the reference (NumPy) loop re-runs the training run of the
+    # rebuilt design, and the split-ZOH loop of test_lqg_tuner checks its stability at the
+    # demanded gain margin. (Before, this file checked that a stricter demand never trains
+    # better, which tradeoff() guarantees by construction.)
+    s = quiet_scenario()
+    plant = sampled_plant(s)
+    for p in points:
+        form = _form_of(p, s)
+        training = SPEC.lqg if p.family == "lqg" else SPEC.pi
+        run = simulate(plant, FixedGainController(form, faults=None), duration=training.duration,
+                       rng=np.random.default_rng(training.training_seed), engine="reference")
+        rms = run_metrics(run, discard=s.simulation.discard, saturation=s.actuator.saturation).los_rate_rms
+        assert rms == pytest.approx(p.training_rms, rel=1e-9), (p.family, p.gain_margin_db)
+        g = 10 ** (p.gain_margin_db / 20)
+        for gain in (1.0, 0.999 * g):
+            assert closed_loop_radius(s, form, gain=gain) < 1.0, (p.family, p.gain_margin_db, gain)
 
 
 def test_outputs(points, tmp_path):
