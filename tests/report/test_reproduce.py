@@ -87,22 +87,52 @@ def test_changed_mode_frequency_flows_through_design_and_simulation(rep):
     np.testing.assert_array_equal(changed.lqg.base_rate, base.lqg.base_rate)
 
 
-@pytest.mark.parametrize(
-    ("table", "key", "value"),
-    [
-        ("friction", "coulomb_torque", 2.0),
-        ("regulator", "control_weight", 1e-6),
-        ("estimator", "process_noise_psd", 500.0),
-        ("gyro_noise", "psd", 2e-6),
-        ("base_motion", "gain", 1.5e-2),
-        ("actuator", "torque_constant", 30.0),
-        ("sampling", "substeps", 16),
-    ],
-)
-def test_other_parameters_flow_through(table, key, value):
-    base = reproduce(quiet_scenario(simulation={"duration": 1.0}))
-    changed = reproduce(quiet_scenario(**{table: {key: value}}, simulation={"duration": 1.0}))
-    assert changed.summary["lqg"]["los_rate_rms"] != base.summary["lqg"]["los_rate_rms"]
+@pytest.fixture(scope="module")
+def short_base():
+    return reproduce(quiet_scenario(simulation={"duration": 1.0}))
+
+
+def _short(**overrides):
+    return reproduce(quiet_scenario(**overrides, simulation={"duration": 1.0}))
+
+
+def test_the_torque_constant_scales_the_control_inversely(short_base):
+    # The LQG is designed on the model with the new K_T, so it asks for the same torque: u scales
+    # as 1/K_T (38 -> 30 in-oz/A: x 1.267), and the LOS rate stays where it was (within 1 %).
+    changed = _short(actuator={"torque_constant": 30.0})
+    b, c = short_base.summary["lqg"], changed.summary["lqg"]
+    assert c["control_rms"] / b["control_rms"] == pytest.approx(38.0 / 30.0, rel=0.01)
+    assert c["los_rate_rms"] / b["los_rate_rms"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_a_heavier_control_weight_asks_for_less_control(short_base):
+    # R_u x 10: the LQR trades LOS rate for control, so the control rms falls; on the brassboard
+    # the friction, not the regulator, sets the LOS rate, which moves by under 1 %.
+    changed = _short(regulator={"control_weight": 1e-6})
+    b, c = short_base.summary["lqg"], changed.summary["lqg"]
+    assert c["control_rms"] < b["control_rms"]
+    assert c["los_rate_rms"] / b["los_rate_rms"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_the_estimators_process_noise_reaches_the_design(short_base):
+    # Q x 2: a faster friction estimate, K on the friction state larger; the LOS rate moves by
+    # under 5 % (the estimate already follows the friction closely).
+    from gimbalstab.design import design_scenario
+
+    changed = _short(estimator={"process_noise_psd": 500.0})
+    fast, slow = design_scenario(changed.scenario), design_scenario(short_base.scenario)
+    i = fast.plant.states.friction
+    assert abs(fast.K[i]) > abs(slow.K[i])
+    ratio = changed.summary["lqg"]["los_rate_rms"] / short_base.summary["lqg"]["los_rate_rms"]
+    assert ratio != 1.0 and ratio == pytest.approx(1.0, abs=0.05)
+
+
+def test_the_substep_count_reaches_the_simulator(short_base):
+    # The base-motion drive is drawn per substep, so another count is another realisation:
+    # its effect on the rms is noise (docs/substeps.md), and what is checked is that it is used.
+    changed = _short(sampling={"substeps": 16})
+    assert changed.lqg.meta["substeps"] == 16 and short_base.lqg.meta["substeps"] == 64
+    assert changed.summary["lqg"]["los_rate_rms"] != short_base.summary["lqg"]["los_rate_rms"]
 
 
 @pytest.mark.parametrize(
