@@ -179,10 +179,12 @@ def build_shared(
     return Built(directory=directory, sources=src, library=lib, form=form, monitor=monitor)
 
 
-def build_sanitized_driver(form: FixedGainForm, directory: Path, *, name: str, real: str) -> Path:
+def build_sanitized_driver(
+    form: FixedGainForm, directory: Path, *, name: str, real: str, monitor: InnovationMonitor | None = None
+) -> Path:
     """The standalone SIL executable, built with -Werror and AddressSanitizer + UBSan."""
     directory.mkdir(parents=True, exist_ok=True)
-    write_sources(form, directory, name=name, real=real)
+    write_sources(form, directory, name=name, real=real, monitor=monitor)
     (directory / "driver.c").write_text(DRIVER.replace("NAME", name), encoding="utf-8")
     exe = directory / "driver"
     compile_c([*STRICT, *SANITIZE, "driver.c", f"{name}.c", "-o", exe.name], cwd=directory)

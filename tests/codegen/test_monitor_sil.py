@@ -14,7 +14,7 @@ from gimbalstab.design import FixedGainForm, design_scenario
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.params_library import MonitorParams
-from tests.codegen._sil import PROVENANCE, Built, build_shared
+from tests.codegen._sil import PROVENANCE, Built, build_sanitized_driver, build_shared, run_driver, sample_lines
 from tests.codegen.test_sil import RTOL, assert_u_equal, drive
 
 # A monitor that fires often: the design's variance, a 5-sample window, 8 in a row re-initialise.
@@ -134,3 +134,21 @@ def test_without_a_monitor_the_c_has_none(lqg_form: FixedGainForm) -> None:
 def test_a_monitor_of_another_order_is_refused(forms: dict[str, FixedGainForm], monitors: dict[str, InnovationMonitor]) -> None:
     with pytest.raises(ConfigError, match=r"^monitor\.H_c: has 6 entries, the controller 3 states$"):
         generate_c(forms["pi-notch"], name="gs_x", provenance=PROVENANCE, monitor=monitors["preset"])
+
+
+def test_the_monitor_runs_clean_under_address_and_undefined_behaviour_sanitizers(
+    lqg_form: FixedGainForm, monitors: dict[str, InnovationMonitor], tmp_path: Path
+) -> None:
+    # The window is a ring buffer: every slot written and summed, wrapping, cleared on reset.
+    exe = build_sanitized_driver(lqg_form, tmp_path, name="gs_mon_asan", real="double", monitor=monitors["busy"])
+    z, cmd = with_bursts(34, 900)
+    lines = sample_lines(z[:450], cmd[:450]) + ["reset"] + sample_lines(z[450:], cmd[450:])
+    u, fault, count = run_driver(exe, lines)
+    py = FixedGainController(lqg_form, monitor=monitors["busy"])
+    first = run_all(py, z[:450], cmd[:450])
+    py.reset()
+    second = run_all(py, z[450:], cmd[450:])
+    assert_u_equal(u, np.concatenate([first["u"], second["u"]]), lqg_form.saturation)
+    np.testing.assert_array_equal(fault, np.concatenate([first["fault"], second["fault"]]))
+    np.testing.assert_array_equal(count, np.concatenate([first["n_faults"], second["n_faults"]]))
+    assert np.any(fault & FAULT_INNOVATION)

@@ -99,7 +99,8 @@ class FixedGainController:
     Notes
     -----
     The compiled simulator runs the bare form (see :func:`fixed_gain_form_of`): the two
-    differ only once a sample is rejected or the state overflows.
+    differ only once a sample is rejected, the state overflows or the monitor re-initialises
+    the estimator.
 
     Examples
     --------
