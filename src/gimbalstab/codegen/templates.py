@@ -160,9 +160,13 @@ EXAMPLE = Template(
 
 #include "$name.h"
 
-/* Stubs: replace with the ADC read of the gyro error, the command, the amplifier write. */
-static ${name}_real read_gyro_error(int k) { return (k == 5) ? (${name}_real)NAN : (${name}_real)(0.001 * (k % 3)); }
+/* Stubs: replace with the ADC read of the gyro error, the command, the amplifier write. The
+   command steps at sample 2; the gimbal has not moved yet, so the gyro error reads 10 cmd. */
 static ${name}_real read_command(int k) { return (k >= 2) ? (${name}_real)0.4365 : (${name}_real)0; }
+static ${name}_real read_gyro_error(int k)
+{
+    return (k == 5) ? (${name}_real)NAN : (${name}_real)(10.0 * (double)read_command(k) + 0.001 * (k % 3));
+}
 static void write_amplifier(${name}_real u) { printf("u = %+.6f V\\n", (double)u); }
 
 int main(void)
