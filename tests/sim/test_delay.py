@@ -60,7 +60,8 @@ def delay_aware_form(scenario: Scenario, model: GimbalModel, delay: float):  # t
 # `simulate` at delta = 0 on the brassboard, 0.5 s, seed 21, a 0.05 rad/s step at 0.1 s:
 # samples 1, 57, 199 and the sum of each signal, as float.hex, recorded with commit 1e6fbaa
 # (before the simulator knew delays). Both engines must reproduce them to rounding: 1e-12 of
-# each signal's peak (bit for bit would pin the CPU's BLAS and the order of the kernel's sums).
+# each signal's peak (of its peak times the sample count for the sum). Bit for bit would pin how
+# the CPU's BLAS orders and fuses its sums, which is not the simulator's to decide.
 GOLDEN = {
     "compiled": {
         "los_rate": ["0x1.58c6301f6843bp-10", "0x1.9a16f2f4b134fp-5", "0x1.97a2e5f70fbe2p-5", "0x1.f6f3f2c7e2c8ep+2"],
@@ -92,7 +93,12 @@ def test_zero_delay_is_the_previous_simulator_to_rounding(scenario: Scenario, de
     else:  # `simulate` takes saturated samples in closed form since
         r = simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(21), engine=engine,  # type: ignore[arg-type]
                      command=cmd)
-    for name, expected in GOLDEN["reference" if engine == "reference" else "compiled"].items():
+    assert_matches_golden(r, GOLDEN["reference" if engine == "reference" else "compiled"])
+
+
+def assert_matches_golden(r: SimResult, golden: dict[str, list[str]]) -> None:
+    """Samples 1, 57, 199 and the sum of each pinned signal, to 1e-12 of its peak."""
+    for name, expected in golden.items():
         x = getattr(r, name)
         peak = float(np.max(np.abs(x)))
         got = [float(x[i]) for i in (1, 57, 199)]
@@ -163,8 +169,8 @@ def test_batch_runs_mixed_delays_as_their_single_runs(scenario: Scenario, design
     form = lqg_fixed_gain(design, friction_estimate=True)
     b = simulate_batch(plants, [form], duration=0.5, rngs=np.random.default_rng(4).spawn(3), discard=0.1,
                        signals=BATCH_SIGNALS, workers=2)
-    for r, g in enumerate(np.random.default_rng(4).spawn(3)):  # a batch runs the single run's function
-        one = simulate_compiled(plants[r], form, duration=0.5, rng=g)
+    for r, g in enumerate(np.random.default_rng(4).spawn(3)):  # a batch steps every substep (test_batch)
+        one = simulate_compiled(plants[r], form, duration=0.5, rng=g, closed_form=False)
         for name in BATCH_SIGNALS:
             np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
 

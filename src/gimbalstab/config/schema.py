@@ -157,6 +157,13 @@ class Simulation(_Table):
     step_duration: float
 
 
+class Monitor(_Table):
+    window: int
+    false_alarm: float
+    variance_margin: float
+    reset_after: int
+
+
 class ScenarioFile(_Table):
     gimbal: Gimbal
     gyro: Gyro
@@ -168,6 +175,7 @@ class ScenarioFile(_Table):
     regulator: Regulator
     sampling: Sampling
     simulation: Simulation
+    monitor: Monitor
     faults: list[FaultTable] = []
 
 
@@ -182,6 +190,7 @@ _TARGETS: dict[str, type] = {
     "regulator": params.RegulatorParams,
     "sampling": params.SamplingParams,
     "simulation": params.SimulationParams,
+    "monitor": params.MonitorParams,
 }
 
 
