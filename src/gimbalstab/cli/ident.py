@@ -1,4 +1,4 @@
-"""The ``experiment`` and ``identify`` commands: from a gimbal to a measured log, and from a log to a plant."""
+"""``experiment``, ``identify`` and ``validate``: from a gimbal to a log, from a log to a plant, and the plant against the log."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 from dataclasses import replace
 from enum import Enum
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import typer
@@ -16,10 +16,11 @@ from gimbalstab.codegen import config_hash
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.errors import ConfigError
 from gimbalstab.ident import (
-    ExcitationSpec, Identification, design_excitation, identify as run_identify, load_frf, load_log, plant_toml,
-    run_experiment,
+    ExcitationSpec, ExperimentLog, FRFEstimate, Identification, closed_loop_bias, design_excitation, frf_of_log,
+    identify as run_identify, linear_truth, load_frf, load_log, plant_toml, run_experiment, validate as run_validate,
 )
 from gimbalstab.ident.experiment import DEFAULT_INTEGRAL_CORNER_HZ, DEFAULT_KP
+from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
@@ -140,18 +141,120 @@ def identify(
             source = replace(source, frequency_hz=source.frequency_hz[keep], response=source.response[keep],
                              direct=source.direct[keep], sigma=source.sigma[keep], coherence=source.coherence[keep])
         result = run_identify(source, scenario=s, modes=n, fit_delay=delay)
+        bias, truth = None, None
     else:
-        result = run_identify(load_log(data), scenario=s, modes=n, fit_delay=delay, band_hz=band)
+        log = load_log(data)
+        result = run_identify(_frf_or_coherence_figure(log, band=band, out=out, figure=figure), scenario=s, modes=n,
+                              fit_delay=delay)
+        # A log simulated from this very config has a known truth: the closed-loop bias, shown
+        truth = linear_truth(s, result.frf.frequency_hz) if log.meta.get("config_hash") == config_hash(
+            scenario_to_dict(s)) else None
+        bias = closed_loop_bias(result.frf, truth) if truth is not None else None
     text = plant_toml(result, source=data.name)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")
     report = out.with_suffix(".json")
-    report.write_text(json.dumps(result.report(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    write_json(report, {**result.report(), **({"closed_loop_bias": bias} if bias is not None else {})})
     written = [out, report]
     if figure:
         from gimbalstab.report.figures import save_figure
         from gimbalstab.report.ident_figures import identification_figure
 
-        written += save_figure(identification_figure(result), out.with_name(f"{out.stem}_frf"))
+        written += save_figure(identification_figure(result, truth=truth if bias is not None else None),
+                               out.with_name(f"{out.stem}_frf"))
     typer.echo(identification_table(result))
+    if bias is not None:
+        typer.echo(bias_note(bias))
     typer.echo(f"wrote {', '.join(str(p) for p in written)}")
+
+
+def _frf_or_coherence_figure(log: ExperimentLog, *, band: tuple[float, float] | None, out: Path,
+                             figure: bool) -> FRFEstimate:
+    """The log's FRF; when its coherence is too low, the error names the figure of it (with --figure)."""
+    try:
+        return frf_of_log(log, band_hz=band)
+    except ConfigError as error:
+        if error.key != "coherence":
+            raise
+        if not figure:
+            raise ConfigError(error.message + " (--figure draws the coherence)", key=error.key) from None
+        from gimbalstab.report.figures import save_figure
+        from gimbalstab.report.ident_figures import coherence_figure
+
+        out.parent.mkdir(parents=True, exist_ok=True)
+        png, _ = save_figure(coherence_figure(frf_of_log(log, band_hz=band, check_coherence=False)),
+                             out.with_name(f"{out.stem}_coherence"))
+        raise ConfigError(f"{error.message}; see {png}", key=error.key) from None
+
+
+def bias_note(bias: dict[str, Any]) -> str:
+    """One paragraph: the errors of the indirect and the direct estimate against the config's own plant."""
+    parts = []
+    for name, what in (("near_crossover", "near the loop's crossover"), ("band", "over the band")):
+        b = bias[name]
+        if not b["lines"]:
+            parts.append(f"{what}: no line")
+            continue
+        lo, hi = b["frequency_hz"]
+        parts.append(f"{what} ({b['lines']} lines, {lo:g}-{hi:g} Hz): indirect "
+                     f"{100 * b['indirect']['rms_relative_error']:.1f} % rms, direct "
+                     f"{100 * b['direct']['rms_relative_error']:.1f} % rms (mean |error|^2 / sigma^2 "
+                     f"{b['indirect']['mean_error_over_sigma_squared']:.2f} and "
+                     f"{b['direct']['mean_error_over_sigma_squared']:.2f})")
+    return ("closed-loop bias, against the config's plant (the log was simulated from it): " + "; ".join(parts))
+
+
+@app.command()
+def validate(
+    plant: Path = typer.Argument(..., help="plant.toml from identify (or any config); its .json gives the friction damping."),
+    data: Path = typer.Argument(..., help="Experiment log CSV (t, r, u, z, with its .json sidecar)."),
+    out: Path | None = typer.Option(None, "--out", help="JSON report to write (default: PLANT_validation.json)."),
+    figure: bool = typer.Option(False, "--figure", help="Also write the period average and the FRF against the model(s)."),
+) -> None:
+    """Simulate the plant on the log's excitation in its closed loop, and report the fit (NRMSE, %)."""
+    if not plant.is_file():
+        raise ConfigError(f"file not found: {plant}")
+    s = load_scenario(plant)
+    if not data.is_file():
+        raise ConfigError(f"file not found: {data}")
+    with data.open(encoding="utf-8") as fh:
+        if "frequency_hz" in fh.readline().strip().split(","):
+            raise ConfigError("is an FRF; validate needs an experiment log (t, r, u, z with its .json sidecar)",
+                              key=data.name)
+    log = load_log(data)
+    damping = _fitted_friction_damping(plant.with_suffix(".json"))
+    target = out if out is not None else plant.with_name(f"{plant.stem}_validation.json")
+    try:
+        with progress_display() as bar:
+            result = run_validate(log, scenario=s, friction_damping=damping, progress=lambda f: bar("validate", f))
+    except ConfigError as error:  # name the file that holds the bad value
+        key = {"controller": f"{data.with_suffix('.json').name}:controller",
+               "sampling.period": f"{plant.name}:sampling.period"}.get(error.key or "", error.key)
+        raise ConfigError(error.message, key=key) from None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    written = [write_json(target, result.report())]
+    if figure:
+        from gimbalstab.report.figures import save_figure
+        from gimbalstab.report.ident_figures import validation_figure
+
+        written += save_figure(validation_figure(result), target.with_suffix(""))
+    rows = [[m.label, f"{m.time_percent:.1f}", f"{m.period_percent:.1f}", f"{m.frf_percent:.1f}"] for m in result.models]
+    rows.append(["noise limit (an exact model, on average)", *(f"{v:.1f}" for v in result.noise_limit)])
+    typer.echo(format_table(["model", "time domain %", "period average %", "FRF %"], rows))
+    for note in result.notes:
+        typer.echo(note)
+    typer.echo(f"wrote {', '.join(str(p) for p in written)}")
+
+
+def _fitted_friction_damping(report: Path) -> float | None:
+    """b from identify's report beside the plant, or None when there is none."""
+    if not report.is_file():
+        return None
+    try:
+        doc = json.loads(report.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{report} is not valid JSON: {exc}") from None
+    value = doc.get("parameters", {}).get("friction_damping", {}).get("value") if isinstance(doc, dict) else None
+    if value is not None and not isinstance(value, (int, float)):
+        raise ConfigError(f"must be a number, found {value!r}", key=f"{report.name}:parameters.friction_damping.value")
+    return None if value is None else float(value)

@@ -22,7 +22,7 @@ from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError, SimulationError
 from gimbalstab.ident.excitation import Excitation
 from gimbalstab.params import Scenario
-from gimbalstab.sim import sampled_plant, simulate
+from gimbalstab.sim import SampledPlant, SimResult, sampled_plant, simulate
 
 Array = np.ndarray
 
@@ -87,6 +87,32 @@ def experiment_controller(scenario: Scenario, *, kp: float, integral_corner_hz: 
     return FixedGainController(spec.controller())
 
 
+def injected_loop(
+    scenario: Scenario,
+    plant: SampledPlant,
+    r: Array,
+    *,
+    rng: np.random.Generator,
+    kp: float,
+    integral_corner_hz: float,
+    progress: Callable[[float], None] | None = None,
+) -> SimResult:
+    """``plant`` under the stabilising PI with ``r`` (V, shape (N,)) added to its command, for N samples.
+
+    Raises
+    ------
+    SimulationError
+        The loop diverged.
+    """
+    inner = experiment_controller(scenario, kp=kp, integral_corner_hz=integral_corner_hz)
+    ctrl = InjectionController(inner, excitation=r, saturation=scenario.actuator.saturation)
+    res = simulate(plant, ctrl, duration=len(r) * plant.period, rng=rng, progress=progress, engine="reference")
+    if res.diverged_at is not None:
+        raise SimulationError(f"the experiment's loop diverged at t = {res.diverged_at:.4g} s; lower kp or the "
+                              "excitation's rms")
+    return res
+
+
 def run_experiment(
     scenario: Scenario,
     excitation: Excitation,
@@ -129,13 +155,8 @@ def run_experiment(
     if abs(excitation.spec.sample_period - T) > 1e-12 * T:
         raise ConfigError(f"the excitation's sample period {excitation.spec.sample_period} s differs from the "
                           f"config's {T} s", key="sampling.period")
-    inner = experiment_controller(scenario, kp=kp, integral_corner_hz=integral_corner_hz)
-    ctrl = InjectionController(inner, excitation=excitation.r, saturation=scenario.actuator.saturation)
-    res = simulate(sampled_plant(scenario), ctrl, duration=len(excitation.r) * T, rng=rng, progress=progress,
-                   engine="reference")
-    if res.diverged_at is not None:
-        raise SimulationError(f"the experiment's loop diverged at t = {res.diverged_at:.4g} s; lower kp or the "
-                              "excitation's rms")
+    res = injected_loop(scenario, sampled_plant(scenario), excitation.r, rng=rng, kp=kp,
+                        integral_corner_hz=integral_corner_hz, progress=progress)
     n = len(res.time)
     u_max = scenario.actuator.saturation
     saturated = float(np.mean(np.abs(res.control) >= u_max))

@@ -75,6 +75,26 @@ class FitResult:
     resolved: bool
 
 
+def fit_percent(measured: Array, model: Array) -> float:
+    """The NRMSE fit of MATLAB's ``compare``: 100 (1 - ||y - y_model|| / ||y - mean y||), %.
+
+    100 % is a perfect fit, 0 % no better than the mean of the data; it is negative when the
+    model is worse than that. ``measured`` and ``model`` have the same shape (real or complex).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y = np.array([1.0, 2.0, 3.0])
+    >>> fit_percent(y, y), fit_percent(y, np.full(3, 2.0))
+    (100.0, 0.0)
+    """
+    y, y_model = np.asarray(measured), np.asarray(model)
+    if y.shape != y_model.shape:
+        raise ConfigError(f"measured and model must have the same shape, found {y.shape} and {y_model.shape}",
+                          key="model")
+    return float(100.0 * (1.0 - np.linalg.norm(y - y_model) / np.linalg.norm(y - y.mean())))
+
+
 def _sk_modes(frf: FRFEstimate, structure: PlantStructure, *, iterations: int = 30) -> Array:
     """(N, 2) array of (f_i Hz, zeta_i) from the Sanathanan-Koerner fit, sorted by frequency."""
     N = structure.modes
@@ -195,9 +215,7 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
     JtJ = jac.T @ jac
     cov = np.linalg.pinv(JtJ) * (s2 if frf.averages == 0 else max(1.0, s2))  # 0: sigma known only in shape
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    G_fit = structure.response(theta, frf.frequency_hz)
-    G = frf.response
-    fit = 100.0 * (1.0 - np.linalg.norm(G_fit - G) / np.linalg.norm(G - G.mean()))
+    fit = fit_percent(frf.response, structure.response(theta, frf.frequency_hz))
     resolved = True
     for i in range(structure.modes):
         j = 3 + 3 * i
@@ -207,5 +225,5 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
                           f"exceeds its value {abs(theta[j]):.3g}; the data do not resolve {structure.modes} modes",
                           ConfigWarning, stacklevel=2)
     return FitResult(structure=structure, theta=theta, standard_errors=se, covariance=cov, start=start,
-                     chi2_reduced=s2, fit_percent=float(fit), bic=chi2 + p * np.log(m),
+                     chi2_reduced=s2, fit_percent=fit, bic=chi2 + p * np.log(m),
                      resolved=resolved)

@@ -16,7 +16,7 @@ constants of the filter (one period of 1 s for a band from 5 Hz).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.signal
@@ -53,6 +53,9 @@ class FRFEstimate:
         known only up to a factor.
     period
         T, the loop's sample period, s (the response is that of the sampled loop).
+    sensitivity
+        S_ru / S_rr, the measured response from the excitation to u: 1 / (1 + L) with L the
+        experiment's loop gain, shape (L,); empty when not measured (an FRF from a file).
     """
 
     frequency_hz: Array
@@ -62,11 +65,42 @@ class FRFEstimate:
     coherence: Array
     averages: int
     period: float  # s
+    sensitivity: Array = field(default_factory=lambda: np.zeros(0, dtype=complex))
+
+    @property
+    def loop_gain(self) -> Array:
+        """|L| = |S_rr / S_ru - 1|, the experiment's loop gain at each line (empty when not measured)."""
+        return np.asarray(np.abs(1.0 / self.sensitivity - 1.0)) if len(self.sensitivity) else np.zeros(0)
 
 
 def _csd(x: Array, y: Array, nperseg: int, fs: float) -> Array:
     return np.asarray(scipy.signal.csd(x, y, fs=fs, window="boxcar", nperseg=nperseg, noverlap=0, detrend=False,
                                        scaling="spectrum")[1])
+
+
+def highpass(*, low_hz: float, period: float, samples_per_period: int) -> tuple[Array, int]:
+    """The high-pass applied before the spectra, and the whole periods its transient and the loop's take.
+
+    Parameters
+    ----------
+    low_hz
+        The band's lowest frequency, Hz; the filter's corner is half of it (second order).
+    period
+        T, s.
+    samples_per_period
+        P, samples in one excitation period.
+
+    Returns
+    -------
+    sos, drop
+        The filter as second-order sections, and the number of leading periods to drop
+        (at least one, covering 16 time constants of the filter).
+    """
+    corner = 0.5 * low_hz  # Hz
+    settle = 16.0 / (np.sqrt(0.5) * 2.0 * np.pi * corner)  # s: its transient decays to e^-16
+    drop = max(1, int(np.ceil(settle / (samples_per_period * period) - 1e-9)))
+    sos = scipy.signal.butter(2, corner, btype="highpass", fs=1.0 / period, output="sos")
+    return np.asarray(sos), drop
 
 
 def estimate_frf(
@@ -113,15 +147,12 @@ def estimate_frf(
         raise ConfigError(f"the log lasts {duration:.4g} s, shorter than two periods ({2.0 / low:.4g} s) of the "
                           f"band's lowest frequency {low:g} Hz", key="log")
     periods = n // P
-    corner = 0.5 * low  # Hz, the high-pass below
-    settle = 16.0 / (np.sqrt(0.5) * 2.0 * np.pi * corner)  # s: its transient decays to e^-16
-    drop = max(1, int(np.ceil(settle / (P * period) - 1e-9)))
+    sos, drop = highpass(low_hz=low, period=period, samples_per_period=P)
     if periods < drop + 2:
         raise ConfigError(f"the log holds {n / P:.3g} excitation periods of {P * period:.4g} s; at least {drop + 2} "
                           f"are needed ({drop} transient, two averaged)", key="log")
     # One high-pass on r, u and z alike leaves S_rz / S_ru unchanged, and keeps the LOS drift
     # below the band from leaking into the band through the boxcar's sidelobes.
-    sos = scipy.signal.butter(2, corner, btype="highpass", fs=fs, output="sos")
     r_, u_, z_ = (scipy.signal.sosfilt(sos, x)[drop * P : periods * P] for x in (r, u, z))
     f = np.fft.rfftfreq(P, d=period)
     S_rr = np.asarray(scipy.signal.welch(r_, fs=fs, window="boxcar", nperseg=P, noverlap=0, detrend=False,
@@ -151,4 +182,4 @@ def estimate_frf(
                           f"{float(np.median(coherence)):.3g}); raise the excitation's rms or the log's length",
                           key="coherence")
     return FRFEstimate(frequency_hz=f[lines], response=G, direct=direct, sigma=sigma, coherence=coherence,
-                       averages=n_d, period=period)
+                       averages=n_d, period=period, sensitivity=S_ru / S_rr)

@@ -152,12 +152,14 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
-def frf_of_log(log: ExperimentLog, *, band_hz: tuple[float, float] | None = None) -> FRFEstimate:
+def frf_of_log(log: ExperimentLog, *, band_hz: tuple[float, float] | None = None,
+               check_coherence: bool = True) -> FRFEstimate:
     """The indirect FRF of a log, over its sidecar's band (or ``band_hz``), one excitation period per segment."""
     exc = log.meta.get("excitation", {})
     band = band_hz if band_hz is not None else (float(exc["band_hz"][0]), float(exc["band_hz"][1]))
     P = int(round(float(exc["period_s"]) / log.period))
-    return estimate_frf(r=log.r, u=log.u, z=log.z, period=log.period, samples_per_period=P, band_hz=band)
+    return estimate_frf(r=log.r, u=log.u, z=log.z, period=log.period, samples_per_period=P, band_hz=band,
+                        check_coherence=check_coherence)
 
 
 def identify(

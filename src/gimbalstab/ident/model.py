@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.errors import ConfigError
 from gimbalstab.model.lti import ContinuousSS, DiscreteSS, delayed_zoh
 from gimbalstab.model.plant import build_model
 from gimbalstab.params import GimbalParams, ModeParams, Scenario
@@ -83,6 +84,24 @@ class PlantStructure:
             modes=tuple(ModeParams(frequency_hz=float(f), damping=float(max(zeta, 0.0)), modal_gain=float(a) / kckt)
                         for f, zeta, a in modes),
         )
+
+    def theta_of(self, gimbal: GimbalParams, *, friction_damping: float = 0.0) -> Array:
+        """The parameter vector of a physical gimbal (the inverse of :meth:`gimbal`), with the config's delay.
+
+        Raises
+        ------
+        ConfigError
+            ``gimbal`` has another number of modes than this structure.
+        """
+        if len(gimbal.modes) != self.modes:
+            raise ConfigError(f"the structure has {self.modes} modes, found {len(gimbal.modes)}", key="gimbal.modes")
+        kckt = self.torque_gain
+        theta = [kckt / gimbal.inertia]
+        for m in gimbal.modes:
+            theta += [m.frequency_hz, m.damping, m.modal_gain * kckt]
+        theta += [friction_damping] if self.friction_damping else []
+        theta += [self.scenario.sampling.delay] if self.fit_delay else []
+        return np.asarray(theta, dtype=float)
 
     def response(self, theta: Array, frequency_hz: Array) -> Array:
         """z/u of the sampled loop at each frequency, V/V, complex shape (L,).

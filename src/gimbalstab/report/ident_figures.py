@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from gimbalstab.ident import Identification  # noqa: E402
+from gimbalstab.ident import FRFEstimate, Identification, Validation  # noqa: E402
 
 Array = np.ndarray
 
@@ -58,5 +58,41 @@ def identification_figure(result: Identification, *, truth: Array | None = None)
     ax_coh.axhline(0.5, color="k", ls=":", lw=0.8)
     ax_coh.set(xlabel="frequency (Hz)", ylabel="coherence", ylim=(0, 1.02))
     for ax in (ax_mag, ax_ph, ax_coh):
+        ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+def coherence_figure(frf: FRFEstimate) -> Figure:
+    """The coherence of z with the excitation at every line, against the 0.5 that identify needs."""
+    fig = Figure(figsize=(8.0, 3.0), layout="constrained")
+    ax = fig.subplots()
+    ax.semilogx(frf.frequency_hz, frf.coherence, ".", ms=3, color="#1f5aa6")
+    ax.axhline(0.5, color="k", ls=":", lw=0.8, label="0.5")
+    ax.set(xlabel="frequency (Hz)", ylabel="coherence", ylim=(0, 1.02),
+           title=f"coherence of z with the excitation, median {float(np.median(frf.coherence)):.3g}")
+    ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+def validation_figure(result: Validation) -> Figure:
+    """The logged z averaged over the periods against each simulated model, and the FRF against each model's."""
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    ax_t, ax_f = fig.subplots(2, 1)
+    colors = ("#d35400", "#2e8b57", "#8e44ad")
+    ax_t.plot(result.time, result.measured_period, color="#1f5aa6", lw=1.2, label="logged z, period average")
+    for m, c in zip(result.models, colors):
+        ax_t.plot(result.time, m.period_response, color=c, lw=0.9, ls="--",
+                  label=f"{m.label}: {m.period_percent:.1f} %")
+    ax_t.set(xlabel="time within the period (s)", ylabel="z, high-passed (V)",
+             title=f"period average of {result.averages} periods; noise limit {result.noise_limit[1]:.1f} %")
+    ax_t.legend(fontsize=8, loc="upper right")
+    f = result.frf.frequency_hz
+    ax_f.semilogx(f, 20 * np.log10(np.abs(result.frf.response)), ".", ms=3, color="#1f5aa6", label="logged, indirect")
+    for m, c in zip(result.models, colors):
+        ax_f.semilogx(f, 20 * np.log10(np.abs(m.frequency_response)), color=c, lw=1.0,
+                      label=f"{m.label}: {m.frf_percent:.1f} %")
+    ax_f.set(xlabel="frequency (Hz)", ylabel="|z/u| (dB)", title=f"FRF; noise limit {result.noise_limit[2]:.1f} %")
+    ax_f.legend(fontsize=8, loc="lower left")
+    for ax in (ax_t, ax_f):
         ax.grid(True, which="both", alpha=0.3)
     return fig
