@@ -168,3 +168,96 @@ def test_bad_experiment_options_give_one_line_and_write_nothing(tmp_path, capsys
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1 and message in lines[0], err
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def identified(logged: tuple[Path, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    cfg, out = logged
+    plant = tmp_path_factory.mktemp("plant") / "plant.toml"
+    from gimbalstab.cli import main
+
+    try:
+        main(["identify", str(out / "experiment.csv"), "--config", str(cfg), "--modes", "1", "--out", str(plant)])
+    except SystemExit as exc:
+        assert not exc.code
+    return plant
+
+
+def test_identify_on_a_log_of_its_own_config_gives_the_closed_loop_bias(identified: Path) -> None:
+    bias = strict_json(identified.with_suffix(".json"))["closed_loop_bias"]
+    band = bias["band"]
+    assert band["lines"] == 186 and band["frequency_hz"] == [5.0, 190.0]
+    for estimate in ("indirect", "direct"):
+        assert 0.0 < band[estimate]["rms_relative_error"] < 1.0
+
+
+def test_validate_writes_its_fits_and_figure(logged, identified, tmp_path, capsys) -> None:
+    _, out = logged
+    report = tmp_path / "v.json"
+    code, stdout, err = run(["validate", str(identified), str(out / "experiment.csv"), "--out", str(report),
+                             "--figure"], capsys)
+    assert code == 0, err
+    assert "noise limit" in stdout and "plant + friction damping b = " in stdout
+    doc = strict_json(report)
+    assert [m["label"].split(" ")[0] for m in doc["models"]] == ["plant", "plant"]
+    assert doc["periods_averaged"] == 4 and doc["lines"] == 186
+    for m in doc["models"]:
+        assert m["period_fit_percent"] > 0.0 and m["frf_fit_percent"] > 0.0
+    assert (tmp_path / "v.png").stat().st_size > 0 and (tmp_path / "v.svg").exists()
+
+
+@pytest.mark.parametrize(
+    "edit, plant_text, sidecar_drop, message",
+    [
+        ({"drop_column": "u"}, None, None, "experiment.csv: missing column(s) u; found t, r, z"),
+        ({"nan_at": (9, "r")}, None, None, "experiment.csv:r: row 10: must be finite, found 'nan'"),
+        ({}, "[sampling]\nperiod = 0.001\n", None,
+         "p.toml:sampling.period: is 0.001 s, but the log was sampled at 0.0025 s (its sidecar's period)"),
+        ({}, None, "controller", "experiment.json:controller: needs the stabilising controller"),
+        ({"keep_rows": 100}, None, None, "log: the log lasts 0.25 s, shorter than two periods"),
+    ],
+)
+def test_validate_bad_input_gives_one_line_exit_2_and_writes_nothing(logged, identified, tmp_path, capsys, edit,
+                                                                      plant_text, sidecar_drop, message) -> None:
+    data = _copy(logged, tmp_path)
+    _edit_csv(data, **edit)
+    if sidecar_drop:
+        side = tmp_path / "experiment.json"
+        side.write_text(json.dumps({k: v for k, v in strict_json(side).items() if k != sidecar_drop}), encoding="utf-8")
+    plant = tmp_path / "p.toml"
+    plant.write_text(plant_text if plant_text is not None else identified.read_text(encoding="utf-8"), encoding="utf-8")
+    report = tmp_path / "out" / "v.json"
+    code, out, err = run(["validate", str(plant), str(data), "--out", str(report), "--figure"], capsys)
+    lines = error_lines(err)
+    assert code == 2 and out == "" and len(lines) == 1, err
+    assert lines[0].startswith(f"gimbalstab: error: {message}"), lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_validate_refuses_an_frf_and_a_missing_plant(identified, tmp_path, capsys) -> None:
+    frf = tmp_path / "frf.csv"
+    frf.write_text("frequency_hz,re,im\n10,1,0\n20,0.5,0.1\n", encoding="utf-8")
+    code, _, err = run(["validate", str(identified), str(frf)], capsys)
+    assert code == 2 and error_lines(err) == ["gimbalstab: error: frf.csv: is an FRF; validate needs an experiment "
+                                              "log (t, r, u, z with its .json sidecar)"]
+    code, _, err = run(["validate", str(tmp_path / "none.toml"), str(frf)], capsys)
+    assert code == 2 and "file not found" in error_lines(err)[0]
+
+
+@pytest.mark.parametrize("figure", [True, False])
+def test_a_log_without_coherence_is_an_error_with_its_figure(logged, tmp_path, capsys, figure: bool) -> None:
+    cfg, _ = logged
+    quiet = tmp_path / "quiet"
+    code, _, err = run(["experiment", "--config", str(cfg), "--duration", "6", "--rms", "0.001", "--out", str(quiet)],
+                       capsys)
+    assert code == 0, err
+    plant = tmp_path / "out" / "plant.toml"
+    code, out, err = run(["identify", str(quiet / "experiment.csv"), "--config", str(cfg), "--modes", "1", "--out",
+                          str(plant), *(["--figure"] if figure else [])], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "coherence: the coherence of z with the excitation is below 0.5" in lines[0]
+    if figure:
+        assert lines[0].endswith(f"see {tmp_path / 'out' / 'plant_coherence.png'}")
+        assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["plant_coherence.png", "plant_coherence.svg"]
+    else:
+        assert lines[0].endswith("(--figure draws the coherence)") and not (tmp_path / "out").exists()
