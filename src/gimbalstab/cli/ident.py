@@ -141,7 +141,7 @@ def identify(
             source = replace(source, frequency_hz=source.frequency_hz[keep], response=source.response[keep],
                              direct=source.direct[keep], sigma=source.sigma[keep], coherence=source.coherence[keep])
         result = run_identify(source, scenario=s, modes=n, fit_delay=delay)
-        bias, truth = None, None
+        bias, truth, coulomb = None, None, False
     else:
         log = load_log(data)
         result = run_identify(_frf_or_coherence_figure(log, band=band, out=out, figure=figure), scenario=s, modes=n,
@@ -150,6 +150,7 @@ def identify(
         truth = linear_truth(s, result.frf.frequency_hz) if log.meta.get("config_hash") == config_hash(
             scenario_to_dict(s)) else None
         bias = closed_loop_bias(result.frf, truth) if truth is not None else None
+        coulomb = s.friction.law != "coulomb_viscous" or s.friction.coulomb_torque > 0
     text = plant_toml(result, source=data.name)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")
@@ -160,11 +161,13 @@ def identify(
         from gimbalstab.report.figures import save_figure
         from gimbalstab.report.ident_figures import identification_figure
 
-        written += save_figure(identification_figure(result, truth=truth if bias is not None else None),
-                               out.with_name(f"{out.stem}_frf"))
+        written += save_figure(identification_figure(result, truth=truth, truth_label="the config's plant, "
+                                                     "no Coulomb friction"), out.with_name(f"{out.stem}_frf"))
     typer.echo(identification_table(result))
     if bias is not None:
-        typer.echo(bias_note(bias))
+        typer.echo(bias_note(bias) + (" The config's Coulomb friction is not in that plant; near the crossover it acts "
+                                      "as a damping, which the indirect estimate measures and the fit reports as "
+                                      "friction_damping." if coulomb else ""))
     typer.echo(f"wrote {', '.join(str(p) for p in written)}")
 
 

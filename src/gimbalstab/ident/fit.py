@@ -61,7 +61,7 @@ class FitResult:
     bic
         chi^2 + p ln(2 L), the Bayesian information criterion ``modes="auto"`` minimises.
     resolved
-        Whether every mode's gain exceeds its standard error.
+        Whether every mode's damping and gain exceed their standard errors.
     """
 
     structure: PlantStructure
@@ -184,7 +184,7 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
         The model order and what is fixed.
 
     A mode the linear fit does not find starts at the line the model with the others misses
-    most; a mode whose gain's standard error exceeds its value gives a :class:`ConfigWarning`.
+    most; a mode whose damping's or gain's standard error exceeds its value gives a :class:`ConfigWarning`.
 
     Raises
     ------
@@ -218,12 +218,14 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
     fit = fit_percent(frf.response, structure.response(theta, frf.frequency_hz))
     resolved = True
     for i in range(structure.modes):
-        j = 3 + 3 * i
-        if se[j] > abs(theta[j]):
-            resolved = False
-            warnings.warn(f"gimbal.modes[{i}] ({theta[j - 2]:.4g} Hz): its gain's standard error {se[j]:.3g} "
-                          f"exceeds its value {abs(theta[j]):.3g}; the data do not resolve {structure.modes} modes",
-                          ConfigWarning, stacklevel=2)
+        j = 1 + 3 * i
+        for k, what in ((j + 1, "damping"), (j + 2, "gain")):  # the frequency's error is never that large
+            if se[k] > abs(theta[k]):
+                resolved = False
+                warnings.warn(f"gimbal.modes[{i}] ({theta[j]:.4g} Hz): its {what}'s standard error {se[k]:.3g} "
+                              f"exceeds its value {abs(theta[k]):.3g}; the data do not resolve {structure.modes} modes",
+                              ConfigWarning, stacklevel=2)
+                break
     return FitResult(structure=structure, theta=theta, standard_errors=se, covariance=cov, start=start,
                      chi2_reduced=s2, fit_percent=fit, bic=chi2 + p * np.log(m),
                      resolved=resolved)

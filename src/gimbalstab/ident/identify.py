@@ -182,7 +182,7 @@ def identify(
         The config: its gyro, actuator gains and sampling are held fixed.
     modes
         N, the number of flexible modes, or ``"auto"``: among the N in 0..4 whose every mode's
-        gain exceeds its standard error, the one of least BIC (chi^2 + p ln(2 L), chi^2
+        damping and gain exceed their standard errors, the one of least BIC (chi^2 + p ln(2 L), chi^2
         weighted by the FRF's own standard deviations, L lines, p parameters).
     fit_delay
         Fit the computation delay in [0, T] instead of taking the config's.

@@ -17,7 +17,7 @@ from gimbalstab.ident import FRFEstimate, Identification, Validation  # noqa: E4
 Array = np.ndarray
 
 
-def identification_figure(result: Identification, *, truth: Array | None = None) -> Figure:
+def identification_figure(result: Identification, *, truth: Array | None = None, truth_label: str = "true") -> Figure:
     """Magnitude and phase of the indirect and direct estimates, the fit with +-2 sigma, and the coherence.
 
     Parameters
@@ -27,6 +27,8 @@ def identification_figure(result: Identification, *, truth: Array | None = None)
     truth
         Optionally the true response at ``result.frf.frequency_hz`` (V/V, complex), e.g. from a
         simulated experiment, drawn for comparison.
+    truth_label
+        Its legend entry.
     """
     frf = result.frf
     f = frf.frequency_hz
@@ -42,7 +44,7 @@ def identification_figure(result: Identification, *, truth: Array | None = None)
     lo, hi = np.maximum(np.abs(fit) - 2 * band, 1e-300), np.abs(fit) + 2 * band
     ax_mag.fill_between(f, 20 * np.log10(lo), 20 * np.log10(hi), color="k", alpha=0.15, lw=0, label="fit +- 2 sigma")
     if truth is not None:
-        ax_mag.semilogx(f, db(truth), "--", color="#2e8b57", lw=1.0, label="true")
+        ax_mag.semilogx(f, db(truth), "--", color="#2e8b57", lw=1.0, label=truth_label)
     ax_mag.set(ylabel="|z/u| (dB)", title=f"FRF fit {result.fit.fit_percent:.1f} %, reduced chi-square "
                f"{result.fit.chi2_reduced:.3g}")
     ax_mag.legend(fontsize=8, loc="lower left")
