@@ -261,3 +261,36 @@ def test_a_log_without_coherence_is_an_error_with_its_figure(logged, tmp_path, c
         assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["plant_coherence.png", "plant_coherence.svg"]
     else:
         assert lines[0].endswith("(--figure draws the coherence)") and not (tmp_path / "out").exists()
+
+
+def _readme_walk_through() -> tuple[str, list[str]]:
+    """The config and the commands of the README's walk-through on a new gimbal."""
+    text = (Path(__file__).parents[2] / "README.md").read_text(encoding="utf-8")
+    section = text.split("### A walk-through on a new gimbal", 1)[1].split("\n### ", 1)[0]
+    config = section.split("    # new_gimbal.toml\n", 1)[1]
+    config_lines = []
+    for line in config.splitlines():
+        if line and not line.startswith("    "):
+            break
+        config_lines.append(line[4:])
+    commands = [line.strip() for line in section.splitlines() if line.startswith("    gimbalstab ")]
+    return "\n".join(config_lines) + "\n", commands
+
+
+def test_the_readme_walk_through_runs(tmp_path, capsys, monkeypatch) -> None:
+    """The README's commands, in order, on a shorter experiment (6 s, 8 substeps) of the same gimbal."""
+    import shlex
+
+    config, commands = _readme_walk_through()
+    assert [c.split()[1] for c in commands] == ["experiment", "identify", "validate", "design", "codegen"]
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "new_gimbal.toml").write_text(config + "\n[sampling]\nsubsteps = 8\n", encoding="utf-8")
+    for command in commands:
+        argv = shlex.split(command)[1:]
+        argv += ["--duration", "6"] if argv[0] == "experiment" else []
+        code, _, err = run(argv, capsys)
+        assert code == 0, (command, err)
+    mode = strict_json(tmp_path / "plant.json")["physical"]["modes"][0]
+    assert mode["frequency_hz"]["value"] == pytest.approx(140.0, rel=0.01)
+    assert len(strict_json(tmp_path / "plant_validation.json")["models"]) == 2
+    assert (tmp_path / "c_plant" / "gs_lqg.c").is_file()
