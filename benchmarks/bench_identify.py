@@ -8,6 +8,13 @@ best of a few repeats; the ratio fit / FRF shows where the time goes.
 Not a test: it prints figures and never fails on a time.
 
     python benchmarks/bench_identify.py [--json]
+
+With ``--damping SUBSTEPS`` it measures instead how well the mode's damping is recovered at that
+many plant substeps, on seeds 1 to 5 (about 10 s a seed at 64): the error in % and in standard
+errors, and the friction damping b the fit found. ``--friction coulomb|none|viscous`` chooses the
+truth's friction (the preset's Coulomb law; none; a linear damper of 70 in-oz s/rad).
+
+    python benchmarks/bench_identify.py --damping 64 [--friction coulomb|none|viscous]
 """
 
 from __future__ import annotations
@@ -36,12 +43,47 @@ def best(fn: Any, repeat: int) -> float:
     return min(times)
 
 
+#: The truth's friction of ``--friction``.
+FRICTION = {
+    "coulomb": {},
+    "none": {"coulomb_torque": 0.0},
+    "viscous": {"law": "coulomb_viscous", "coulomb_torque": 0.0, "coulomb_viscous": {"viscous_coefficient": 70.0}},
+}
+
+
+def damping_recovery(substeps: int, friction: str, seeds: range) -> list[dict[str, float]]:
+    """Per seed: the brassboard mode's damping error (%, standard errors) and the fitted b, at ``substeps``."""
+    s = load_scenario(overrides={"sampling": {"substeps": substeps}, "friction": FRICTION[friction]})
+    true = s.gimbal.modes[0].damping
+    e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0, periods=30,
+                                         sample_period=s.sampling.period))
+    rows = []
+    for seed in seeds:
+        result = identify(run_experiment(s, e, rng=np.random.default_rng(seed)), scenario=s, modes=1)
+        zeta, se = result.parameter("modes[0].damping")
+        rows.append({"seed": seed, "damping": zeta, "error_percent": 100.0 * (zeta - true) / true,
+                     "error_sigma": (zeta - true) / se, "friction_damping": result.parameter("friction_damping")[0]})
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--damping", type=int, metavar="SUBSTEPS", help="measure the damping's recovery instead")
+    ap.add_argument("--friction", choices=sorted(FRICTION), default="coulomb")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the brassboard's near-Nyquist ConfigWarning
+    if args.damping is not None:
+        rows = damping_recovery(args.damping, args.friction, range(1, 6))
+        if args.json:
+            print(json.dumps(rows))
+            return
+        print(f"brassboard, {args.damping} substeps, friction {args.friction}: the mode's damping (true 0.01)")
+        for r in rows:
+            print(f"  seed {r['seed']}: {r['error_percent']:+6.1f} %  {r['error_sigma']:+5.1f} sigma  "
+                  f"b = {r['friction_damping']:6.1f} in-oz s/rad")
+        return
     s = load_scenario()
     e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0, periods=30,
                                          sample_period=s.sampling.period))

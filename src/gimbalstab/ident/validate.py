@@ -211,9 +211,14 @@ def validate(
                      "the plant was simulated without it")
     models = []
     for i, (label, s, b) in enumerate(runs):
+
+        def part(f: float, i: int = i) -> None:
+            if progress is not None:
+                progress((i + f) / len(runs))
+
         plant = sampled_plant(s, friction=b > 0, base_motion=False, gyro_noise=False)
         res = injected_loop(s, plant, log.r, rng=np.random.default_rng(0), kp=kp, integral_corner_hz=corner,
-                            progress=None if progress is None else lambda f, i=i: progress((i + f) / len(runs)))
+                            progress=part)
         simulated = periods_of(res.measurement)
         structure = PlantStructure(scenario=s, modes=len(s.gimbal.modes), friction_damping=True)
         G = structure.response(structure.theta_of(s.gimbal, friction_damping=b), frf.frequency_hz)
@@ -221,8 +226,8 @@ def validate(
             label=label, time_percent=fit_percent(measured.ravel(), simulated.ravel()),
             period_percent=fit_percent(z_bar, simulated.mean(axis=0)), frf_percent=fit_percent(frf.response, G),
             period_response=simulated.mean(axis=0), frequency_response=G))
-    return Validation(models=tuple(models), noise_limit=noise_limit, time=np.arange(P) * T, measured_period=z_bar, frf=frf,
-                      averages=n_d, notes=tuple(notes))
+    return Validation(models=tuple(models), noise_limit=noise_limit, time=np.arange(P) * T, measured_period=z_bar,
+                      frf=frf, averages=n_d, notes=tuple(notes))
 
 
 #: The loop gains |L| that count as "near the crossover" in :func:`closed_loop_bias`.
