@@ -3,7 +3,8 @@
 The log is the brassboard's default experiment (multisine 5-190 Hz, 2 V rms, thirty one-second
 periods, 64 substeps, friction, base motion and gyro noise on). Timed: the FRF estimate alone
 (the baseline, measured in the same run), the fit, and the whole ``identify`` call, each the
-best of a few repeats; the ratio fit / FRF shows where the time goes.
+best of a few repeats; the ratio fit / FRF shows where the time goes. ``validate`` (the plant
+and the plant with its friction damping, simulated on the log's excitation) is timed once.
 
 Not a test: it prints figures and never fails on a time.
 
@@ -12,9 +13,10 @@ Not a test: it prints figures and never fails on a time.
 With ``--damping SUBSTEPS`` it measures instead how well the mode's damping is recovered at that
 many plant substeps, on seeds 1 to 5 (about 10 s a seed at 64): the error in % and in standard
 errors, and the friction damping b the fit found. ``--friction coulomb|none|viscous`` chooses the
-truth's friction (the preset's Coulomb law; none; a linear damper of 70 in-oz s/rad).
+truth's friction (the preset's Coulomb law; none; a linear damper of 70 in-oz s/rad), and
+``--seconds`` the experiment's length.
 
-    python benchmarks/bench_identify.py --damping 64 [--friction coulomb|none|viscous]
+    python benchmarks/bench_identify.py --damping 64 [--friction coulomb|none|viscous] [--seconds 30]
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 
 from gimbalstab.config import load_scenario
 from gimbalstab.ident import ExcitationSpec, PlantStructure, design_excitation, fit_structure, frf_of_log, identify
-from gimbalstab.ident import run_experiment
+from gimbalstab.ident import run_experiment, validate
 
 TARGET = 10.0  # s
 
@@ -51,12 +53,12 @@ FRICTION = {
 }
 
 
-def damping_recovery(substeps: int, friction: str, seeds: range) -> list[dict[str, float]]:
+def damping_recovery(substeps: int, friction: str, seeds: range, *, seconds: int = 30) -> list[dict[str, float]]:
     """Per seed: the brassboard mode's damping error (%, standard errors) and the fitted b, at ``substeps``."""
     s = load_scenario(overrides={"sampling": {"substeps": substeps}, "friction": FRICTION[friction]})
     true = s.gimbal.modes[0].damping
-    e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0, periods=30,
-                                         sample_period=s.sampling.period))
+    e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0,
+                                         periods=seconds, sample_period=s.sampling.period))
     rows = []
     for seed in seeds:
         result = identify(run_experiment(s, e, rng=np.random.default_rng(seed)), scenario=s, modes=1)
@@ -72,14 +74,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--damping", type=int, metavar="SUBSTEPS", help="measure the damping's recovery instead")
     ap.add_argument("--friction", choices=sorted(FRICTION), default="coulomb")
+    ap.add_argument("--seconds", type=int, default=30, help="length of the --damping experiments, s")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the brassboard's near-Nyquist ConfigWarning
     if args.damping is not None:
-        rows = damping_recovery(args.damping, args.friction, range(1, 6))
+        rows = damping_recovery(args.damping, args.friction, range(1, 6), seconds=args.seconds)
         if args.json:
             print(json.dumps(rows))
             return
-        print(f"brassboard, {args.damping} substeps, friction {args.friction}: the mode's damping (true 0.01)")
+        print(f"brassboard, {args.seconds} s, {args.damping} substeps, friction {args.friction}: the mode's damping "
+              "(true 0.01)")
         for r in rows:
             print(f"  seed {r['seed']}: {r['error_percent']:+6.1f} %  {r['error_sigma']:+5.1f} sigma  "
                   f"b = {r['friction_damping']:6.1f} in-oz s/rad")
@@ -95,9 +99,11 @@ def main() -> None:
     t_fit = best(lambda: fit_structure(frf, PlantStructure(scenario=s, modes=1)), args.repeat)
     t_all = best(lambda: identify(log, scenario=s, modes=1), args.repeat)
     t_auto = best(lambda: identify(log, scenario=s, modes="auto"), 1)
+    b = identify(log, scenario=s, modes=1).parameter("friction_damping")[0]
+    t_val = best(lambda: validate(log, scenario=s, friction_damping=b), 1)
     out = {
         "experiment_s": t_exp, "frf_s": t_frf, "fit_s": t_fit, "identify_s": t_all, "identify_auto_s": t_auto,
-        "fit_over_frf": t_fit / t_frf, "identify_over_target": t_all / TARGET,
+        "validate_s": t_val, "fit_over_frf": t_fit / t_frf, "identify_over_target": t_all / TARGET,
     }
     if args.json:
         print(json.dumps(out))
@@ -107,6 +113,7 @@ def main() -> None:
     print(f"  fit, 1 mode         {t_fit * 1e3:8.1f} ms  ({t_fit / t_frf:.1f} x the FRF)")
     print(f"  identify, 1 mode    {t_all * 1e3:8.1f} ms  ({t_all / TARGET:.3f} of the {TARGET:g} s target)")
     print(f"  identify, auto 0-4  {t_auto * 1e3:8.1f} ms  ({t_auto / TARGET:.3f} of the target)")
+    print(f"  validate, 2 models  {t_val * 1e3:8.1f} ms  ({t_val / t_exp:.1f} x the experiment)")
 
 
 if __name__ == "__main__":

@@ -158,15 +158,18 @@ def validate(
 
     Examples
     --------
+    A frictionless gimbal with a noiseless gyro is fitted exactly by its own plant:
+
     >>> import numpy as np
     >>> from gimbalstab.config import load_scenario
     >>> from gimbalstab.ident import ExcitationSpec, design_excitation, run_experiment
-    >>> s = load_scenario(overrides={"sampling": {"substeps": 4}})
-    >>> e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0,
-    ...                                      periods=6, sample_period=s.sampling.period))
-    >>> v = validate(run_experiment(s, e, rng=np.random.default_rng(1)), scenario=s)
-    >>> bool(v.models[0].period_percent > 50.0)
-    True
+    >>> quiet = load_scenario(overrides={"sampling": {"substeps": 4}, "friction": {"coulomb_torque": 0.0},
+    ...                                  "gyro_noise": {"psd": 0.0}})
+    >>> spec = ExcitationSpec(band_low_hz=10.0, band_high_hz=150.0, rms=1.0, period_s=0.5, periods=8,
+    ...                       sample_period=quiet.sampling.period)
+    >>> log = run_experiment(quiet, design_excitation(spec), rng=np.random.default_rng(0))
+    >>> [round(m.period_percent, 3) for m in validate(log, scenario=quiet).models]
+    [100.0]
     """
     T = scenario.sampling.period
     if abs(T - log.period) > 1e-9 * log.period:
