@@ -1,0 +1,14 @@
+"""The self-tuning LQG: a gain schedule over a mode's frequency, an online estimate, a supervisor (docs/selftune.md)."""
+
+from gimbalstab.selftune.build import SelfTuneDesign, design_selftune, fallback_design
+from gimbalstab.selftune.controller import SelfTuneTrace, SelfTuningLQG
+from gimbalstab.selftune.estimator import ModeFrequencyEstimator
+from gimbalstab.selftune.schedule import GainSchedule, design_schedule, with_mode_frequency
+from gimbalstab.selftune.spec import FallbackSpec, SelfTuneSpec, SupervisorSpec
+from gimbalstab.selftune.supervisor import Supervisor, Switch
+
+__all__ = [
+    "FallbackSpec", "GainSchedule", "ModeFrequencyEstimator", "SelfTuneDesign", "SelfTuneSpec", "SelfTuneTrace",
+    "SelfTuningLQG", "Supervisor", "SupervisorSpec", "Switch", "design_schedule", "design_selftune",
+    "fallback_design", "with_mode_frequency",
+]
