@@ -222,6 +222,7 @@ def run(argv: list[str] | None = None) -> None:
     from gimbalstab.cli import tradeoff  # noqa: F401  (registers `tradeoff`)
     from gimbalstab.cli import study  # noqa: F401  (registers the `study` group: `study friction`)
     from gimbalstab.cli import ident  # noqa: F401  (registers `experiment` and `identify`)
+    from gimbalstab.cli import selftune  # noqa: F401  (registers `selftune`)
 
     warnings.showwarning = _show_warning
     command = typer.main.get_command(app)

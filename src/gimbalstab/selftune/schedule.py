@@ -112,8 +112,8 @@ class GainSchedule:
         return np.array([d.plant.C @ d.P @ d.plant.C + d.plant.Rd for d in self.designs])
 
 
-def design_schedule(scenario: Scenario, spec: SelfTuneSpec) -> GainSchedule:
-    """Design the paper's LQG at every grid frequency of ``spec``.
+def check_range(scenario: Scenario, spec: SelfTuneSpec) -> float:
+    """The nominal frequency of the scheduled mode, Hz, after checking the spec against the scenario.
 
     Raises
     ------
@@ -135,6 +135,12 @@ def design_schedule(scenario: Scenario, spec: SelfTuneSpec) -> GainSchedule:
     if hi >= nyquist:
         raise ConfigError(f"must stay below the Nyquist frequency {nyquist:g} Hz, found [{lo:g}, {hi:g}]",
                           key="selftune.frequency_range_hz")
+    return float(nominal)
+
+
+def design_schedule(scenario: Scenario, spec: SelfTuneSpec) -> GainSchedule:
+    """Design the paper's LQG at every grid frequency of ``spec`` (checked by :func:`check_range` first)."""
+    nominal = check_range(scenario, spec)
     grid = np.array(spec.grid_hz)
     designs = tuple(design_at_frequency(scenario, mode=spec.mode, frequency_hz=f) for f in grid)
-    return GainSchedule(grid_hz=grid, designs=designs, mode=spec.mode, nominal_hz=float(nominal))
+    return GainSchedule(grid_hz=grid, designs=designs, mode=spec.mode, nominal_hz=nominal)

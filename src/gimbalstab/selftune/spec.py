@@ -14,6 +14,11 @@ from dataclasses import dataclass
 from gimbalstab.errors import ConfigError
 
 
+#: The default schedule range, as multiples of the nominal mode frequency: the static offsets
+#: 0.7 to 1.15 with a margin, below the Nyquist frequency of the brassboard (1.2 times at 2.5 ms).
+DEFAULT_RANGE_SCALES: tuple[float, float] = (0.65, 1.175)
+
+
 def _finite_positive(value: object, key: str, unit: str) -> None:
     if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
         raise ConfigError(f"must be a finite number > 0{unit}, found {value!r}", key=key)
