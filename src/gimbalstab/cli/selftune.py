@@ -11,7 +11,7 @@ from gimbalstab.cli.app import app, command_line, option_keys, out_path, progres
 from gimbalstab.config.selftune import load_selftune_config
 from gimbalstab.report.selftune import selftune_table, write_selftune
 from gimbalstab.selftune.build import design_selftune
-from gimbalstab.selftune.offsets import static_offsets
+from gimbalstab.selftune.offsets import check_run_length, static_offsets
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset, with an optional [selftune] table."
 
@@ -28,10 +28,11 @@ def selftune(
     """Static mode offsets: the self-tuning LQG, the paper's fixed LQG, the robust fallback and the oracle LQG."""
     scenario, spec, offsets = load_selftune_config(config)
     if duration is not None:
-        with option_keys(duration="--duration"):
+        with option_keys(duration="--duration", **{"selftune.static_offsets.duration": "--duration"}):
             offsets = dataclasses.replace(offsets, duration=duration)
-    with staged_output(out) as stage:  # a bad --out fails before the design and the runs
-        design = design_selftune(scenario, spec)
+            check_run_length(scenario, offsets)
+    design = design_selftune(scenario, spec)  # a grid too coarse is refused before any output
+    with staged_output(out) as stage:
         with progress_display() as bar:
             table = static_offsets(scenario, design, offsets, progress=bar)
         written = published(write_selftune(table, design, stage, command=command_line(ctx)), stage=stage, out=out)

@@ -41,7 +41,7 @@ from gimbalstab.config.loader import _resolve_files, load_scenario, read_toml
 from gimbalstab.config.schema import key_path
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
-from gimbalstab.selftune.offsets import StaticOffsetSpec
+from gimbalstab.selftune.offsets import StaticOffsetSpec, check_run_length
 from gimbalstab.selftune.schedule import check_range
 from gimbalstab.selftune.spec import DEFAULT_RANGE_SCALES, FallbackSpec, SelfTuneSpec, SupervisorSpec
 
@@ -129,6 +129,7 @@ def selftune_specs(data: dict[str, Any], scenario: Scenario) -> tuple[SelfTuneSp
     except ConfigError as exc:
         raise exc.with_prefix(where) from None
     check_range(scenario, spec)
+    check_run_length(scenario, offsets)
     return spec, offsets
 
 

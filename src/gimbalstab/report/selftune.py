@@ -59,7 +59,7 @@ def selftune_figure(table: StaticOffsetTable) -> Figure:
         if not np.all(ok):
             top.plot(scale[~ok], np.full((~ok).sum(), ceiling), "x", color=COLORS[c], ms=8, mew=2,
                      label=f"{label}: unstable")
-    top.set(ylabel="LOS-rate rms (mrad/s)", yscale="log",
+    top.set(ylabel="LOS-rate rms (mrad/s)", ylim=(0.0, 1.05 * ceiling),
             title=f"static mode offset, {len(table.seeds)} seeds x {table.duration:g} s")
     top.legend(fontsize=7, loc="upper center")
     est = np.array([np.mean(r.estimate_hz) for r in table.rows])

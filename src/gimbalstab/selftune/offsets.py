@@ -154,6 +154,19 @@ class StaticOffsetTable:
                 "controllers": list(CONTROLLERS), "summary": self.summary(), "rows": [r.to_dict() for r in self.rows]}
 
 
+def check_run_length(scenario: Scenario, spec: StaticOffsetSpec) -> None:
+    """Refuse runs no longer than the start-up that statistics skip.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``selftune.static_offsets.duration``.
+    """
+    if not spec.duration > scenario.simulation.discard:
+        raise ConfigError(f"must be longer than simulation.discard = {scenario.simulation.discard} s, "
+                          f"found {spec.duration!r}", key="selftune.static_offsets.duration")
+
+
 def _rms(plant: SampledPlant, controller: Controller, *, scenario: Scenario, seed: int, duration: float) -> float:
     r = simulate(plant, controller, duration=duration, rng=np.random.default_rng(seed))
     m = run_metrics(r, discard=scenario.simulation.discard, saturation=scenario.actuator.saturation)
@@ -167,11 +180,9 @@ def static_offsets(scenario: Scenario, design: SelfTuneDesign, spec: StaticOffse
     Raises
     ------
     ConfigError
-        ``selftune.static_offsets.duration`` not longer than ``simulation.discard``.
+        From :func:`check_run_length`.
     """
-    if not spec.duration > scenario.simulation.discard:
-        raise ConfigError(f"must be longer than simulation.discard = {scenario.simulation.discard} s, "
-                          f"found {spec.duration!r}", key="selftune.static_offsets.duration")
+    check_run_length(scenario, spec)
     mode, f0 = design.schedule.mode, design.schedule.nominal_hz
     paper = design_scenario(scenario)
     rows, done, total = [], 0, len(spec.scales) * len(spec.seeds)
