@@ -38,7 +38,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from gimbalstab.config.loader import _resolve_files, load_scenario, read_toml
-from gimbalstab.config.schema import key_path
+from gimbalstab.config.schema import _first_error
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.selftune.offsets import StaticOffsetSpec, check_run_length
@@ -102,11 +102,7 @@ def selftune_specs(data: dict[str, Any], scenario: Scenario) -> tuple[SelfTuneSp
     try:
         doc = _SelfTune.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        key = key_path(("selftune", *err["loc"]))
-        if err["type"] == "extra_forbidden":
-            raise ConfigError("unknown key", key=key) from None
-        raise ConfigError(f"{err['msg']}, found {err.get('input')!r}", key=key) from None
+        raise _first_error(exc).with_prefix("selftune") from None
     top = _given(doc)
     if "frequency_range_hz" not in top:
         modes, mode = scenario.gimbal.modes, top.get("mode", 0)
