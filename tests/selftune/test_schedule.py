@@ -7,6 +7,7 @@ import dataclasses
 import control  # the test-time oracle
 import numpy as np
 import pytest
+import scipy.linalg
 
 from gimbalstab.analysis.loop import fixed_gain_loop
 from gimbalstab.errors import ConfigError
@@ -52,7 +53,7 @@ def test_interpolation_error_is_second_order(brassboard):
 
 
 def test_gyro_noise_rms_agrees_with_python_control(brassboard):
-    """The Lyapunov solution against |T(e^jw)|^2 integrated over the circle, from python-control's own loop."""
+    """The Lyapunov solution on our loop against the same on python-control's own sampling and interconnection."""
     s = with_mode_frequency(brassboard, mode=0, frequency_hz=160.0)
     form = design_at_frequency(brassboard, mode=0, frequency_hz=166.0).controller()
     T = s.sampling.period
@@ -62,14 +63,17 @@ def test_gyro_noise_rms_agrees_with_python_control(brassboard):
     from gimbalstab.model.plant import scenario_model
 
     m = scenario_model(s)
-    P = control.sample_system(m.to_control(), T, method="zoh")  # u -> [LOS rate, gyro rate]
-    K = form.to_control()[0, 0]  # z -> u, cmd = 0
-    P_los, P_z = P[0, 0], -m.error_gain * m.scale_factor * P[1, 0]
-    w = np.linspace(-np.pi, np.pi, 400_001)[:-1]
-    zs = np.exp(1j * w)
-    H = P_los(zs) * K(zs) / (1.0 - K(zs) * P_z(zs))  # v -> u -> LOS rate
-    oracle = np.sqrt(noise * np.mean(np.abs(H) ** 2))
-    assert ours == pytest.approx(oracle, rel=1e-4)
+    P = control.sample_system(m.to_control(), T, method="zoh", name="P")  # u -> [los_rate, gyro_rate]
+    gain = -m.error_gain * m.scale_factor
+    Z = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[gain, 1.0]], dt=T,
+                   inputs=["gyro_rate", "v"], outputs=["z"], name="Z")  # z = -10 K_G gyro_rate + v
+    Kd = form.to_control()
+    K = control.ss(Kd.A, Kd.B[:, :1], Kd.C, Kd.D[:, :1], dt=T, inputs=["z"], outputs=["u"], name="K")  # cmd = 0
+    H = control.interconnect([P, Z, K], inplist=["v"], outlist=["los_rate"])
+    A, B, C, D = (np.asarray(x) for x in control.ssdata(H))
+    X = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
+    oracle = np.sqrt(noise * (C @ X @ C.T + D @ D.T)[0, 0])
+    assert ours == pytest.approx(oracle, rel=1e-6)  # the two ZOH computations agree to about 1e-7
 
 
 def test_the_check_passes_a_fine_grid_and_reports_every_point(brassboard, narrow_schedule, narrow_spec):
