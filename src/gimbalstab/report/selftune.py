@@ -27,13 +27,15 @@ def _mrad(x: float) -> str:
 
 def selftune_table(table: StaticOffsetTable) -> str:
     """The static-offset table as text: mean rms per controller, the ratio to the oracle, the estimate."""
-    header = ("scale", "f (Hz)", "self-tuning", "paper fixed", "robust fixed", "oracle", "self/oracle",
-              "estimate (Hz)", "scheduled")
+    header = ("scale", "f (Hz)", "self-tuning", "paper fixed", "(its radius)", "robust fixed", "oracle",
+              "self/oracle", "estimate (Hz)", "scheduled")
     rows = [(f"{r.scale:.2f}", f"{r.frequency_hz:.1f}", _mrad(r.mean("selftune")), _mrad(r.mean("fixed")),
+             f"{r.fixed_spectral_radius:.4f}",
              _mrad(r.mean("robust")), _mrad(r.mean("oracle")), f"{r.ratio_to_oracle:.3f}",
              f"{np.mean(r.estimate_hz):.1f}", f"{100 * np.mean(r.scheduled_fraction):.0f} %") for r in table.rows]
     s = table.summary()
-    lines = [f"LOS-rate rms (mrad/s), mean over {len(table.seeds)} seeds of {table.duration:g} s",
+    lines = [f"LOS-rate rms (mrad/s), mean over {len(table.seeds)} seeds of {table.duration:g} s; 'unstable': a run "
+             "diverged or sat at the saturation; (its radius): the paper's LQG's linear closed-loop spectral radius",
              format_table(header, rows), "",
              f"self-tuning stable everywhere: {s['selftune_stable_everywhere']}",
              f"worst self-tuning / oracle: {s['worst_selftune_over_oracle']:.3f} at scale {s['worst_at_scale']:.2f}"
@@ -59,7 +61,7 @@ def selftune_figure(table: StaticOffsetTable) -> Figure:
         if not np.all(ok):
             top.plot(scale[~ok], np.full((~ok).sum(), ceiling), "x", color=COLORS[c], ms=8, mew=2,
                      label=f"{label}: unstable")
-    top.set(ylabel="LOS-rate rms (mrad/s)", ylim=(0.0, 1.05 * ceiling),
+    top.set(ylabel="LOS-rate rms (mrad/s)", yscale="log",
             title=f"static mode offset, {len(table.seeds)} seeds x {table.duration:g} s")
     top.legend(fontsize=7, loc="upper center")
     est = np.array([np.mean(r.estimate_hz) for r in table.rows])
