@@ -81,7 +81,8 @@ def test_a_small_run_writes_strict_json_a_table_and_a_figure(tmp_path, capsys):
     code, out, err = run(["selftune", "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
     assert code == 0, err
     names = sorted(p.name for p in (tmp_path / "o").iterdir())
-    assert names == ["selftune.json", "selftune.png", "selftune.svg", "selftune.txt"]
+    assert names == ["selftune.json", "selftune.png", "selftune.svg", "selftune.txt", "selftune_trace.png",
+                     "selftune_trace.svg"]
 
     def refuse(token: str) -> None:
         raise AssertionError(f"not strict JSON: {token}")
@@ -97,3 +98,5 @@ def test_a_small_run_writes_strict_json_a_table_and_a_figure(tmp_path, capsys):
     assert doc["schedule"]["grid_hz"] == pytest.approx([150.0, 158.0, 166.0, 174.0, 182.0])
     assert "self-tuning stable everywhere: True" in out
     assert "selftune --config" in doc["command"]
+    switches = doc["example_run"]["switches"]
+    assert doc["example_run"]["scale"] == 0.95 and switches and switches[0]["to"] == "scheduled"

@@ -13,7 +13,7 @@ from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.selftune.build import SelfTuneDesign
-from gimbalstab.selftune.offsets import StaticOffsetTable
+from gimbalstab.selftune.offsets import ExampleRun, StaticOffsetTable
 
 MRAD = 1e3
 LABELS = {"selftune": "self-tuning LQG", "fixed": "paper's LQG (fixed at nominal)",
@@ -77,8 +77,30 @@ def selftune_figure(table: StaticOffsetTable) -> Figure:
     return fig
 
 
+def selftune_trace_figure(example: ExampleRun) -> Figure:
+    """One self-tuning run: the estimate against the truth (top), the LOS rate, and the acting controller."""
+    tr = example.trace
+    fig = Figure(figsize=(7.0, 6.4), layout="constrained")
+    est, los, mode = fig.subplots(3, 1, sharex=True, height_ratios=[3, 2, 1])
+    finite = np.isfinite(tr.spread_hz)
+    est.plot(tr.time[finite], tr.estimate_hz[finite], color="#9bb7dd", lw=0.8, label="raw estimate")
+    est.plot(tr.time, tr.scheduled_hz, color=COLORS["selftune"], lw=1.4, label="scheduled (clamped, rate-limited)")
+    est.axhline(example.frequency_hz, color=COLORS["oracle"], ls="--", lw=1.2, label="truth")
+    est.set(ylabel="mode frequency (Hz)", title=f"mode at {example.scale:g} x nominal ({example.frequency_hz:.1f} Hz)")
+    est.legend(fontsize=7)
+    los.plot(example.time, example.los_rate * MRAD, color="k", lw=0.6)
+    los.set(ylabel="LOS rate (mrad/s)")
+    mode.step(tr.time, tr.scheduled.astype(float), where="post", color=COLORS["selftune"])
+    for s in tr.switches:
+        mode.axvline(s.time, color=COLORS["fixed"] if s.to == "fallback" else COLORS["oracle"], lw=0.8, alpha=0.6)
+    mode.set(yticks=[0, 1], yticklabels=["fallback", "scheduled"], xlabel="time (s)", ylim=(-0.2, 1.2))
+    for ax in (est, los, mode):
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
 def write_selftune(table: StaticOffsetTable, design: SelfTuneDesign, directory: Path, *, command: str) -> list[Path]:
-    """Write ``selftune.json``, ``selftune.txt`` and the figure ``selftune.png``/``.svg``; returns the paths."""
+    """Write ``selftune.json``, ``selftune.txt`` and the figures ``selftune`` and ``selftune_trace`` (.png, .svg)."""
     spec = design.spec
     doc = {
         "gimbalstab_version": __version__, "command": command,
@@ -86,10 +108,13 @@ def write_selftune(table: StaticOffsetTable, design: SelfTuneDesign, directory: 
                      "nominal_hz": design.schedule.nominal_hz, "forgetting_factor": spec.forgetting_factor,
                      "check": design.check.to_dict()},
         "static_offsets": table.to_dict(),
+        "example_run": {"scale": table.example.scale, "seed": table.seeds[0],
+                        "switches": [w.to_dict() for w in table.example.trace.switches]},
     }
     paths = [write_json(directory / "selftune.json", doc)]
     text = directory / "selftune.txt"
     text.write_text(selftune_table(table) + "\n", encoding="utf-8")
     paths.append(text)
     paths += save_figure(selftune_figure(table), directory / "selftune")
+    paths += save_figure(selftune_trace_figure(table.example), directory / "selftune_trace")
     return paths

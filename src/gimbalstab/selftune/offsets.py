@@ -21,8 +21,10 @@ from gimbalstab.design.lqg import design_scenario
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.selftune.build import SelfTuneDesign
+from gimbalstab.selftune.controller import SelfTuneTrace
 from gimbalstab.selftune.schedule import design_at_frequency, with_mode_frequency
 from gimbalstab.sim import SampledPlant, sampled_plant, simulate
+from gimbalstab.sim.results import SimResult
 
 Array = np.ndarray
 Progress = Callable[[str, float], None]
@@ -114,6 +116,27 @@ class OffsetRow:
 
 
 @dataclass(frozen=True)
+class ExampleRun:
+    """One self-tuning run kept whole for the figures: the first seed at the first scale.
+
+    Attributes
+    ----------
+    scale, frequency_hz
+        Its truth's mode, over the nominal and in Hz.
+    time, los_rate
+        t_k (s) and the LOS rate (rad/s).
+    trace
+        The controller's record: estimate, scheduled frequency, acting controller, switches.
+    """
+
+    scale: float
+    frequency_hz: float
+    time: Array
+    los_rate: Array
+    trace: SelfTuneTrace
+
+
+@dataclass(frozen=True)
 class StaticOffsetTable:
     """The static-offset table and the done-when checks.
 
@@ -125,12 +148,15 @@ class StaticOffsetTable:
         As run.
     nominal_hz
         f_0, Hz.
+    example
+        The first seed's self-tuning run at the first scale.
     """
 
     rows: tuple[OffsetRow, ...]
     seeds: tuple[int, ...]
     duration: float
     nominal_hz: float
+    example: ExampleRun
 
     def summary(self) -> dict[str, object]:
         """The three targets: stable everywhere, within 15 % of the oracle, nominal within 5 % of the paper's."""
@@ -167,10 +193,12 @@ def check_run_length(scenario: Scenario, spec: StaticOffsetSpec) -> None:
                           f"found {spec.duration!r}", key="selftune.static_offsets.duration")
 
 
-def _rms(plant: SampledPlant, controller: Controller, *, scenario: Scenario, seed: int, duration: float) -> float:
+def _run(plant: SampledPlant, controller: Controller, *, scenario: Scenario, seed: int,
+         duration: float) -> tuple[float, SimResult]:
+    """The LOS-rate rms of one run (inf if it diverged or sat at the saturation), and the run."""
     r = simulate(plant, controller, duration=duration, rng=np.random.default_rng(seed))
     m = run_metrics(r, discard=scenario.simulation.discard, saturation=scenario.actuator.saturation)
-    return math.inf if m.diverged or m.saturated else m.los_rate_rms
+    return (math.inf if m.diverged or m.saturated else m.los_rate_rms), r
 
 
 def static_offsets(scenario: Scenario, design: SelfTuneDesign, spec: StaticOffsetSpec, *,
@@ -186,6 +214,7 @@ def static_offsets(scenario: Scenario, design: SelfTuneDesign, spec: StaticOffse
     mode, f0 = design.schedule.mode, design.schedule.nominal_hz
     paper = design_scenario(scenario)
     rows, done, total = [], 0, len(spec.scales) * len(spec.seeds)
+    example: ExampleRun | None = None
     for scale in spec.scales:
         f = scale * f0
         truth = with_mode_frequency(scenario, mode=mode, frequency_hz=f)
@@ -196,14 +225,18 @@ def static_offsets(scenario: Scenario, design: SelfTuneDesign, spec: StaticOffse
         estimates, fractions, switches = [], [], []
         for seed in spec.seeds:
             st = design.controller()
-            rms["selftune"].append(_rms(plant, st, scenario=scenario, seed=seed, duration=spec.duration))
+            value, run = _run(plant, st, scenario=scenario, seed=seed, duration=spec.duration)
+            rms["selftune"].append(value)
             tr = st.trace()
+            if example is None:
+                example = ExampleRun(scale=float(scale), frequency_hz=float(f), time=run.time, los_rate=run.los_rate,
+                                     trace=tr)
             half = tr.time >= 0.5 * tr.time[-1]
             estimates.append(float(np.mean(tr.scheduled_hz[half])))
             fractions.append(float(np.mean(tr.scheduled)))
             switches.append(len(tr.switches))
             for name, d in fixed.items():
-                rms[name].append(_rms(plant, PaperLQG(d), scenario=scenario, seed=seed, duration=spec.duration))
+                rms[name].append(_run(plant, PaperLQG(d), scenario=scenario, seed=seed, duration=spec.duration)[0])
             done += 1
             if progress is not None:
                 progress("selftune", done / total)
@@ -211,5 +244,6 @@ def static_offsets(scenario: Scenario, design: SelfTuneDesign, spec: StaticOffse
             scale=float(scale), frequency_hz=float(f), rms={c: tuple(v) for c, v in rms.items()},
             fixed_spectral_radius=fixed_gain_loop(truth, paper.controller()).spectral_radius(),
             estimate_hz=tuple(estimates), scheduled_fraction=tuple(fractions), switches=tuple(switches)))
+    assert example is not None  # the spec has at least one scale and one seed
     return StaticOffsetTable(rows=tuple(rows), seeds=tuple(spec.seeds), duration=float(spec.duration),
-                             nominal_hz=float(f0))
+                             nominal_hz=float(f0), example=example)
