@@ -31,6 +31,13 @@ def with_mode_frequency(scenario: Scenario, *, mode: int, frequency_hz: float) -
 
     The warning for a mode within 20 % of Nyquist is expected over a schedule's range and
     is not repeated for each point; a mode at or above Nyquist is still an error.
+
+    Examples
+    --------
+    >>> import warnings; warnings.simplefilter("ignore")
+    >>> from gimbalstab.config import load_scenario
+    >>> with_mode_frequency(load_scenario(), mode=0, frequency_hz=120.0).gimbal.modes[0].frequency_hz
+    120.0
     """
     modes = list(scenario.gimbal.modes)
     modes[mode] = dataclasses.replace(modes[mode], frequency_hz=float(frequency_hz))
@@ -139,7 +146,16 @@ def check_range(scenario: Scenario, spec: SelfTuneSpec) -> float:
 
 
 def design_schedule(scenario: Scenario, spec: SelfTuneSpec) -> GainSchedule:
-    """Design the paper's LQG at every grid frequency of ``spec`` (checked by :func:`check_range` first)."""
+    """Design the paper's LQG at every grid frequency of ``spec`` (checked by :func:`check_range` first).
+
+    Examples
+    --------
+    >>> import warnings; warnings.simplefilter("ignore")
+    >>> from gimbalstab.config import load_scenario
+    >>> s = design_schedule(load_scenario(), SelfTuneSpec(frequency_range_hz=(150.0, 180.0), grid_points=4))
+    >>> s.grid_hz.tolist(), s.design_at(155.0).plant.Ad.shape
+    ([150.0, 160.0, 170.0, 180.0], (6, 6))
+    """
     nominal = check_range(scenario, spec)
     grid = np.array(spec.grid_hz)
     designs = tuple(design_at_frequency(scenario, mode=spec.mode, frequency_hz=f) for f in grid)

@@ -153,7 +153,13 @@ class SelfTuneSpec:
 
     @property
     def grid_hz(self) -> tuple[float, ...]:
-        """The schedule's design frequencies, Hz, uniform over the range, both ends included."""
+        """The schedule's design frequencies, Hz, uniform over the range, both ends included.
+
+        Examples
+        --------
+        >>> SelfTuneSpec(frequency_range_hz=(150.0, 180.0), grid_points=4).grid_hz
+        (150.0, 160.0, 170.0, 180.0)
+        """
         lo, hi = self.frequency_range_hz
         n = self.grid_points
         return tuple(lo + (hi - lo) * i / (n - 1) for i in range(n))
