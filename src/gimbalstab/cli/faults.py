@@ -47,7 +47,7 @@ def faults(
     forms = {"LQG": controller_form(CodegenController.lqg, scenario),
              "PI + notch": controller_form(CodegenController.pi_notch, scenario)}
     if c:
-        compiled_controller(forms["LQG"])  # no compiler, or one that fails: say so before the runs
+        compiled_controller(forms["LQG"][0])  # no compiler, or one that fails: say so before the runs
     rows = fault_study(sampled_plant(scenario), forms, chosen, duration=duration, seed=scenario.simulation.seed,
                        discard=scenario.simulation.discard, languages=LANGUAGES if c else ("python",))
     typer.echo(fault_table_markdown(rows), nl=False)

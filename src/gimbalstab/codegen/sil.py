@@ -18,6 +18,7 @@ from pathlib import Path
 
 from gimbalstab.codegen.emit import CSources, Provenance, generate_c
 from gimbalstab.controllers.fixed_gain import FaultPolicy
+from gimbalstab.controllers.monitor import InnovationMonitor
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import GimbalstabError
 
@@ -64,7 +65,8 @@ class CompiledController:
 
 
 def compiled_controller(
-    form: FixedGainForm, *, name: str = "gs_sil", real: str = "double", faults: FaultPolicy | None = None
+    form: FixedGainForm, *, name: str = "gs_sil", real: str = "double", faults: FaultPolicy | None = None,
+    monitor: InnovationMonitor | None = None,
 ) -> CompiledController:
     """Generate, compile and load the C of ``form`` (``-std=c99 -O2``), a fresh library per call.
 
@@ -77,7 +79,8 @@ def compiled_controller(
     if not cc:
         raise SILError("no C compiler found for the C runs: install cc or set $CC")
     sources: CSources = generate_c(
-        form, name=name, real=real, provenance=Provenance(controller="sil", config_hash="0" * 64), faults=faults
+        form, name=name, real=real, provenance=Provenance(controller="sil", config_hash="0" * 64), faults=faults,
+        monitor=monitor,
     )
     directory = Path(tempfile.mkdtemp(prefix="gimbalstab-sil-"))
     try:  # the loaded library stays mapped once its file is gone

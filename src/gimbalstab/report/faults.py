@@ -19,6 +19,7 @@ from gimbalstab.analysis.faults import peak_during, recovery_time, recovery_tole
 from gimbalstab.codegen.sil import compiled_controller
 from gimbalstab.controllers import fixed_gain as _fixed_gain
 from gimbalstab.controllers.fixed_gain import FixedGainController
+from gimbalstab.controllers.monitor import InnovationMonitor
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.model.faults import Fault
 from gimbalstab.sim import SampledPlant, simulate
@@ -109,7 +110,7 @@ class FaultRow:
 
 def fault_study(
     plant: SampledPlant,
-    forms: dict[str, FixedGainForm],
+    forms: dict[str, tuple[FixedGainForm, InnovationMonitor | None]],
     faults: Sequence[Fault],
     *,
     duration: float,
@@ -118,12 +119,15 @@ def fault_study(
     languages: Sequence[str] = LANGUAGES,
     progress: Callable[[str], None] | None = None,
 ) -> list[FaultRow]:
-    """Run every fault on every controller in every language; one :class:`FaultRow` each."""
+    """Run every fault on every controller (its form and innovation monitor) in every language; one :class:`FaultRow` each."""
     rows = []
-    for name, form in forms.items():
+    for name, (form, monitor) in forms.items():
         for language in languages:
-            def run(fault: Fault | None, form: FixedGainForm = form, language: str = language) -> tuple[Any, Recorder]:
-                rec = Recorder(FixedGainController(form) if language == "python" else compiled_controller(form))
+            def run(fault: Fault | None, form: FixedGainForm = form, language: str = language,
+                    monitor: InnovationMonitor | None = monitor) -> tuple[Any, Recorder]:
+                ctl = (FixedGainController(form, monitor=monitor) if language == "python"
+                       else compiled_controller(form, monitor=monitor))
+                rec = Recorder(ctl)
                 res = simulate(plant, rec, duration=duration, rng=np.random.default_rng(seed),
                                engine="reference", faults=(fault,) if fault else ())
                 return res, rec
