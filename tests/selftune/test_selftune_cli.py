@@ -100,3 +100,16 @@ def test_a_small_run_writes_strict_json_a_table_and_a_figure(tmp_path, capsys):
     assert "selftune --config" in doc["command"]
     switches = doc["example_run"]["switches"]
     assert doc["example_run"]["scale"] == 0.95 and switches and switches[0]["to"] == "scheduled"
+
+
+def test_one_config_serves_selftune_and_the_other_commands(tmp_path, capsys):
+    """The other commands carry a [selftune] table unread; a typo there is the selftune command's to name."""
+    cfg = tmp_path / "gimbal.toml"
+    cfg.write_text("[gimbal]\ninertia = 7.0\n\n[selftune]\ngrid_points = 16\nforgeting = 0.9\n", encoding="utf-8")
+    code, out, err = run(["design", "--config", str(cfg)], capsys)
+    assert code == 0, err
+    code, _, err = run(["selftune", "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and error_lines(err) == ["gimbalstab: error: selftune.forgeting: unknown key"]
+    cfg.write_text("selftune = 3\n", encoding="utf-8")
+    code, _, err = run(["design", "--config", str(cfg)], capsys)
+    assert code == 2 and error_lines(err) == ["gimbalstab: error: selftune: must be a table, found 3"]

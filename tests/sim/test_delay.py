@@ -169,8 +169,8 @@ def test_batch_runs_mixed_delays_as_their_single_runs(scenario: Scenario, design
     form = lqg_fixed_gain(design, friction_estimate=True)
     b = simulate_batch(plants, [form], duration=0.5, rngs=np.random.default_rng(4).spawn(3), discard=0.1,
                        signals=BATCH_SIGNALS, workers=2)
-    for r, g in enumerate(np.random.default_rng(4).spawn(3)):  # a batch steps every substep (test_batch)
-        one = simulate_compiled(plants[r], form, duration=0.5, rng=g, closed_form=False)
+    for r, g in enumerate(np.random.default_rng(4).spawn(3)):  # a batch runs the single run's function
+        one = simulate_compiled(plants[r], form, duration=0.5, rng=g)
         for name in BATCH_SIGNALS:
             np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
 

@@ -55,10 +55,19 @@ def _resolve_files(doc: dict[str, Any], base: Path) -> dict[str, Any]:
     return doc
 
 
+#: Top-level tables the scenario carries unread, for the one command that reads and checks them.
+OPAQUE_TABLES = ("selftune",)
+
+
 def _overlay(base: dict[str, Any], override: dict[str, Any], path: str = "") -> dict[str, Any]:
     merged = copy.deepcopy(base)
     for key, value in override.items():
         where = f"{path}.{key}" if path else key
+        if not path and key in OPAQUE_TABLES:
+            if not isinstance(value, dict):
+                raise ConfigError(f"must be a table, found {value!r}", key=where)
+            merged[key] = copy.deepcopy(value)
+            continue
         if key not in merged:
             raise ConfigError("unknown key", key=where)
         if isinstance(merged[key], dict):

@@ -177,6 +177,7 @@ class ScenarioFile(_Table):
     simulation: Simulation
     monitor: Monitor
     faults: list[FaultTable] = []
+    selftune: dict[str, Any] = {}  # read and checked by `gimbalstab selftune` (config.selftune); others ignore it
 
 
 _TARGETS: dict[str, type] = {

@@ -129,13 +129,15 @@ def _base_loop_intrinsic(typingctx, m, bsd, coef, q, pcg, tb, ki, wi, rest):  # 
         s_slow = load_state()
         builder.branch(join)
 
+        def phi(ty: Any, *incoming: tuple[Any, Any]) -> Any:
+            node = builder.phi(ty)
+            for value, block in incoming:
+                node.add_incoming(value, block)
+            return node
+
         builder.position_at_end(join)
-        g = builder.phi(f64)
-        g.add_incoming(xs, loop)
-        g.add_incoming(g_slow, slow)
-        s2 = builder.phi(i128)
-        s2.add_incoming(s1, loop)
-        s2.add_incoming(s_slow, slow)
+        g = phi(f64, (xs, loop), (g_slow, slow))
+        s2 = phi(i128, (s1, loop), (s_slow, slow))
         wv = ir.Constant(v4, ir.Undefined)
         w = builder.fmul(bsd_, g)
         for lane in range(4):
@@ -144,21 +146,13 @@ def _base_loop_intrinsic(typingctx, m, bsd, coef, q, pcg, tb, ki, wi, rest):  # 
                           builder.fmul(b, wv))
         j1 = builder.add(j, c64(1))
         builder.cbranch(builder.icmp_signed("<", j1, m_), loop, done)
-        j.add_incoming(c64(0), entry)
-        j.add_incoming(j1, join)
-        z.add_incoming(z0, entry)
-        z.add_incoming(zn, join)
-        s.add_incoming(s0, entry)
-        s.add_incoming(s2, join)
+        for node, first, later in ((j, c64(0), j1), (z, z0, zn), (s, s0, s2)):
+            node.add_incoming(first, entry)
+            node.add_incoming(later, join)
 
         builder.position_at_end(done)
-        zf = builder.phi(v4)
-        zf.add_incoming(z0, entry)
-        zf.add_incoming(zn, join)
-        sf = builder.phi(i128)
-        sf.add_incoming(s0, entry)
-        sf.add_incoming(s2, join)
-        store_state(sf)
+        zf = phi(v4, (z0, entry), (zn, join))
+        store_state(phi(i128, (s0, entry), (s2, join)))
         for lane, k in enumerate((0, 2, 1, 3)):
             builder.store(builder.extract_element(zf, ir.Constant(i32, lane)), builder.gep(q_p, [c64(k)]))
         return context.get_dummy_value()
