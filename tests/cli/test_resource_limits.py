@@ -56,3 +56,34 @@ def test_a_sweep_too_large_is_refused_before_it_starts(tmp_path, capsys, option,
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1 and message in lines[0], err
     assert not (tmp_path / "out").exists()
+
+
+def _metrics(out: str) -> dict[str, str]:
+    rows = [line.split() for line in out.splitlines() if line.strip() and not line.startswith(("metric", "-", "|-"))]
+    return {r[0].strip("|"): r[-1].strip("|") for r in rows if len(r) >= 2}
+
+
+def test_a_run_without_out_keeps_no_signals(tmp_path, capsys) -> None:
+    """Without --out, `simulate` keeps the metrics only: its memory does not grow with the duration."""
+    import tracemalloc
+
+    from tests._helpers import run_cli
+
+    assert run_cli(["simulate", "--duration", "1"], capsys)[0] == 0  # compiled and cached before measuring
+    peak, table = {}, {}
+    for duration in (30, 120):
+        for name, extra in (("metrics", []), ("signals", ["--out", str(tmp_path / f"run{duration}")])):
+            tracemalloc.start()
+            code, out, err = run_cli(["simulate", "--duration", str(duration)] + extra, capsys)
+            peak[name, duration] = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            assert code == 0, err
+            table[name, duration] = _metrics(out)
+    more = 90 / 0.0025 * 9 * 8  # 90 s more of a SimResult's nine signals
+    assert peak["signals", 120] - peak["signals", 30] > 0.9 * more
+    assert peak["metrics", 120] - peak["metrics", 30] < 0.05 * more
+    for duration in (30, 120):
+        a, b = table["metrics", duration], table["signals", duration]
+        assert a.keys() == b.keys() and "los_rate_rms" in a
+        for key in a:  # the same metrics, to the table's 6 significant digits
+            assert a[key] == b[key], (duration, key)

@@ -28,7 +28,7 @@ from gimbalstab.report.bundle import write_reproduction_data
 from gimbalstab.report.html import write_reproduction_report
 from gimbalstab.report.jsonio import json_safe, write_json
 from gimbalstab.report.rebuild import write_report
-from gimbalstab.report.pipeline import run_summary
+from gimbalstab.report.pipeline import metrics_only_summary, run_summary
 from gimbalstab.report.tables import claims_table, format_table
 from gimbalstab.sim import sampled_plant, simulate as run_simulation
 
@@ -160,14 +160,17 @@ def simulate(
         # appear in it only once all of them are complete.
         stage = stack.enter_context(staged_output(out)) if out is not None else None
         with progress_display() as bar:
-            result = run_simulation(
-                plant,
-                ctrl,
-                duration=s.simulation.duration,
-                rng=np.random.default_rng(s.simulation.seed),
-                progress=lambda f: bar(controller.value, f),
-            )
-        metrics = run_summary(result, s)
+            if stage is None:  # nothing to write: the run's metrics alone, in memory that does not grow with it
+                metrics = metrics_only_summary(plant, ctrl, s, progress=lambda f: bar(controller.value, f))
+            else:
+                result = run_simulation(
+                    plant,
+                    ctrl,
+                    duration=s.simulation.duration,
+                    rng=np.random.default_rng(s.simulation.seed),
+                    progress=lambda f: bar(controller.value, f),
+                )
+                metrics = run_summary(result, s)
         if loop is not None:
             metrics.update(loop.to_dict())
         if stage is not None:

@@ -13,15 +13,17 @@ from matplotlib.figure import Figure
 
 from gimbalstab import __version__
 from gimbalstab.analysis import StepMetrics, friction_estimate_metrics, run_metrics, step_metrics
+from gimbalstab.analysis.metrics import SATURATED_FRACTION, RunMetrics
 from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
-from gimbalstab.controllers import NoControl, PaperLQG
+from gimbalstab.controllers import NoControl, PaperLQG, fixed_gain_form_of
+from gimbalstab.controllers.base import Controller
 from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 from gimbalstab.report import figures
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import claims_table
-from gimbalstab.sim import Command, SimResult, sampled_plant, simulate
+from gimbalstab.sim import Command, SampledPlant, SimResult, sampled_plant, simulate
 
 #: What the paper says of its simulations (Sec. V) and its brassboard (Sec. VI).
 PAPER_CLAIMS: dict[str, Any] = {
@@ -178,6 +180,34 @@ def run_summary(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         fe = friction_estimate_metrics(result, discard=sim.discard)
         out["friction_estimate_rms_error"] = fe.rms_error
         out["friction_estimate_correlation"] = fe.correlation
+    return out
+
+
+def metrics_only_summary(
+    plant: SampledPlant, controller: Controller, scenario: Scenario, *, progress: Callable[[float], None] | None = None
+) -> dict[str, Any]:
+    """:func:`run_summary` of the run ``simulate`` would make, from the kernel's accumulators alone.
+
+    No signal is kept, so the memory does not grow with the duration; the figures equal
+    :func:`run_summary`'s to rounding. ``controller`` must have a fixed-gain form.
+    """
+    from gimbalstab.sim.batch import simulate_batch  # numba, on first use
+
+    form = fixed_gain_form_of(controller)
+    if form is None:
+        raise ConfigError(f"{type(controller).__name__} has no fixed-gain form")
+    sim = scenario.simulation
+    b = simulate_batch([plant], [form], duration=sim.duration, rngs=[np.random.default_rng(sim.seed)],
+                       discard=sim.discard, workers=1, progress=progress)
+    sat = float(b.saturation_fraction[0])
+    out: dict[str, Any] = dict(RunMetrics(
+        los_rate_rms=float(b.los_rate_rms[0]), los_rate_peak=float(b.los_rate_peak[0]),
+        gyro_output_rms=float(b.gyro_output_rms[0]), control_rms=float(b.control_rms[0]), saturation_fraction=sat,
+        diverged=bool(b.diverged[0]), saturated=sat > SATURATED_FRACTION,
+    ).to_dict())
+    if form.F_c is not None and np.isfinite(b.friction_estimate_rms_error[0]):
+        out["friction_estimate_rms_error"] = float(b.friction_estimate_rms_error[0])
+        out["friction_estimate_correlation"] = float(b.friction_estimate_correlation[0])
     return out
 
 

@@ -136,7 +136,7 @@ class BatchResult:
     diverged, diverged_at
         Whether and when (s; NaN if not) the run left the finite range.
     time
-        Sample instants t_k, s, shape (N,).
+        Sample instants t_k, s, shape (N,) when signals or substeps were kept, else (0,).
     signals
         The requested per-sample signals of :data:`BATCH_SIGNALS`, each (R, N).
     substep_los_rate
@@ -180,6 +180,7 @@ def simulate_batch(
     signals: Sequence[str] = (),
     record_substeps: bool = False,
     workers: int | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
     """Run R closed loops in parallel: seeds, plants or controllers varied per run.
 
@@ -206,6 +207,9 @@ def simulate_batch(
         Keep x1 at every substep (memory 8 N substeps bytes per run).
     workers
         numba threads (default: all).
+    progress
+        Called with the fraction done, about a hundred times (the batch is then advanced in
+        chunks, with the same results).
 
     Examples
     --------
@@ -250,7 +254,11 @@ def simulate_batch(
     numba.set_num_threads(workers or int(getattr(numba.config, "NUMBA_NUM_THREADS")))
     run_batch: Any = K.advance_batch
     try:
-        run_batch(0, N, runs_, states, recs)
+        tick = N if progress is None else max(1, N // 100)
+        for k0 in range(0, N, tick):
+            run_batch(k0, min(N, k0 + tick), runs_, states, recs)
+            if progress is not None:
+                progress(min(N, k0 + tick) / N)
     finally:
         numba.set_num_threads(previous)
     acc = np.stack([pk.state.acc for pk in packs])
@@ -279,7 +287,7 @@ def _batch_result(
             friction_estimate_correlation=corr,
             diverged=status > 0,
             diverged_at=np.where(status > 0, status * T, np.nan),
-            time=np.arange(N) * T,
+            time=np.arange(N if signals or sub.shape[1] else 0) * T,  # with signals only: it grows with N
             signals={s: out[:, BATCH_SIGNALS.index(s)] for s in signals},
             substep_los_rate=sub,
         )
