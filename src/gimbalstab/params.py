@@ -255,13 +255,15 @@ class EstimatorParams:
 
 @dataclass(frozen=True, kw_only=True)
 class RegulatorParams:
-    """LQR weights of eq. (14): sum of x1^2 + R_u u^2."""
+    """LQR weights of eq. (14): sum of x1^2 + R_u u^2, plus an optional weight on the modes' rate."""
 
     control_weight: float  # R_u, (rad/s)^2/V^2
+    mode_weight: float = 0.0  # w_m, dimensionless: adds w_m (LOS rate - bearing rate)^2; 0 is the paper's
 
     def __post_init__(self) -> None:
         _check_finite(self)
         _positive(self, "control_weight")
+        _nonnegative(self, "mode_weight")
 
 
 @dataclass(frozen=True, kw_only=True)

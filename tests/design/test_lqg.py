@@ -141,3 +141,36 @@ def test_finite_friction_time_constant(design: LQGDesign) -> None:
     p = d.plant
     S6 = solve_dare(p.Ad, p.Bd[:, None], np.diag([1.0, 0, 0, 0, 0, 0]), Ru, what="full LQR", state_names=p.states.names)
     assert S6.shape == (6, 6) and np.all(np.isfinite(S6))
+
+
+def test_zero_mode_weight_is_the_papers_design(design: LQGDesign) -> None:
+    d = design_scenario(load({"regulator": {"mode_weight": 0.0}}))
+    np.testing.assert_array_equal(d.G, design.G)
+    np.testing.assert_array_equal(d.K, design.K)
+
+
+def test_mode_weight_matches_python_control_dlqr(scenario: Scenario) -> None:
+    # The cost x1^2 + w_m x_m^2 + R_u u^2, with x_m the mode's rate -q / w^2 (docs/model.md's
+    # realisation), built here from the mode's frequency, not from the design's state map.
+    w_m = 30.0
+    d = design_scenario(load({"regulator": {"mode_weight": w_m}}))
+    p = d.plant
+    w = 2 * np.pi * scenario.gimbal.modes[0].frequency_hz
+    c_m = np.array([0.0, 0.0, -1.0 / w**2])
+    Q = np.diag([1.0, 0.0, 0.0]) + w_m * np.outer(c_m, c_m)
+    Ru = scenario.regulator.control_weight
+    G3, S3, _ = control.dlqr(p.Ad[:3, :3], p.Bd[:3, None], Q, np.array([[Ru]]))
+    np.testing.assert_allclose(d.G[:3], np.asarray(G3)[0], rtol=1e-8, atol=0.0)
+    np.testing.assert_allclose(d.S, S3, rtol=1e-8, atol=1e-12 * np.max(np.abs(S3)))
+    assert np.max(np.abs(d.G[:3] - design_scenario(scenario).G[:3]) / np.abs(design_scenario(scenario).G[:3])) > 1e-3
+
+
+def test_mode_weight_needs_a_bearing_rate(scenario: Scenario) -> None:
+    from gimbalstab.errors import ConfigError
+    from gimbalstab.model.plant import rigid_body_with_modes
+
+    body = rigid_body_with_modes(scenario.gimbal).to_control(inputs=["torque"], outputs=["los_rate"])
+    m = GimbalModel.from_lti(body, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator)
+    reg = load({"regulator": {"mode_weight": 1.0}}).regulator
+    with pytest.raises(ConfigError, match=r"regulator\.mode_weight: needs the plant's bearing-rate output"):
+        design_lqg(m, estimator=scenario.estimator, regulator=reg, period=scenario.sampling.period, saturation=10.0)

@@ -1,7 +1,7 @@
 """The LQG: a steady-state current-form Kalman filter plus an LQR with friction cancellation.
 
 Equations (8)-(16) of Li, Hullender and DiRenzo (1998), as docs/model.md resolves them, with
-two options the paper leaves out, both off by default:
+three options the paper leaves out, all off by default:
 
 * a computation delay delta in [0, T]: u_k, computed at t_k, reaches the plant at
   t_k + delta, so over one sample the plant sees u_{k-1} for delta seconds, then u_k:
@@ -11,7 +11,9 @@ two options the paper leaves out, both off by default:
   (:func:`gimbalstab.model.lti.delayed_zoh`). The Kalman filter predicts with both applied
   controls, and the regulator is the LQR of the regulated states augmented with u_{k-1};
 * loop-transfer recovery at the plant input: ``input_noise_psd``, a fictitious white
-  torque noise where the motor torque enters.
+  torque noise where the motor torque enters;
+* a weight on the bending modes in the LQR cost: ``regulator.mode_weight`` w_m adds
+  w_m (LOS rate - bearing rate)^2, the modes' share of the LOS rate, to the paper's x1^2.
 
 With delta = 0 the regulator is the paper's LQR on the regulated states (u_{k-1} then acts
 on nothing), so the default design is the paper's, bit for bit.
@@ -173,6 +175,27 @@ def _regulated(p: DiscretePlantModel) -> tuple[Array, Array]:
     return A_r, np.append(p.B0[r], 1.0)
 
 
+def _state_weight(sm: StateMap, *, mode_weight: float) -> Array:
+    """The LQR's state weight on the regulated states: e_1 e_1' + w_m c_m c_m', c_m the modes' rate row.
+
+    c_m = e_1 - (bearing row): the LOS rate less the rigid-body rate, so the modes' rate.
+    """
+    r = list(sm.regulated)
+    e = np.zeros(len(r))
+    e[r.index(sm.los_rate)] = 1.0
+    Q_r = np.outer(e, e)
+    if mode_weight > 0.0:
+        if sm.bearing is None:
+            raise ConfigError(
+                "needs the plant's bearing-rate output, to tell the modes' rate from the LOS rate: name one "
+                "(bearing_output) when building the plant from an LTI model, or set it to 0",
+                key="regulator.mode_weight",
+            )
+        c_m = e - sm.bearing[r]
+        Q_r = Q_r + mode_weight * np.outer(c_m, c_m)
+    return Q_r
+
+
 def design_lqg(
     model: GimbalModel,
     *,
@@ -193,7 +216,8 @@ def design_lqg(
     estimator
         Q, R and tau of the Kalman filter's model.
     regulator
-        R_u of eq. (14).
+        R_u of eq. (14), and the weight w_m on the modes' rate (the LOS rate less the bearing
+        rate) that a frequency-shaped cost adds to x1^2 (0: the paper's cost).
     period
         Sample period T, s.
     saturation
@@ -222,11 +246,12 @@ def design_lqg(
     sm = model.states
     K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
 
-    # LQR with cost x1^2 + R_u u^2 (eq. 14, docs/model.md), on the regulated states (and u_{k-1}).
+    # LQR with cost x1^2 + w_m x_m^2 + R_u u^2 (eq. 14, docs/model.md; x_m the modes' rate, w_m = 0 in
+    # the paper), on the regulated states (and u_{k-1}).
     r = list(sm.regulated)
     A_r, B_r = _regulated(p)
     Q_r = np.zeros(A_r.shape)
-    Q_r[r.index(sm.los_rate), r.index(sm.los_rate)] = 1.0
+    Q_r[: len(r), : len(r)] = _state_weight(sm, mode_weight=regulator.mode_weight)
     Ru = np.array([[regulator.control_weight]])
     names = [sm.names[i] for i in r] + (["previous_control"] if p.delayed else [])
     what = "LQR on the rigid body and modes" + (" and u_k-1" if p.delayed else "")
