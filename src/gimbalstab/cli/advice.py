@@ -34,6 +34,22 @@ _CAUSES: dict[str, tuple[tuple[str, ...], str]] = {
         "(the brassboard's is 0.01)",
     ),
 }
+# A Riccati equation that has a solution for the plant (every marginal state reachable and
+# seen) but none that stabilises with these weights: the weights, not the plant, are at fault.
+_WEIGHTS: dict[str, tuple[tuple[str, ...], str]] = {
+    "LQR": (
+        (r"regulator\.",),
+        "the LQR's weights leave the rigid body unseen against the control cost, so it is not stabilised; "
+        "lower regulator.control_weight (the preset's is 1e-07)",
+    ),
+    "Kalman filter": (
+        (r"estimator\.",),
+        "the noise weights leave the friction unreachable (its random walk is too slow against the "
+        "measurement noise for the filter to follow it); raise estimator.process_noise_psd or lower "
+        "estimator.measurement_noise_psd",
+    ),
+}
+_NOT_STABILISED = ("does not stabilise the loop", "the Riccati solver failed")
 _GENERIC = "the plant lies outside what the paper's LQG can be designed for; move the keys back towards the preset"
 _STATE = re.compile(r"mostly in state '([a-z_0-9]+)'")
 
@@ -99,6 +115,8 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
     match = _STATE.search(str(exc))
     state = match.group(1) if match else ""
     involved, advice = _CAUSES.get("mode" if state.startswith("mode") else state, ((), _GENERIC))
+    if any(phrase in str(exc) for phrase in _NOT_STABILISED):
+        involved, advice = next((v for k, v in _WEIGHTS.items() if str(exc).startswith(k)), (involved, advice))
     changed = changed_keys(scenario)
     named = [k for k in changed if any(re.match(pattern, k) for pattern in involved)] or list(changed)
     values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in named if k in changed)

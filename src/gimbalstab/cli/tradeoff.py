@@ -21,7 +21,7 @@ from gimbalstab.cli.compare import _floats
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.errors import ConfigError
-from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
+from gimbalstab.report.tradeoff import restart_table, tradeoff_table, write_tradeoff
 from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
 from gimbalstab.tuning.tradeoff import GAIN_MARGINS_DB, TradeoffSpec, tradeoff as run_tradeoff
@@ -39,7 +39,9 @@ def tradeoff(
     delays: str | None = typer.Option(None, "--delays", help="Delays, s, comma-separated (default: 0 and T)."),
     test_seeds: int = typer.Option(4, "--test-seeds", help="Number of test seeds (101, 102, ...)."),
     test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s."),
-    refine: bool = typer.Option(True, "--refine/--no-refine", help="Pattern-search each grid best."),
+    refine: bool = typer.Option(True, "--refine/--no-refine", help="Pattern-search from each start."),
+    starts: int = typer.Option(128, "--starts", help="Sobol starts over the LQG's weights (a power of two)."),
+    restarts: int = typer.Option(3, "--restarts", help="Local searches per demand from the best starts."),
     html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, config.toml and report.html."),
 ) -> None:
     """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""
@@ -55,7 +57,8 @@ def tradeoff(
         if not 0.0 <= d <= s.sampling.period:
             raise ConfigError(f"each must lie in [0, T] = [0, {s.sampling.period}] s, found {d!r}", key="--delays")
     check_run_length(s, test_duration, option="--test-duration")
-    with option_keys(gain_margins_db="--gm", min_phase_margin_deg="--pm", delays="--delays", test_duration="--test-duration"):
+    with option_keys(gain_margins_db="--gm", min_phase_margin_deg="--pm", delays="--delays", test_duration="--test-duration",
+                     starts="--starts", restarts="--restarts"):
         spec = TradeoffSpec(
             delays=tuple(chosen),
             gain_margins_db=tuple(margins),
@@ -63,6 +66,8 @@ def tradeoff(
             test_seeds=DEFAULT_TEST_SEEDS[:test_seeds],
             test_duration=test_duration,
             refine=refine,
+            starts=starts,
+            restarts=restarts,
         )
     with staged_output(out) as stage:  # fail on a bad --out before the survey, not after
         with progress_display() as bar:
@@ -75,6 +80,7 @@ def tradeoff(
             files.append(write_tradeoff_report(stage))
         written = published(files, stage=stage, out=out)
     typer.echo(tradeoff_table(points))
+    typer.echo("\nsearch: restarts per demand (a spread over 3 % is not converged)\n" + restart_table(points))
     typer.echo(f"\nwrote {len(written)} files to {out}/")
     if html:
         typer.echo(f"open {out / 'report.html'} in a browser")

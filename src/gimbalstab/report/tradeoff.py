@@ -83,6 +83,30 @@ def tradeoff_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
     return rows
 
 
+RESTART_HEADER = ("delay (ms)", "GM (dB)", "family", "restarts", "training rms best / median / worst (mrad/s)",
+                  "spread", "search")
+
+
+def restart_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
+    """One row per found point with a restart record: the spread of the restarts' training rms.
+
+    A spread over 3 % (or a single restart) is "not converged": the point is an upper bound
+    that a longer search may lower.
+    """
+    rows = []
+    for p in sorted((p for p in points if p.found and p.restarts), key=lambda p: (p.delay, p.gain_margin_db, p.family)):
+        r = p.restarts
+        values = f"{float(r['best']) * MRAD:.3f} / {float(r['median']) * MRAD:.3f} / {float(r['worst']) * MRAD:.3f}"
+        rows.append([f"{p.delay * 1e3:g}", f"{p.gain_margin_db:g}", p.family, str(r["restarts"]), values,
+                     f"{float(r['spread']) * 100:.1f} %", "converged" if r["converged"] else "not converged"])
+    return rows
+
+
+def restart_table(points: Sequence[TradeoffPoint]) -> str:
+    """:func:`restart_rows` as text."""
+    return format_table(RESTART_HEADER, restart_rows(points))
+
+
 def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Scenario, out: Path) -> list[Path]:
     """Write ``tradeoff.png``/``.svg``, ``tradeoff.json`` and ``tradeoff_table.txt`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -98,10 +122,16 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "training_seed": spec.lqg.training_seed,
             "training_duration": spec.lqg.duration,
             "refine": spec.refine,
+            "starts": spec.starts,
+            "restarts": spec.restarts,
+            "refine_budget": spec.refine_budget,
+            "refine_step": spec.refine_step,
+            "lqg_box": {name: list(getattr(spec.lqg_box, name)) for name in spec.lqg_box.names},
             "period": scenario.sampling.period,
             "version": __version__,
         },
     }
     write_json(out / "tradeoff.json", doc)
-    (out / "tradeoff_table.txt").write_text(tradeoff_table(points) + "\n", encoding="utf-8")
+    text = tradeoff_table(points) + "\n\nsearch: restarts per demand\n" + restart_table(points) + "\n"
+    (out / "tradeoff_table.txt").write_text(text, encoding="utf-8")
     return written + [out / "tradeoff.json", out / "tradeoff_table.txt"]

@@ -21,7 +21,7 @@ from gimbalstab.errors import ReportError
 from gimbalstab.report.files import read_json, read_png, read_provenance, write_provenance
 from gimbalstab.report.interactive import LQG_COLOR, MRAD, NONE_COLOR, finish_layout
 from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
-from gimbalstab.report.tradeoff import TRADEOFF_HEADER, tradeoff_rows
+from gimbalstab.report.tradeoff import RESTART_HEADER, TRADEOFF_HEADER, restart_rows, tradeoff_rows
 from gimbalstab.tuning.tradeoff import TradeoffPoint
 
 TITLE = "gimbalstab: LOS-rate error against gain margin, LQG and PI + notch"
@@ -156,6 +156,8 @@ def tradeoff_page(bundle: TradeoffBundle) -> Page:
         PageTable(id="chosen", title="The chosen designs and the margins they reach",
                   header=("family", "delay (ms)", "GM demand (dB)", "parameters", "GM reached (dB)", "PM (deg)",
                           "test rms (mrad/s)"), rows=chosen_rows(bundle.points)),
+        PageTable(id="restarts", title="How close to best: the training rms each restart of the search reached",
+                  header=RESTART_HEADER, rows=restart_rows(bundle.points)),
     ]
     fig = tradeoff_curve(bundle.points, period=bundle.period)
     figures = [PageFigure(html=figure_div(fig, div_id="fig-tradeoff"),

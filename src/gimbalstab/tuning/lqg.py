@@ -93,11 +93,11 @@ class LQGTuningResult:
 
 
 def design_with_weights(
-    scenario: Scenario, *, control_weight: float, process_noise: float, input_noise: float
+    scenario: Scenario, *, control_weight: float, process_noise: float, input_noise: float, mode_weight: float
 ) -> LQGDesign:
     """The delay-aware LQG of ``scenario`` (at its sampling.delay) with the given weights."""
     est = dataclasses.replace(scenario.estimator, process_noise_psd=process_noise)
-    reg = dataclasses.replace(scenario.regulator, control_weight=control_weight)
+    reg = dataclasses.replace(scenario.regulator, control_weight=control_weight, mode_weight=mode_weight)
     model = build_model(gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=est)
     return design_lqg(
         model,
@@ -133,7 +133,8 @@ def survey_lqg(
     out: list[LQGCandidate] = []
     for i, (ru, q, ltr) in enumerate(points):
         try:
-            form = design_with_weights(scenario, control_weight=ru, process_noise=q, input_noise=ltr).controller()
+            form = design_with_weights(scenario, control_weight=ru, process_noise=q, input_noise=ltr,
+                                       mode_weight=scenario.regulator.mode_weight).controller()
         except DesignError:
             out.append(LQGCandidate(ru, q, ltr, False, math.nan, math.nan, math.nan, math.nan))
             continue
@@ -190,7 +191,8 @@ def tune_lqg(
             f"{tuning.min_phase_margin_deg:g} deg at delay {scenario.sampling.delay:g} s"
         )
     design = design_with_weights(
-        scenario, control_weight=best.control_weight, process_noise=best.process_noise, input_noise=best.input_noise
+        scenario, control_weight=best.control_weight, process_noise=best.process_noise, input_noise=best.input_noise,
+        mode_weight=scenario.regulator.mode_weight,
     )
     form = design.controller()
     margins = loop_margins(fixed_gain_loop(scenario, form, delay=scenario.sampling.delay))

@@ -22,14 +22,17 @@ from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS, evaluate_seeds, los_rate_rms
+from gimbalstab.tuning.lqg import LQGTuningSpec
+from gimbalstab.tuning.lqg_space import LQGObjective, LQGSearchBox
+from gimbalstab.tuning.multistart import Point, RestartSpread, best_starts, multistart, space_filling
 from gimbalstab.tuning.pattern import pattern_search
-from gimbalstab.tuning.lqg import LQGTuningSpec, best_candidate, design_with_weights, survey_lqg
 from gimbalstab.tuning.search import Candidate, TuningSpec, CandidateEvaluator, grid_search, make_spec
 
 Progress = Callable[[str, float], None]
 
 GAIN_MARGINS_DB: tuple[float, ...] = (3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
 FAMILIES = ("lqg", "pi-notch")
+TRAINING_DURATION = 20.0  # s: as long as a test run, so that a design is not chosen for one short run's luck
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,9 @@ class TradeoffPoint:
         The chosen weights or gains.
     margins
         The chosen loop's margins (:meth:`LoopMargins.to_dict`, exact delay margin).
+    restarts
+        The training rms reached from each start (:meth:`RestartSpread.to_dict`): best,
+        median, worst, and whether they agree to 3 %.
     """
 
     family: str
@@ -65,6 +71,7 @@ class TradeoffPoint:
     test_std: float = math.nan
     parameters: dict[str, float] = dataclasses.field(default_factory=dict)
     margins: dict[str, object] = dataclasses.field(default_factory=dict)
+    restarts: dict[str, object] = dataclasses.field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -78,11 +85,16 @@ class TradeoffSpec:
     delays: tuple[float, ...]  # s, each in [0, T]
     gain_margins_db: tuple[float, ...] = GAIN_MARGINS_DB
     min_phase_margin_deg: float = 40.0
-    lqg: LQGTuningSpec = LQGTuningSpec()
-    pi: TuningSpec = TuningSpec()
+    lqg: LQGTuningSpec = LQGTuningSpec(duration=TRAINING_DURATION)
+    pi: TuningSpec = TuningSpec(duration=TRAINING_DURATION)
     test_seeds: tuple[int, ...] = DEFAULT_TEST_SEEDS[:4]
     test_duration: float | None = None  # s; None: the scenario's duration
-    refine: bool = True  # pattern-search each family's best grid point at each margin demand
+    refine: bool = True  # pattern-search from each start at each margin demand
+    lqg_box: LQGSearchBox = LQGSearchBox()
+    starts: int = 128  # Sobol points over the LQG's box (a power of two)
+    restarts: int = 3  # local searches per demand from the best starts, plus the stricter demand's best
+    refine_budget: int = 100  # evaluations per local search
+    refine_step: float = 0.5  # first step of the local search, in log-parameters; it halves 4 times
 
     def __post_init__(self) -> None:
         if not self.gain_margins_db or not all(math.isfinite(g) and g >= 0 for g in self.gain_margins_db):
@@ -91,6 +103,13 @@ class TradeoffSpec:
             raise ConfigError("need at least one delay", key="delays")
         if not 0 <= self.min_phase_margin_deg < 180:
             raise ConfigError(f"must lie in [0, 180) deg, found {self.min_phase_margin_deg!r}", key="min_phase_margin_deg")
+        if not (math.isfinite(self.refine_step) and self.refine_step > 0):
+            raise ConfigError(f"must be > 0, found {self.refine_step!r}", key="refine_step")
+        for name in ("starts", "restarts", "refine_budget"):
+            if not getattr(self, name) >= 1:
+                raise ConfigError(f"must be >= 1, found {getattr(self, name)!r}", key=name)
+        if self.starts & (self.starts - 1):
+            raise ConfigError(f"must be a power of two (a Sobol sequence's balance), found {self.starts}", key="starts")
 
 
 Evaluate = Callable[[tuple[float, ...]], float]  # log-parameters -> training rms, inf if the margins fail
@@ -111,45 +130,58 @@ def refine(evaluate: Evaluate, x0: tuple[float, ...], *, step: float = 0.25, hal
                           budget_left=lambda: spent[0] < budget)
 
 
-def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
-    loosest = min(spec.gain_margins_db)
-    pm = spec.min_phase_margin_deg
-    tuning = dataclasses.replace(spec.lqg, min_gain_margin_db=loosest, min_phase_margin_deg=pm)
-    cands = survey_lqg(
-        s, tuning, simulate_if=lambda c: c.meets(MarginDemand(gain_margin_db=loosest, phase_margin_deg=pm)), progress=progress
-    )
-    cp = continuous_plant_model(s)
-    plant = sampled_plant(s)
-    out = []
-    for g in spec.gain_margins_db:
-        best = best_candidate(cands, MarginDemand(gain_margin_db=g, phase_margin_deg=pm))
-        if best is None:
-            out.append(TradeoffPoint("lqg", s.sampling.delay, g, False))
+def _search_demands(
+    spec: TradeoffSpec,
+    pool: Sequence[Point],
+    objective: Callable[[float], Evaluate],
+) -> dict[float, tuple[Point, float, RestartSpread]]:
+    """Each demand's multi-start search, the strictest first; demands nothing meets are left out.
+
+    The restarts at a demand are the ``spec.restarts`` pool points of least training rms that
+    meet it, and the best design of the next stricter demand (which meets this one too).
+    """
+    found: dict[float, tuple[Point, float, RestartSpread]] = {}
+    winner: Point | None = None
+    for g in sorted(set(spec.gain_margins_db), reverse=True):
+        f = objective(g)
+        starts = best_starts({x: f(x) for x in pool}, count=spec.restarts) + ([winner] if winner is not None else [])
+        if not starts:
             continue
 
-        def weights(x: tuple[float, ...]) -> dict[str, float]:
-            return {"control_weight": math.exp(x[0]), "process_noise": math.exp(x[1]),
-                    "input_noise": math.expm1(x[2]) if x[2] > 0 else 0.0}
+        def local(e: Evaluate, x0: Point) -> tuple[Point, float]:
+            return refine(e, x0, step=spec.refine_step, budget=spec.refine_budget) if spec.refine else (x0, e(x0))
 
-        def evaluate(x: tuple[float, ...], g: float = g) -> float:
-            try:
-                form = design_with_weights(s, **weights(x)).controller()
-            except DesignError:
-                return math.inf
-            m = loop_margins(fixed_gain_loop(s, form, continuous_plant=cp, delay=s.sampling.delay),
-                             points=3000, exact_delay=False, gain_span_db=g + 6.0)
-            if not MarginDemand(gain_margin_db=g, phase_margin_deg=pm).met_by_margins(m):
-                return math.inf
-            return los_rate_rms(form, scenario=s, plant=plant, seed=spec.lqg.training_seed, duration=spec.lqg.duration)
+        found[g] = multistart(f, starts, refine=local)
+        winner = found[g][0]
+    return found
 
-        x0 = (math.log(best.control_weight), math.log(best.process_noise), math.log1p(best.input_noise))
-        x, rms = refine(evaluate, x0) if spec.refine else (x0, best.rms)
-        w = weights(x)
-        form = design_with_weights(s, **w).controller()
-        out.append(_point("lqg", s, spec, g, form, rms, {
-            "control_weight": w["control_weight"], "process_noise_psd": w["process_noise"],
-            "input_noise_psd": w["input_noise"],
-        }))
+
+def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
+    pm = spec.min_phase_margin_deg
+    box = spec.lqg_box
+    objective = LQGObjective(s, box, training_seed=spec.lqg.training_seed, duration=spec.lqg.duration,
+                             gain_span_db=max(max(spec.gain_margins_db), 10.0) + 6.0)
+    pool = space_filling(box.lower, box.upper, n=spec.starts, seed=spec.lqg.training_seed)
+    loosest = MarginDemand(gain_margin_db=min(spec.gain_margins_db), phase_margin_deg=pm)
+    for i, x in enumerate(pool):  # screen the pool once (and simulate what meets the loosest demand)
+        objective.value(x, loosest)
+        if progress is not None:
+            progress("lqg starts", (i + 1) / len(pool))
+
+    def at(g: float) -> Evaluate:
+        demand = MarginDemand(gain_margin_db=g, phase_margin_deg=pm)
+        return lambda x: objective.value(x, demand)
+
+    found = _search_demands(spec, pool, at)
+    out = []
+    for g in spec.gain_margins_db:
+        if g not in found:
+            out.append(TradeoffPoint("lqg", s.sampling.delay, g, False))
+            continue
+        x, rms, spread = found[g]
+        form = objective.screen(x).form
+        assert form is not None  # a feasible point has a design
+        out.append(_point("lqg", s, spec, g, form, rms, box.weights(x), spread))
     return out
 
 
@@ -161,30 +193,36 @@ def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> li
         s, tuning, kp=tuning.kp_grid, corner_hz=tuning.corner_grid_hz, radius=tuning.radius_grid,
         progress=progress, stage="pi-notch",
     )
-    out = []
-    for g in spec.gain_margins_db:
-        ok = [c for c in cands if _pi_meets(c, g, pm) and math.isfinite(c.rms)]
-        if not ok:
-            out.append(TradeoffPoint("pi-notch", s.sampling.delay, g, False))
-            continue
-        best = min(ok, key=lambda c: c.rms)
+    grid = {(math.log(c.kp), math.log(c.corner_hz), math.log(1.0 - c.radius)): c for c in cands}
+
+    def gains(x: Point) -> tuple[float, float, float]:
+        radius = min(max(1.0 - math.exp(x[2]), 0.05), tuning.radius_max)
+        return math.exp(x[0]), math.exp(x[1]), radius
+
+    def at(g: float) -> Evaluate:
         search = CandidateEvaluator(s, dataclasses.replace(tuning, min_gain_margin_db=g))
 
-        def gains(x: tuple[float, ...]) -> tuple[float, float, float]:
-            radius = min(max(1.0 - math.exp(x[2]), 0.05), tuning.radius_max)
-            return math.exp(x[0]), math.exp(x[1]), radius
-
-        def evaluate(x: tuple[float, ...], search: CandidateEvaluator = search) -> float:
+        def evaluate(x: Point) -> float:
+            c = grid.get(x)  # a grid point's margins are known: only its rms is needed
+            if c is not None and not (_pi_meets(c, g, pm) and math.isfinite(c.rms)):
+                return math.inf
             c = search.evaluate(*gains(x))
             return c.rms if c.feasible and math.isfinite(c.rms) else math.inf
 
-        x0 = (math.log(best.kp), math.log(best.corner_hz), math.log(1.0 - best.radius))
-        x, rms = refine(evaluate, x0) if spec.refine else (x0, best.rms)
+        return evaluate
+
+    found = _search_demands(spec, list(grid), at)
+    out = []
+    for g in spec.gain_margins_db:
+        if g not in found:
+            out.append(TradeoffPoint("pi-notch", s.sampling.delay, g, False))
+            continue
+        x, rms, spread = found[g]
         kp, fi, r = gains(x)
         form = pi_notch_fixed_gain(make_spec(s, tuning, kp=kp, corner_hz=fi, radius=r))
         out.append(_point("pi-notch", s, spec, g, form, rms, {
             "kp": kp, "integral_corner_hz": fi, "notch_radius": r,
-        }))
+        }, spread))
     return out
 
 
@@ -195,11 +233,12 @@ def _pi_meets(c: Candidate, g: float, pm: float) -> bool:
 
 
 def _point(family: str, s: Scenario, spec: TradeoffSpec, g: float, form: Any, training: float,
-           params: dict[str, float]) -> TradeoffPoint:
+           params: dict[str, float], spread: RestartSpread) -> TradeoffPoint:
     ev = evaluate_seeds(form, scenario=s, seeds=spec.test_seeds, duration=spec.test_duration,
                         training_seed=spec.lqg.training_seed)
     margins = loop_margins(fixed_gain_loop(s, form, delay=s.sampling.delay))
-    return TradeoffPoint(family, s.sampling.delay, g, True, training, ev.mean, ev.std, params, margins.to_dict())
+    return TradeoffPoint(family, s.sampling.delay, g, True, training, ev.mean, ev.std, params, margins.to_dict(),
+                         spread.to_dict())
 
 
 def tradeoff(scenario: Scenario, spec: TradeoffSpec, *, progress: Progress | None = None) -> list[TradeoffPoint]:
