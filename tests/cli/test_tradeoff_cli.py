@@ -18,6 +18,8 @@ from tests._helpers import error_lines, run_cli as run
         (["--gm", "-3"], r"--gm: must be a non-empty list of numbers >= 0 dB"),
         (["--test-seeds", "0"], r"--test-seeds: must lie in \[1, 8\]"),
         (["--pm", "500"], r"--pm: must lie in \[0, 180\) deg"),
+        (["--starts", "100"], r"--starts: must be a power of two"),
+        (["--restarts", "0"], r"--restarts: must be >= 1"),
     ],
 )
 def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):
@@ -25,4 +27,21 @@ def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1, lines
     assert re.search(match, lines[0]), lines[0]
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("toml", "match"),
+    [
+        ("[regulator]\ncontrol_weight = 1e20\n", r"^regulator\.control_weight: .*LQR.*weights leave the rigid body unseen"),
+        ("[estimator]\nprocess_noise_psd = 1e-50\n", r"^estimator\.process_noise_psd: .*friction unreachable"),
+    ],
+)
+def test_weights_that_leave_the_design_unstabilisable(tmp_path, capsys, toml, match):
+    cfg = tmp_path / "weights.toml"
+    cfg.write_text(toml, encoding="utf-8")
+    code, _, err = run(["tradeoff", "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, lines
+    assert re.search(match, lines[0].removeprefix("gimbalstab: error: ")), lines[0]
     assert not (tmp_path / "o").exists()

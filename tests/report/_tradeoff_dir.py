@@ -14,6 +14,7 @@ from gimbalstab.report.tradeoff import write_tradeoff
 from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
 from gimbalstab.tuning import TuningSpec
 from gimbalstab.tuning.lqg import LQGTuningSpec
+from gimbalstab.tuning.lqg_space import LQGSearchBox
 from gimbalstab.tuning.tradeoff import TradeoffSpec, tradeoff
 from tests.conftest import quiet_scenario
 
@@ -26,6 +27,10 @@ SPEC = TradeoffSpec(
     test_seeds=(101, 102),
     test_duration=1.0,
     refine=False,
+    lqg_box=LQGSearchBox(control_weight=(1e-5, 1e-4), process_noise_psd=(10.0, 50.0), input_noise_psd=(0.0, 0.0),
+                         mode_weight=(0.0, 0.0)),
+    starts=8,
+    restarts=2,
 )
 COMMAND = "gimbalstab tradeoff --gm 4,8 --delays 0,0.0025 --test-seeds 2 --test-duration 1.0 --no-refine"
 

@@ -79,7 +79,7 @@ def test_design_with_weights_is_the_core_design_at_the_paper_weights():
     from gimbalstab.design import design_scenario
 
     s = quiet_scenario()
-    d = design_with_weights(s, control_weight=1e-7, process_noise=250.0, input_noise=0.0)
+    d = design_with_weights(s, control_weight=1e-7, process_noise=250.0, input_noise=0.0, mode_weight=0.0)
     core = design_scenario(s)
     np.testing.assert_allclose(d.K, core.K, rtol=1e-8)
     np.testing.assert_allclose(d.G, core.G, rtol=1e-8, atol=1e-12)

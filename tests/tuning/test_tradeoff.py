@@ -10,6 +10,7 @@ import pytest
 from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
 from gimbalstab.tuning import TuningSpec
 from gimbalstab.tuning.lqg import LQGTuningSpec
+from gimbalstab.tuning.lqg_space import LQGSearchBox
 from gimbalstab.tuning.tradeoff import TradeoffSpec, best_by, refine, tradeoff
 from tests.conftest import quiet_scenario
 
@@ -21,6 +22,10 @@ SPEC = TradeoffSpec(
     test_seeds=(101,),
     test_duration=1.0,
     refine=False,
+    lqg_box=LQGSearchBox(control_weight=(1e-5, 1e-4), process_noise_psd=(10.0, 50.0), input_noise_psd=(0.0, 0.0),
+                         mode_weight=(0.0, 0.0)),
+    starts=8,
+    restarts=2,
 )
 
 
@@ -80,3 +85,24 @@ def test_envelope_takes_a_stricter_demands_better_design():
     assert [p.gain_margin_db for p in out] == [3.0, 6.0, 9.0]
     assert out[0].parameters == {"a": 2.0} and out[0].test_mean == 1.6
     assert out[1] == strict and not out[2].found
+
+
+def test_each_point_records_its_restarts(points):
+    for p in points:
+        r = p.restarts
+        assert r["restarts"] >= 1 and r["best"] <= r["median"] <= r["worst"]
+        # the stricter demand's best is among the looser demand's starts, so the envelope keeps each search's own best
+        assert p.training_rms == pytest.approx(r["best"], rel=1e-12)
+        assert r["converged"] == (r["restarts"] > 1 and (r["worst"] - r["best"]) / r["best"] <= 0.03)
+
+
+def test_outputs_show_the_restart_spread(points, tmp_path):
+    from gimbalstab.report.tradeoff import restart_table
+
+    write_tradeoff(points, SPEC, quiet_scenario(), tmp_path)
+    doc = json.loads((tmp_path / "tradeoff.json").read_text())
+    assert all(set(p["restarts"]) >= {"best", "median", "worst", "converged"} for p in doc["points"])
+    assert doc["settings"]["starts"] == 8 and doc["settings"]["lqg_box"]["mode_weight"] == [0.0, 0.0]
+    table = restart_table(points)
+    assert len(table.splitlines()) == 2 + 4 and ("not converged" in table or "converged" in table)
+    assert "search: restarts per demand" in (tmp_path / "tradeoff_table.txt").read_text()

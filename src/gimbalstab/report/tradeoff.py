@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -95,7 +96,7 @@ def restart_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
     """
     rows = []
     for p in sorted((p for p in points if p.found and p.restarts), key=lambda p: (p.delay, p.gain_margin_db, p.family)):
-        r = p.restarts
+        r: dict[str, Any] = p.restarts
         values = f"{float(r['best']) * MRAD:.3f} / {float(r['median']) * MRAD:.3f} / {float(r['worst']) * MRAD:.3f}"
         rows.append([f"{p.delay * 1e3:g}", f"{p.gain_margin_db:g}", p.family, str(r["restarts"]), values,
                      f"{float(r['spread']) * 100:.1f} %", "converged" if r["converged"] else "not converged"])

@@ -17,12 +17,16 @@ def pattern_search(
     budget_left: Callable[[], bool] | None = None,
     clamp: Callable[[list[float]], list[float]] | None = None,
     after_sweep: Callable[[int], None] | None = None,
+    pattern_moves: bool = False,
 ) -> tuple[Point, float]:
     """Minimise ``evaluate`` from ``x0`` (inf marks an infeasible point); the best point and its value.
 
     Each sweep moves every coordinate by +step and then -step, in turn, keeping any move that
     lowers the value. A sweep that improves nothing halves every step; the search ends after
-    ``levels`` step sizes, or before a sweep when ``budget_left()`` is false.
+    ``levels`` step sizes, or before a sweep when ``budget_left()`` is false. With
+    ``pattern_moves`` (Hooke and Jeeves), a sweep that improves is followed by one trial of the
+    same move again, x + (x - x_before), which follows a valley or a constraint that runs
+    across the coordinates faster than coordinate moves can.
 
     Parameters
     ----------
@@ -40,6 +44,8 @@ def pattern_search(
         Applied to each trial point before it is evaluated.
     after_sweep
         Called after each sweep with the number of halvings so far.
+    pattern_moves
+        Try the sweep's move again after each improving sweep.
 
     Examples
     --------
@@ -52,7 +58,7 @@ def pattern_search(
     step = list(steps)
     halvings = 0
     while halvings < levels and (budget_left is None or budget_left()):
-        improved = False
+        improved, before = False, x
         for i in range(len(x)):
             for sign in (1.0, -1.0):
                 y = list(x)
@@ -62,6 +68,13 @@ def pattern_search(
                 value = evaluate(tuple(y))
                 if value < best:
                     x, best, improved = tuple(y), value, True
+        if improved and pattern_moves:
+            y = [2 * a - b for a, b in zip(x, before)]
+            if clamp is not None:
+                y = clamp(y)
+            value = evaluate(tuple(y))
+            if value < best:
+                x, best = tuple(y), value
         if not improved:
             step = [s / 2 for s in step]
             halvings += 1

@@ -1,11 +1,13 @@
 """The error-versus-margin trade-off: the best LOS-rate rms each family reaches at each gain margin.
 
 For each computation delay delta and each family (the delay-aware LQG of
-:mod:`gimbalstab.tuning.lqg`, and the PI + notch of :mod:`gimbalstab.tuning.search`), the
-weight or gain grid is surveyed once: every point's margins at delta, and the training rms
-of every point that meets the loosest demand. The best point at each demanded gain margin
-is then run on test seeds distinct from the training seed. "Best" is best over the grid:
-the figures are upper bounds on what each family can do at that margin.
+:mod:`gimbalstab.tuning.lqg_space`, and the PI + notch of :mod:`gimbalstab.tuning.search`),
+a pool of starts is screened once: a scrambled Sobol set over the LQG's weights, the PI +
+notch's gain grid. At each demanded gain margin, the strictest first, a pattern search
+runs from the few best starts that meet it and from the next stricter demand's best; the
+spread of the values they reach says whether the search has converged. Each demand's best
+is then run on test seeds distinct from the training seed. "Best" is best found: the
+figures are upper bounds on what each family can do at that margin.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gimbalstab.analysis.margins import MarginDemand, continuous_plant_model, fixed_gain_loop, loop_margins
+from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.design.pi_notch import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
@@ -116,7 +119,7 @@ Evaluate = Callable[[tuple[float, ...]], float]  # log-parameters -> training rm
 
 
 def refine(evaluate: Evaluate, x0: tuple[float, ...], *, step: float = 0.25, halvings: int = 4, budget: int = 80) -> tuple[tuple[float, ...], float]:
-    """:func:`~gimbalstab.tuning.pattern.pattern_search` in log-parameters from a feasible start, with one step for all.
+    """:func:`~gimbalstab.tuning.pattern.pattern_search` (with pattern moves) in log-parameters from a feasible start, one step for all.
 
     The step halves ``halvings`` times; at most ``budget`` evaluations, ``x0``'s included.
     """
@@ -127,7 +130,7 @@ def refine(evaluate: Evaluate, x0: tuple[float, ...], *, step: float = 0.25, hal
         return evaluate(x)
 
     return pattern_search(counted, x0, steps=[step] * len(x0), levels=halvings + 1,
-                          budget_left=lambda: spent[0] < budget)
+                          budget_left=lambda: spent[0] < budget, pattern_moves=True)
 
 
 def _search_demands(
@@ -172,17 +175,12 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
         demand = MarginDemand(gain_margin_db=g, phase_margin_deg=pm)
         return lambda x: objective.value(x, demand)
 
-    found = _search_demands(spec, pool, at)
-    out = []
-    for g in spec.gain_margins_db:
-        if g not in found:
-            out.append(TradeoffPoint("lqg", s.sampling.delay, g, False))
-            continue
-        x, rms, spread = found[g]
+    def design(x: Point) -> tuple[FixedGainForm, dict[str, float]]:
         form = objective.screen(x).form
         assert form is not None  # a feasible point has a design
-        out.append(_point("lqg", s, spec, g, form, rms, box.weights(x), spread))
-    return out
+        return form, box.weights(x)
+
+    return _points("lqg", s, spec, _search_demands(spec, pool, at), design)
 
 
 def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
@@ -193,7 +191,7 @@ def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> li
         s, tuning, kp=tuning.kp_grid, corner_hz=tuning.corner_grid_hz, radius=tuning.radius_grid,
         progress=progress, stage="pi-notch",
     )
-    grid = {(math.log(c.kp), math.log(c.corner_hz), math.log(1.0 - c.radius)): c for c in cands}
+    grid: dict[Point, Candidate] = {(math.log(c.kp), math.log(c.corner_hz), math.log(1.0 - c.radius)): c for c in cands}
 
     def gains(x: Point) -> tuple[float, float, float]:
         radius = min(max(1.0 - math.exp(x[2]), 0.05), tuning.radius_max)
@@ -211,18 +209,25 @@ def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> li
 
         return evaluate
 
-    found = _search_demands(spec, list(grid), at)
+    def design(x: Point) -> tuple[FixedGainForm, dict[str, float]]:
+        kp, fi, r = gains(x)
+        form = pi_notch_fixed_gain(make_spec(s, tuning, kp=kp, corner_hz=fi, radius=r))
+        return form, {"kp": kp, "integral_corner_hz": fi, "notch_radius": r}
+
+    return _points("pi-notch", s, spec, _search_demands(spec, list(grid), at), design)
+
+
+def _points(family: str, s: Scenario, spec: TradeoffSpec, found: dict[float, tuple[Point, float, RestartSpread]],
+            design: Callable[[Point], tuple[FixedGainForm, dict[str, float]]]) -> list[TradeoffPoint]:
+    """Each demand's point: the search's best design run on the test seeds, or not found."""
     out = []
     for g in spec.gain_margins_db:
         if g not in found:
-            out.append(TradeoffPoint("pi-notch", s.sampling.delay, g, False))
+            out.append(TradeoffPoint(family, s.sampling.delay, g, False))
             continue
         x, rms, spread = found[g]
-        kp, fi, r = gains(x)
-        form = pi_notch_fixed_gain(make_spec(s, tuning, kp=kp, corner_hz=fi, radius=r))
-        out.append(_point("pi-notch", s, spec, g, form, rms, {
-            "kp": kp, "integral_corner_hz": fi, "notch_radius": r,
-        }, spread))
+        form, params = design(x)
+        out.append(_point(family, s, spec, g, form, rms, params, spread))
     return out
 
 
@@ -232,7 +237,7 @@ def _pi_meets(c: Candidate, g: float, pm: float) -> bool:
         phase_margin_deg=c.phase_margin_deg)
 
 
-def _point(family: str, s: Scenario, spec: TradeoffSpec, g: float, form: Any, training: float,
+def _point(family: str, s: Scenario, spec: TradeoffSpec, g: float, form: FixedGainForm, training: float,
            params: dict[str, float], spread: RestartSpread) -> TradeoffPoint:
     ev = evaluate_seeds(form, scenario=s, seeds=spec.test_seeds, duration=spec.test_duration,
                         training_seed=spec.lqg.training_seed)
