@@ -40,7 +40,7 @@ def tradeoff(
     test_seeds: int = typer.Option(4, "--test-seeds", help="Number of test seeds (101, 102, ...)."),
     test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Pattern-search from each start."),
-    starts: int = typer.Option(128, "--starts", help="Sobol starts over the LQG's weights (a power of two)."),
+    starts: int = typer.Option(512, "--starts", help="Sobol starts over the LQG's weights (a power of two)."),
     restarts: int = typer.Option(3, "--restarts", help="Local searches per demand from the best starts."),
     html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, config.toml and report.html."),
 ) -> None:

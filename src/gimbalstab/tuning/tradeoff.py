@@ -94,7 +94,7 @@ class TradeoffSpec:
     test_duration: float | None = None  # s; None: the scenario's duration
     refine: bool = True  # pattern-search from each start at each margin demand
     lqg_box: LQGSearchBox = LQGSearchBox()
-    starts: int = 128  # Sobol points over the LQG's box (a power of two)
+    starts: int = 512  # Sobol points over the LQG's box (a power of two)
     restarts: int = 3  # local searches per demand from the best starts, plus the stricter demand's best
     refine_budget: int = 100  # evaluations per local search
     refine_step: float = 0.5  # first step of the local search, in log-parameters; it halves 4 times
