@@ -24,7 +24,13 @@ from gimbalstab.errors import ConfigError
 from gimbalstab.report.tradeoff import restart_table, tradeoff_table, write_tradeoff
 from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
-from gimbalstab.tuning.tradeoff import GAIN_MARGINS_DB, TradeoffSpec, tradeoff as run_tradeoff
+from gimbalstab.tuning.tradeoff import (
+    DEFAULT_RESTARTS,
+    DEFAULT_STARTS,
+    GAIN_MARGINS_DB,
+    TradeoffSpec,
+    tradeoff as run_tradeoff,
+)
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 
@@ -40,8 +46,8 @@ def tradeoff(
     test_seeds: int = typer.Option(4, "--test-seeds", help="Number of test seeds (101, 102, ...)."),
     test_duration: float | None = typer.Option(None, "--test-duration", help="Length of each test run, s."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Pattern-search from each start."),
-    starts: int = typer.Option(512, "--starts", help="Sobol starts over the LQG's weights (a power of two)."),
-    restarts: int = typer.Option(3, "--restarts", help="Local searches per demand from the best starts."),
+    starts: int = typer.Option(DEFAULT_STARTS, "--starts", help="Sobol starts over the LQG's weights (a power of two)."),
+    restarts: int = typer.Option(DEFAULT_RESTARTS, "--restarts", help="Local searches per demand from the best starts."),
     html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, config.toml and report.html."),
 ) -> None:
     """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""

@@ -35,6 +35,8 @@ Progress = Callable[[str, float], None]
 
 GAIN_MARGINS_DB: tuple[float, ...] = (3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
 FAMILIES = ("lqg", "pi-notch")
+DEFAULT_STARTS = 512  # Sobol points over the LQG's weights
+DEFAULT_RESTARTS = 3  # local searches per demand from the best starts
 TRAINING_DURATION = 20.0  # s: as long as a test run, so that a design is not chosen for one short run's luck
 
 
@@ -94,8 +96,8 @@ class TradeoffSpec:
     test_duration: float | None = None  # s; None: the scenario's duration
     refine: bool = True  # pattern-search from each start at each margin demand
     lqg_box: LQGSearchBox = LQGSearchBox()
-    starts: int = 512  # Sobol points over the LQG's box (a power of two)
-    restarts: int = 3  # local searches per demand from the best starts, plus the stricter demand's best
+    starts: int = DEFAULT_STARTS  # Sobol points over the LQG's box (a power of two)
+    restarts: int = DEFAULT_RESTARTS  # local searches per demand from the best starts, plus the stricter demand's best
     refine_budget: int = 100  # evaluations per local search
     refine_step: float = 0.5  # first step of the local search, in log-parameters; it halves 4 times
 
