@@ -69,3 +69,15 @@ def test_objective_is_the_rms_where_the_margins_hold_and_inf_where_not():
     v = obj.value(x, loose)
     assert math.isfinite(v) and v > 0 and obj.value(x, strict) == math.inf
     assert len(obj.rms) == 1 and obj.value(x, loose) == v  # simulated once
+
+
+def test_grid_starts_are_the_tuners_grid_inside_the_box():
+    from gimbalstab.tuning.lqg import LQGTuningSpec
+
+    t = LQGTuningSpec(control_weight_grid=(1e-9, 1e-6), process_noise_grid=(10.0, 250.0), input_noise_grid=(0.0, 10.0))
+    box = LQGSearchBox(control_weight=(1e-8, 1e-4), mode_weight=(2.0, 50.0))
+    starts = [box.weights(x) for x in box.grid_starts(t)]
+    assert len(starts) == 4  # R_u = 1e-9 lies outside the box
+    assert all(w["control_weight"] == pytest.approx(1e-6, rel=1e-12) and w["mode_weight"] == pytest.approx(2.0, rel=1e-12)
+               for w in starts)
+    assert {round(w["input_noise_psd"], 9) for w in starts} == {0.0, 10.0}

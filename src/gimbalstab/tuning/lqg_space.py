@@ -8,6 +8,7 @@ a free R would add no design (``tests/tuning/test_lqg_space.py`` checks it).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, fields
 
@@ -17,7 +18,7 @@ from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
 from gimbalstab.tuning.evaluate import los_rate_rms
-from gimbalstab.tuning.lqg import design_with_weights
+from gimbalstab.tuning.lqg import LQGTuningSpec, design_with_weights
 from gimbalstab.tuning.multistart import Point
 
 _LOG1P = frozenset({"input_noise_psd", "mode_weight"})  # may be 0: searched in log(1 + w)
@@ -63,6 +64,19 @@ class LQGSearchBox:
     def weights(self, x: Point) -> dict[str, float]:
         """The weights at coordinates ``x``; a log(1 + w) below 0 is w = 0."""
         return {n: (math.expm1(max(v, 0.0)) if n in _LOG1P else math.exp(v)) for n, v in zip(self.names, x)}
+
+    def grid_starts(self, tuning: LQGTuningSpec) -> list[Point]:
+        """The points of the LQG tuner's weight grid that lie in the box, at the box's least mode weight.
+
+        The grid's corners (q = 0, the least Q) are where a Sobol set puts few points and where
+        strict margin demands put their best designs.
+        """
+        out = []
+        for ru, q, ltr in itertools.product(tuning.control_weight_grid, tuning.process_noise_grid, tuning.input_noise_grid):
+            w = {"control_weight": ru, "process_noise_psd": q, "input_noise_psd": ltr, "mode_weight": self.mode_weight[0]}
+            if all(getattr(self, n)[0] <= w[n] <= getattr(self, n)[1] for n in self.names):
+                out.append(self.coordinates(w))
+        return out
 
     @property
     def lower(self) -> Point:

@@ -2,8 +2,8 @@
 
 For each computation delay delta and each family (the delay-aware LQG of
 :mod:`gimbalstab.tuning.lqg_space`, and the PI + notch of :mod:`gimbalstab.tuning.search`),
-a pool of starts is screened once: a scrambled Sobol set over the LQG's weights, the PI +
-notch's gain grid. At each demanded gain margin, the strictest first, a pattern search
+a pool of starts is screened once: a scrambled Sobol set over the LQG's weights together
+with the LQG tuner's weight grid, and the PI + notch's gain grid. At each demanded gain margin, the strictest first, a pattern search
 runs from the few best starts that meet it and from the next stricter demand's best; the
 spread of the values they reach says whether the search has converged. Each demand's best
 is then run on test seeds distinct from the training seed. "Best" is best found: the
@@ -166,7 +166,7 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
     box = spec.lqg_box
     objective = LQGObjective(s, box, training_seed=spec.lqg.training_seed, duration=spec.lqg.duration,
                              gain_span_db=max(max(spec.gain_margins_db), 10.0) + 6.0)
-    pool = space_filling(box.lower, box.upper, n=spec.starts, seed=spec.lqg.training_seed)
+    pool = space_filling(box.lower, box.upper, n=spec.starts, seed=spec.lqg.training_seed) + box.grid_starts(spec.lqg)
     loosest = MarginDemand(gain_margin_db=min(spec.gain_margins_db), phase_margin_deg=pm)
     for i, x in enumerate(pool):  # screen the pool once (and simulate what meets the loosest demand)
         objective.value(x, loosest)
