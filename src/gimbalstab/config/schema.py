@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from gimbalstab import params
 from gimbalstab.config.datafiles import read_two_columns
+from gimbalstab.config.faults import FaultTable, build_faults
 from gimbalstab.errors import ConfigError
 
 
@@ -157,6 +158,13 @@ class Simulation(_Table):
     step_duration: float
 
 
+class Monitor(_Table):
+    window: int
+    false_alarm: float
+    variance_margin: float
+    reset_after: int
+
+
 class ScenarioFile(_Table):
     gimbal: Gimbal
     gyro: Gyro
@@ -168,6 +176,8 @@ class ScenarioFile(_Table):
     regulator: Regulator
     sampling: Sampling
     simulation: Simulation
+    monitor: Monitor
+    faults: list[FaultTable] = []
 
 
 _TARGETS: dict[str, type] = {
@@ -181,6 +191,7 @@ _TARGETS: dict[str, type] = {
     "regulator": params.RegulatorParams,
     "sampling": params.SamplingParams,
     "simulation": params.SimulationParams,
+    "monitor": params.MonitorParams,
 }
 
 
@@ -212,6 +223,7 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
     tables = {name: _construct(target, getattr(doc, name).model_dump(), name) for name, target in _TARGETS.items()}
     scenario = params.Scenario(**tables)
     check_step_test(scenario)
+    build_faults(doc.faults, period=scenario.sampling.period)  # checked here, built by load_faults
     return scenario
 
 

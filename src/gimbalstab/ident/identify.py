@@ -152,12 +152,14 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
-def frf_of_log(log: ExperimentLog, *, band_hz: tuple[float, float] | None = None) -> FRFEstimate:
+def frf_of_log(log: ExperimentLog, *, band_hz: tuple[float, float] | None = None,
+               check_coherence: bool = True) -> FRFEstimate:
     """The indirect FRF of a log, over its sidecar's band (or ``band_hz``), one excitation period per segment."""
     exc = log.meta.get("excitation", {})
     band = band_hz if band_hz is not None else (float(exc["band_hz"][0]), float(exc["band_hz"][1]))
     P = int(round(float(exc["period_s"]) / log.period))
-    return estimate_frf(r=log.r, u=log.u, z=log.z, period=log.period, samples_per_period=P, band_hz=band)
+    return estimate_frf(r=log.r, u=log.u, z=log.z, period=log.period, samples_per_period=P, band_hz=band,
+                        check_coherence=check_coherence)
 
 
 def identify(
@@ -180,7 +182,7 @@ def identify(
         The config: its gyro, actuator gains and sampling are held fixed.
     modes
         N, the number of flexible modes, or ``"auto"``: among the N in 0..4 whose every mode's
-        gain exceeds its standard error, the one of least BIC (chi^2 + p ln(2 L), chi^2
+        damping and gain exceed their standard errors, the one of least BIC (chi^2 + p ln(2 L), chi^2
         weighted by the FRF's own standard deviations, L lines, p parameters).
     fit_delay
         Fit the computation delay in [0, T] instead of taking the config's.
