@@ -32,7 +32,7 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
     out = tmp_path / "tradeoff"
     seeds = sized(1, 4)
     argv = ["tradeoff", "--delays", str(T), "--gm", str(gm), "--test-seeds", str(seeds), "--test-duration",
-            str(sized(1.0, 5.0)), "--no-html", "--out", str(out), *sized(["--no-refine"], [])]
+            str(sized(1.0, 5.0)), "--no-html", "--out", str(out), *sized(["--no-refine", "--starts", "64"], [])]
     code, stdout, err = run(argv, capsys)
     assert code == 0 and error_lines(err) == []
     assert sorted(p.name for p in out.iterdir()) == ["tradeoff.json", "tradeoff.png", "tradeoff.svg", "tradeoff_table.txt"]
@@ -45,7 +45,7 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
     lq, pi = points["lqg"]["parameters"], points["pi-notch"]["parameters"]
     forms = {
         "lqg": design_with_weights(s, control_weight=lq["control_weight"], process_noise=lq["process_noise_psd"],
-                                   input_noise=lq["input_noise_psd"]).controller(),
+                                   input_noise=lq["input_noise_psd"], mode_weight=lq["mode_weight"]).controller(),
         "pi-notch": pi_notch_fixed_gain(make_spec(s, TuningSpec(), kp=pi["kp"], corner_hz=pi["integral_corner_hz"],
                                                   radius=pi["notch_radius"])),
     }
@@ -56,7 +56,7 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
         assert points[family]["margins"]["phase_margin_deg"] >= 40.0
 
     # Direction and size: both hold the LOS rate under half of what no control gives on the first
-    # test run, and at delta = T the LQG beats the PI + notch (README: PI / LQG = 1.82 at full size).
+    # test run, and at delta = T the LQG beats the PI + notch (README: PI / LQG = 2.18 at full size).
     plant = sampled_plant(s)
     none = simulate(plant, NoControl(period=plant.period), duration=doc["settings"]["test_duration"],
                     rng=np.random.default_rng(101))
