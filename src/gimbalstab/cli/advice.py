@@ -49,7 +49,7 @@ _WEIGHTS: dict[str, tuple[tuple[str, ...], str]] = {
         "estimator.measurement_noise_psd",
     ),
 }
-_NOT_STABILISED = ("does not stabilise the loop", "the Riccati solver failed")
+_NOT_STABILISED = "does not stabilise the loop"
 _GENERIC = "the plant lies outside what the paper's LQG can be designed for; move the keys back towards the preset"
 _STATE = re.compile(r"mostly in state '([a-z_0-9]+)'")
 
@@ -115,7 +115,7 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
     match = _STATE.search(str(exc))
     state = match.group(1) if match else ""
     involved, advice = _CAUSES.get("mode" if state.startswith("mode") else state, ((), _GENERIC))
-    if any(phrase in str(exc) for phrase in _NOT_STABILISED):
+    if _NOT_STABILISED in str(exc):
         involved, advice = next((v for k, v in _WEIGHTS.items() if str(exc).startswith(k)), (involved, advice))
     changed = changed_keys(scenario)
     named = [k for k in changed if any(re.match(pattern, k) for pattern in involved)] or list(changed)
