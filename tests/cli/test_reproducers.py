@@ -245,16 +245,18 @@ def test_more_option_errors_name_the_option(tmp_path, capsys, argv, option, mess
     assert not out.exists()
 
 
-def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
+@pytest.mark.parametrize("runner, keep", [("run_simulation", True), ("metrics_only_summary", False)])
+def test_running_out_of_memory_is_one_line(monkeypatch, capsys, tmp_path, runner, keep):
     import gimbalstab.cli.commands as commands
 
     def exhausted(*args, **kwargs):
         raise MemoryError
 
-    monkeypatch.setattr(commands, "run_simulation", exhausted)
-    code, _, err = run(["simulate", "--duration", "1"], capsys)
+    monkeypatch.setattr(commands, runner, exhausted)  # with --out the signals are kept; without, the metrics only
+    code, _, err = run(["simulate", "--duration", "1"] + (["--out", str(tmp_path / "o")] if keep else []), capsys)
     assert code == 2
     assert one_error(err).startswith("gimbalstab: error: not enough memory for this run; shorten it")
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())  # nothing half-written
 
 
 def test_a_friction_limit_cycle_is_flagged_saturated_and_never_wins_the_study(tmp_path, capsys):
