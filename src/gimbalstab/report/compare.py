@@ -215,9 +215,9 @@ def comparison_figures(cmp: Comparison) -> dict[str, Figure]:
     both = {n: cmp.psds[n] for n in NAMES}
     return {
         "psd_both": cf.psd_figure(both, title="Figs. 9 and 10 — PSD of the gyro-output error", mode_hz=mode),
-        "fig9_psd_lqg": cf.psd_figure({"LQG": both["LQG"]}, title="Fig. 9 — PSD of the gyro-output error, LQG", mode_hz=mode),
+        "fig9_psd_lqg": cf.psd_figure({"LQG": both["LQG"]}, title="PSD of the gyro-output error, LQG (the paper's Fig. 9)", mode_hz=mode),
         "fig10_psd_pi_notch": cf.psd_figure({"PI + notch": both["PI + notch"]},
-                                            title="Fig. 10 — PSD of the gyro-output error, PI + notch", mode_hz=mode),
+                                            title="PSD of the gyro-output error, PI + notch (the paper's Fig. 10)", mode_hz=mode),
         "cumulative_rms": cf.cumulative_rms_figure(both),
         "time_histories": cf.time_histories_figure(cmp.runs, discard=cmp.scenario.simulation.discard),
         "bode": cf.bode_figure(cmp.loops),

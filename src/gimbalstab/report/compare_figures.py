@@ -76,7 +76,8 @@ def time_histories_figure(runs: dict[str, SimResult], *, discard: float) -> Figu
         axes[1, j].set(title=f"{name}: gyro-output error rms {err_rms:.2f} mV", xlabel="time (s)")
         for ax in axes[:, j]:
             ax.grid(True, alpha=0.3)
-            ax.axvspan(r.time[0], discard, color="0.85", lw=0)
+            ax.axvspan(r.time[0], discard, color="0.85", lw=0, label=f"start-up, first {discard:g} s: left out of the rms")
+    axes[0, 0].legend(loc="upper right", fontsize=8, framealpha=0.9)
     axes[0, 0].set_ylabel("LOS rate (mrad/s)")
     axes[1, 0].set_ylabel("gyro-output error (mV)")
     return fig

@@ -42,10 +42,12 @@ def los_rate_figure(result: SimResult, *, bound: float) -> Figure:
     """LOS rate of the LQG loop against time (Fig. 3), with the paper's ±bound."""
     fig, (ax,) = _figure()
     ax.plot(result.time, result.los_rate * MRAD, color=LQG_COLOR, lw=0.6, label="LQG")
-    for sign in (1, -1):
-        ax.axhline(sign * bound * MRAD, color="k", ls="--", lw=0.8)
-    ax.text(result.time[-1], bound * MRAD, f" paper: ±{bound * MRAD:g} mrad/s", va="bottom", ha="right", fontsize=8)
-    ax.set(xlabel="time (s)", ylabel="LOS rate (mrad/s)", title="Fig. 3 — LOS rate under LQG control, zero command")
+    for sign in (1, -1):  # in the legend, not on the plot, where the trace's spikes would cover it
+        ax.axhline(sign * bound * MRAD, color="k", ls="--", lw=0.8,
+                   label=f"the paper's bound, ±{bound * MRAD:g} mrad/s" if sign > 0 else None)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    ax.set(xlabel="time (s)", ylabel="LOS rate (mrad/s)",
+           title="LOS rate under LQG control, zero command (the paper's Fig. 3)")
     return fig
 
 
@@ -55,7 +57,8 @@ def control_figure(result: SimResult, *, saturation: float) -> Figure:
     ax.plot(result.time, result.control, color=LQG_COLOR, lw=0.6)
     for sign in (1, -1):
         ax.axhline(sign * saturation, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="time (s)", ylabel="control u (V)", title="Fig. 4 — LQG control u (dashed: ±u_max)")
+    ax.set(xlabel="time (s)", ylabel="control u (V)",
+           title="LQG control voltage u; dashed: the amplifier's saturation ±u_max (the paper's Fig. 4)")
     return fig
 
 
@@ -68,7 +71,8 @@ def comparison_figure(lqg: SimResult, none: SimResult, *, discard: float) -> Fig
     top.plot(none.time, none.los_rate * MRAD, color=NONE_COLOR, lw=0.6, label=f"no control (rms {rms_n * MRAD:.3g})")
     top.plot(lqg.time, lqg.los_rate * MRAD, color=LQG_COLOR, lw=0.8, label=f"LQG (rms {rms_l * MRAD:.3g})")
     top.legend(loc="upper right", fontsize=8)
-    top.set(ylabel="LOS rate (mrad/s)", title=f"Fig. 5 — LOS rate with and without control: rms ratio {rms_n / rms_l:.0f}")
+    top.set(xlabel="time (s)", ylabel="LOS rate (mrad/s)",
+            title=f"LOS rate with and without control: the LQG lowers the rms {rms_n / rms_l:.0f}x (the paper's Fig. 5)")
     bottom.plot(lqg.time, lqg.los_rate * MRAD, color=LQG_COLOR, lw=0.6)
     bottom.set(xlabel="time (s)", ylabel="LQG LOS rate (mrad/s)", title="the LQG trace, magnified")
     return fig
@@ -77,10 +81,12 @@ def comparison_figure(lqg: SimResult, none: SimResult, *, discard: float) -> Fig
 def friction_estimate_figure(result: SimResult, *, zoom: float = 0.5) -> Figure:
     """Estimated against actual friction (Fig. 6): the whole run and a zoom on reversals."""
     fig, (top, bottom) = _figure(2, height=3.0)
-    top.plot(result.time, result.friction, color=TRUTH_COLOR, lw=0.8, label="actual T_f")
-    top.plot(result.time, result.friction_estimate, color=LQG_COLOR, lw=0.6, alpha=0.8, label="estimate")
-    top.legend(loc="upper right", fontsize=8)
-    top.set(ylabel="friction (in-oz)", title="Fig. 6 — friction estimate against actual friction")
+    # the noisy estimate first and faint, the actual friction over it: else the estimate hides it
+    top.plot(result.time, result.friction_estimate, color=LQG_COLOR, lw=0.5, alpha=0.45, label="LQG's estimate")
+    top.plot(result.time, result.friction, color=TRUTH_COLOR, lw=1.0, label="actual T_f")
+    top.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    top.set(xlabel="time (s)", ylabel="friction (in-oz)",
+            title="The LQG's friction estimate against the actual bearing friction (the paper's Fig. 6)")
     a, b = _zoom_window(result, length=zoom)
     w = (result.time >= a) & (result.time <= b)
     bottom.plot(result.time[w], result.friction[w], color=TRUTH_COLOR, lw=1.2, label="actual T_f")
@@ -102,7 +108,8 @@ def friction_figure(result: SimResult, *, coulomb_torque: float, smoothing_rate:
         for sign in (1, -1):
             ax.axhline(sign * coulomb_torque, color="k", ls="--", lw=0.8)
     top.plot(result.time, result.friction, color=TRUTH_COLOR, lw=0.6)
-    top.set(xlabel="time (s)", ylabel="T_f (in-oz)", title="Fig. 7 — actual friction (dashed: ±T_o)")
+    top.set(xlabel="time (s)", ylabel="T_f (in-oz)",
+            title="Actual bearing friction under LQG control; dashed: the Coulomb level ±T_o (the paper's Fig. 7)")
     a, b = _zoom_window(result, length=zoom)
     w = (result.time >= a) & (result.time <= b)
     middle.plot((result.time[w] - a) * 1e3, result.friction[w], color=TRUTH_COLOR, lw=1.0, marker=".", ms=4)
@@ -138,7 +145,7 @@ def step_figure(result: SimResult, metrics: StepMetrics, *, band: float = 0.02) 
         xlabel="time (ms)",
         ylabel="LOS rate (mrad/s)",
         title=(
-            f"Fig. 8 — step to {metrics.target:g} rad/s: rise {metrics.rise_time * 1e3:.1f} ms, "
+            f"Step command to {metrics.target:g} rad/s (the paper's Fig. 8): rise {metrics.rise_time * 1e3:.1f} ms, "
             f"overshoot {metrics.overshoot:.1%}, 2 % settling {metrics.settling_time * 1e3:.1f} ms"
         ),
     )

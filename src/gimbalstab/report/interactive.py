@@ -56,8 +56,9 @@ def time_traces(lqg: SimResult, *, bound: float, saturation: float) -> go.Figure
     fig = make_subplots(rows=3, cols=1, shared_xaxes=True, vertical_spacing=0.04)
     fig.add_trace(_line(t, lqg.los_rate * MRAD, name="LOS rate (LQG)", color=LQG_COLOR), row=1, col=1)
     fig.add_trace(_line(t, lqg.control, name="control u", color=LQG_COLOR, showlegend=False), row=2, col=1)
+    # the noisy estimate first and faint, the actual friction over it: else the estimate hides it
+    fig.add_trace(_line(t, lqg.friction_estimate, name="friction estimate", color=MARK_COLOR, opacity=0.5), row=3, col=1)
     fig.add_trace(_line(t, lqg.friction, name="actual friction T_f", color=TRUTH_COLOR), row=3, col=1)
-    fig.add_trace(_line(t, lqg.friction_estimate, name="friction estimate", color=MARK_COLOR, opacity=0.7), row=3, col=1)
     for row, level in ((1, bound * MRAD), (2, saturation)):
         for sign in (1, -1):
             fig.add_hline(y=sign * level, line={"dash": "dash", "width": 1, "color": "black"}, row=row, col=1)
@@ -66,7 +67,8 @@ def time_traces(lqg: SimResult, *, bound: float, saturation: float) -> go.Figure
     fig.update_yaxes(title_text="friction (in-oz)", row=3, col=1)
     fig.update_xaxes(title_text="time (s)", row=3, col=1)
     fig.update_layout(hovermode="x unified")
-    title = f"Figs. 3, 4, 6 — LQG run: LOS rate (dashed ±{bound * MRAD:g} mrad/s), u (dashed ±u_max), friction"
+    title = (f"The LQG run: LOS rate (dashed: the paper's bound ±{bound * MRAD:g} mrad/s), u (dashed: ±u_max), "
+             "friction and its estimate (the paper's Figs. 3, 4, 6)")
     return finish_layout(fig, title=title, height=760)
 
 
@@ -95,7 +97,8 @@ def with_without_control(lqg: SimResult, none: SimResult, *, discard: float) -> 
     fig.update_xaxes(title_text="time (s)")
     fig.update_yaxes(title_text="LOS rate (mrad/s)")
     fig.update_layout(hovermode="x unified")
-    return finish_layout(fig, title=f"Fig. 5 — LOS rate with and without control: rms ratio {rms_n / rms_l:.0f}", height=420)
+    title = f"LOS rate with and without control: the LQG lowers the rms {rms_n / rms_l:.0f}x (the paper's Fig. 5)"
+    return finish_layout(fig, title=title, height=420)
 
 
 def friction_law(lqg: SimResult, *, coulomb_torque: float, smoothing_rate: float) -> go.Figure:
@@ -111,7 +114,8 @@ def friction_law(lqg: SimResult, *, coulomb_torque: float, smoothing_rate: float
                              marker={"color": TRUTH_COLOR, "size": 4}))
     fig.update_xaxes(title_text="relative rate x1 - base rate (mrad/s)", range=[-span, span])
     fig.update_yaxes(title_text="T_f (in-oz)")
-    title = f"Fig. 7 — friction against relative rate (shaded ±eps = ±{smoothing_rate * MRAD:g} mrad/s, dashed ±T_o)"
+    title = (f"Friction against relative rate (shaded ±eps = ±{smoothing_rate * MRAD:g} mrad/s, dashed ±T_o; "
+             "the paper's Fig. 7)")
     return finish_layout(fig, title=title, height=420)
 
 
@@ -128,7 +132,8 @@ def step_response(step: SimResult, *, target: float, settling_time: float, band:
     fig.update_xaxes(title_text="time (ms)", range=[0.0, min(float(t_ms[-1]), shown)])  # zoom out for the rest
     fig.update_yaxes(title_text="LOS rate (mrad/s)")
     settle = f"{settling_time * 1e3:.1f} ms" if np.isfinite(settling_time) else "not reached"
-    return finish_layout(fig, title=f"Fig. 8 — step to {target:g} rad/s (band ±{band:.0%}); 2 % settling {settle}", height=420)
+    title = f"Step command to {target:g} rad/s (band ±{band:.0%}); 2 % settling {settle} (the paper's Fig. 8)"
+    return finish_layout(fig, title=title, height=420)
 
 
 def psd_figure(
