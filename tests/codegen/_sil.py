@@ -24,7 +24,7 @@ SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-o
 SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=0:abort_on_error=0", "UBSAN_OPTIONS": "print_stacktrace=1"}
 PROVENANCE = Provenance(controller="test", config_hash="0" * 64)
 
-# The SIL driver: lines "z cmd" on stdin, "u fault" on stdout with %.17g; a line "reset" resets.
+# The SIL driver: lines "z cmd" on stdin, "u fault n_faults n_outages" on stdout (u with %.17g); a line "reset" resets.
 DRIVER = r"""
 #include <stdio.h>
 #include <stdlib.h>
@@ -48,7 +48,7 @@ int main(void)
         z = strtod(line, &end);
         cmd = strtod(end, NULL);
         u = NAME_step(&s, (NAME_real)z, (NAME_real)cmd);
-        printf("%.17g %u %lu\n", (double)u, s.fault, s.n_faults);
+        printf("%.17g %u %lu %lu\n", (double)u, s.fault, s.n_faults, s.n_outages);
     }
     return 0;
 }
@@ -91,6 +91,8 @@ def state_type(name: str, order: int, real: type[ctypes._SimpleCData], *, window
         ("u_last", real),
         ("fault", ctypes.c_uint),
         ("n_faults", ctypes.c_ulong),
+        ("outage", ctypes.c_uint),
+        ("n_outages", ctypes.c_ulong),
     ]
     if window:
         fields += [
@@ -140,6 +142,14 @@ class CController:
     @property
     def n_faults(self) -> int:
         return int(self.state.n_faults)
+
+    @property
+    def outage(self) -> int:
+        return int(self.state.outage)
+
+    @property
+    def n_outages(self) -> int:
+        return int(self.state.n_outages)
 
 
 @dataclass(frozen=True)
@@ -191,8 +201,8 @@ def build_sanitized_driver(
     return exe
 
 
-def run_driver(exe: Path, lines: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Feed ``lines`` to the driver; return u, the fault bits and the fault count per step."""
+def run_driver(exe: Path, lines: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Feed ``lines`` to the driver; return u, the fault bits, the fault count and the outage count per step."""
     env = {**os.environ, **SANITIZER_ENV}
     proc = subprocess.run(
         [str(exe)], input="\n".join(lines) + "\n", capture_output=True, text=True, env=env, timeout=120
@@ -203,7 +213,8 @@ def run_driver(exe: Path, lines: list[str]) -> tuple[np.ndarray, np.ndarray, np.
     u = np.array([float(r[0]) for r in rows])
     fault = np.array([int(r[1]) for r in rows])
     count = np.array([int(r[2]) for r in rows])
-    return u, fault, count
+    outages = np.array([int(r[3]) for r in rows])
+    return u, fault, count, outages
 
 
 def sample_lines(z: np.ndarray, cmd: np.ndarray) -> list[str]:

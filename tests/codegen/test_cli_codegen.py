@@ -123,12 +123,14 @@ def test_pi_notch_bad_design_is_one_line_and_exit_2(tmp_path: Path, capsys, argv
 
 
 def test_the_fault_policy_options_reach_the_c(tmp_path: Path, capsys) -> None:
-    argv = ["codegen", "--z-limit", "5", "--cmd-limit", "2.5", "--safe-output", "-0.5", "--out", str(tmp_path)]
+    argv = ["codegen", "--z-limit", "5", "--cmd-limit", "2.5", "--safe-output", "-0.5", "--input-fault-limit", "12",
+            "--out", str(tmp_path)]
     code, _, errors = run(argv, capsys)
     assert code == 0 and errors == []
     source = (tmp_path / "gs_lqg.c").read_text()
     assert "Z_LIMIT = 5.0;" in source and "CMD_LIMIT = 2.5;" in source and "U_SAFE = -0.5;" in source
-    assert "faults     : |z| <= 5 V, |cmd| <= 2.5 V, safe output -0.5 V" in source
+    assert "faults     : |z| <= 5 V, |cmd| <= 2.5 V, safe output -0.5 V, also after 12 rejected" in source
+    assert "#define GS_LQG_INPUT_FAULT_LIMIT 12u" in (tmp_path / "gs_lqg.h").read_text()
 
 
 @pytest.mark.parametrize(
@@ -137,6 +139,9 @@ def test_the_fault_policy_options_reach_the_c(tmp_path: Path, capsys) -> None:
         (["--z-limit", "0"], r"^gimbalstab: error: --z-limit: must be a finite number > 0 V, found 0.0$"),
         (["--cmd-limit", "nan"], r"^gimbalstab: error: --cmd-limit: must be a finite number > 0 V"),
         (["--safe-output", "11"], r"^gimbalstab: error: --safe-output: must lie within the saturation \[-10, 10\] V"),
+        (["--input-fault-limit", "0"], r"^gimbalstab: error: --input-fault-limit: must be an integer number of samples "
+                                       r"from 1 to 65535, found 0$"),
+        (["--input-fault-limit", "65536"], r"^gimbalstab: error: --input-fault-limit: must be an integer .* found 65536$"),
     ],
 )
 def test_a_bad_fault_policy_names_its_option(tmp_path: Path, capsys, argv: list[str], match: str) -> None:

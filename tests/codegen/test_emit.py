@@ -65,7 +65,7 @@ def test_no_dynamic_memory_and_no_libm(lqg_form: FixedGainForm) -> None:
         assert set(includes) <= {"<math.h>", '"gs_lqg.h"'}
         code = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
         called = set(re.findall(r"\b([A-Za-z_]\w*)\s*\(", code)) - {"if", "for", "while", "sizeof", "return"}
-        assert called <= {"isfinite", "gs_lqg_init", "gs_lqg_reset", "gs_lqg_step"}, called
+        assert called <= {"isfinite", "gs_lqg_init", "gs_lqg_reset", "gs_lqg_restart", "gs_lqg_step"}, called
 
 
 def test_operation_count_of_a_dense_form() -> None:

@@ -143,7 +143,7 @@ def test_the_monitor_runs_clean_under_address_and_undefined_behaviour_sanitizers
     exe = build_sanitized_driver(lqg_form, tmp_path, name="gs_mon_asan", real="double", monitor=monitors["busy"])
     z, cmd = with_bursts(34, 900)
     lines = sample_lines(z[:450], cmd[:450]) + ["reset"] + sample_lines(z[450:], cmd[450:])
-    u, fault, count = run_driver(exe, lines)
+    u, fault, count, _ = run_driver(exe, lines)
     py = FixedGainController(lqg_form, monitor=monitors["busy"])
     first = run_all(py, z[:450], cmd[:450])
     py.reset()

@@ -150,7 +150,7 @@ def test_sanitized_build_equals_python(
     z, cmd = drive(9, 600, amplitude=AMPLITUDES[kind][1])
     z[300] = np.nan
     lines = sample_lines(z, cmd) + ["reset"] + sample_lines(z[:200], cmd[:200])
-    u_c, fault, count = run_driver(sanitized_driver, lines)
+    u_c, fault, count, _ = run_driver(sanitized_driver, lines)
     assert len(u_c) == 800
     good = np.arange(600) != 300
     u_ref, _ = run_python(form, z[good], cmd[good])

@@ -13,7 +13,7 @@ import pytest
 from gimbalstab.analysis.faults import peak_during, recovery_time, recovery_tolerance
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.controllers import FixedGainController, PaperLQG
-from gimbalstab.controllers.fixed_gain import FAULT_INPUT
+from gimbalstab.controllers.fixed_gain import FAULT_INPUT, FAULT_OUTAGE, FaultPolicy
 from gimbalstab.design import LQGDesign, lqg_fixed_gain, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, SimulationError
 from gimbalstab.model.faults import Fault, FaultInjector
@@ -170,3 +170,62 @@ def test_faults_run_on_the_reference_engine(plant: SampledPlant, design: LQGDesi
     auto = simulate(plant, ctrl, duration=0.1, rng=np.random.default_rng(1), faults=fault)
     ref = simulate(plant, ctrl, duration=0.1, rng=np.random.default_rng(1), engine="reference", faults=fault)
     assert np.array_equal(auto.los_rate, ref.los_rate) and np.isnan(auto.measurement[20:24]).all()
+
+
+# A longer outage: the held dropout and the stuck gyro over 50 and 200 ms, on a seed and start where
+# both drive the gimbal out of the +-10 V span of z (beyond 0.115 rad/s). Holding the last output
+# then kept every later sample out of the span (the loop latched); the default FaultPolicy sends the
+# output to 0 V after 4 rejected samples in a row, friction slows the gimbal back into the span, and
+# the controller restarts from x_c = 0 there. Stated in docs/faults.md: z is trusted again within
+# 0.5 s of a 50 ms fault's end and within 2 s of a 200 ms one's.
+LONG_START, LONG_SEED = 1.0, 1
+STATED_REACQUIRE = {0.05: 0.5, 0.2: 2.0}  # s
+
+
+@pytest.fixture(scope="module")
+def long_runs(plant: SampledPlant, form):  # type: ignore[no-untyped-def]
+    duration = LONG_START + 0.2 + STATED_REACQUIRE[0.2] + 0.5
+    def run_long(fault: Fault | None):  # type: ignore[no-untyped-def]
+        rec = Recorder(FixedGainController(form))
+        res = simulate(plant, rec, duration=duration, rng=np.random.default_rng(LONG_SEED),
+                       faults=(fault,) if fault else ())
+        return res, rec
+    faults = [Fault(kind=kind, start=LONG_START, end=LONG_START + w, **kw)  # type: ignore[arg-type]
+              for w in STATED_REACQUIRE for kind, kw in (("dropout", {"hold": True}), ("stuck", {"value": 2.0}))]
+    return run_long(None), {f: run_long(f) for f in faults}
+
+
+def test_a_long_outage_fails_safe_and_the_loop_reacquires(long_runs) -> None:  # type: ignore[no-untyped-def]
+    (nominal, _), faulted_runs = long_runs
+    tail = round(0.5 / T)
+    nominal_rms = float(np.sqrt(np.mean(nominal.los_rate[-tail:] ** 2)))
+    for fault, (res, rec) in faulted_runs.items():
+        end = fault.samples(T).stop
+        accepted = np.array(rec.accepted)
+        assert np.all(np.isfinite(rec.u)), fault
+        assert not np.all(accepted[end:]) and rec.bits[-1] & FAULT_OUTAGE, fault  # z did leave its span
+        last_rejected = int(np.nonzero(~accepted)[0][-1])
+        assert (last_rejected + 1 - end) * T < STATED_REACQUIRE[round(fault.end - fault.start, 3)], fault
+        rms = float(np.sqrt(np.mean(res.los_rate[-tail:] ** 2)))
+        # within 2x the fault-free rms (the PI + notch is still settling 0.5 s after re-acquiring at
+        # 1.5x); a latched loop is at hundreds of mrad/s, 1000x
+        assert rms < 2.0 * nominal_rms, (fault, rms, nominal_rms)
+
+
+def test_an_outage_gives_the_safe_output_then_restarts_from_a_zero_state(long_runs, form) -> None:  # type: ignore[no-untyped-def]
+    policy = FaultPolicy()
+    for fault, (res, rec) in long_runs[1].items():
+        in_a_row, outages, restarts = 0, 0, 0
+        for k, ok in enumerate(rec.accepted):
+            if not ok:
+                in_a_row += 1
+                outages += in_a_row == policy.input_fault_limit
+                want = policy.safe_output if in_a_row >= policy.input_fault_limit else rec.u[k - 1]
+                assert rec.u[k] == want, (fault, k)
+                continue
+            if in_a_row >= policy.input_fault_limit:  # x_c = 0: u = clip(D_c [z, cmd])
+                u_lin = float(form.D_c @ np.array([res.measurement[k], res.command[k]]))
+                assert rec.u[k] == pytest.approx(np.clip(u_lin, -form.saturation, form.saturation), rel=1e-12), fault
+                restarts += 1
+            in_a_row = 0
+        assert outages == restarts == rec.inner.n_outages >= 1, fault

@@ -21,6 +21,10 @@ from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+INPUT_FAULT_LIMIT_HELP = (
+    "Rejected samples in a row after which the output goes to the safe value; the next accepted sample "
+    "restarts the controller from a zero state."
+)
 
 
 class CodegenController(str, Enum):
@@ -66,6 +70,7 @@ def codegen(
     z_limit: float = typer.Option(10.0, "--z-limit", help="|z| above this, V, is an input fault (the ADC's range)."),
     cmd_limit: float = typer.Option(10.0, "--cmd-limit", help="|cmd| above this, V, is an input fault."),
     safe_output: float = typer.Option(0.0, "--safe-output", help="Output after a state fault until reset, V."),
+    input_fault_limit: int = typer.Option(FaultPolicy.input_fault_limit, "--input-fault-limit", help=INPUT_FAULT_LIMIT_HELP),
     out: Path = typer.Option(Path("generated_c"), "--out", parser=out_path, metavar="<path>", help="Directory for <name>.h, <name>.c, main_example.c."),
 ) -> None:
     """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance and fault policy."""
@@ -74,8 +79,10 @@ def codegen(
         check_c_name(c_name)  # before the design work
     except ConfigError as exc:
         raise ConfigError(exc.message, key="--name") from None
-    with option_keys(z_limit="--z-limit", cmd_limit="--cmd-limit", safe_output="--safe-output"):
-        faults = FaultPolicy(z_limit=z_limit, cmd_limit=cmd_limit, safe_output=safe_output)
+    with option_keys(z_limit="--z-limit", cmd_limit="--cmd-limit", safe_output="--safe-output",
+                     input_fault_limit="--input-fault-limit"):
+        faults = FaultPolicy(z_limit=z_limit, cmd_limit=cmd_limit, safe_output=safe_output,
+                             input_fault_limit=input_fault_limit)
     scenario = load_scenario(config)
     with option_keys(safe_output="--safe-output"):
         faults.check_output(scenario.actuator.saturation)  # before the design work

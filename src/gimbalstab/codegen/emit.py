@@ -190,7 +190,7 @@ def generate_c(
         ``"double"`` or ``"float"``: the typedef ``<name>_real`` of gains, state and arithmetic.
         A float build's literals are the gains rounded to float (see :func:`c_literal`).
     faults
-        The spans of z and cmd and the safe output (default
+        The spans of z and cmd, the safe output and the input-fault limit (default
         :class:`~gimbalstab.controllers.FaultPolicy`), as in the Python controller.
     monitor
         The innovation monitor (:func:`~gimbalstab.controllers.lqg_innovation_monitor`), run
@@ -239,7 +239,8 @@ def generate_c(
             order=plan.order,
             real=real,
             cost=cost.summary(),
-            faults=f"{spans}, safe output {policy.safe_output:g} V{parts.summary}",
+            faults=(f"{spans}, safe output {policy.safe_output:g} V, also after "
+                    f"{policy.input_fault_limit} rejected samples in a row{parts.summary}"),
         ).rstrip("\n")
 
     header = HEADER.substitute(
@@ -249,6 +250,7 @@ def generate_c(
         period_literal=c_literal(form.period),
         spans=spans,
         safe=f"{policy.safe_output:g}",
+        input_fault_limit=policy.input_fault_limit,
         monitor_macros=parts.macros,
         monitor_fields=parts.fields,
         reset_doc=parts.reset_doc,

@@ -29,6 +29,8 @@ void sil_reset(void) {{ {name}_reset(&s); }}
 double sil_step(double z, double cmd) {{ return (double){name}_step(&s, ({name}_real)z, ({name}_real)cmd); }}
 unsigned int sil_fault(void) {{ return s.fault; }}
 unsigned long sil_n_faults(void) {{ return s.n_faults; }}
+unsigned int sil_outage(void) {{ return s.outage; }}
+unsigned long sil_n_outages(void) {{ return s.n_outages; }}
 """
 
 
@@ -37,7 +39,8 @@ class SILError(GimbalstabError, RuntimeError):
 
 
 class CompiledController:
-    """A generated controller in a shared library: ``reset()``, ``step(z, cmd) -> u``, ``fault``, ``n_faults``."""
+    """A generated controller in a shared library: ``reset()``, ``step(z, cmd) -> u``, ``fault``, ``n_faults``,
+    ``outage`` and ``n_outages``, as :class:`~gimbalstab.controllers.FixedGainController` names them."""
 
     def __init__(self, library: Path, *, period: float) -> None:
         self.lib = ctypes.CDLL(str(library))
@@ -46,6 +49,8 @@ class CompiledController:
         self.lib.sil_step.argtypes = [ctypes.c_double, ctypes.c_double]
         self.lib.sil_fault.restype = ctypes.c_uint
         self.lib.sil_n_faults.restype = ctypes.c_ulong
+        self.lib.sil_outage.restype = ctypes.c_uint
+        self.lib.sil_n_outages.restype = ctypes.c_ulong
         self.lib.sil_init()
 
     def reset(self) -> None:
@@ -62,6 +67,15 @@ class CompiledController:
     @property
     def n_faults(self) -> int:
         return int(self.lib.sil_n_faults())
+
+    @property
+    def outage(self) -> int:
+        """Rejected samples in a row, up to the input-fault limit."""
+        return int(self.lib.sil_outage())
+
+    @property
+    def n_outages(self) -> int:
+        return int(self.lib.sil_n_outages())
 
 
 def compiled_controller(

@@ -54,12 +54,16 @@ typedef $real ${name}_real;
 #define ${NAME}_FAULT_INPUT 1u /* z or cmd was not finite or outside its span: the sample was rejected */
 #define ${NAME}_FAULT_STATE 2u /* u_lin was not finite: x_c has overflowed; the output is the safe value until ${name}_reset */
 #define ${NAME}_FAULT_INNOVATION 4u /* the windowed normalized innovation passed the chi-square gate (never, without a monitor) */
+#define ${NAME}_FAULT_OUTAGE 8u /* ${NAME}_INPUT_FAULT_LIMIT samples in a row were rejected: the output is the safe value, and the next accepted sample restarts from x_c = 0 */
+#define ${NAME}_INPUT_FAULT_LIMIT ${input_fault_limit}u /* rejected samples in a row after which the held output is stale */
 $monitor_macros
 typedef struct {
     ${name}_real x[$state_size];     /* x_c, the controller state */
     ${name}_real u_last;   /* the output held on a rejected sample, V */
     unsigned int fault;    /* ${NAME}_FAULT_* bits, sticky until ${name}_reset */
     unsigned long n_faults; /* rejected samples since ${name}_init */
+    unsigned int outage;   /* rejected samples in a row, counted up to ${NAME}_INPUT_FAULT_LIMIT */
+    unsigned long n_outages; /* runs of rejected samples that reached ${NAME}_INPUT_FAULT_LIMIT since ${name}_init */
 $monitor_fields} ${name}_state;
 
 /* Zero the state, clear the fault bits and the fault counters. Call once before use. */
@@ -98,20 +102,28 @@ static const ${name}_real Z_LIMIT = $z_limit_literal; /* V: |z| beyond is an inp
 static const ${name}_real CMD_LIMIT = $cmd_limit_literal; /* V: |cmd| beyond is an input fault */
 static const ${name}_real U_SAFE = $u_safe_literal; /* V: the output after a state fault */
 $monitor_tables
-void ${name}_init(${name}_state *s)
-{
-    ${name}_reset(s);
-    s->n_faults = 0ul;$monitor_init
-}
-
-void ${name}_reset(${name}_state *s)
+/* The clean state of a reset and of the first accepted sample after an outage. */
+static void ${name}_restart(${name}_state *s)
 {
     int i;
     for (i = 0; i < $state_size; ++i) {
         s->x[i] = 0;
     }
+    s->outage = 0u;$monitor_reset
+}
+
+void ${name}_init(${name}_state *s)
+{
+    ${name}_reset(s);
+    s->n_faults = 0ul;
+    s->n_outages = 0ul;$monitor_init
+}
+
+void ${name}_reset(${name}_state *s)
+{
+    ${name}_restart(s);
     s->u_last = U_SAFE;
-    s->fault = 0u;$monitor_reset
+    s->fault = 0u;
 }
 
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd)
@@ -120,8 +132,20 @@ $declarations
     if (!(isfinite(z) && isfinite(cmd)) || z > Z_LIMIT || z < -Z_LIMIT || cmd > CMD_LIMIT || cmd < -CMD_LIMIT) {
         s->fault |= ${NAME}_FAULT_INPUT;
         s->n_faults++;
+        if (s->outage < ${NAME}_INPUT_FAULT_LIMIT) {
+            s->outage++;
+            if (s->outage == ${NAME}_INPUT_FAULT_LIMIT) { /* the held output is stale: fail safe */
+                s->fault |= ${NAME}_FAULT_OUTAGE;
+                s->n_outages++;
+                s->u_last = U_SAFE;
+            }
+        }
         return s->u_last;
     }
+    if (s->outage >= ${NAME}_INPUT_FAULT_LIMIT) {
+        ${name}_restart(s); /* trusted again after an outage: re-acquire from x_c = 0 */
+    }
+    s->outage = 0u;
     if (s->fault & ${NAME}_FAULT_STATE) {
         s->n_faults++;
         return s->u_last; /* U_SAFE, since the state fault */

@@ -8,8 +8,10 @@ One step of the form (:mod:`gimbalstab.design.fixed_gain`), with e = [z, cmd]::
 
 around which the controller applies a :class:`FaultPolicy`: a sample whose z or cmd is
 not finite or lies outside its span is rejected (input fault: the state is left as it
-was and the last output is held), and a state that has overflowed (u_lin not finite)
-sets the output to the policy's safe value until :meth:`FixedGainController.reset`.
+was and the last output is held), a run of ``input_fault_limit`` rejected samples in a row
+(an input outage) sets the output to the safe value and restarts the state from zero at
+the next trusted sample, and a state that has overflowed (u_lin not finite) sets the
+output to the policy's safe value until :meth:`FixedGainController.reset`.
 An :class:`~gimbalstab.controllers.monitor.InnovationMonitor`, when given, watches the
 estimator's innovation of every accepted sample and re-initialises the estimator when it
 stays implausible (:mod:`gimbalstab.controllers.monitor`).
@@ -29,6 +31,9 @@ from gimbalstab.errors import ConfigError
 
 FAULT_INPUT = 1  # z or cmd was not finite or outside its span: the sample was rejected
 FAULT_STATE = 2  # u_lin was not finite: x_c has overflowed; the output is the safe value until reset
+FAULT_OUTAGE = 8  # input_fault_limit samples in a row were rejected: the safe output, then a restart from x_c = 0
+#: The largest ``input_fault_limit``: the C counts the run in an ``unsigned int``, 16 bits on some targets.
+INPUT_FAULT_LIMIT_MAX = 65535
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,11 +51,18 @@ class FaultPolicy:
     safe_output
         The output after a state fault, V, until reset (default 0 V: the motor unpowered).
         Within ``[-u_max, u_max]`` of the controller it is used with.
+    input_fault_limit
+        Rejected samples in a row after which the output goes to ``safe_output`` instead
+        of holding the last one (default 4, 10 ms at the brassboard's 2.5 ms; see
+        docs/faults.md). The next accepted sample restarts the controller from x_c = 0,
+        so the loop re-acquires instead of resuming from a state that is stale by the
+        whole outage. 1 to :data:`INPUT_FAULT_LIMIT_MAX`.
     """
 
     z_limit: float = 10.0  # V
     cmd_limit: float = 10.0  # V
     safe_output: float = 0.0  # V
+    input_fault_limit: int = 4  # samples
 
     def __post_init__(self) -> None:
         for name in ("z_limit", "cmd_limit"):
@@ -59,6 +71,12 @@ class FaultPolicy:
                 raise ConfigError(f"must be a finite number > 0 V, found {value!r}", key=name)
         if not (isinstance(self.safe_output, (int, float)) and math.isfinite(self.safe_output)):
             raise ConfigError(f"must be a finite number of volts, found {self.safe_output!r}", key="safe_output")
+        n = self.input_fault_limit
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= INPUT_FAULT_LIMIT_MAX:
+            raise ConfigError(
+                f"must be an integer number of samples from 1 to {INPUT_FAULT_LIMIT_MAX}, found {n!r}",
+                key="input_fault_limit",
+            )
 
     def check_output(self, saturation: float) -> None:
         """Refuse a safe output the amplifier cannot give (``|safe_output| > u_max``)."""
@@ -90,9 +108,13 @@ class FixedGainController:
     Attributes
     ----------
     fault
-        ``FAULT_INPUT | FAULT_STATE | FAULT_INNOVATION`` bits raised since the last reset.
+        ``FAULT_INPUT | FAULT_STATE | FAULT_INNOVATION | FAULT_OUTAGE`` bits raised since the last reset.
     n_faults
         Rejected samples since construction (kept by :meth:`reset`).
+    outage
+        Rejected samples in a row, counted up to the policy's ``input_fault_limit``.
+    n_outages
+        Input outages (runs that reached ``input_fault_limit``) since construction (kept by :meth:`reset`).
     monitor_state
         The monitor's window and counts (``n_violations``, ``n_reinits``), or None.
 
@@ -129,16 +151,22 @@ class FixedGainController:
             monitor.check_form(form.order)
         self.monitor_state = MonitorState(monitor) if monitor is not None else None
         self.n_faults = 0
+        self.n_outages = 0
         self.reset()
 
     def reset(self) -> None:
-        """Zero the state, hold the safe output, clear the fault bits and the monitor's window (counts are kept)."""
-        self.x_c = np.zeros(self.form.order)
-        if self.monitor_state is not None:
-            self.monitor_state.reset()
+        """Zero the state, hold the safe output, clear the fault bits, the outage run and the monitor's window (counts are kept)."""
+        self._restart()
         self.diagnostic = float("nan")
         self.u_last = self.faults.safe_output if self.faults is not None else 0.0
         self.fault = 0
+
+    def _restart(self) -> None:
+        """The clean state of a reset and of the first trusted sample after an outage."""
+        self.x_c = np.zeros(self.form.order)
+        if self.monitor_state is not None:
+            self.monitor_state.reset()
+        self.outage = 0
 
     @property
     def friction_estimate(self) -> float:
@@ -152,7 +180,16 @@ class FixedGainController:
             if not policy.accepts(z, cmd):
                 self.fault |= FAULT_INPUT
                 self.n_faults += 1
+                if self.outage < policy.input_fault_limit:
+                    self.outage += 1
+                    if self.outage == policy.input_fault_limit:  # the held output is stale: fail safe
+                        self.fault |= FAULT_OUTAGE
+                        self.n_outages += 1
+                        self.u_last = policy.safe_output
                 return self.u_last
+            if self.outage >= policy.input_fault_limit:
+                self._restart()  # trusted again after an outage: re-acquire from x_c = 0
+            self.outage = 0
             if self.fault & FAULT_STATE:
                 self.n_faults += 1
                 return self.u_last  # the safe output, since the state fault

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from gimbalstab.analysis.faults import peak_during, recovery_time, recovery_tolerance
+from gimbalstab.analysis.faults import RECOVERY_HOLD, peak_during, recovery_time, recovery_tolerance
 from gimbalstab.codegen.sil import compiled_controller
 from gimbalstab.controllers import fixed_gain as _fixed_gain
-from gimbalstab.controllers.fixed_gain import FixedGainController
+from gimbalstab.controllers.fixed_gain import FaultPolicy, FixedGainController
 from gimbalstab.controllers.monitor import InnovationMonitor
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.model.faults import Fault
@@ -58,24 +58,50 @@ def flag_names(bits: int) -> str:
 
 
 class Recorder:
-    """A controller that records the u and the fault bits of the controller it wraps, step by step."""
+    """A controller that records the u, the fault bits and the acceptance of each sample of the controller it wraps."""
 
     def __init__(self, inner: Any) -> None:
         self.inner = inner
         self.period = float(inner.period)
         self.u: list[float] = []
         self.bits: list[int] = []
+        self.accepted: list[bool] = []
 
     def reset(self) -> None:
         self.inner.reset()
         self.u.clear()
         self.bits.clear()
+        self.accepted.clear()
 
     def step(self, z: float, cmd: float) -> float:
         u = self.inner.step(z, cmd)
         self.u.append(u)
         self.bits.append(int(self.inner.fault))
+        self.accepted.append(self.inner.outage == 0)  # a rejected sample leaves the outage run >= 1
         return float(u)
+
+
+def reacquired_after(accepted: Sequence[bool], *, end: int, period: float) -> float | None:
+    """Time from sample ``end`` until the controller accepts every later sample, s; None if it does not.
+
+    As for the recovery time, at least :data:`~gimbalstab.analysis.faults.RECOVERY_HOLD` s of
+    accepted samples must remain; 0 when no sample after ``end`` is rejected.
+
+    Examples
+    --------
+    >>> reacquired_after([True] * 10 + [False] * 3 + [True] * 200, end=10, period=0.0025)
+    0.0075
+    """
+    rejected = np.nonzero(~np.asarray(accepted[end:], dtype=bool))[0]
+    first = int(rejected[-1]) + 1 if rejected.size else 0
+    if (len(accepted) - end - first) * period < RECOVERY_HOLD - 1e-12:
+        return None
+    return first * period
+
+
+def _rms_at_end(los_rate: np.ndarray, period: float) -> float:
+    tail = los_rate[-max(round(RECOVERY_HOLD / period), 1):]
+    return float(np.sqrt(np.mean(np.square(tail))))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -94,6 +120,12 @@ class FaultRow:
         max |LOS rate| during the window, rad/s.
     recovery
         s after the window until the run rejoins the fault-free one; None if it does not.
+    reacquired
+        s after the window until the controller accepts every later sample
+        (:func:`reacquired_after`); None if it does not.
+    los_rms_end, nominal_los_rms_end
+        LOS-rate rms over the last 0.5 s of the run and of the fault-free run, rad/s: a
+        loop that has re-acquired without rejoining the fault-free run shows its quality here.
     u_finite
         Whether every u of the run was finite.
     """
@@ -105,6 +137,9 @@ class FaultRow:
     rejected: int
     peak_los_rate: float
     recovery: float | None
+    reacquired: float | None
+    los_rms_end: float
+    nominal_los_rms_end: float
     u_finite: bool
 
 
@@ -117,16 +152,20 @@ def fault_study(
     seed: int,
     discard: float,
     languages: Sequence[str] = LANGUAGES,
+    policy: FaultPolicy = FaultPolicy(),
     progress: Callable[[str], None] | None = None,
 ) -> list[FaultRow]:
-    """Run every fault on every controller (its form and innovation monitor) in every language; one :class:`FaultRow` each."""
+    """Run every fault on every controller (its form and innovation monitor) in every language; one :class:`FaultRow` each.
+
+    ``policy`` is the controllers' fault policy, in Python and in C alike.
+    """
     rows = []
     for name, (form, monitor) in forms.items():
         for language in languages:
             def run(fault: Fault | None, form: FixedGainForm = form, language: str = language,
                     monitor: InnovationMonitor | None = monitor) -> tuple[Any, Recorder]:
-                ctl = (FixedGainController(form, monitor=monitor) if language == "python"
-                       else compiled_controller(form, monitor=monitor))
+                ctl = (FixedGainController(form, faults=policy, monitor=monitor) if language == "python"
+                       else compiled_controller(form, faults=policy, monitor=monitor))
                 rec = Recorder(ctl)
                 res = simulate(plant, rec, duration=duration, rng=np.random.default_rng(seed),
                                engine="reference", faults=(fault,) if fault else ())
@@ -146,6 +185,9 @@ def fault_study(
                     peak_los_rate=peak_during(res, fault),
                     recovery=recovery_time(res.los_rate, nominal.los_rate, end=window.stop,
                                            period=plant.period, tolerance=tol),
+                    reacquired=reacquired_after(rec.accepted, end=window.stop, period=plant.period),
+                    los_rms_end=_rms_at_end(res.los_rate, plant.period),
+                    nominal_los_rms_end=_rms_at_end(nominal.los_rate, plant.period),
                     u_finite=bool(np.all(np.isfinite(rec.u))),
                 ))
     return rows
@@ -160,6 +202,10 @@ def _recovery(row: FaultRow) -> str:
     return "not recovered" if row.recovery is None else f"{row.recovery:.3f}"
 
 
+def _reacquired(row: FaultRow) -> str:
+    return "never" if row.reacquired is None else f"{row.reacquired:.3f}"
+
+
 def _peak(row: FaultRow) -> str:
     return "diverged" if math.isnan(row.peak_los_rate) else f"{1e3 * row.peak_los_rate:.1f}"
 
@@ -171,13 +217,14 @@ def fault_table_markdown(rows: Sequence[FaultRow]) -> str:
         groups.setdefault((r.fault, r.controller), {})[r.language] = r
     lines = [
         "| fault | controller | flags raised | rejected samples | max \\|LOS rate\\| during, mrad/s | "
-        "recovery after, s | u finite |",
-        "|---|---|---|---|---|---|---|",
+        "inputs trusted again after, s | recovery after, s | u finite |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for (fault, controller), g in groups.items():
         lines.append(
             f"| {fault} | {controller} | {_pair(g, lambda r: r.flags)} | {_pair(g, lambda r: str(r.rejected))} | "
-            f"{_pair(g, _peak)} | {_pair(g, _recovery)} | {_pair(g, lambda r: 'yes' if r.u_finite else 'NO')} |"
+            f"{_pair(g, _peak)} | {_pair(g, _reacquired)} | {_pair(g, _recovery)} | "
+            f"{_pair(g, lambda r: 'yes' if r.u_finite else 'NO')} |"
         )
     return "\n".join(lines) + "\n"
 
