@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from gimbalstab.codegen import generate_c
-from gimbalstab.controllers import FAULT_INNOVATION, FixedGainController, InnovationMonitor, lqg_innovation_monitor
+from gimbalstab.controllers import FAULT_INNOVATION, FaultPolicy, FixedGainController, InnovationMonitor, lqg_innovation_monitor
+from gimbalstab.controllers.fixed_gain import FAULT_OUTAGE
 from gimbalstab.design import FixedGainForm, design_scenario
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
@@ -152,3 +153,26 @@ def test_the_monitor_runs_clean_under_address_and_undefined_behaviour_sanitizers
     np.testing.assert_array_equal(fault, np.concatenate([first["fault"], second["fault"]]))
     np.testing.assert_array_equal(count, np.concatenate([first["n_faults"], second["n_faults"]]))
     assert np.any(fault & FAULT_INNOVATION)
+
+
+def test_an_outage_restarts_the_estimator_and_clears_the_window_in_c_as_in_python(
+    lqg_form: FixedGainForm, monitors: dict[str, InnovationMonitor], tmp_path: Path
+) -> None:
+    policy = FaultPolicy(input_fault_limit=6)  # not the default: the option must reach the C
+    built = build_shared(lqg_form, tmp_path, name="gs_mon_out", real="double", faults=policy, monitor=monitors["busy"])
+    z, cmd = with_bursts(35, 900)
+    z[170:175] = 50.0  # 5 rejected in a row, inside a burst: held output, the running state kept
+    z[600:640] = -50.0  # 40 in a row: an outage
+    c_ctrl, py_ctrl = built.controller(), FixedGainController(lqg_form, faults=policy, monitor=monitors["busy"])
+    c, py = run_all(c_ctrl, z, cmd), run_all(py_ctrl, z, cmd)
+    assert_u_equal(c["u"], py["u"], lqg_form.saturation)
+    np.testing.assert_allclose(c["x"], py["x"], rtol=0.0, atol=RTOL * np.max(np.abs(py["x"])))
+    for key in ("fault", "n_faults", "n_violations", "n_reinits"):
+        np.testing.assert_array_equal(c[key], py[key], err_msg=key)
+    assert c_ctrl.n_outages == py_ctrl.n_outages == 1 and py["fault"][-1] & FAULT_OUTAGE
+    assert np.all(py["u"][605:640] == 0.0) and py["u"][604] == py["u"][599]  # safe from the 6th on
+    assert np.all(py["u"][170:175] == py["u"][169])
+    # the first accepted sample after the outage starts from x_c = 0 and an empty window
+    restart = run_all(FixedGainController(lqg_form, faults=policy, monitor=monitors["busy"]), z[640:641], cmd[640:641])
+    assert_u_equal(py["u"][640:641], restart["u"], lqg_form.saturation)
+    np.testing.assert_array_equal(py["x"][640], restart["x"][0])
