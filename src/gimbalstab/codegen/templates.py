@@ -75,9 +75,11 @@ void ${name}_reset(${name}_state *s);
 /*
  * One sample: gyro error z (V) and command cmd (V) in, applied control u (V) out,
  * |u| <= u_max. If z or cmd is not finite or lies outside its span ($spans), the
- * sample is rejected: the state is left unchanged, the last output is returned again
- * and ${NAME}_FAULT_INPUT is raised; the next good sample proceeds normally. If the
- * state has overflowed, ${NAME}_FAULT_STATE is raised and the output goes to the safe
+ * sample is rejected: the state is left unchanged and ${NAME}_FAULT_INPUT is raised.
+ * A run of fewer than ${NAME}_INPUT_FAULT_LIMIT rejected samples returns the last output
+ * again, and the next good sample proceeds normally; from the limit on the output is the
+ * safe value ($safe V), ${NAME}_FAULT_OUTAGE is raised, and the next good sample restarts
+ * the controller from a zero state. If the state has overflowed, ${NAME}_FAULT_STATE is raised and the output goes to the safe
  * value ($safe V) for every sample until ${name}_reset.$step_doc
  */
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd);

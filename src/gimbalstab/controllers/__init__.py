@@ -1,7 +1,14 @@
 """Runtime controllers: small objects with ``reset()`` and ``step(z, cmd) -> u``."""
 
 from gimbalstab.controllers.base import Controller, NoControl
-from gimbalstab.controllers.fixed_gain import FAULT_INPUT, FAULT_STATE, FaultPolicy, FixedGainController, fixed_gain_form_of
+from gimbalstab.controllers.fixed_gain import (
+    FAULT_INPUT,
+    FAULT_OUTAGE,
+    FAULT_STATE,
+    FaultPolicy,
+    FixedGainController,
+    fixed_gain_form_of,
+)
 from gimbalstab.controllers.injection import InjectionController
 from gimbalstab.controllers.lqg import PaperLQG
 from gimbalstab.controllers.monitor import FAULT_INNOVATION, InnovationMonitor, MonitorState, lqg_innovation_monitor
@@ -9,6 +16,7 @@ from gimbalstab.controllers.monitor import FAULT_INNOVATION, InnovationMonitor, 
 __all__ = [
     "FAULT_INNOVATION",
     "FAULT_INPUT",
+    "FAULT_OUTAGE",
     "FAULT_STATE",
     "Controller",
     "FaultPolicy",
