@@ -1,4 +1,4 @@
-"""``gimbalstab selftune``: the self-tuning LQG against the fixed and oracle LQGs over static mode offsets."""
+"""``gimbalstab selftune``: the self-tuning LQG against the fixed and oracle LQGs, static mode offsets or drifts."""
 
 from __future__ import annotations
 
@@ -8,9 +8,11 @@ from pathlib import Path
 import typer
 
 from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
-from gimbalstab.config.selftune import load_selftune_config
-from gimbalstab.report.selftune import selftune_table, write_selftune
+from gimbalstab.config.selftune import load_drift_config, load_selftune_config
+from gimbalstab.errors import ConfigError
+from gimbalstab.report.selftune import drift_table, selftune_table, write_drift, write_selftune
 from gimbalstab.selftune.build import design_selftune
+from gimbalstab.selftune.drift_runs import drift_scenarios
 from gimbalstab.selftune.offsets import check_run_length, static_offsets
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset, with an optional [selftune] table."
@@ -21,11 +23,18 @@ def selftune(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     out: Path = typer.Option(Path("selftune"), "--out", parser=out_path, metavar="<path>",
-                             help="Directory for selftune.json, selftune.txt and the figure."),
+                             help="Directory for selftune.json, selftune.txt and the figures (drift.* with --drift)."),
     duration: float | None = typer.Option(None, "--duration",
                                           help="Length of each run, s (default selftune.static_offsets.duration)."),
+    drift: bool = typer.Option(False, "--drift",
+                               help="Run the drift scenarios of [selftune.drift] instead of the static offsets."),
 ) -> None:
-    """Static mode offsets: the self-tuning LQG, the paper's fixed LQG, the robust fallback and the oracle LQG."""
+    """Static mode offsets or drifts: the self-tuning LQG, the paper's fixed LQG, the robust fallback and the oracle."""
+    if drift:
+        if duration is not None:
+            raise ConfigError("sets the static offsets' runs; a drift profile has its own run_time", key="--duration")
+        _drift(ctx, config, out)
+        return
     scenario, spec, offsets = load_selftune_config(config)
     if duration is not None:
         with option_keys(duration="--duration", **{"selftune.static_offsets.duration": "--duration"}):
@@ -37,4 +46,15 @@ def selftune(
             table = static_offsets(scenario, design, offsets, progress=bar)
         written = published(write_selftune(table, design, stage, command=command_line(ctx)), stage=stage, out=out)
     typer.echo(selftune_table(table))
+    typer.echo(f"\nwrote {len(written)} files to {out}/")
+
+
+def _drift(ctx: typer.Context, config: Path | None, out: Path) -> None:
+    scenario, spec, drift = load_drift_config(config)
+    design = design_selftune(scenario, spec)
+    with staged_output(out) as stage:
+        with progress_display() as bar:
+            table = drift_scenarios(scenario, design, drift, progress=bar)
+        written = published(write_drift(table, design, stage, command=command_line(ctx)), stage=stage, out=out)
+    typer.echo(drift_table(table))
     typer.echo(f"\nwrote {len(written)} files to {out}/")

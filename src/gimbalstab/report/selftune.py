@@ -1,4 +1,4 @@
-"""``gimbalstab selftune``: the static-offset table of the self-tuning LQG, its figure and its JSON."""
+"""``gimbalstab selftune``: the static-offset and drift tables of the self-tuning LQG, their figures and JSON."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 from gimbalstab.selftune.build import SelfTuneDesign
+from gimbalstab.selftune.drift_runs import SETTLE_BAND, DriftTable
 from gimbalstab.selftune.offsets import ExampleRun, StaticOffsetTable
 
 MRAD = 1e3
@@ -117,4 +118,79 @@ def write_selftune(table: StaticOffsetTable, design: SelfTuneDesign, directory: 
     paths.append(text)
     paths += save_figure(selftune_figure(table), directory / "selftune")
     paths += save_figure(selftune_trace_figure(table.example), directory / "selftune_trace")
+    return paths
+
+
+def _seconds(x: float) -> str:
+    return f"{x:.3f}" if math.isfinite(x) else "never"
+
+
+def drift_table(table: DriftTable) -> str:
+    """The drift scenarios as text: mean rms per controller, the ratio to the oracle, how the estimate follows."""
+    header = ("scenario", "self-tuning", "paper fixed", "robust fixed", "oracle", "self/oracle",
+              "tracking rms / max (%)", "final error (%)", "settle (s)", "raw settle (s)", "scheduled")
+    rows = []
+    for r in table.rows:
+        e = r.estimate
+        settle = [_seconds(x["settle_s"]) for x in e] if "settle_s" in e[0] else ["-"]
+        raw = [_seconds(x["raw_settle_s"]) for x in e] if "raw_settle_s" in e[0] else ["-"]
+        rows.append((r.profile.name, _mrad(r.mean("selftune")), _mrad(r.mean("fixed")), _mrad(r.mean("robust")),
+                     _mrad(r.mean("oracle")), f"{r.ratio_to_oracle:.3f}",
+                     f"{np.mean([x['tracking_rms_pct'] for x in e]):.2f} / "
+                     f"{np.max([x['tracking_max_pct'] for x in e]):.2f}",
+                     f"{np.mean([x['final_error_pct'] for x in e]):+.2f}", ", ".join(settle), ", ".join(raw),
+                     f"{100 * np.mean([x['scheduled_fraction'] for x in e]):.0f} %"))
+    return "\n".join([
+        f"LOS-rate rms (mrad/s), mean over {len(table.seeds)} seeds, every controller on the same drifting truth; "
+        "'unstable': a run diverged or sat at the saturation. The oracle swaps to the LQG designed at the truth "
+        "wherever the truth plant switches. Tracking: the scheduled frequency against the truth's mode, from 1 s "
+        f"after the drift starts; settle: per seed, from the step until within {100 * SETTLE_BAND:g} % of the new "
+        "value for good (scheduled, and raw estimate).",
+        format_table(header, rows)])
+
+
+def drift_figure(table: DriftTable) -> Figure:
+    """Per scenario (columns): the estimate against the truth, the LOS rate, the acting controller (first seed)."""
+    n = len(table.rows)
+    fig = Figure(figsize=(3.6 * n, 6.4), layout="constrained")
+    axes = np.asarray(fig.subplots(3, n, sharex="col", height_ratios=[3, 2, 1], squeeze=False))
+    for j, r in enumerate(table.rows):
+        tr, est, los, mode = r.trace, axes[0, j], axes[1, j], axes[2, j]
+        k = len(tr.time)
+        finite = np.isfinite(tr.spread_hz)
+        est.plot(tr.time[finite], tr.estimate_hz[finite], color="#9bb7dd", lw=0.8, label="raw estimate")
+        est.plot(tr.time, tr.scheduled_hz, color=COLORS["selftune"], lw=1.4, label="scheduled")
+        est.plot(tr.time, r.truth_hz[:k], color=COLORS["oracle"], ls="--", lw=1.2, label="truth's mode")
+        est.set(title=r.profile.name, ylabel="mode frequency (Hz)" if j == 0 else None)
+        los.plot(tr.time, r.los_rate[:k] * MRAD, color="k", lw=0.6)
+        los.set(ylabel="LOS rate (mrad/s)" if j == 0 else None)
+        mode.step(tr.time, tr.scheduled.astype(float), where="post", color=COLORS["selftune"])
+        mode.set(yticks=[0, 1], yticklabels=["fallback", "scheduled"] if j == 0 else [], xlabel="time (s)",
+                 ylim=(-0.2, 1.2))
+        for ax in (est, los, mode):
+            ax.axvline(r.profile.start, color="grey", lw=0.8, ls=":")
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    return fig
+
+
+def write_drift(table: DriftTable, design: SelfTuneDesign, directory: Path, *, command: str) -> list[Path]:
+    """Write ``drift.json``, ``drift.txt`` and the figure ``drift`` (.png, .svg)."""
+    spec = design.spec
+    doc = {
+        "gimbalstab_version": __version__, "command": command,
+        "schedule": {"grid_hz": design.schedule.grid_hz.tolist(), "mode": design.schedule.mode,
+                     "nominal_hz": design.schedule.nominal_hz, "forgetting_factor": spec.forgetting_factor,
+                     "change_forgetting_factor": spec.change_forgetting_factor,
+                     "change_threshold": spec.change_threshold},
+        "oracle": "the paper's LQG designed at the truth's parameter, swapped in where the truth plant switches",
+        "drift": table.to_dict(),
+        "example_runs": [{"name": r.profile.name, "seed": table.seeds[0],
+                          "switches": [w.to_dict() for w in r.trace.switches]} for r in table.rows],
+    }
+    paths = [write_json(directory / "drift.json", doc)]
+    text = directory / "drift.txt"
+    text.write_text(drift_table(table) + "\n", encoding="utf-8")
+    paths.append(text)
+    paths += save_figure(drift_figure(table), directory / "drift")
     return paths

@@ -86,7 +86,9 @@ class SelfTuningLQG:
                               key="selftune.fallback")
         self.period = period
         self.schedule = schedule
-        self.estimator = ModeFrequencyEstimator(schedule, forgetting_factor=spec.forgetting_factor)
+        self.estimator = ModeFrequencyEstimator(schedule, forgetting_factor=spec.forgetting_factor,
+                                                change_forgetting_factor=spec.change_forgetting_factor,
+                                                change_threshold=spec.change_threshold)
         self.supervisor = Supervisor(spec.supervisor, schedule=schedule, period=period)
         self.scheduled_lqg = PaperLQG(schedule.design_at(schedule.nominal_hz))
         self.fallback_lqg = PaperLQG(fallback)

@@ -12,6 +12,11 @@ and each filter's Gaussian log-likelihood is accumulated with forgetting lambda,
 
     L_i <- lambda L_i - (nu_i^2 / S_i + log S_i) / 2,    S_i = C_i P_i C_i^T + R_d.
 
+A change detector keeps a second set of likelihoods F_i, forgotten with a faster factor
+lambda_f. When max_i F_i - F_b > ``change_threshold`` (b the filter the L_i prefer), the data
+of the last 1/(1 - lambda_f) samples reject the slow memory's choice, and the L_i restart
+from the F_i: the plant has changed, and the old data would hold the estimate back.
+
 The estimate is the peak of the parabola through the best L_i and its two neighbours (within
 one grid step of the best), and its spread the standard deviation that the parabola's
 curvature gives, sqrt(-1 / L''). The mean square of the applied control's sample-to-sample
@@ -40,6 +45,8 @@ class ModeFrequencyEstimator:
         The gain schedule; its designs are the bank's models.
     forgetting_factor
         lambda in (0, 1]: the likelihoods remember about 1/(1 - lambda) samples.
+    change_forgetting_factor, change_threshold
+        lambda_f and the threshold (nats) of the change detector; ``inf`` disables it.
 
     Attributes
     ----------
@@ -49,6 +56,8 @@ class ModeFrequencyEstimator:
         Its spread (one standard deviation), Hz; inf while the likelihoods are flat.
     excitation
         Forgotten mean square of u_{k-1} - u_{k-2}, V^2.
+    changes
+        Samples (since the reset) at which the change detector restarted the likelihoods.
 
     Examples
     --------
@@ -62,9 +71,13 @@ class ModeFrequencyEstimator:
     (166.0, inf)
     """
 
-    def __init__(self, schedule: GainSchedule, *, forgetting_factor: float) -> None:
-        if not (isinstance(forgetting_factor, (int, float)) and 0.0 < forgetting_factor <= 1.0):
-            raise ConfigError(f"must lie in (0, 1], found {forgetting_factor!r}", key="forgetting_factor")
+    def __init__(self, schedule: GainSchedule, *, forgetting_factor: float, change_forgetting_factor: float = 0.98,
+                 change_threshold: float = math.inf) -> None:
+        for key, lam in (("forgetting_factor", forgetting_factor), ("change_forgetting_factor",
+                                                                    change_forgetting_factor)):
+            if not (isinstance(lam, (int, float)) and 0.0 < lam <= 1.0):
+                raise ConfigError(f"must lie in (0, 1], found {lam!r}", key=key)
+        self.lam_fast, self.change_threshold = float(change_forgetting_factor), float(change_threshold)
         ds = schedule.designs
         if any(d.plant.delayed for d in ds):
             raise ConfigError("the bank's filters model no computation delay; design the schedule at delay 0",
@@ -85,6 +98,9 @@ class ModeFrequencyEstimator:
         """Zero the filters' states and the likelihoods; the estimate returns to the nominal."""
         self.x_hat = np.zeros(self.K.shape)
         self.L = np.zeros(len(self.grid))
+        self.F = np.zeros(len(self.grid))
+        self.changes: list[int] = []
+        self.k = 0
         self.innovations = np.zeros(len(self.grid))
         self.u_prev = 0.0
         self.excitation = 0.0
@@ -97,7 +113,13 @@ class ModeFrequencyEstimator:
         nu = z - np.einsum("ij,ij->i", self.C, x_bar) - self.error_gain * cmd  # z_k - C x_bar_k - 10 cmd_k
         self.x_hat = x_bar + self.K * nu[:, None]  # eq. (10)
         self.innovations = nu  # V, every filter's
-        self.L = self.lam * self.L - 0.5 * (nu * nu / self.S + self.log_S)
+        score = -0.5 * (nu * nu / self.S + self.log_S)
+        self.L = self.lam * self.L + score
+        self.F = self.lam_fast * self.F + score
+        if self.F.max() - self.F[int(np.argmax(self.L))] > self.change_threshold:
+            self.L = self.F.copy()
+            self.changes.append(self.k)
+        self.k += 1
         du = previous_control - self.u_prev
         self.u_prev = previous_control
         self.excitation = self.lam * self.excitation + (1.0 - self.lam) * du * du

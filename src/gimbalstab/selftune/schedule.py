@@ -17,9 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from gimbalstab.design.lqg import LQGDesign, design_lqg
+from gimbalstab.design.lqg import LQGDesign, design_scenario
 from gimbalstab.errors import ConfigError, ConfigWarning
-from gimbalstab.model.plant import scenario_model
 from gimbalstab.params import Scenario
 from gimbalstab.selftune.spec import SelfTuneSpec
 
@@ -49,9 +48,7 @@ def with_mode_frequency(scenario: Scenario, *, mode: int, frequency_hz: float) -
 
 def design_at_frequency(scenario: Scenario, *, mode: int, frequency_hz: float) -> LQGDesign:
     """The paper's LQG of the scenario with mode ``mode`` at ``frequency_hz`` (Hz): one grid point, or the oracle."""
-    s = with_mode_frequency(scenario, mode=mode, frequency_hz=frequency_hz)
-    return design_lqg(scenario_model(s), estimator=s.estimator, regulator=s.regulator, period=s.sampling.period,
-                      saturation=s.actuator.saturation)
+    return design_scenario(with_mode_frequency(scenario, mode=mode, frequency_hz=frequency_hz))
 
 
 def _lerp(a: Any, b: Any, t: float) -> Any:

@@ -106,6 +106,11 @@ class SelfTuneSpec:
         Index of the scheduled mode in ``gimbal.modes``.
     forgetting_factor
         lambda in (0, 1] of the estimator's log-likelihoods: memory about 1/(1 - lambda) samples.
+    change_forgetting_factor, change_threshold
+        The change detector: a second set of likelihoods forgotten with this faster factor;
+        when its best filter beats, by more than ``change_threshold`` nats on that short
+        memory, the filter the slow likelihoods prefer, the slow ones restart from the fast
+        ones (:class:`~gimbalstab.selftune.estimator.ModeFrequencyEstimator`). inf disables it.
     check_points
         Interior points per grid interval at which the interpolated loop's stability is checked.
     max_spectral_radius
@@ -123,6 +128,8 @@ class SelfTuneSpec:
     grid_points: int = 16
     mode: int = 0
     forgetting_factor: float = 0.999  # dimensionless
+    change_forgetting_factor: float = 0.98  # dimensionless
+    change_threshold: float = 50.0  # nats
     check_points: int = 3
     max_spectral_radius: float = 0.995  # dimensionless
     check_tolerance_hz: float = 2.0  # Hz
@@ -142,9 +149,14 @@ class SelfTuneSpec:
                 raise ConfigError(f"must be an integer >= {lowest}, found {value!r}", key=name)
         if not (isinstance(self.mode, int) and not isinstance(self.mode, bool) and self.mode >= 0):
             raise ConfigError(f"must be an integer >= 0, found {self.mode!r}", key="mode")
-        lam = self.forgetting_factor
-        if not (isinstance(lam, (int, float)) and 0.0 < lam <= 1.0):
-            raise ConfigError(f"must lie in (0, 1], found {lam!r}", key="forgetting_factor")
+        for name in ("forgetting_factor", "change_forgetting_factor"):
+            lam = getattr(self, name)
+            if not (isinstance(lam, (int, float)) and 0.0 < lam <= 1.0):
+                raise ConfigError(f"must lie in (0, 1], found {lam!r}", key=name)
+        c = self.change_threshold
+        if not (isinstance(c, (int, float)) and not isinstance(c, bool) and c > 0):
+            raise ConfigError(f"must be a number > 0 nats (inf disables the detector), found {c!r}",
+                              key="change_threshold")
         _finite_positive(self.check_tolerance_hz, "check_tolerance_hz", " Hz")
         _finite_positive(self.max_rms_loss, "max_rms_loss", "")
         rho = self.max_spectral_radius

@@ -65,6 +65,7 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     engine: Literal["auto", "compiled", "reference"] = "auto",
     faults: tuple[Fault, ...] = (),
+    truth_at: Callable[[int], SampledPlant] | None = None,
 ) -> SimResult:
     """Run the closed loop for ``duration`` seconds.
 
@@ -96,6 +97,9 @@ def simulate(
     faults
         Applied to z before the controller and to u after it (:mod:`gimbalstab.model.faults`);
         ``measurement`` and ``control`` then hold the faulted values. Runs the reference loop.
+    truth_at
+        A time-varying truth: sample k advances with ``truth_at(k)``'s Phi, Gamma and split
+        (its disturbances and gains are ``plant``'s). Runs the reference loop.
 
     Examples
     --------
@@ -116,10 +120,10 @@ def simulate(
         )
     if engine not in ("auto", "compiled", "reference"):
         raise SimulationError(f"engine must be 'auto', 'compiled' or 'reference', found {engine!r}")
-    if faults and engine == "compiled":
-        raise SimulationError("the compiled engine runs no faults; use engine='reference' or 'auto'")
+    if (faults or truth_at is not None) and engine == "compiled":
+        raise SimulationError("the compiled engine runs no faults and no truth schedule; use engine='reference'")
     inject = FaultInjector(faults, period=plant.period) if faults else None
-    if engine != "reference" and inject is None:
+    if engine != "reference" and inject is None and truth_at is None:
         from gimbalstab.sim import batch  # numba is imported on first use
 
         form = fixed_gain_form_of(controller)
@@ -172,6 +176,9 @@ def simulate(
     diverged_at = None
     tick = max(1, N // 100)
     for k in range(N):
+        if truth_at is not None and (now := truth_at(k)).Phi is not Phi:
+            Phi, Gamma, split = now.Phi, now.Gamma, now.split
+            w_before, w_after = split_drive_weights(now) if split is not None else (0.0, 1.0)
         reading = gyro.measure(x[gi], noise.rate_error[k]) if gyro else x[gi]
         z = plant.error_gain * (cmd[k] - plant.scale_factor * reading) + noise.voltage[k]
         z = inject.measurement(k, float(z)) if inject else z
