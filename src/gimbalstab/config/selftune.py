@@ -32,7 +32,7 @@ The layout (every key optional; the rest of the file is an ordinary scenario con
     duration = 20.0                       # s
 
     [selftune.drift]                      # `gimbalstab selftune --drift`
-    seeds = [101, 102]
+    seeds = [101, 102, 103, 104]
 
     [[selftune.drift.profiles]]           # none given: the four default scenarios
     name = "mode ramp"

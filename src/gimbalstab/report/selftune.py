@@ -127,14 +127,15 @@ def _seconds(x: float) -> str:
 
 def drift_table(table: DriftTable) -> str:
     """The drift scenarios as text: mean rms per controller, the ratio to the oracle, how the estimate follows."""
-    header = ("scenario", "self-tuning", "paper fixed", "robust fixed", "oracle", "self/oracle",
+    header = ("scenario", "self-tuning", "paper fixed", "(end radius)", "robust fixed", "oracle", "self/oracle",
               "tracking rms / max (%)", "final error (%)", "settle (s)", "raw settle (s)", "scheduled")
     rows = []
     for r in table.rows:
         e = r.estimate
         settle = [_seconds(x["settle_s"]) for x in e] if "settle_s" in e[0] else ["-"]
         raw = [_seconds(x["raw_settle_s"]) for x in e] if "raw_settle_s" in e[0] else ["-"]
-        rows.append((r.profile.name, _mrad(r.mean("selftune")), _mrad(r.mean("fixed")), _mrad(r.mean("robust")),
+        rows.append((r.profile.name, _mrad(r.mean("selftune")), _mrad(r.mean("fixed")),
+                     f"{r.fixed_final_radius:.4f}", _mrad(r.mean("robust")),
                      _mrad(r.mean("oracle")), f"{r.ratio_to_oracle:.3f}",
                      f"{np.mean([x['tracking_rms_pct'] for x in e]):.2f} / "
                      f"{np.max([x['tracking_max_pct'] for x in e]):.2f}",
@@ -143,7 +144,8 @@ def drift_table(table: DriftTable) -> str:
     return "\n".join([
         f"LOS-rate rms (mrad/s), mean over {len(table.seeds)} seeds, every controller on the same drifting truth; "
         "'unstable': a run diverged or sat at the saturation. The oracle swaps to the LQG designed at the truth "
-        "wherever the truth plant switches. Tracking: the scheduled frequency against the truth's mode, from 1 s "
+        "wherever the truth plant switches. (end radius): the paper's LQG's linear closed-loop spectral radius on "
+        "the truth at the end value. Tracking: the scheduled frequency against the truth's mode, from 1 s "
         f"after the drift starts; settle: per seed, from the step until within {100 * SETTLE_BAND:g} % of the new "
         "value for good (scheduled, and raw estimate).",
         format_table(header, rows)])

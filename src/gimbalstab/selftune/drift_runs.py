@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbalstab.analysis.loop import fixed_gain_loop
 from gimbalstab.analysis.metrics import run_metrics
 from gimbalstab.controllers.base import Controller
 from gimbalstab.controllers.lqg import PaperLQG
@@ -23,7 +24,7 @@ from gimbalstab.params import Scenario
 from gimbalstab.selftune.build import SelfTuneDesign
 from gimbalstab.selftune.controller import SelfTuneTrace
 from gimbalstab.selftune.drift import INERTIA, DriftProfile, OracleLQG, TruthSchedule, mode_of, parameter_value, \
-    truth_schedule
+    truth_schedule, with_parameter
 from gimbalstab.sim import SampledPlant, sampled_plant, simulate
 
 Array = np.ndarray
@@ -67,7 +68,7 @@ class DriftSpec:
     """
 
     profiles: tuple[DriftProfile, ...] | None = None
-    seeds: tuple[int, ...] = (101, 102)
+    seeds: tuple[int, ...] = (101, 102, 103, 104)
 
     def __post_init__(self) -> None:
         if not self.seeds or not all(isinstance(s, int) and s >= 0 for s in self.seeds):
@@ -129,6 +130,8 @@ class DriftRow:
     trace
         The first seed's self-tuning record, with ``truth_hz`` (the truth's mode at each sample),
         ``truth`` (the drifting parameter) and ``los_rate``.
+    fixed_final_radius
+        The paper's fixed LQG's linear closed-loop spectral radius on the truth at the end value.
     """
 
     profile: DriftProfile
@@ -138,6 +141,7 @@ class DriftRow:
     truth_hz: Array
     truth: Array
     los_rate: Array
+    fixed_final_radius: float
 
     def mean(self, controller: str) -> float:
         return float(np.mean(self.rms[controller]))
@@ -154,17 +158,19 @@ class DriftRow:
             "los_rate_rms": {c: list(v) for c, v in self.rms.items()},
             "mean_los_rate_rms": {c: self.mean(c) for c in self.rms},
             "stable": {c: bool(np.all(np.isfinite(v))) for c, v in self.rms.items()},
-            "selftune_over_oracle": self.ratio_to_oracle,
+            "selftune_over_oracle": self.ratio_to_oracle, "fixed_final_spectral_radius": self.fixed_final_radius,
             "estimate": [dict(e) for e in self.estimate],
         }
 
 
-def estimate_summary(profile: DriftProfile, trace: SelfTuneTrace, truth_hz: Array) -> dict[str, float]:
+def estimate_summary(profile: DriftProfile, trace: SelfTuneTrace, truth_hz: Array, *,
+                     scheduled_mode: bool) -> dict[str, float]:
     """How the scheduled frequency follows the truth's mode.
 
     ``tracking_rms_pct`` and ``tracking_max_pct``: its error relative to the truth from 1 s
     after the drift starts to the end (the whole run if that is empty). A step adds ``settle_s`` and ``raw_settle_s``
-    (:func:`settle_time` of the scheduled and of the raw estimate, 5 % band). Every profile
+    (:func:`settle_time` of the scheduled and of the raw estimate, 5 % band) when it steps the
+    ``scheduled_mode``. Every profile
     gives ``scheduled_fraction``, ``switches`` and ``final_error_pct`` (the scheduled frequency
     over the truth, mean over the last second).
     """
@@ -177,7 +183,7 @@ def estimate_summary(profile: DriftProfile, trace: SelfTuneTrace, truth_hz: Arra
            "tracking_max_pct": float(np.max(np.abs(err[late]))),
            "final_error_pct": float(np.mean(err[t >= t[-1] - 1.0])),
            "scheduled_fraction": float(np.mean(trace.scheduled)), "switches": float(len(trace.switches))}
-    if profile.kind == "step":
+    if profile.kind == "step" and scheduled_mode:
         target = float(truth_hz[-1])
         out["settle_s"] = settle_time(t, f, after=profile.start, target=target)
         out["raw_settle_s"] = settle_time(t, trace.estimate_hz, after=profile.start, target=target)
@@ -216,7 +222,8 @@ def drift_scenarios(scenario: Scenario, design: SelfTuneDesign, spec: DriftSpec,
     for p in profiles:
         schedule = truth_schedule(scenario, p, duration=p.run_time)
         truth = schedule.truth
-        truth_hz = truth if mode_of(p.parameter) == mode else np.full(len(truth), design.schedule.nominal_hz)
+        moves = mode_of(p.parameter) == mode
+        truth_hz = truth if moves else np.full(len(truth), design.schedule.nominal_hz)
         oracle = OracleLQG.at_truth(scenario, p, schedule)
         rms: dict[str, list[float]] = {c: [] for c in CONTROLLERS}
         estimates, first = [], None
@@ -225,7 +232,7 @@ def drift_scenarios(scenario: Scenario, design: SelfTuneDesign, spec: DriftSpec,
             value, los = _rms(scenario, plant, schedule, st, seed=seed, duration=p.run_time)
             rms["selftune"].append(value)
             tr = st.trace()
-            estimates.append(estimate_summary(p, tr, truth_hz[: len(tr.time)]))
+            estimates.append(estimate_summary(p, tr, truth_hz[: len(tr.time)], scheduled_mode=moves))
             if first is None:
                 first = (tr, los)
             for name, c in (("fixed", PaperLQG(paper)), ("robust", PaperLQG(design.fallback)), ("oracle", oracle)):
@@ -234,6 +241,8 @@ def drift_scenarios(scenario: Scenario, design: SelfTuneDesign, spec: DriftSpec,
             if progress is not None:
                 progress("drift", done / total)
         assert first is not None
+        radius = fixed_gain_loop(with_parameter(scenario, p.parameter, p.end_value), paper.controller())
         rows.append(DriftRow(profile=p, rms={c: tuple(v) for c, v in rms.items()}, estimate=tuple(estimates),
-                             trace=first[0], truth_hz=truth_hz, truth=truth, los_rate=first[1]))
+                             trace=first[0], truth_hz=truth_hz, truth=truth, los_rate=first[1],
+                             fixed_final_radius=radius.spectral_radius()))
     return DriftTable(rows=tuple(rows), seeds=tuple(spec.seeds), nominal_hz=float(design.schedule.nominal_hz))
