@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 import typer
 
@@ -15,6 +17,7 @@ from gimbalstab.selftune.build import design_selftune
 from gimbalstab.selftune.drift_runs import drift_scenarios
 from gimbalstab.selftune.offsets import check_run_length, static_offsets
 
+T = TypeVar("T")
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset, with an optional [selftune] table."
 
 
@@ -33,7 +36,10 @@ def selftune(
     if drift:
         if duration is not None:
             raise ConfigError("sets the static offsets' runs; a drift profile has its own run_time", key="--duration")
-        _drift(ctx, config, out)
+        scenario, spec, drifts = load_drift_config(config)
+        design = design_selftune(scenario, spec)
+        _publish(ctx, out, lambda bar: drift_scenarios(scenario, design, drifts, progress=bar),
+                 lambda table, stage, command: write_drift(table, design, stage, command=command), drift_table)
         return
     scenario, spec, offsets = load_selftune_config(config)
     if duration is not None:
@@ -41,20 +47,16 @@ def selftune(
             offsets = dataclasses.replace(offsets, duration=duration)
             check_run_length(scenario, offsets)
     design = design_selftune(scenario, spec)  # a grid too coarse is refused before any output
-    with staged_output(out) as stage:
-        with progress_display() as bar:
-            table = static_offsets(scenario, design, offsets, progress=bar)
-        written = published(write_selftune(table, design, stage, command=command_line(ctx)), stage=stage, out=out)
-    typer.echo(selftune_table(table))
-    typer.echo(f"\nwrote {len(written)} files to {out}/")
+    _publish(ctx, out, lambda bar: static_offsets(scenario, design, offsets, progress=bar),
+             lambda table, stage, command: write_selftune(table, design, stage, command=command), selftune_table)
 
 
-def _drift(ctx: typer.Context, config: Path | None, out: Path) -> None:
-    scenario, spec, drift = load_drift_config(config)
-    design = design_selftune(scenario, spec)
+def _publish(ctx: typer.Context, out: Path, work: Callable[[Any], T], write: Callable[[T, Path, str], list[Path]],
+             text: Callable[[T], str]) -> None:
+    """Run ``work`` under a progress bar, write its outputs into ``out`` atomically, and print its table."""
     with staged_output(out) as stage:
         with progress_display() as bar:
-            table = drift_scenarios(scenario, design, drift, progress=bar)
-        written = published(write_drift(table, design, stage, command=command_line(ctx)), stage=stage, out=out)
-    typer.echo(drift_table(table))
+            table = work(bar)
+        written = published(write(table, stage, command_line(ctx)), stage=stage, out=out)
+    typer.echo(text(table))
     typer.echo(f"\nwrote {len(written)} files to {out}/")

@@ -100,22 +100,31 @@ def selftune_trace_figure(example: ExampleRun) -> Figure:
     return fig
 
 
+def _record(design: SelfTuneDesign, command: str) -> dict[str, object]:
+    """The JSON record's header: the version, the command, and the schedule with its estimator's settings."""
+    spec = design.spec
+    return {"gimbalstab_version": __version__, "command": command,
+            "schedule": {"grid_hz": design.schedule.grid_hz.tolist(), "mode": design.schedule.mode,
+                         "nominal_hz": design.schedule.nominal_hz, "forgetting_factor": spec.forgetting_factor,
+                         "change_forgetting_factor": spec.change_forgetting_factor,
+                         "change_threshold": spec.change_threshold, "check": design.check.to_dict()}}
+
+
+def _write_record(directory: Path, name: str, doc: dict[str, object], text: str) -> list[Path]:
+    """``name.json`` and ``name.txt``."""
+    path = directory / f"{name}.txt"
+    path.write_text(text + "\n", encoding="utf-8")
+    return [write_json(directory / f"{name}.json", doc), path]
+
+
 def write_selftune(table: StaticOffsetTable, design: SelfTuneDesign, directory: Path, *, command: str) -> list[Path]:
     """Write ``selftune.json``, ``selftune.txt`` and the figures ``selftune`` and ``selftune_trace`` (.png, .svg)."""
-    spec = design.spec
-    doc = {
-        "gimbalstab_version": __version__, "command": command,
-        "schedule": {"grid_hz": design.schedule.grid_hz.tolist(), "mode": design.schedule.mode,
-                     "nominal_hz": design.schedule.nominal_hz, "forgetting_factor": spec.forgetting_factor,
-                     "check": design.check.to_dict()},
+    doc = _record(design, command) | {
         "static_offsets": table.to_dict(),
         "example_run": {"scale": table.example.scale, "seed": table.seeds[0],
                         "switches": [w.to_dict() for w in table.example.trace.switches]},
     }
-    paths = [write_json(directory / "selftune.json", doc)]
-    text = directory / "selftune.txt"
-    text.write_text(selftune_table(table) + "\n", encoding="utf-8")
-    paths.append(text)
+    paths = _write_record(directory, "selftune", doc, selftune_table(table))
     paths += save_figure(selftune_figure(table), directory / "selftune")
     paths += save_figure(selftune_trace_figure(table.example), directory / "selftune_trace")
     return paths
@@ -178,21 +187,12 @@ def drift_figure(table: DriftTable) -> Figure:
 
 def write_drift(table: DriftTable, design: SelfTuneDesign, directory: Path, *, command: str) -> list[Path]:
     """Write ``drift.json``, ``drift.txt`` and the figure ``drift`` (.png, .svg)."""
-    spec = design.spec
-    doc = {
-        "gimbalstab_version": __version__, "command": command,
-        "schedule": {"grid_hz": design.schedule.grid_hz.tolist(), "mode": design.schedule.mode,
-                     "nominal_hz": design.schedule.nominal_hz, "forgetting_factor": spec.forgetting_factor,
-                     "change_forgetting_factor": spec.change_forgetting_factor,
-                     "change_threshold": spec.change_threshold},
+    doc = _record(design, command) | {
         "oracle": "the paper's LQG designed at the truth's parameter, swapped in where the truth plant switches",
         "drift": table.to_dict(),
         "example_runs": [{"name": r.profile.name, "seed": table.seeds[0],
                           "switches": [w.to_dict() for w in r.trace.switches]} for r in table.rows],
     }
-    paths = [write_json(directory / "drift.json", doc)]
-    text = directory / "drift.txt"
-    text.write_text(drift_table(table) + "\n", encoding="utf-8")
-    paths.append(text)
+    paths = _write_record(directory, "drift", doc, drift_table(table))
     paths += save_figure(drift_figure(table), directory / "drift")
     return paths
