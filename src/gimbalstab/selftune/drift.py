@@ -112,7 +112,7 @@ class DriftProfile:
             raise ConfigError(f"must be 'ramp' or 'step', found {self.kind!r}", key="kind")
         if not (finite(self.start) and self.start >= 0):
             raise ConfigError(f"must be a finite number >= 0 s, found {self.start!r}", key="start")
-        if self.kind == "ramp" and not (finite(self.end) and self.end > self.start):  # type: ignore[operator]
+        if self.kind == "ramp" and (self.end is None or not (finite(self.end) and self.end > self.start)):
             raise ConfigError(f"a ramp needs an end after start = {self.start} s, found {self.end!r}", key="end")
         if self.kind == "step" and self.end is not None:
             raise ConfigError(f"a step has no end, found {self.end!r}", key="end")
