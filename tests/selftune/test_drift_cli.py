@@ -61,7 +61,8 @@ def test_a_missing_key_and_a_short_run_are_refused(tmp_path, capsys):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(PROFILE.replace("to = 140.0\n", ""), encoding="utf-8")
     code, _, err = run(["selftune", "--drift", "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
-    assert code == 2 and error_lines(err) == ["gimbalstab: error: selftune.drift.profiles[0].to: required key is missing"]
+    missing = "gimbalstab: error: selftune.drift.profiles[0].to: required key is missing"
+    assert code == 2 and error_lines(err) == [missing]
     cfg.write_text(PROFILE.replace("start = 1.0", "start = 0.1").replace("run_time = 2.0", "run_time = 0.4"),
                    encoding="utf-8")
     code, _, err = run(["selftune", "--drift", "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)

@@ -33,6 +33,8 @@ duration = 1.5
     ("forgetting_factor = 0.0", r"^gimbalstab: error: selftune\.forgetting_factor: must lie in \(0, 1\], found 0\.0"),
     ("forgetting_factor = -0.9", r"^gimbalstab: error: selftune\.forgetting_factor: must lie in \(0, 1\]"),
     ("grid_points = 2", r"selftune\.grid_points: must be an integer >= 3, found 2"),
+    ("change_forgetting_factor = 1.5", r"^gimbalstab: error: selftune\.change_forgetting_factor: must lie in \(0, 1\]"),
+    ("change_threshold = 0.0", r"^gimbalstab: error: selftune\.change_threshold: must be a number > 0 nats"),
     ("colour = 1", r"selftune\.colour: unknown key"),
     ("[selftune.supervisor]\nrate_limit = -1.0", r"selftune\.supervisor\.rate_limit: must be a finite number > 0"),
     ("[selftune.static_offsets]\nduration = 0.2", r"selftune\.static_offsets\.duration: must be longer than "
