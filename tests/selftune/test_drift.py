@@ -56,6 +56,7 @@ def test_a_step_switches_the_truth_at_its_sample(brassboard):
     """Start 0.1 s = sample 40: the loop's first LOS rate that differs is that of sample 41, the first after it."""
     schedule = truth_schedule(brassboard, _step(120.0), duration=0.3)
     assert list(schedule.switch_samples()) == [40]
+    assert schedule(500) is schedule.plants[1]  # past its end it holds the last plant
     assert schedule.truth[39] == 166.0 and schedule.truth[40] == 120.0 and len(schedule.index) == 120
     plant, design = sampled_plant(brassboard), design_scenario(brassboard)
     plain = simulate(plant, PaperLQG(design), duration=0.3, rng=np.random.default_rng(5), engine="reference")

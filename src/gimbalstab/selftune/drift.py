@@ -159,7 +159,8 @@ class TruthSchedule:
     index: Array
 
     def __call__(self, k: int) -> SampledPlant:
-        return self.plants[self.index[k]]
+        """The truth plant of sample k; past the schedule's end, its last plant."""
+        return self.plants[self.index[min(k, len(self.index) - 1)]]
 
     @property
     def truth(self) -> Array:
