@@ -29,6 +29,7 @@ import scipy.optimize
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.ident.frf import FRFEstimate
 from gimbalstab.ident.model import PlantStructure
+from gimbalstab.threads import one_blas_thread
 
 Array = np.ndarray
 
@@ -176,6 +177,10 @@ def _residuals(theta: Array, frf: FRFEstimate, structure: PlantStructure) -> Arr
 def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
     """Fit ``structure`` to ``frf`` from the linear start; see the module docstring.
 
+    The fit runs with the BLAS on one thread (:func:`gimbalstab.threads.one_blas_thread`):
+    its matrix exponentials are of a few states, and on a busy 2-core machine a threaded
+    BLAS made a fit 40 times slower.
+
     Parameters
     ----------
     frf
@@ -196,6 +201,12 @@ def fit_structure(frf: FRFEstimate, structure: PlantStructure) -> FitResult:
     if 2 * len(frf.frequency_hz) <= p:
         raise ConfigError(f"{structure.modes} modes need more than {p // 2} lines; the FRF has "
                           f"{len(frf.frequency_hz)}", key="modes")
+    with one_blas_thread():
+        return _fit(frf, structure, T)
+
+
+def _fit(frf: FRFEstimate, structure: PlantStructure, T: float) -> FitResult:
+    p = len(structure.names)
     delay0 = T / 2.0 if structure.fit_delay else structure.scenario.sampling.delay
     start = _gains(frf, structure, _sk_modes(frf, structure), delay0)
     nyq = 0.5 / T
