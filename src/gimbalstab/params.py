@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params_library import (
@@ -28,7 +28,10 @@ from gimbalstab.params_library import (
     SinusoidsParams,
     StribeckParams,
     ViscousFrictionParams,
+    check_finite,
+    nonnegative,
     one_of,
+    positive,
 )
 
 
@@ -44,31 +47,6 @@ BYTES_PER_SUBSTEP = 8
 GYRO_MODELS = ("second_order", "ideal")
 
 
-def _check_finite(obj: object, *, allow_inf: frozenset[str] = frozenset()) -> None:
-    for f in fields(obj):  # type: ignore[arg-type]
-        value = getattr(obj, f.name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            continue
-        if math.isnan(value):
-            raise ConfigError(f"must be a finite number, found NaN", key=f.name)
-        if math.isinf(value) and f.name not in allow_inf:
-            raise ConfigError(f"must be a finite number, found {value}", key=f.name)
-
-
-def _positive(obj: object, *names: str) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if not value > 0:
-            raise ConfigError(f"must be > 0, found {value!r}", key=name)
-
-
-def _nonnegative(obj: object, *names: str) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if not value >= 0:
-            raise ConfigError(f"must be >= 0, found {value!r}", key=name)
-
-
 @dataclass(frozen=True, kw_only=True)
 class ModeParams:
     """One flexible mode of the torque-to-LOS-rate path: alpha s / (s^2 + 2 zeta w s + w^2)."""
@@ -78,9 +56,9 @@ class ModeParams:
     modal_gain: float  # alpha, (rad/s)/(in-oz s); negative on the brassboard (non-collocated)
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "frequency_hz")
-        _nonnegative(self, "damping")
+        check_finite(self)
+        positive(self, "frequency_hz")
+        nonnegative(self, "damping")
 
     @property
     def frequency(self) -> float:
@@ -99,8 +77,8 @@ class GimbalParams:
     modes: tuple[ModeParams, ...] = ()
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "inertia")
+        check_finite(self)
+        positive(self, "inertia")
         if not isinstance(self.modes, tuple) or not all(isinstance(m, ModeParams) for m in self.modes):
             raise ConfigError(f"must be a tuple of ModeParams, found {self.modes!r}", key="modes")
 
@@ -129,8 +107,8 @@ class GyroParams:
     model: str = "second_order"  # one of GYRO_MODELS
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "frequency_hz", "damping", "scale_factor", "error_gain")
+        check_finite(self)
+        positive(self, "frequency_hz", "damping", "scale_factor", "error_gain")
         one_of(self, "model", GYRO_MODELS)
 
     @property
@@ -148,8 +126,8 @@ class ActuatorParams:
     saturation: float  # u_max, V
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "amplifier_gain", "torque_constant", "saturation")
+        check_finite(self)
+        positive(self, "amplifier_gain", "torque_constant", "saturation")
 
     @property
     def torque_gain(self) -> float:
@@ -178,9 +156,9 @@ class FrictionParams:
     karnopp: KarnoppParams = field(default_factory=KarnoppParams)
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _nonnegative(self, "coulomb_torque")
-        _positive(self, "smoothing_rate")
+        check_finite(self)
+        nonnegative(self, "coulomb_torque")
+        positive(self, "smoothing_rate")
         one_of(self, "law", FRICTION_LAWS)
         one_of(self, "relative_rate", RELATIVE_RATES)
         if self.law in ("stribeck", "lugre", "karnopp"):
@@ -214,9 +192,9 @@ class BaseMotionParams:
     recorded: RecordedParams = field(default_factory=RecordedParams)
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "frequency1_hz", "damping1", "frequency2_hz", "damping2")
-        _nonnegative(self, "gain", "lead_time_constant", "drive_psd")
+        check_finite(self)
+        positive(self, "frequency1_hz", "damping1", "frequency2_hz", "damping2")
+        nonnegative(self, "gain", "lead_time_constant", "drive_psd")
         one_of(self, "model", BASE_MOTION_MODELS)
         if self.model == "psd_table" and not self.psd_table.frequency_hz:
             raise ConfigError("a PSD table file is required when base_motion.model = 'psd_table'", key="psd_table.file")
@@ -236,8 +214,8 @@ class GyroNoiseParams:
     inertial: InertialGyroParams = field(default_factory=InertialGyroParams)
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _nonnegative(self, "psd")
+        check_finite(self)
+        nonnegative(self, "psd")
         one_of(self, "model", GYRO_NOISE_MODELS)
 
 
@@ -250,8 +228,8 @@ class EstimatorParams:
     friction_time_constant: float  # tau, s; inf (the paper's choice) makes T_f a random walk
 
     def __post_init__(self) -> None:
-        _check_finite(self, allow_inf=frozenset({"friction_time_constant"}))
-        _positive(self, "process_noise_psd", "measurement_noise_psd", "friction_time_constant")
+        check_finite(self, allow_inf=frozenset({"friction_time_constant"}))
+        positive(self, "process_noise_psd", "measurement_noise_psd", "friction_time_constant")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -262,9 +240,9 @@ class RegulatorParams:
     mode_weight: float = 0.0  # w_m, dimensionless: adds w_m (LOS rate - bearing rate)^2; 0 is the paper's
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "control_weight")
-        _nonnegative(self, "mode_weight")
+        check_finite(self)
+        positive(self, "control_weight")
+        nonnegative(self, "mode_weight")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -279,8 +257,8 @@ class SamplingParams:
     delay: float = 0.0  # delta, s, in [0, T]; the paper's simulation has none
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "period", "substeps")
+        check_finite(self)
+        positive(self, "period", "substeps")
         if self.substeps > MAX_SUBSTEPS:
             raise ConfigError(
                 f"must be at most {MAX_SUBSTEPS} (each substep is an exact ZOH step, so more resolve nothing "
@@ -307,9 +285,9 @@ class SimulationParams:
     step_duration: float  # s
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "duration", "step_duration")
-        _nonnegative(self, "discard", "seed")
+        check_finite(self)
+        positive(self, "duration", "step_duration")
+        nonnegative(self, "discard", "seed")
         if self.discard >= self.duration:
             raise ConfigError(
                 f"must be shorter than simulation.duration = {self.duration} s, found {self.discard}",

@@ -17,22 +17,23 @@ BASE_MOTION_MODELS = ("shaped", "psd_table", "sinusoids", "recorded")
 GYRO_NOISE_MODELS = ("white", "inertial")
 
 
-def _check_finite(obj: object) -> None:
+def check_finite(obj: object, *, allow_inf: frozenset[str] = frozenset()) -> None:
+    """Refuse a NaN, or an infinity outside ``allow_inf``, in any numeric field of a parameter dataclass."""
     for f in fields(obj):  # type: ignore[arg-type]
         value = getattr(obj, f.name)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             continue
-        if not math.isfinite(value):
+        if math.isnan(value) or (math.isinf(value) and f.name not in allow_inf):
             raise ConfigError(f"must be a finite number, found {'NaN' if math.isnan(value) else value}", key=f.name)
 
 
-def _positive(obj: object, *names: str) -> None:
+def positive(obj: object, *names: str) -> None:
     for name in names:
         if not getattr(obj, name) > 0:
             raise ConfigError(f"must be > 0, found {getattr(obj, name)!r}", key=name)
 
 
-def _nonnegative(obj: object, *names: str) -> None:
+def nonnegative(obj: object, *names: str) -> None:
     for name in names:
         if not getattr(obj, name) >= 0:
             raise ConfigError(f"must be >= 0, found {getattr(obj, name)!r}", key=name)
@@ -76,8 +77,8 @@ class ViscousFrictionParams:
     viscous_coefficient: float = 5.0  # b, in-oz s/rad
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _nonnegative(self, "viscous_coefficient")
+        check_finite(self)
+        nonnegative(self, "viscous_coefficient")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,9 +91,9 @@ class StribeckParams:
     viscous_coefficient: float = 5.0  # b, in-oz s/rad
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "breakaway_torque", "stribeck_rate", "exponent")
-        _nonnegative(self, "viscous_coefficient")
+        check_finite(self)
+        positive(self, "breakaway_torque", "stribeck_rate", "exponent")
+        nonnegative(self, "viscous_coefficient")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,8 +104,8 @@ class DahlParams:
     exponent: float = 1.0  # alpha
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "stiffness", "exponent")
+        check_finite(self)
+        positive(self, "stiffness", "exponent")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,9 +120,9 @@ class LuGreParams:
     viscous_coefficient: float = 5.0  # sigma2, in-oz s/rad
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "breakaway_torque", "stribeck_rate", "exponent", "stiffness")
-        _nonnegative(self, "damping", "viscous_coefficient")
+        check_finite(self)
+        positive(self, "breakaway_torque", "stribeck_rate", "exponent", "stiffness")
+        nonnegative(self, "damping", "viscous_coefficient")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -133,9 +134,9 @@ class KarnoppParams:
     viscous_coefficient: float = 5.0  # b, in-oz s/rad
 
     def __post_init__(self) -> None:
-        _check_finite(self)
-        _positive(self, "breakaway_torque", "zero_rate_band")
-        _nonnegative(self, "viscous_coefficient")
+        check_finite(self)
+        positive(self, "breakaway_torque", "zero_rate_band")
+        nonnegative(self, "viscous_coefficient")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -225,9 +226,9 @@ class InertialGyroParams:
     scale_factor_error: float = 5e-4  # dimensionless (500 ppm)
 
     def __post_init__(self) -> None:
-        _check_finite(self)
+        check_finite(self)
         _floats(self, "bias_sigmas", "bias_time_constants")
-        _nonnegative(self, "angle_random_walk", "rate_quantum")
+        nonnegative(self, "angle_random_walk", "rate_quantum")
         _same_length(self, "bias_sigmas", "bias_time_constants")
         if self.bias_sigmas and min(self.bias_sigmas) < 0:
             raise ConfigError(f"must be >= 0, found {self.bias_sigmas!r}", key="bias_sigmas")
