@@ -255,6 +255,7 @@ class SamplingParams:
     period: float  # T, s
     substeps: int  # exact ZOH substeps of the continuous plant per sample
     delay: float = 0.0  # delta, s, in [0, T]; the paper's simulation has none
+    near_nyquist_warning: bool = True  # warn of a mode or gyro within 20 % of the Nyquist frequency
 
     def __post_init__(self) -> None:
         check_finite(self)
@@ -323,16 +324,24 @@ class Scenario:
         if self.gyro.model == "second_order":
             modes["gyro.frequency_hz"] = self.gyro.frequency_hz
         for key, freq in modes.items():
-            if freq >= nyquist:
+            if freq > nyquist * (1.0 + 1e-12):
                 raise ConfigError(
                     f"Nyquist frequency {nyquist:.4g} Hz is below the mode {key} = {freq:.4g} Hz; "
-                    f"need period < {0.5 / freq:.4g} s, found {self.sampling.period}",
+                    f"need period <= {0.5 / freq:.4g} s, found {self.sampling.period}",
                     key="sampling.period",
                 )
-            if freq >= 0.8 * nyquist:
+            if freq >= nyquist * (1.0 - 1e-12):  # the ZOH model is exact, but the mode is all but invisible
+                warnings.warn(
+                    f"{key} = {freq:.4g} Hz is at the Nyquist frequency (sampling.period = {self.sampling.period} s): "
+                    "its sampled poles meet near -1, so the sampled plant barely sees or moves it (docs/model.md)",
+                    ConfigWarning,
+                    stacklevel=3,
+                )
+            elif freq >= 0.8 * nyquist and self.sampling.near_nyquist_warning:
                 warnings.warn(
                     f"{key} = {freq:.4g} Hz lies within 20 % of the Nyquist frequency "
-                    f"{nyquist:.4g} Hz (sampling.period = {self.sampling.period} s)",
+                    f"{nyquist:.4g} Hz (sampling.period = {self.sampling.period} s; "
+                    "sampling.near_nyquist_warning = false silences this)",
                     ConfigWarning,
                     stacklevel=3,
                 )

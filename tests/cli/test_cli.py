@@ -178,3 +178,16 @@ def test_design_delay_aware_at_a_full_sample(tmp_path, capsys):
 def test_ltr_needs_delay_aware(capsys):
     code, _, err = run(["design", "--ltr", "10"], capsys)
     assert code == 2 and "--ltr: loop-transfer recovery needs --delay-aware" in error_lines(err)[0]
+
+
+def test_a_warning_is_printed_once_per_command(capsys) -> None:
+    """The tradeoff builds its scenario more than once; its near-Nyquist warning used to print twice."""
+    from gimbalstab.cli.app import _show_warning
+
+    for _ in range(3):
+        _show_warning("a thing to say once", UserWarning, "f.py", 1)
+    assert capsys.readouterr().err.count("a thing to say once") == 1
+    code, _, err = run(["design"], capsys)
+    assert code == 0 and err.count("Nyquist") == 1
+    code, _, err = run(["design"], capsys)  # a new command says it again
+    assert code == 0 and err.count("Nyquist") == 1

@@ -162,3 +162,36 @@ def test_a_design_file_with_a_byte_order_mark_is_read(tmp_path):
     path.write_bytes(b"\xef\xbb\xbf" + default_pi_design_path().read_bytes())
     assert load_pi_design(path) == load_pi_design()
     assert load_tuning_metadata(path) == load_tuning_metadata()
+
+
+def test_a_mode_at_the_nyquist_frequency_is_allowed_with_its_own_warning() -> None:
+    import warnings
+
+    from gimbalstab.errors import ConfigWarning
+
+    at = {"sampling": {"period": 0.5 / 166.0}}  # the Nyquist frequency is the mode's, 166 Hz
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        s = load_scenario(overrides=at)
+    texts = [str(w.message) for w in caught if issubclass(w.category, ConfigWarning)]
+    assert s.sampling.nyquist_hz == pytest.approx(166.0)
+    assert any("is at the Nyquist frequency" in t and "gimbal.modes[0]" in t for t in texts), texts
+    with pytest.raises(ConfigError, match=r"^sampling\.period: Nyquist frequency 165\.8 Hz is below the mode"):
+        load_scenario(overrides={"sampling": {"period": 0.5 / 165.8}})
+
+
+def test_the_near_nyquist_warning_can_be_silenced_but_not_the_one_at_nyquist() -> None:
+    import warnings
+
+    from gimbalstab.errors import ConfigWarning
+
+    def messages(overrides: dict) -> list[str]:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            load_scenario(overrides=overrides)
+        return [str(w.message) for w in caught if issubclass(w.category, ConfigWarning)]
+
+    assert any("within 20 %" in t for t in messages({}))
+    assert not any("Nyquist" in t for t in messages({"sampling": {"near_nyquist_warning": False}}))
+    quiet_at = messages({"sampling": {"near_nyquist_warning": False, "period": 0.5 / 166.0}})
+    assert any("is at the Nyquist frequency" in t for t in quiet_at) and not any("within 20 %" in t for t in quiet_at)

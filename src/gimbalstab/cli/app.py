@@ -22,7 +22,7 @@ from typer.exceptions import TyperException
 
 from gimbalstab import __version__
 from gimbalstab.cli import EXIT_INTERRUPTED, interrupted
-from gimbalstab.errors import ConfigError, GimbalstabError
+from gimbalstab.errors import ConfigError, ConfigWarning, GimbalstabError
 from gimbalstab.params import Scenario
 
 EXIT_USAGE = 2
@@ -88,7 +88,14 @@ def _show_warning(
     file: object = None,
     line: str | None = None,
 ) -> None:
-    sys.stderr.write(f"gimbalstab: warning: {message}\n")
+    text = str(message)
+    if text in _SHOWN:  # once per command: the same scenario is often built more than once
+        return
+    _SHOWN.add(text)
+    sys.stderr.write(f"gimbalstab: warning: {text}\n")
+
+
+_SHOWN: set[str] = set()
 
 
 class Progress:
@@ -226,6 +233,8 @@ def run(argv: list[str] | None = None) -> None:
     from gimbalstab.cli import selftune  # noqa: F401  (registers `selftune`)
 
     warnings.showwarning = _show_warning
+    warnings.simplefilter("always", ConfigWarning)  # each is shown once per command by _show_warning
+    _SHOWN.clear()
     command = typer.main.get_command(app)
     try:
         # Outside standalone mode typer turns Ctrl-C into the return value 130 and

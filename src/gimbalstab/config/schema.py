@@ -148,6 +148,7 @@ class Sampling(_Table):
     period: float
     substeps: int
     delay: float = 0.0
+    near_nyquist_warning: bool = True
 
 
 class Simulation(_Table):
