@@ -68,17 +68,28 @@ class RunMetrics:
         return asdict(self)
 
 
-def run_metrics(result: SimResult, *, discard: float, saturation: float) -> RunMetrics:
+def run_metrics(
+    result: SimResult, *, scenario: Scenario | None = None, discard: float | None = None,
+    saturation: float | None = None,
+) -> RunMetrics:
     """LOS-rate, gyro-output and control statistics of a run.
 
     Parameters
     ----------
     result
         A closed-loop run.
+    scenario
+        Where ``discard`` and ``saturation`` default from: ``simulation.discard`` and
+        ``actuator.saturation``.
     discard
         Start-up time left out, s.
     saturation
         u_max, V.
+
+    Raises
+    ------
+    TypeError
+        Neither a scenario nor both of ``discard`` and ``saturation``.
 
     Examples
     --------
@@ -90,6 +101,11 @@ def run_metrics(result: SimResult, *, discard: float, saturation: float) -> RunM
     >>> run_metrics(r, discard=0.5, saturation=10.0).los_rate_rms
     1.0
     """
+    if scenario is not None:
+        discard = scenario.simulation.discard if discard is None else discard
+        saturation = scenario.actuator.saturation if saturation is None else saturation
+    if discard is None or saturation is None:
+        raise TypeError("run_metrics needs scenario=, or both discard= (s) and saturation= (V)")
     keep = _window(result, discard)
     los = result.los_rate[keep]
     u = result.control[keep]

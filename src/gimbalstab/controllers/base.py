@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from typing import Protocol, runtime_checkable
 
 
@@ -23,10 +25,14 @@ class Controller(Protocol):
 
 
 class NoControl:
-    """u = 0: the uncontrolled gimbal, dragged by friction (Fig. 5)."""
+    """u = 0: the uncontrolled gimbal, dragged by friction (Fig. 5).
 
-    def __init__(self, *, period: float) -> None:
-        self.period = period
+    ``period`` may be left out (it is then NaN): :func:`gimbalstab.sim.simulate` runs it at the
+    plant's.
+    """
+
+    def __init__(self, *, period: float | None = None) -> None:
+        self.period: float = math.nan if period is None else period
 
     def reset(self) -> None:
         """Nothing to reset."""

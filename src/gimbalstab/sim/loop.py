@@ -12,13 +12,14 @@ t_k + delta inside a substep cuts that substep into two exact ZOH pieces
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from gimbalstab.controllers.base import Controller
+from gimbalstab.controllers.base import Controller, NoControl
 from gimbalstab.controllers.fixed_gain import fixed_gain_form_of
 from gimbalstab.errors import SimulationError
 from gimbalstab.model.faults import Fault, FaultInjector
@@ -114,6 +115,8 @@ def simulate(
     """
     if not duration > 0:
         raise SimulationError(f"duration must be > 0 s, found {duration}")
+    if isinstance(controller, NoControl) and math.isnan(controller.period):  # u = 0 at any rate: the plant's
+        controller = NoControl(period=plant.period)
     if abs(controller.period - plant.period) > 1e-12 * plant.period:
         raise SimulationError(
             f"controller period {controller.period} s differs from the plant's sample period {plant.period} s"
