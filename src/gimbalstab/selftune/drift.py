@@ -135,7 +135,8 @@ class DriftProfile:
         v0, v1 = self.values(scenario)
         if self.kind == "step":
             return np.where(time >= self.start, v1, v0)
-        assert self.end is not None
+        if self.end is None:  # a ramp is built with its end (DriftProfile checks it)
+            raise ConfigError("a ramp needs its end time", key="end")
         frac = np.clip((time - self.start) / (self.end - self.start), 0.0, 1.0)
         return v0 + (v1 - v0) * frac
 

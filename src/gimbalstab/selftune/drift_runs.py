@@ -240,7 +240,8 @@ def drift_scenarios(scenario: Scenario, design: SelfTuneDesign, spec: DriftSpec,
             done += 1
             if progress is not None:
                 progress("drift", done / total)
-        assert first is not None
+        if first is None:  # a drift spec has at least one seed (its table checks it)
+            raise ConfigError("needs at least one seed", key="seeds")
         radius = fixed_gain_loop(with_parameter(scenario, p.parameter, p.end_value), paper.controller())
         rows.append(DriftRow(profile=p, rms={c: tuple(v) for c, v in rms.items()}, estimate=tuple(estimates),
                              trace=first[0], truth_hz=truth_hz, truth=truth, los_rate=first[1],

@@ -244,6 +244,7 @@ def static_offsets(scenario: Scenario, design: SelfTuneDesign, spec: StaticOffse
             scale=float(scale), frequency_hz=float(f), rms={c: tuple(v) for c, v in rms.items()},
             fixed_spectral_radius=fixed_gain_loop(truth, paper.controller()).spectral_radius(),
             estimate_hz=tuple(estimates), scheduled_fraction=tuple(fractions), switches=tuple(switches)))
-    assert example is not None  # the spec has at least one scale and one seed
+    if example is None:  # StaticOffsetSpec refuses an empty list of scales or seeds
+        raise ConfigError("needs at least one scale and one seed", key="static_offsets")
     return StaticOffsetTable(rows=tuple(rows), seeds=tuple(spec.seeds), duration=float(spec.duration),
                              nominal_hz=float(f0), example=example)

@@ -179,7 +179,8 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
 
     def design(x: Point) -> tuple[FixedGainForm, dict[str, float]]:
         form = objective.screen(x).form
-        assert form is not None  # a feasible point has a design
+        if form is None:  # a feasible point has a design: this is a bug, not a user's error
+            raise DesignError(f"the trade-off's point {x} has no design")
         return form, box.weights(x)
 
     return _points("lqg", s, spec, _search_demands(spec, pool, at), design)
