@@ -13,10 +13,19 @@ import numpy as np
 import typer
 
 from gimbalstab.cli.advice import designed, explain_design_error
+from gimbalstab.cli.design_files import (
+    DESIGN_HELP,
+    advice_lines,
+    controller_pole_radius,
+    design_runtime,
+    pick_from_tradeoff,
+    read_design,
+)
 from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
+from gimbalstab.config.design_file import DesignFile, lqg_design_file, save_design, scalar_margins
 from gimbalstab.config.dump import scenario_to_toml
-from gimbalstab.controllers import NoControl, PaperLQG
+from gimbalstab.controllers import Controller, NoControl, PaperLQG
 from gimbalstab.analysis import linear_loop_check
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, design_scenario
@@ -33,6 +42,11 @@ from gimbalstab.report.tables import claims_table, format_table
 from gimbalstab.sim import sampled_plant, simulate as run_simulation
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+
+
+class DesignFamily(str, Enum):
+    lqg = "lqg"
+    pi_notch = "pi-notch"
 
 
 class ControllerName(str, Enum):
@@ -103,10 +117,39 @@ def design(
         False, "--delay-aware", help="Design for the config's sampling.delay (u_{k-1} in the model) instead of the paper's zero-delay LQG."
     ),
     ltr: float = typer.Option(0.0, "--ltr", help="Loop-transfer recovery: input torque noise PSD, (in-oz)^2/Hz (with --delay-aware)."),
+    out: Path | None = typer.Option(
+        None, "--out", parser=out_path, metavar="<path>", help="Write the design file (e.g. design.toml) that --design of every command reads."
+    ),
+    from_tradeoff: Path | None = typer.Option(
+        None, "--from-tradeoff", metavar="DIR", help="Take the design a `gimbalstab tradeoff --out DIR` chose (with --gm, --delay)."
+    ),
+    gm: float | None = typer.Option(None, "--gm", help="With --from-tradeoff: the demanded gain margin of the point, dB."),
+    delay_point: float | None = typer.Option(
+        None, "--delay", help="With --from-tradeoff: the delay of the point, s (default the config's sampling.delay)."
+    ),
+    family: DesignFamily = typer.Option(DesignFamily.lqg, "--family", help="With --from-tradeoff: which family's point."),
 ) -> None:
     """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16), with its margins."""
     s = _scenario(config)
     delay = s.sampling.delay
+    if from_tradeoff is None:
+        for option, value in (("--gm", gm), ("--delay", delay_point)):
+            if value is not None:
+                raise ConfigError("picks a trade-off point: use it with --from-tradeoff DIR", key=option)
+    if from_tradeoff is not None:
+        if delay_aware or ltr != 0.0 or as_json:
+            raise ConfigError("takes the design as the trade-off made it: drop --delay-aware, --ltr and --json",
+                              key="--from-tradeoff")
+        if gm is None:
+            raise ConfigError("required with --from-tradeoff: the demanded gain margin of the point, dB", key="--gm")
+        path = pick_from_tradeoff(from_tradeoff, family=family.value, delay=delay if delay_point is None else delay_point,
+                                  gain_margin_db=gm)
+        chosen = read_design(path, s, option="--from-tradeoff")
+        margins = loop_margins(fixed_gain_loop(s, chosen.form, delay=delay))
+        typer.echo(f"{chosen.family} design from {path}: order {chosen.form.order}, "
+                   + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in chosen.made.items()))
+        _design_report(margins, chosen, s, delay_aware=bool(chosen.made.get("delay_aware", False)), out=out)
+        return
     if ltr != 0.0 and not delay_aware:
         raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
     d = designed(s)  # a plant no LQG can be designed for is explained in the plant's keys
@@ -124,7 +167,13 @@ def design(
                 ) from None
     form = d.controller()
     margins = loop_margins(fixed_gain_loop(s, form, delay=delay))
+    made = {"source": "gimbalstab design", "delay_aware": delay_aware, "input_noise_psd": ltr,
+            "control_weight": s.regulator.control_weight, "process_noise_psd": s.estimator.process_noise_psd,
+            "measurement_noise_psd": s.estimator.measurement_noise_psd}
+    written = lqg_design_file(d, s, made=made, margins=scalar_margins(margins.to_dict()))
     if as_json:
+        if out is not None:
+            save_design(out, written)
         typer.echo(json.dumps(json_safe(design_json(d, margins, delay=delay)), allow_nan=False))
         return
     names = [f"x{i + 1} {name}" for i, name in enumerate(d.plant.states.names)]
@@ -136,8 +185,19 @@ def design(
     est = max(abs(d.estimator_poles))
     reg = max(abs(d.regulator_poles))
     typer.echo(f"largest |pole|: estimator {est:.6f}, regulator {reg:.6f}")
-    for line in margin_lines(margins, delay=delay, period=s.sampling.period):
+    _design_report(margins, written, s, delay_aware=delay_aware, out=out)
+
+
+def _design_report(margins: LoopMargins, d: DesignFile, s: Scenario, *, delay_aware: bool, out: Path | None) -> None:
+    """The margins, the controller's own pole, the advice, and the design file written to ``out``."""
+    period, delay = s.sampling.period, s.sampling.delay
+    for line in margin_lines(margins, delay=delay, period=period):
         typer.echo(line)
+    for line in advice_lines(margins, period=period, delay=delay, delay_aware=delay_aware,
+                             pole_radius=controller_pole_radius(d)):
+        typer.echo(line)
+    if out is not None:
+        typer.echo(f"wrote {save_design(out, d)}")
 
 
 @app.command()
@@ -147,14 +207,25 @@ def simulate(
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default from the config)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream."),
     out: Path | None = typer.Option(None, "--out", parser=out_path, metavar="<path>", help="Directory for signals.csv, run.json and metrics.json."),
+    design: Path | None = typer.Option(None, "--design", help=DESIGN_HELP),
 ) -> None:
     """Simulate the closed loop under base motion, friction and gyro noise."""
     s = _scenario(config, duration=duration, seed=seed)
     plant = sampled_plant(s)
-    ctrl = PaperLQG(designed(s)) if controller is ControllerName.lqg else NoControl(period=plant.period)
-    loop = linear_loop_check(s, ctrl.design.controller()) if isinstance(ctrl, PaperLQG) else None
+    ctrl: Controller
+    if design is not None:
+        if controller is not ControllerName.lqg:
+            raise ConfigError("runs the design file's controller: drop --controller", key="--design")
+        chosen = read_design(design, s)
+        ctrl, name, form = design_runtime(chosen), chosen.family, chosen.form
+    elif controller is ControllerName.lqg:
+        lqg = designed(s)
+        ctrl, name, form = PaperLQG(lqg), "LQG", lqg.controller()
+    else:
+        ctrl, name, form = NoControl(period=plant.period), "none", None
+    loop = linear_loop_check(s, form) if form is not None else None
     if loop is not None and not loop.linear_loop_stable:  # said before the run, whose result it explains
-        warnings.warn(loop.warning("LQG", delay=s.sampling.delay), ConfigWarning, stacklevel=1)
+        warnings.warn(loop.warning(name, delay=s.sampling.delay), ConfigWarning, stacklevel=1)
     with ExitStack() as stack:
         # The directory is made before the run (so a bad --out fails first); the files
         # appear in it only once all of them are complete.
@@ -177,7 +248,7 @@ def simulate(
             result.save(stage)
             write_json(stage / "metrics.json", metrics)
     rows = [[k, f"{v:.6g}" if isinstance(v, float) else str(v)] for k, v in metrics.items()]
-    typer.echo(format_table(["metric", controller.value], rows))
+    typer.echo(format_table(["metric", controller.value if design is None else name], rows))
 
 
 @app.command()

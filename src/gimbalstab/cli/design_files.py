@@ -1,0 +1,89 @@
+"""Design files on the command line: ``--design FILE`` for any family, picking a trade-off point, advice.
+
+Every command that runs a controller reads it through :func:`read_design`, so a design is
+refused the same way everywhere when it was made for another period or plant.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gimbalstab.analysis.margins import LoopMargins, MarginDemand
+from gimbalstab.config.design_file import DesignFile, load_design
+from gimbalstab.controllers import FixedGainController
+from gimbalstab.errors import ConfigError
+from gimbalstab.params import Scenario
+
+DESIGN_HELP = "Design file (design.toml from `gimbalstab design --out`, `tune` or `tradeoff`), LQG or PI + notch."
+TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per point
+ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
+
+
+def read_design(path: Path, scenario: Scenario, *, option: str = "--design") -> DesignFile:
+    """The design file at ``path``, refused (naming ``option``) if made for another period or plant."""
+    d = load_design(path, option=option)
+    d.check(scenario, option=option)
+    return d
+
+
+def design_runtime(d: DesignFile) -> FixedGainController:
+    """The controller of a design file as the simulator runs it (the bare form, as for a design made in process)."""
+    return FixedGainController(d.form, faults=None)
+
+
+def tradeoff_design_name(family: str, *, delay: float, gain_margin_db: float) -> str:
+    """The file name of one trade-off point, e.g. ``lqg_delay1ms_gm6dB.toml``."""
+    return f"{family}_delay{delay * 1e3:g}ms_gm{gain_margin_db:g}dB.toml"
+
+
+def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margin_db: float) -> Path:
+    """The design file ``gimbalstab tradeoff`` wrote for one family, delay and margin demand.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``--from-tradeoff`` (no such directory or no designs in it) or ``--gm``/``--delay``
+        (no point at that demand), with the points there are.
+    """
+    folder = Path(directory) / TRADEOFF_DESIGNS
+    if not folder.is_dir():
+        raise ConfigError(f"{folder} not found: pass a directory written by 'gimbalstab tradeoff --out'", key="--from-tradeoff")
+    path = folder / tradeoff_design_name(family, delay=delay, gain_margin_db=gain_margin_db)
+    if not path.is_file():
+        there = ", ".join(sorted(p.stem for p in folder.glob("*.toml"))) or "none"
+        raise ConfigError(
+            f"no {family} design at delay {delay * 1e3:g} ms and GM {gain_margin_db:g} dB in {folder} "
+            f"(a demand no design met is not written); found: {there}",
+            key="--gm, --delay",
+        )
+    return path
+
+
+def controller_pole_radius(d: DesignFile) -> float:
+    """The controller's own largest |pole|, max |eig(A_c)| (0 for a static controller)."""
+    return float(max(abs(np.linalg.eigvals(d.form.A_c)), default=0.0)) if d.form.order else 0.0
+
+
+def advice_lines(m: LoopMargins, *, period: float, delay: float, delay_aware: bool, pole_radius: float) -> list[str]:
+    """The controller's own largest pole and, when the margins are short, the next command to run."""
+    lines = [f"controller's own largest |pole| {pole_radius:.6f}"
+             + (" (the controller alone is unstable; the loop may still be stable)" if pole_radius >= 1.0 else "")]
+    short = []
+    if not ADVICE_DEMAND.met_by_margins(m):
+        short.append(f"margins below GM {ADVICE_DEMAND.gain_margin_db:g} dB / PM {ADVICE_DEMAND.phase_margin_deg:g} deg")
+    if not (m.stable and m.delay_margin_s >= period):
+        short.append("delay margin under one sample")
+    if not short:
+        return lines
+    steps = []
+    if delay > 0.0 and not delay_aware:
+        steps.append("'gimbalstab design --config ... --delay-aware' (designs for sampling.delay)")
+    steps.append(
+        f"'gimbalstab tradeoff --config ... --out tradeoff' then 'gimbalstab design --config ... --from-tradeoff tradeoff "
+        f"--gm {ADVICE_DEMAND.gain_margin_db:g} --delay {delay:g} --out design.toml'"
+    )
+    lines.append(f"advice: {' and '.join(short)}; next run " + ", or ".join(steps))
+    return lines
+

@@ -1,0 +1,290 @@
+"""A designed controller as one TOML file: what ``design``, ``tune`` and ``tradeoff`` write and every command reads.
+
+The file holds the controller in the fixed-gain form (docs/architecture.md), so that a
+command runs exactly the controller that was designed, whatever its family::
+
+    [design]
+    family = "lqg"              # or "pi-notch"
+    plant_hash = "..."          # sha256 of the config's plant: [gimbal], [gyro], [actuator], sampling.period/delay
+    config_hash = "..."         # sha256 of the whole config it was made with (informative)
+    version = "..."
+
+    [design.made]               # how it was made: delay_aware, input_noise_psd (LTR), weights, ...
+    [design.margins]            # its loop margins at the config's delay (scalars only)
+
+    [controller]                # u_lin = C_c x_c + D_c [z, cmd]; x_c' = A_c x_c + B_c [z, cmd] + E_c (u - u_lin)
+    period = 0.001              # s
+    saturation = 10.0           # V
+    A_c = [[...], ...]          # rows; B_c likewise, (n, 2)
+    C_c = [...]
+    D_c = [...]
+    E_c = [...]
+    F_c = [...]                 # optional: T_f hat (in-oz) = F_c x_c + F_d [z, cmd]
+    F_d = [...]
+
+    [monitor]                   # LQG only: its innovation monitor (nu = H_c x_c + H_d [z, cmd], variance S, V^2)
+    [pi_notch]                  # PI + notch only: its parameters (config/designs.py's layout)
+
+A file with only ``[pi_notch]`` (written by earlier versions of ``gimbalstab tune``) reads
+as a PI + notch design with no hashes; only its period is checked.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gimbalstab import __version__
+from gimbalstab.codegen import config_hash
+from gimbalstab.config.designs import pi_design_from_dict
+from gimbalstab.config.dump import dumps_toml
+from gimbalstab.config.loader import read_toml, scenario_to_dict
+from gimbalstab.controllers import InnovationMonitor, lqg_innovation_monitor
+from gimbalstab.design import FixedGainForm, LQGDesign
+from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
+from gimbalstab.errors import ConfigError
+from gimbalstab.params import Scenario
+
+FAMILIES = ("lqg", "pi-notch")
+_TOP = {"design", "controller", "monitor", "pi_notch", "tuning"}
+_FORM = ("A_c", "B_c", "C_c", "D_c", "E_c")
+
+
+@dataclass(frozen=True, kw_only=True)
+class DesignFile:
+    """A designed controller with how it was made.
+
+    Attributes
+    ----------
+    family
+        "lqg" or "pi-notch".
+    form
+        The controller in the fixed-gain form (with the T_f hat row for an LQG).
+    plant_hash
+        :func:`plant_hash` of the config it was made for ("" for a file that has none).
+    config_hash
+        sha256 of that whole config ("" if unknown).
+    made
+        How it was made (delay_aware, input_noise_psd, weights, source), scalars.
+    margins
+        Its loop margins at the config's delay (scalar entries of ``LoopMargins.to_dict``).
+    monitor
+        The LQG's innovation monitor, as designed with the config's ``[monitor]`` keys;
+        None for a PI + notch.
+    pi_spec
+        The PI + notch parameters; None for an LQG.
+    """
+
+    family: str
+    form: FixedGainForm
+    plant_hash: str = ""
+    config_hash: str = ""
+    made: dict[str, Any] = field(default_factory=dict)
+    margins: dict[str, Any] = field(default_factory=dict)
+    monitor: InnovationMonitor | None = None
+    pi_spec: PINotchSpec | None = None
+
+    def __post_init__(self) -> None:
+        if self.family not in FAMILIES:
+            raise ConfigError(f"must be one of {', '.join(FAMILIES)}, found {self.family!r}", key="design.family")
+
+    def check(self, scenario: Scenario, *, option: str = "--design") -> None:
+        """Refuse a design made for another sample period or plant than ``scenario``'s.
+
+        Raises
+        ------
+        ConfigError
+            Keyed by ``option``, saying what differs and how to make a design for this config.
+        """
+        how = "make one for it with 'gimbalstab design --config ... --out design.toml' (or tune, tradeoff)"
+        period = scenario.sampling.period
+        if abs(self.form.period - period) > 1e-12 * period:
+            raise ConfigError(
+                f"the design's period {self.form.period:g} s differs from sampling.period = {period:g} s; {how}", key=option
+            )
+        if self.plant_hash and self.plant_hash != plant_hash(scenario):
+            raise ConfigError(
+                "the design was made for another plant (its [gimbal], [gyro], [actuator] or sampling.delay "
+                f"differ from this config's); {how}",
+                key=option,
+            )
+
+
+def plant_hash(scenario: Scenario) -> str:
+    """sha256 of the keys a designed controller depends on: [gimbal], [gyro], [actuator], sampling.period and delay.
+
+    Disturbances (friction, base motion, noise) and run settings are left out: the same
+    controller may be tested under any of them.
+    """
+    d = scenario_to_dict(scenario)
+    sampling = {"period": d["sampling"]["period"], "delay": d["sampling"]["delay"]}
+    return config_hash({"gimbal": d["gimbal"], "gyro": d["gyro"], "actuator": d["actuator"], "sampling": sampling})
+
+
+def lqg_design_file(design: LQGDesign, scenario: Scenario, *, made: dict[str, Any], margins: dict[str, Any]) -> DesignFile:
+    """The design file of an LQG designed for ``scenario``."""
+    return DesignFile(
+        family="lqg", form=design.controller(friction_estimate=True), plant_hash=plant_hash(scenario),
+        config_hash=config_hash(scenario_to_dict(scenario)), made=made, margins=margins,
+        monitor=lqg_innovation_monitor(design, scenario.monitor),
+    )
+
+
+def pi_notch_design_file(spec: PINotchSpec, scenario: Scenario, *, made: dict[str, Any], margins: dict[str, Any]) -> DesignFile:
+    """The design file of a PI + notch tuned for ``scenario``."""
+    return DesignFile(
+        family="pi-notch", form=pi_notch_fixed_gain(spec), plant_hash=plant_hash(scenario),
+        config_hash=config_hash(scenario_to_dict(scenario)), made=made, margins=margins, pi_spec=spec,
+    )
+
+
+def _plain(value: Any) -> Any:
+    """What TOML can hold: None dropped, numpy scalars as floats, dicts and lists recursed."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items() if v is not None}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value if v is not None]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def scalar_margins(margins: dict[str, Any]) -> dict[str, Any]:
+    """The scalar entries of ``LoopMargins.to_dict()`` (the pole lists left out)."""
+    return {k: v for k, v in margins.items() if isinstance(v, (bool, int, float, str))}
+
+
+def dumps_design(d: DesignFile) -> str:
+    """The TOML text of a design file."""
+    f = d.form
+    ctrl: dict[str, Any] = {
+        "period": float(f.period), "saturation": float(f.saturation),
+        "A_c": f.A_c.reshape(f.order, f.order).tolist(), "B_c": f.B_c.reshape(f.order, 2).tolist(),
+        "C_c": f.C_c.tolist(), "D_c": f.D_c.tolist(), "E_c": f.E_c.tolist(),
+    }
+    if f.F_c is not None and f.F_d is not None:
+        ctrl |= {"F_c": f.F_c.tolist(), "F_d": f.F_d.tolist()}
+    doc: dict[str, Any] = {"design": {
+        "family": d.family, "plant_hash": d.plant_hash, "config_hash": d.config_hash, "version": __version__,
+        "made": _plain(d.made), "margins": _plain(d.margins),
+    }, "controller": ctrl}
+    if d.monitor is not None:
+        doc["monitor"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(d.monitor).items()}
+    if d.pi_spec is not None:
+        s = d.pi_spec
+        doc["pi_notch"] = _plain({
+            "kp": s.kp, "integral_corner_hz": s.integral_corner_hz, "period": s.period, "saturation": s.saturation,
+            "tracking_time": s.tracking_time,
+            "notches": [{"frequency_hz": float(n.frequency_hz), "radius": float(n.radius)} for n in s.notches],
+        })
+    head = f"# A {d.family} controller in the fixed-gain form, written by gimbalstab {__version__}\n"
+    return head + dumps_toml(doc)
+
+
+def save_design(path: Path, d: DesignFile) -> Path:
+    """Write ``d`` to ``path`` (its folder created); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(dumps_design(d), encoding="utf-8")
+    return path
+
+
+def _array(table: dict[str, Any], key: str, shape: tuple[int, ...], where: str) -> np.ndarray:
+    if key not in table:
+        raise ConfigError("required key is missing", key=f"{where}.{key}")
+    try:
+        a = np.array(table[key], dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError("must be an array of numbers", key=f"{where}.{key}") from None
+    if a.size == 0:
+        a = a.reshape(shape)
+    if a.shape != shape:
+        raise ConfigError(f"must have shape {shape}, found {a.shape}", key=f"{where}.{key}")
+    return a
+
+
+def _float(table: dict[str, Any], key: str, where: str) -> float:
+    v = table.get(key)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"must be a number, found {v!r}", key=f"{where}.{key}")
+    return float(v)
+
+
+def _form(t: dict[str, Any]) -> FixedGainForm:
+    unknown = set(t) - {*_FORM, "F_c", "F_d", "period", "saturation"}
+    if unknown:
+        raise ConfigError("unknown key", key=f"controller.{sorted(unknown)[0]}")
+    n = len(t.get("C_c", []))
+    arrays = dict(zip(_FORM, (_array(t, k, s, "controller") for k, s in
+                              zip(_FORM, ((n, n), (n, 2), (n,), (2,), (n,))))))
+    extra = {k: _array(t, k, s, "controller") for k, s in (("F_c", (n,)), ("F_d", (2,))) if k in t}
+    return FixedGainForm(**arrays, **extra, saturation=_float(t, "saturation", "controller"),
+                         period=_float(t, "period", "controller"))
+
+
+def _monitor(t: dict[str, Any], *, order: int) -> InnovationMonitor:
+    names = {f.name for f in fields(InnovationMonitor)}
+    unknown = set(t) - names
+    if unknown:
+        raise ConfigError("unknown key", key=f"monitor.{sorted(unknown)[0]}")
+    values: dict[str, Any] = {"H_c": _array(t, "H_c", (order,), "monitor"), "H_d": _array(t, "H_d", (2,), "monitor")}
+    for k in ("variance", "weight", "false_alarm", "threshold"):
+        values[k] = _float(t, k, "monitor")
+    for k in ("window", "reset_after", "estimator_order"):
+        v = t.get(k)
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(f"must be an integer, found {v!r}", key=f"monitor.{k}")
+        values[k] = v
+    try:
+        return InnovationMonitor(**values)
+    except ConfigError as exc:
+        raise exc.with_prefix("monitor") from None
+
+
+def design_from_dict(data: dict[str, Any]) -> DesignFile:
+    """Validate a parsed design file; errors name the TOML key path."""
+    unknown = set(data) - _TOP
+    if unknown:
+        raise ConfigError("unknown key", key=sorted(unknown)[0])
+    pi = pi_design_from_dict({"pi_notch": data["pi_notch"]}) if "pi_notch" in data else None
+    if "controller" not in data:
+        if pi is None:
+            raise ConfigError("required table is missing", key="controller")
+        return DesignFile(family="pi-notch", form=pi_notch_fixed_gain(pi), pi_spec=pi, made=data.get("tuning", {}))
+    meta = data.get("design", {})
+    form = _form(data["controller"])
+    monitor = _monitor(data["monitor"], order=form.order) if "monitor" in data else None
+    return DesignFile(
+        family=str(meta.get("family", "")), form=form, plant_hash=str(meta.get("plant_hash", "")),
+        config_hash=str(meta.get("config_hash", "")), made=dict(meta.get("made", {})),
+        margins=dict(meta.get("margins", {})), monitor=monitor, pi_spec=pi,
+    )
+
+
+def load_design(path: Path, *, option: str = "--design") -> DesignFile:
+    """Read a design file; any fault in it is one ConfigError naming ``option`` and the key.
+
+    Examples
+    --------
+    >>> from gimbalstab.config.designs import default_pi_design_path
+    >>> d = load_design(default_pi_design_path())
+    >>> d.family, d.form.period
+    ('pi-notch', 0.0025)
+    """
+    try:
+        return design_from_dict(read_toml(Path(path), what="design file"))
+    except ConfigError as exc:
+        raise ConfigError(str(exc), key=option) from None
+
+
+def margin_number(value: Any) -> float:
+    """A margin as ``to_dict`` writes it (a number or "inf"/"-inf") as a float; NaN if absent."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if value in ("inf", "-inf"):
+        return float(value)
+    return math.nan
