@@ -11,8 +11,10 @@ import typer
 from gimbalstab.analysis import linear_loop_check
 from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, option_keys, out_path
+from gimbalstab.cli.design_files import DESIGN_HELP, read_design
 from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
+from gimbalstab.config.design_file import DesignFile
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.controllers import FaultPolicy, InnovationMonitor, lqg_innovation_monitor
 from gimbalstab.design import FixedGainForm, lqg_fixed_gain
@@ -34,30 +36,40 @@ class RealType(str, Enum):
 
 
 def controller_form(
-    controller: CodegenController, scenario: Scenario, *, design: Path | None = None
-) -> tuple[FixedGainForm, InnovationMonitor | None]:
-    """The fixed-gain form of the chosen controller, designed for ``scenario``, and its innovation monitor.
+    controller: CodegenController | None, scenario: Scenario, *, design: Path | None = None
+) -> tuple[FixedGainForm, InnovationMonitor | None, DesignFile | None]:
+    """The fixed-gain form of the controller to emit, its innovation monitor, and the design file it came from.
 
-    The LQG is designed from the scenario, with the monitor of its ``[monitor]`` keys; the
-    PI + notch is read from a design file (``gimbalstab tune --out``; default: the shipped
-    tuned brassboard design) and has no estimator, so no monitor.
+    With ``design``, the design file's controller, of either family (refused if made for
+    another period or plant; ``--controller``, if given, must name its family). Without, the LQG
+    is designed from the scenario, with the monitor of its ``[monitor]`` keys, and the
+    PI + notch is the shipped tuned brassboard design; it has no estimator, so no monitor.
     """
-    if controller is CodegenController.lqg:
-        if design is not None:
-            raise ConfigError("--design is a PI + notch design file; the LQG is designed from --config", key="--design")
+    if design is not None:
+        chosen = read_design(design, scenario)
+        if controller is not None and chosen.family != controller.value:
+            raise ConfigError(
+                f"the design file holds a {chosen.family} controller, not {controller.value}; "
+                f"use --controller {chosen.family}",
+                key="--controller",
+            )
+        return chosen.form, chosen.monitor, chosen
+    if controller is not CodegenController.pi_notch:
         lqg = designed(scenario)
-        return lqg_fixed_gain(lqg), lqg_innovation_monitor(lqg, scenario.monitor)
-    spec = load_pi_design(design)
+        return lqg_fixed_gain(lqg), lqg_innovation_monitor(lqg, scenario.monitor), None
+    spec = load_pi_design(None)
     check_design_period(spec, scenario.sampling.period)
-    return pi_notch_fixed_gain(spec), None
+    return pi_notch_fixed_gain(spec), None, None
 
 
 @app.command()
 def codegen(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    controller: CodegenController = typer.Option(CodegenController.lqg, "--controller", help="Controller to emit."),
+    controller: CodegenController | None = typer.Option(
+        None, "--controller", help="Controller to emit (default: the --design file's family, else lqg)."
+    ),
     design: Path | None = typer.Option(
-        None, "--design", help="PI + notch design TOML from `gimbalstab tune` (default: the shipped tuned design)."
+        None, "--design", help=DESIGN_HELP + " Default: LQG designed from --config; PI + notch the shipped one."
     ),
     real: RealType = typer.Option(RealType.double, "--real", help="C type of gains, state and arithmetic."),
     name: str | None = typer.Option(
@@ -69,9 +81,9 @@ def codegen(
     out: Path = typer.Option(Path("generated_c"), "--out", parser=out_path, metavar="<path>", help="Directory for <name>.h, <name>.c, main_example.c."),
 ) -> None:
     """Emit plain C99 (no malloc, no libm) for the designed controller, with its provenance and fault policy."""
-    c_name = name if name is not None else "gs_" + controller.value.replace("-", "_")
     try:
-        check_c_name(c_name)  # before the design work
+        if name is not None:
+            check_c_name(name)  # before the design work (the default names are valid)
     except ConfigError as exc:
         raise ConfigError(exc.message, key="--name") from None
     with option_keys(z_limit="--z-limit", cmd_limit="--cmd-limit", safe_output="--safe-output"):
@@ -79,19 +91,21 @@ def codegen(
     scenario = load_scenario(config)
     with option_keys(safe_output="--safe-output"):
         faults.check_output(scenario.actuator.saturation)  # before the design work
-        form, monitor = controller_form(controller, scenario, design=design)
+        form, monitor, chosen = controller_form(controller, scenario, design=design)
+        family = chosen.family if chosen is not None else (controller or CodegenController.lqg).value
+        c_name = name if name is not None else "gs_" + family.replace("-", "_")
         sources = generate_c(
             form,
             name=c_name,
             real=real.value,
-            provenance=Provenance(controller=controller.value, config_hash=config_hash(scenario_to_dict(scenario))),
+            provenance=Provenance(controller=family, config_hash=config_hash(scenario_to_dict(scenario))),
             faults=faults,
             monitor=monitor,
         )
     check = linear_loop_check(scenario, form)
     if not check.linear_loop_stable:
         warnings.warn(
-            check.warning(controller.value, delay=scenario.sampling.delay) + "; the generated controller will not "
+            check.warning(family, delay=scenario.sampling.delay) + "; the generated controller will not "
             "stabilise the gimbal",
             ConfigWarning,
             stacklevel=1,
@@ -100,6 +114,6 @@ def codegen(
         written = sources.write(out)
     except ConfigError as exc:
         raise ConfigError(exc.message, key="--out") from None
-    typer.echo(f"{controller.value} ({real.value}, order {form.order}): {sources.cost.summary()} per step")
+    typer.echo(f"{family} ({real.value}, order {form.order}): {sources.cost.summary()} per step")
     for path in written:
         typer.echo(f"wrote {path}")

@@ -8,6 +8,7 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
+from gimbalstab.cli.design_files import BOTH_HELP, designs_by_family, pi_spec_of
 from gimbalstab.cli.app import (
     app,
     check_run_length,
@@ -20,7 +21,7 @@ from gimbalstab.cli.app import (
 )
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
-from gimbalstab.config.designs import load_pi_design, save_pi_design
+from gimbalstab.config.design_file import pi_notch_design_file, save_design, scalar_margins
 from gimbalstab.design import pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
@@ -54,7 +55,9 @@ def _scenario(config: Path | None, *, duration: float | None = None, seed: int |
 @app.command()
 def tune(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    out: Path = typer.Option(Path("pi_notch.toml"), "--out", parser=out_path, metavar="<path>", help="Where to write the tuned design (TOML)."),
+    out: Path = typer.Option(
+        Path("pi_notch.toml"), "--out", parser=out_path, metavar="<path>", help="Where to write the tuned design file (TOML; --design of every command reads it)."
+    ),
     min_gm: float = typer.Option(6.0, "--min-gm", help="Least gain margin, both ways, dB."),
     min_pm: float = typer.Option(40.0, "--min-pm", help="Least |phase margin|, deg."),
     gain_stabilise: bool = typer.Option(False, "--gain-stabilise", help="Also demand |L| <= -6 dB across the mode band."),
@@ -120,6 +123,7 @@ def tune(
                                         duration=test_duration, training_seed=train_seed)
     m = result.margins
     meta: dict[str, Any] = {
+        "delay_aware": False,
         "training_seed": train_seed,
         "training_duration": train_duration,
         "training_los_rate_rms": result.training_rms,
@@ -127,12 +131,11 @@ def tune(
         "min_phase_margin_deg": min_pm,
         "gain_stabilise": gain_stabilise,
         "candidates": len(result.candidates),
-        "margins": {k: v for k, v in m.to_dict().items() if isinstance(v, (int, float, str, list)) and k not in
-                    ("closed_loop_poles", "controller_poles")},
     }
     if evaluation is not None:
         meta["test"] = evaluation.to_dict()
-    save_pi_design(out, result.spec, tuning=meta, comment="PI + notch tuned by `gimbalstab tune`")
+    meta["source"] = "gimbalstab tune"
+    save_design(out, pi_notch_design_file(result.spec, s, made=meta, margins=scalar_margins(m.to_dict())))
     sp = result.spec
     typer.echo(f"Kp = {sp.kp:.6g}, integral corner = {sp.integral_corner_hz:.6g} Hz, notch radius = "
                f"{', '.join(f'{n.radius:.6g}' for n in sp.notches) or '-'}")
@@ -150,7 +153,7 @@ def tune(
 def compare(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
-    design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
+    design: list[Path] | None = typer.Option(None, "--design", help=BOTH_HELP),
     out: Path = typer.Option(Path("results/compare"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, table and compare.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
@@ -160,11 +163,14 @@ def compare(
 ) -> None:
     """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins, report.html."""
     s = _scenario(config, duration=duration, seed=seed)
-    spec = load_pi_design(design)
-    designed(s)  # an impossible plant is refused before the runs
+    chosen = designs_by_family(design, s)
+    spec = pi_spec_of(chosen)
+    if "lqg" not in chosen:
+        designed(s)  # an impossible plant is refused before the runs
+    lqg_form = chosen["lqg"].form if "lqg" in chosen else None
     with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
         with progress_display() as bar:
-            cmp = run_compare(s, spec, progress=bar)
+            cmp = run_compare(s, spec, lqg_form=lqg_form, progress=bar)
         files = write_comparison(cmp, stage)
         if html:
             files += write_comparison_data(cmp, stage, command=command_line(ctx), config_toml=scenario_to_toml(s))

@@ -12,10 +12,13 @@ import numpy as np
 
 from gimbalstab.analysis.margins import LoopMargins, MarginDemand
 from gimbalstab.config.design_file import DesignFile, load_design
+from gimbalstab.config.designs import load_pi_design
 from gimbalstab.controllers import FixedGainController
+from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
+BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: the LQG designed from --config, the shipped PI + notch)."
 DESIGN_HELP = "Design file (design.toml from `gimbalstab design --out`, `tune` or `tradeoff`), LQG or PI + notch."
 TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per point
 ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
@@ -87,3 +90,22 @@ def advice_lines(m: LoopMargins, *, period: float, delay: float, delay_aware: bo
     lines.append(f"advice: {' and '.join(short)}; next run " + ", or ".join(steps))
     return lines
 
+
+
+def designs_by_family(paths: list[Path] | None, scenario: Scenario) -> dict[str, DesignFile]:
+    """The ``--design`` files of a command that runs both families, at most one of each, keyed by family."""
+    out: dict[str, DesignFile] = {}
+    for path in paths or []:
+        d = read_design(path, scenario)
+        if d.family in out:
+            raise ConfigError(f"two {d.family} designs given; pass at most one of each family", key="--design")
+        out[d.family] = d
+    return out
+
+
+def pi_spec_of(designs: dict[str, DesignFile]) -> PINotchSpec:
+    """The PI + notch of the ``--design`` files, or the shipped tuned one (its period checked by the caller)."""
+    d = designs.get("pi-notch")
+    if d is None or d.pi_spec is None:
+        return load_pi_design(None)
+    return d.pi_spec

@@ -44,8 +44,8 @@ def faults(
     if duration < last + 0.5:
         raise ConfigError(f"must reach 0.5 s past the last fault's end ({last:g} s) to measure the recovery, "
                           f"found {duration:g} s", key="--duration")
-    forms = {"LQG": controller_form(CodegenController.lqg, scenario),
-             "PI + notch": controller_form(CodegenController.pi_notch, scenario)}
+    forms = {"LQG": controller_form(CodegenController.lqg, scenario)[:2],
+             "PI + notch": controller_form(CodegenController.pi_notch, scenario)[:2]}
     if c:
         compiled_controller(forms["LQG"][0])  # no compiler, or one that fails: say so before the runs
     rows = fault_study(sampled_plant(scenario), forms, chosen, duration=duration, seed=scenario.simulation.seed,

@@ -12,10 +12,10 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
+from gimbalstab.cli.design_files import BOTH_HELP, designs_by_family, pi_spec_of
 from gimbalstab.cli.app import app, command_line, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
-from gimbalstab.config.designs import load_pi_design
 from gimbalstab.report.study import friction_study, parse_laws, study_table, write_study
 from gimbalstab.report.study_html import write_study_data, write_study_report
 
@@ -37,7 +37,7 @@ def friction(
     duration: float | None = typer.Option(None, "--duration", help="Simulated time of each run, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
     laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),
-    design: Path | None = typer.Option(None, "--design", help="PI + notch design TOML (default: the shipped tuned one)."),
+    design: list[Path] | None = typer.Option(None, "--design", help=BOTH_HELP),
     html: bool = typer.Option(
         True, "--html/--no-html", help="Also write every run's signals, config.toml and the one-page report.html."
     ),
@@ -50,11 +50,13 @@ def friction(
     if seed is not None:
         sim["seed"] = seed
     s = load_scenario(config, overrides={"simulation": sim} if sim else None)
-    spec = load_pi_design(design)
-    designed(s)  # an impossible plant is refused before the runs
+    designs = designs_by_family(design, s)
+    spec = pi_spec_of(designs)
+    designed(s)  # an impossible plant is refused before the runs (the study keeps the paper's design)
+    lqg_form = designs["lqg"].form if "lqg" in designs else None
     with staged_output(out) as stage:  # fail on a bad --out before the runs, not after
         with progress_display() as bar:
-            study = friction_study(s, spec, laws=chosen, progress=bar)
+            study = friction_study(s, spec, laws=chosen, lqg_form=lqg_form, progress=bar)
         files = write_study(study, stage)
         if html:
             files += write_study_data(study, stage, command=command_line(ctx), config_toml=scenario_to_toml(s))

@@ -104,7 +104,7 @@ def pi_design_from_dict(data: dict[str, Any]) -> PINotchSpec:
     """Validate a parsed design document; errors name the TOML key path."""
     if "pi_notch" not in data or not isinstance(data["pi_notch"], dict):
         raise ConfigError("required table is missing", key="pi_notch")
-    unknown = set(data) - {"pi_notch", "tuning"}
+    unknown = set(data) - {"pi_notch", "tuning", "design", "controller"}  # the last two: a design file's (config/design_file.py)
     if unknown:
         raise ConfigError("unknown key", key=sorted(unknown)[0])
     t = data["pi_notch"]

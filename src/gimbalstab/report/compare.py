@@ -21,7 +21,7 @@ from gimbalstab.analysis.margins import Loop, LoopMargins, fixed_gain_loop, loop
 from gimbalstab.analysis.metrics import run_metrics
 from gimbalstab.analysis.psd import PSD, band_table, psd_bands, welch_psd
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
-from gimbalstab.design import design_scenario, lqg_fixed_gain
+from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigWarning
 from gimbalstab.params import Scenario
@@ -67,7 +67,12 @@ def _error_V(result: SimResult, discard: float) -> np.ndarray:
 
 
 def compare(
-    scenario: Scenario, pi_spec: PINotchSpec, *, segment: int = 1024, progress: Progress | None = None
+    scenario: Scenario,
+    pi_spec: PINotchSpec,
+    *,
+    lqg_form: FixedGainForm | None = None,
+    segment: int = 1024,
+    progress: Progress | None = None,
 ) -> Comparison:
     """Simulate the LQG and the PI + notch on the scenario's seed and analyse both loops.
 
@@ -77,6 +82,9 @@ def compare(
         Plant, disturbances, duration and seed.
     pi_spec
         The PI + notch design (e.g. from :func:`gimbalstab.config.designs.load_pi_design`).
+    lqg_form
+        The LQG to run, in the fixed-gain form (e.g. a design file's); None designs the
+        paper's LQG for the scenario.
     segment
         Welch segment length, samples.
     progress
@@ -84,8 +92,13 @@ def compare(
     """
     check_design_period(pi_spec, scenario.sampling.period)
     sim = scenario.simulation
-    design = design_scenario(scenario)
-    forms = {"LQG": lqg_fixed_gain(design), "PI + notch": pi_notch_fixed_gain(pi_spec)}
+    lqg_ctrl: Controller
+    if lqg_form is None:
+        design = design_scenario(scenario)
+        lqg, lqg_ctrl = lqg_fixed_gain(design), PaperLQG(design)
+    else:
+        lqg, lqg_ctrl = lqg_form, FixedGainController(lqg_form, faults=None)  # run as a design made here is
+    forms = {"LQG": lqg, "PI + notch": pi_notch_fixed_gain(pi_spec)}
     # The loops first: an unstable one is said before the runs, whose result it explains.
     loops = {}
     for n, f in forms.items():
@@ -99,7 +112,10 @@ def compare(
                 ConfigWarning,
                 stacklevel=2,
             )
-    ctrls: dict[str, Controller] = {"LQG": PaperLQG(design), "PI + notch": FixedGainController(forms["PI + notch"])}
+    ctrls: dict[str, Controller] = {
+        "LQG": lqg_ctrl,
+        "PI + notch": FixedGainController(forms["PI + notch"]),
+    }
     plant = sampled_plant(scenario)
     runs: dict[str, SimResult] = {}
     for name, ctrl in ctrls.items():

@@ -28,7 +28,7 @@ from matplotlib.figure import Figure
 from gimbalstab import __version__
 from gimbalstab.analysis.metrics import LinearLoopCheck, friction_estimate_metrics, linear_loop_check, run_metrics
 from gimbalstab.controllers import Controller, FixedGainController, NoControl, PaperLQG
-from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
+from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
@@ -197,17 +197,21 @@ def law_row(
     return row
 
 
-def _controllers(design: LQGDesign, pi_spec: PINotchSpec, *, period: float) -> dict[str, Controller]:
+def _controllers(
+    design: LQGDesign, pi_spec: PINotchSpec, *, period: float, lqg_form: FixedGainForm | None
+) -> dict[str, Controller]:
     return {
         "no_control": NoControl(period=period),
         "pi_notch": FixedGainController(pi_notch_fixed_gain(pi_spec)),
-        "lqg": PaperLQG(design),
+        "lqg": PaperLQG(design) if lqg_form is None else FixedGainController(lqg_form, faults=None),
     }
 
 
-def _loops(scenario: Scenario, design: LQGDesign, pi_spec: PINotchSpec) -> dict[str, LinearLoopCheck]:
+def _loops(
+    scenario: Scenario, design: LQGDesign, pi_spec: PINotchSpec, lqg_form: FixedGainForm | None
+) -> dict[str, LinearLoopCheck]:
     """The linear-loop check of the two feedback controllers on ``scenario``'s plant."""
-    forms = {"pi_notch": pi_notch_fixed_gain(pi_spec), "lqg": lqg_fixed_gain(design)}
+    forms = {"pi_notch": pi_notch_fixed_gain(pi_spec), "lqg": lqg_fixed_gain(design) if lqg_form is None else lqg_form}
     return {key: linear_loop_check(scenario, form) for key, form in forms.items()}
 
 
@@ -216,6 +220,7 @@ def friction_study(
     pi_spec: PINotchSpec,
     *,
     laws: Sequence[str] = FRICTION_LAWS,
+    lqg_form: FixedGainForm | None = None,
     progress: Progress | None = None,
 ) -> FrictionStudy:
     """Run no control, the PI + notch and the paper's LQG under each friction law.
@@ -229,6 +234,9 @@ def friction_study(
         The PI + notch baseline (e.g. :func:`gimbalstab.config.designs.load_pi_design`).
     laws
         Friction laws to run, in order (default: all six).
+    lqg_form
+        The LQG to run, in the fixed-gain form (e.g. a design file's); None runs the
+        paper's LQG designed for the scenario (kept as the study's ``design`` either way).
     progress
         Called as ``progress(stage, fraction)``, with stage ``"<law>: <controller>"``.
 
@@ -251,7 +259,7 @@ def friction_study(
     sim = scenario.simulation
     design = design_scenario(scenario)  # eq. (1) with the estimator's tau: the same for every law
     # The linear loops do not depend on the friction law: an unstable one is said once, before the runs.
-    loops = _loops(scenario, design, pi_spec)
+    loops = _loops(scenario, design, pi_spec, lqg_form)
     for key, check in loops.items():
         if not check.linear_loop_stable:
             warnings.warn(check.warning(CONTROLLERS[key], delay=scenario.sampling.delay), ConfigWarning, stacklevel=2)
@@ -260,7 +268,7 @@ def friction_study(
         s = law_scenario(scenario, law)
         plant = sampled_plant(s)
         runs: dict[str, SimResult] = {}
-        for key, ctrl in _controllers(design, pi_spec, period=plant.period).items():
+        for key, ctrl in _controllers(design, pi_spec, period=plant.period, lqg_form=lqg_form).items():
             stage = f"{law}: {CONTROLLERS[key]}"
             report = (lambda f, st=stage: progress(st, f)) if progress is not None else None
             runs[key] = simulate(plant, ctrl, duration=sim.duration, rng=np.random.default_rng(sim.seed),
