@@ -194,7 +194,7 @@ def _design_report(margins: LoopMargins, d: DesignFile, s: Scenario, *, delay_aw
     for line in margin_lines(margins, delay=delay, period=period):
         typer.echo(line)
     for line in advice_lines(margins, period=period, delay=delay, delay_aware=delay_aware,
-                             pole_radius=controller_pole_radius(d)):
+                             pole_radius=controller_pole_radius(d), from_tradeoff=d.made.get("source") == "gimbalstab tradeoff"):
         typer.echo(line)
     if out is not None:
         typer.echo(f"wrote {save_design(out, d)}")

@@ -69,7 +69,9 @@ def controller_pole_radius(d: DesignFile) -> float:
     return float(max(abs(np.linalg.eigvals(d.form.A_c)), default=0.0)) if d.form.order else 0.0
 
 
-def advice_lines(m: LoopMargins, *, period: float, delay: float, delay_aware: bool, pole_radius: float) -> list[str]:
+def advice_lines(
+    m: LoopMargins, *, period: float, delay: float, delay_aware: bool, pole_radius: float, from_tradeoff: bool = False
+) -> list[str]:
     """The controller's own largest pole and, when the margins are short, the next command to run."""
     lines = [f"controller's own largest |pole| {pole_radius:.6f}"
              + (" (the controller alone is unstable; the loop may still be stable)" if pole_radius >= 1.0 else "")]
@@ -80,16 +82,16 @@ def advice_lines(m: LoopMargins, *, period: float, delay: float, delay_aware: bo
         short.append("delay margin under one sample")
     if not short:
         return lines
-    steps = []
-    if delay > 0.0 and not delay_aware:
-        steps.append("'gimbalstab design --config ... --delay-aware' (designs for sampling.delay)")
-    steps.append(
-        f"'gimbalstab tradeoff --config ... --out tradeoff' then 'gimbalstab design --config ... --from-tradeoff tradeoff "
-        f"--gm {ADVICE_DEMAND.gain_margin_db:g} --delay {delay:g} --out design.toml'"
-    )
+    if from_tradeoff:
+        steps = ["'gimbalstab design --from-tradeoff DIR' with a larger --gm (survey more with 'gimbalstab tradeoff --gm ...')"]
+    else:
+        steps = ["'gimbalstab design --config ... --delay-aware' (designs for sampling.delay)"] if delay > 0.0 and not delay_aware else []
+        steps.append(
+            f"'gimbalstab tradeoff --config ... --out tradeoff' then 'gimbalstab design --config ... --from-tradeoff tradeoff "
+            f"--gm {ADVICE_DEMAND.gain_margin_db:g} --delay {delay:g} --out design.toml'"
+        )
     lines.append(f"advice: {' and '.join(short)}; next run " + ", or ".join(steps))
     return lines
-
 
 
 def designs_by_family(paths: list[Path] | None, scenario: Scenario) -> dict[str, DesignFile]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import typer
@@ -18,15 +19,55 @@ from gimbalstab.cli.app import (
     staged_output,
 )
 from gimbalstab.cli.compare import _floats
+from gimbalstab.cli.design_files import TRADEOFF_DESIGNS, tradeoff_design_name
 from gimbalstab.config import load_scenario
+from gimbalstab.config.design_file import (
+    DesignFile,
+    lqg_design_file,
+    pi_notch_design_file,
+    save_design,
+    scalar_margins,
+)
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.errors import ConfigError
 from gimbalstab.report.tradeoff import tradeoff_table, write_tradeoff
 from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
+from gimbalstab.params import Scenario
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
-from gimbalstab.tuning.tradeoff import GAIN_MARGINS_DB, TradeoffSpec, tradeoff as run_tradeoff
+from gimbalstab.tuning.lqg import design_with_weights
+from gimbalstab.tuning.search import make_spec
+from gimbalstab.tuning.tradeoff import GAIN_MARGINS_DB, TradeoffPoint, TradeoffSpec, tradeoff as run_tradeoff
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+
+
+def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -> DesignFile:
+    """The design file of one found trade-off point, rebuilt from its parameters at its delay.
+
+    The LQG is the delay-aware design with the point's weights, the PI + notch the tuned
+    one with its gains: the controllers the trade-off evaluated.
+    """
+    s = dataclasses.replace(scenario, sampling=dataclasses.replace(scenario.sampling, delay=point.delay))
+    x = point.parameters
+    made = {"source": "gimbalstab tradeoff", "delay_aware": point.family == "lqg", "gain_margin_db": point.gain_margin_db,
+            "phase_margin_deg": spec.min_phase_margin_deg, **x, "training_los_rate_rms": point.training_rms,
+            "test_los_rate_rms_mean": point.test_mean, "test_los_rate_rms_std": point.test_std}
+    margins = scalar_margins(dict(point.margins))
+    if point.family == "lqg":
+        d = design_with_weights(s, control_weight=x["control_weight"], process_noise=x["process_noise_psd"],
+                                input_noise=x["input_noise_psd"])
+        return lqg_design_file(d, s, made=made, margins=margins)
+    pi = make_spec(s, spec.pi, kp=x["kp"], corner_hz=x["integral_corner_hz"], radius=x["notch_radius"])
+    return pi_notch_design_file(pi, s, made=made, margins=margins)
+
+
+def write_point_designs(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Scenario, folder: Path) -> list[Path]:
+    """One design file per found point, named by :func:`tradeoff_design_name`; a point no design met has none."""
+    return [
+        save_design(folder / tradeoff_design_name(p.family, delay=p.delay, gain_margin_db=p.gain_margin_db),
+                    point_design(p, spec, scenario))
+        for p in points if p.found
+    ]
 
 
 @app.command()
@@ -68,6 +109,7 @@ def tradeoff(
         with progress_display() as bar:
             points = run_tradeoff(s, spec, progress=bar)
         files = write_tradeoff(points, spec, s, stage)
+        files += write_point_designs(points, spec, s, stage / TRADEOFF_DESIGNS)
         if html:
             seeds = {"lqg training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
                      "test": list(spec.test_seeds)}
