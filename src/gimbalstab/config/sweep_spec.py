@@ -16,6 +16,7 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from gimbalstab.config.design_file import load_design
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.config.loader import SINGLE_MODE_KEYS, load_scenario, read_toml
 from gimbalstab.design.pi_notch import PINotchSpec
@@ -94,6 +95,7 @@ class _SpecFile(_Table):
     mode: Literal["nominal", "redesign"] = "nominal"
     controllers: list[str] = Field(default_factory=lambda: ["lqg"])
     pi_notch_design: str | None = None
+    design: str | None = None
     max_saturation_fraction: float = DEFAULT_MAX_SATURATION
     metrics: list[str] = Field(default_factory=lambda: list(DEFAULT_METRICS))
     duration: float | None = None
@@ -230,6 +232,15 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
         raise _first_error(exc) from None
     base = _scenario(doc.scenario, folder=path.parent)
     known = sweepable_keys(base)
+    chosen = None if doc.design is None else load_design(path.parent / doc.design, option="design")
+    if chosen is not None:
+        chosen.check(base, option="design")
+        if chosen.family == "pi-notch" and doc.pi_notch_design is not None:
+            raise ConfigError("names a PI + notch design, and so does pi_notch_design: give one", key="design")
+    if chosen is not None and chosen.pi_spec is not None:
+        pi_notch: PINotchSpec | None = chosen.pi_spec
+    else:
+        pi_notch = _pi_design(doc.pi_notch_design, folder=path.parent) if "pi-notch" in doc.controllers else None
     parameters = tuple(_parameter(key, d, known) for key, d in doc.parameters.items())
     return SweepSpec(
         base=base,
@@ -240,7 +251,8 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
         metrics=tuple(doc.metrics),
         duration=base.simulation.duration if doc.duration is None else doc.duration,
         seed=doc.seed,
-        pi_notch=_pi_design(doc.pi_notch_design, folder=path.parent) if "pi-notch" in doc.controllers else None,
+        pi_notch=pi_notch,
+        lqg_form=chosen.form if chosen is not None and chosen.family == "lqg" else None,
         max_saturation_fraction=doc.max_saturation_fraction,
     )
 

@@ -44,7 +44,9 @@ def _lqg(scenario: Scenario) -> SweepController:
     return SweepController(name="lqg", form=lqg_fixed_gain(d, friction_estimate=True), lqg=d)
 
 
-def design_function(name: str, *, pi_notch: PINotchSpec | None = None) -> Callable[[Scenario], SweepController]:
+def design_function(
+    name: str, *, pi_notch: PINotchSpec | None = None, lqg_form: FixedGainForm | None = None
+) -> Callable[[Scenario], SweepController]:
     """The design function of a controller name: ``scenario -> SweepController``.
 
     Raises
@@ -52,6 +54,8 @@ def design_function(name: str, *, pi_notch: PINotchSpec | None = None) -> Callab
     SweepError
         For an unknown name, or "pi-notch" without a design.
     """
+    if name == "lqg" and lqg_form is not None:  # a design file's LQG, tested as it is on every plant
+        return lambda scenario: SweepController(name="lqg", form=lqg_form)
     if name == "lqg":
         return _lqg
     if name == "pi-notch":

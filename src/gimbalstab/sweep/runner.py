@@ -49,7 +49,7 @@ def nominal_designs(spec: SweepSpec) -> dict[str, SweepController]:
         warnings.simplefilter("ignore", ConfigWarning)
         for name in spec.controllers:
             try:
-                out[name] = design_function(name, pi_notch=spec.pi_notch)(spec.base)
+                out[name] = design_function(name, pi_notch=spec.pi_notch, lqg_form=spec.lqg_form)(spec.base)
             except DesignError as exc:
                 raise SweepError(f"controller {name!r} cannot be designed on the nominal plant: {exc}") from None
     return out
@@ -113,7 +113,7 @@ def _prepare(spec: SweepSpec, run: int, designs: dict[str, SweepController] | No
         if scenario is None or plant is None:
             continue
         try:
-            ctrl = designs[name] if designs is not None else design_function(name, pi_notch=spec.pi_notch)(scenario)
+            ctrl = designs[name] if designs is not None else design_function(name, pi_notch=spec.pi_notch, lqg_form=spec.lqg_form)(scenario)
             row["closed_loop_radius"] = radius = closed_loop_radius(scenario, ctrl.form)
         except DesignError as exc:
             row["failure"] = f"design failed: {exc}"

@@ -184,6 +184,8 @@ def _plain(value: Any) -> Any:
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):  # a design file's gains
+        return _plain(value.tolist())
     if isinstance(value, float) and not math.isfinite(value):
         return repr(value)
     return value

@@ -16,6 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Literal, Union
 
+from gimbalstab.design import FixedGainForm
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
@@ -178,6 +179,9 @@ class SweepSpec:
     pi_notch
         The tuned PI + notch design that "pi-notch" runs (required when it is listed).
         It is a fixed design, so it is tested as it is on every sampled plant.
+    lqg_form
+        A fixed LQG (a design file's fixed-gain form) that "lqg" runs instead of the paper's
+        LQG designed on the nominal plant; mode "nominal" only.
     max_saturation_fraction
         A stable run that saturates on more than this fraction of its samples (0 to 1) is
         flagged as failed in the summary. It judges results and does not change them, so
@@ -193,6 +197,7 @@ class SweepSpec:
     duration: float  # s
     seed: int | None = field(default=None)
     pi_notch: PINotchSpec | None = None
+    lqg_form: FixedGainForm | None = None
     max_saturation_fraction: float = DEFAULT_MAX_SATURATION
 
     def __post_init__(self) -> None:
@@ -227,6 +232,15 @@ class SweepSpec:
                     key="mode",
                 )
             check_design_period(self.pi_notch, self.base.sampling.period, key="pi_notch_design")
+        if self.lqg_form is not None:
+            if "lqg" not in self.controllers:
+                raise ConfigError("holds an LQG, but 'lqg' is not among the controllers", key="design")
+            if self.mode == "redesign":
+                raise ConfigError("a design file is a fixed design; mode 'redesign' re-designs the LQG on each plant: "
+                                  "use mode = 'nominal'", key="mode")
+            if abs(self.lqg_form.period - self.base.sampling.period) > 1e-12 * self.base.sampling.period:
+                raise ConfigError(f"the design's period {self.lqg_form.period:g} s differs from sampling.period = "
+                                  f"{self.base.sampling.period:g} s", key="design")
         _finite("duration", self.duration)
         discard = self.base.simulation.discard
         if not self.duration > discard:
