@@ -10,6 +10,7 @@ import pytest
 from gimbalstab.cli import main
 from gimbalstab.codegen import c_literal, config_hash
 from gimbalstab.config import scenario_to_dict
+from gimbalstab.config.designs import default_pi_design_path
 from tests._helpers import load
 from tests.codegen._sil import STRICT, compile_c
 
@@ -110,11 +111,12 @@ def test_pi_notch_reads_a_design_file(tmp_path: Path, capsys) -> None:
     [
         (["--controller", "pi-notch", "--design", "absent.toml"], r"design file not found: .*absent\.toml"),
         (["--controller", "pi-notch", "--config", "T.toml"], r"pi_notch\.period: the PI design's period 0\.0025 s differs"),
-        (["--controller", "lqg", "--design", "x.toml"], r"--design: --design is a PI \+ notch design file"),
+        (["--controller", "lqg", "--design", "PI.toml"], r"--controller: the design file holds a pi-notch controller, not lqg"),
     ],
 )
 def test_pi_notch_bad_design_is_one_line_and_exit_2(tmp_path: Path, capsys, argv: list[str], match: str) -> None:
     (tmp_path / "T.toml").write_text("[sampling]\nperiod = 0.001\n", encoding="utf-8")
+    (tmp_path / "PI.toml").write_text(default_pi_design_path().read_text(), encoding="utf-8")
     argv = [str(tmp_path / a) if a.endswith(".toml") else a for a in argv]
     code, _, errors = run(["codegen", *argv, "--out", str(tmp_path / "c")], capsys)
     assert code == 2 and len(errors) == 1
