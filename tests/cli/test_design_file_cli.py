@@ -151,3 +151,26 @@ def test_design_from_tradeoff_picks_the_point(delayed: Path, tmp_path: Path, cap
     assert "found: lqg_delay2.5ms_gm6dB" in lines[0]
     code, _, err = run(["design", "--config", str(delayed), "--gm", "6"], capsys)
     assert code == 2 and "--gm: picks a trade-off point: use it with --from-tradeoff DIR" in err
+
+
+def test_a_sweep_with_the_design_file_equals_the_sweep_that_designs_it(tmp_path: Path, capsys) -> None:
+    import pyarrow.parquet as pq
+
+    config = tmp_path / "c.toml"
+    config.write_text("[simulation]\nduration = 1.0\n", encoding="utf-8")
+    assert run(["design", "--config", str(config), "--out", str(tmp_path / "design.toml")], capsys)[0] == 0
+    spec = ('samples = 3\nseed = 5\nduration = 1.0\n{extra}[scenario]\nconfig = "c.toml"\n'
+            '[parameters."gimbal.inertia"]\ndistribution = "tolerance"\npercent = 10.0\n')
+    tables = []
+    for i, extra in enumerate(("", 'design = "design.toml"\n')):
+        path = tmp_path / f"spec{i}.toml"
+        path.write_text(spec.format(extra=extra), encoding="utf-8")
+        code, _, err = run(["sweep", str(path), "--out", str(tmp_path / f"sw{i}"), "--serial", "--no-html"], capsys)
+        assert code == 0, err
+        tables.append(pq.read_table(tmp_path / f"sw{i}" / "results.parquet").to_pydict())
+    assert tables[0]["gimbal.inertia"] == tables[1]["gimbal.inertia"]
+    np.testing.assert_allclose(tables[1]["los_rate_rms"], tables[0]["los_rate_rms"], rtol=1e-12, atol=0)
+    (tmp_path / "bad.toml").write_text(spec.format(extra='design = "design.toml"\nmode = "redesign"\n'), encoding="utf-8")
+    code, _, err = run(["sweep", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "x"), "--serial"], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "mode: a design file is a fixed design" in lines[0], err
