@@ -11,8 +11,9 @@ import typer
 from gimbalstab.analysis import linear_loop_check
 from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import app, option_keys, out_path
-from gimbalstab.cli.design_files import DESIGN_HELP, read_design
-from gimbalstab.codegen import Provenance, check_c_name, config_hash, generate_c
+from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
+from gimbalstab.cli.design_files import DESIGN_HELP, design_summary, margins_summary, read_design
+from gimbalstab.codegen import Interface, Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.design_file import DesignFile
 from gimbalstab.config.designs import load_pi_design
@@ -62,6 +63,18 @@ def controller_form(
     return pi_notch_fixed_gain(spec), None, None
 
 
+def _interface(scenario: Scenario, form: FixedGainForm, chosen: DesignFile | None, *, family: str) -> Interface:
+    """The header's account of the signals, the timing and the design, for this config."""
+    delay = scenario.sampling.delay
+    m = loop_margins(fixed_gain_loop(scenario, form, delay=delay))
+    a = scenario.actuator
+    return Interface(
+        scale_factor=scenario.gyro.scale_factor, error_gain=scenario.gyro.error_gain,
+        torque_per_volt=a.amplifier_gain * a.torque_constant, delay=delay,
+        design=design_summary(chosen, family=family), margins=margins_summary(m),
+    )
+
+
 @app.command()
 def codegen(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
@@ -98,7 +111,10 @@ def codegen(
             form,
             name=c_name,
             real=real.value,
-            provenance=Provenance(controller=family, config_hash=config_hash(scenario_to_dict(scenario))),
+            provenance=Provenance(
+                controller=family, config_hash=config_hash(scenario_to_dict(scenario)),
+                interface=_interface(scenario, form, chosen, family=family),
+            ),
             faults=faults,
             monitor=monitor,
         )

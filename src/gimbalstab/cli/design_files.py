@@ -111,3 +111,22 @@ def pi_spec_of(designs: dict[str, DesignFile]) -> PINotchSpec:
     if d is None or d.pi_spec is None:
         return load_pi_design(None)
     return d.pi_spec
+
+
+def design_summary(d: DesignFile | None, *, family: str) -> str:
+    """One line on how a controller was made: its family and record, for a header or a report."""
+    if d is None:
+        return ("lqg, the paper's zero-delay design from the config's [estimator] and [regulator]" if family == "lqg"
+                else "pi-notch, the shipped PI + notch tuned on the brassboard preset")
+    keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "gain_margin_db",
+            "kp", "integral_corner_hz", "notch_radius")
+    shown = [f"{k} = {d.made[k]:g}" if isinstance(d.made[k], float) else f"{k} = {d.made[k]}" for k in keys if k in d.made]
+    return ", ".join([d.family, *shown])
+
+
+def margins_summary(m: LoopMargins) -> str:
+    """One line: the loop's stable gain interval, least |PM| and delay margin, or that it is unstable."""
+    if not m.stable:
+        return f"UNSTABLE (closed-loop spectral radius {max(abs(m.closed_loop_poles)):.4f})"
+    return (f"GM [{m.gain_margin_lower_db:+.2f}, {m.gain_margin_upper_db:+.2f}] dB, PM {m.phase_margin_deg:.1f} deg, "
+            f"delay margin {m.delay_margin_s * 1e3:.3f} ms")

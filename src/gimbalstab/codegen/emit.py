@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from gimbalstab import __version__
+from gimbalstab.codegen.interface import Interface
 from gimbalstab.codegen.names import EXAMPLE_STEM, check_c_name
 from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
 from gimbalstab.codegen.literals import c_literal, c_table, group_sums
@@ -90,11 +91,15 @@ class Provenance:
         From :func:`config_hash` of the scenario's canonical dict.
     version
         The gimbalstab version (default: the running one).
+    interface
+        The signals' units and signs, the timing and the design's record, printed as the
+        header's INTERFACE comment (None: no such comment).
     """
 
     controller: str
     config_hash: str
     version: str = __version__
+    interface: Interface | None = None
 
 
 @dataclass(frozen=True)
@@ -242,9 +247,12 @@ def generate_c(
             faults=f"{spans}, safe output {policy.safe_output:g} V{parts.summary}",
         ).rstrip("\n")
 
+    interface = "" if provenance.interface is None else "\n" + provenance.interface.comment(
+        name=name, period=float(form.period), saturation=float(form.saturation), z_limit=policy.z_limit,
+        cmd_limit=policy.cmd_limit, safe_output=policy.safe_output)
     header = HEADER.substitute(
         common,
-        provenance=provenance_for(f"{name}.h"),
+        provenance=provenance_for(f"{name}.h") + interface,
         real=real,
         period_literal=c_literal(form.period),
         spans=spans,
