@@ -181,7 +181,7 @@ def dumps_design(d: DesignFile) -> str:
             "tracking_time": s.tracking_time,
             "notches": [{"frequency_hz": float(n.frequency_hz), "radius": float(n.radius)} for n in s.notches],
         })
-    head = f"# A {d.family} controller in the fixed-gain form, written by gimbalstab {__version__}\n"
+    head = f"# The {d.family} controller in the fixed-gain form, written by gimbalstab {__version__}\n"
     return head + dumps_toml(doc)
 
 
