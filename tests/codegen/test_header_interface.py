@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
@@ -70,3 +71,26 @@ def test_the_header_cites_no_file_outside_the_package(tmp_path: Path, capsys, ar
         assert not re.search(r"[A-Za-z_]+\.md\b|docs/|DESIGN", text), path.name
     header = next((tmp_path / "c").glob("*.h")).read_text()
     assert "Design: " + ("lqg, the paper's zero-delay design" if not argv else "pi-notch, the shipped PI + notch") in _comment(header)
+
+
+@pytest.mark.parametrize(("controller", "real"), [("lqg", "double"), ("lqg", "float"), ("pi-notch", "double")])
+def test_the_example_tracks_a_command_without_saturating(tmp_path: Path, capsys, controller: str, real: str) -> None:
+    import subprocess
+
+    from tests.codegen._sil import STRICT, compile_c
+
+    try:
+        main(["codegen", "--controller", controller, "--real", real, "--out", str(tmp_path)])
+    except SystemExit as exc:
+        assert not exc.code
+    capsys.readouterr()
+    c_file = next(p.name for p in tmp_path.glob("gs_*.c"))
+    compile_c([*STRICT, "-O2", "main_example.c", c_file, "-o", "main_example"], cwd=tmp_path)
+    out = subprocess.run([str(tmp_path / "main_example")], capture_output=True, text=True, timeout=60, check=True).stdout
+    rows = re.findall(r"t = ([0-9.]+) s .*LOS rate = ([-+0-9.]+) rad/s\s+u = ([-+0-9.]+) V", out)
+    t, rate, u = (np.array([float(r[i]) for r in rows]) for i in range(3))
+    saturation = load().actuator.saturation
+    assert np.all(np.abs(u) < 0.5 * saturation)  # a command well inside the saturation, also at its step
+    assert np.all(np.abs(rate[t >= 0.15] - 0.005) < 0.05 * 0.005)  # it settled on the commanded rate
+    assert np.all(rate[t < 0.05] == 0.0)
+    assert len(re.findall(r"fault 0x1 at t = 0\.200 s \(1 so far\)", out)) == 1

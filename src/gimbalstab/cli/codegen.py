@@ -18,9 +18,10 @@ from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.design_file import DesignFile
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.controllers import FaultPolicy, InnovationMonitor, lqg_innovation_monitor
-from gimbalstab.design import FixedGainForm, lqg_fixed_gain
+from gimbalstab.design import FixedGainForm, discretize_model, lqg_fixed_gain
 from gimbalstab.design.pi_notch import check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
+from gimbalstab.model.plant import scenario_model
 from gimbalstab.params import Scenario
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
@@ -72,6 +73,7 @@ def _interface(scenario: Scenario, form: FixedGainForm, chosen: DesignFile | Non
         scale_factor=scenario.gyro.scale_factor, error_gain=scenario.gyro.error_gain,
         torque_per_volt=a.amplifier_gain * a.torque_constant, delay=delay,
         design=design_summary(chosen, family=family), margins=margins_summary(m),
+        plant=discretize_model(scenario_model(scenario), scenario.estimator, period=scenario.sampling.period, delay=delay),
     )
 
 

@@ -26,7 +26,7 @@ from gimbalstab.codegen.names import EXAMPLE_STEM, check_c_name
 from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
 from gimbalstab.codegen.literals import c_literal, c_table, group_sums
 from gimbalstab.codegen.monitor import monitor_parts
-from gimbalstab.codegen.templates import EXAMPLE, HEADER, PROVENANCE, SOURCE
+from gimbalstab.codegen.templates import EXAMPLE, EXAMPLE_LOOP, HEADER, PROVENANCE, SOURCE
 from gimbalstab.controllers.fixed_gain import FaultPolicy
 from gimbalstab.controllers.monitor import InnovationMonitor
 from gimbalstab.design.fixed_gain import FixedGainForm
@@ -279,6 +279,8 @@ def generate_c(
         monitor_observe=parts.observe,
         monitor_reinit=parts.reinit,
     )
-    example = EXAMPLE.substitute(common)
+    iface = provenance.interface
+    example = EXAMPLE.substitute(common) if iface is None else EXAMPLE_LOOP.substitute(
+        common, **iface.example_values(period=float(form.period)))
     files = {f"{name}.h": header, f"{name}.c": source, f"{EXAMPLE_STEM}.c": example}
     return CSources(name=name, real=real, header=header, source=source, example=example, cost=cost, files=files)

@@ -10,7 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from string import Template
 
+from gimbalstab.codegen.literals import c_literal, c_table
+from gimbalstab.design.lqg import DiscretePlantModel
 from gimbalstab.errors import ConfigError
+
+EXAMPLE_RATE = 0.005  # rad/s: the command of the examples, a small slew well inside the saturation
 
 INTERFACE = Template(
     """/*
@@ -72,6 +76,9 @@ class Interface:
         One line: family and how it was made.
     margins
         One line: the loop's margins at that delay.
+    plant
+        The config's linear plant sampled with that delay (``x' = A_d x + B_0 u_k + B_1 u_{k-1}``,
+        ``z = C x + error_gain cmd``): the stand-in gimbal of ``main_example.c``.
     """
 
     scale_factor: float  # V/(rad/s)
@@ -80,6 +87,7 @@ class Interface:
     delay: float  # s
     design: str
     margins: str
+    plant: DiscretePlantModel
 
     def __post_init__(self) -> None:
         for key in ("scale_factor", "error_gain", "torque_per_volt"):
@@ -91,7 +99,7 @@ class Interface:
     def comment(self, *, name: str, period: float, saturation: float, z_limit: float, cmd_limit: float,
                 safe_output: float) -> str:
         """The header's INTERFACE comment for controller ``name`` at ``period`` s."""
-        rate = 0.005  # rad/s, a small slew: well inside the saturation for any sane design
+        rate = EXAMPLE_RATE
         apply = ("as soon as it is computed: the design assumes no delay" if self.delay == 0.0 else
                  f"{self.delay * 1e3:g} ms after sampling z in step 1 (the delay the design was made and checked for)")
         return INTERFACE.substitute(
@@ -101,3 +109,15 @@ class Interface:
             torque_per_volt=f"{self.torque_per_volt:g}", apply=apply, z_limit=f"{z_limit:g}",
             cmd_limit=f"{cmd_limit:g}", safe=f"{safe_output:g}", design=self.design, margins=self.margins,
         )
+
+    def example_values(self, *, period: float) -> dict[str, str]:
+        """The stand-in gimbal's constants for ``main_example.c`` (:data:`EXAMPLE_LOOP`), as C literals."""
+        p = self.plant
+        tables = "".join(c_table(f"PLANT_{k}", v, real_t="double", real="double", comment=c) for k, v, c in (
+            ("A", p.Ad, "plant state to next state"), ("B0", p.B0, "u of this sample to next state, per V"),
+            ("B1", p.B1, "u of the sample before (acting until the delay has passed), per V"),
+            ("C", p.C, "plant state to z, V per state unit")))
+        return {
+            "plant_order": str(p.Ad.shape[0]), "plant_tables": tables, "scale_factor": c_literal(self.scale_factor),
+            "error_gain": c_literal(self.error_gain), "delay_ms": f"{self.delay * 1e3:g}", "rate": c_literal(EXAMPLE_RATE),
+        }

@@ -191,6 +191,91 @@ int main(void)
 """
 )
 
+EXAMPLE_LOOP = Template(
+    """/*
+ * main_example.c: ${name}_step in a real-time loop, closed around a stand-in gimbal, so the
+ * numbers it prints mean something. Build and run:
+ *   cc -std=c99 -Wall -Wextra -pedantic -O2 main_example.c $name.c -o main_example && ./main_example
+ *
+ * The stand-in is the config's linear plant (rigid body, bending modes, gyro), sampled exactly
+ * with u applied $delay_ms ms after z is sampled, as modelled; no friction, no noise.
+ * The command steps to $rate rad/s at 0.05 s; the LOS rate follows it. At 0.2 s one gyro
+ * sample is lost (NaN): the controller rejects it and holds its output.
+ */
+#include <math.h>  /* NAN, for the fault demonstration */
+#include <stdio.h>
+
+#include "$name.h"
+
+#define K_G $scale_factor          /* V/(rad/s): the gyro scale factor */
+#define ERROR_GAIN $error_gain    /* z = ERROR_GAIN (cmd - K_G rate) + v */
+#define PLANT_ORDER $plant_order
+
+$plant_tables
+static double x[PLANT_ORDER]; /* the stand-in gimbal's state, at rest */
+
+/* The LOS rate the gyro reads, rad/s: C x = -ERROR_GAIN K_G rate. */
+static double gyro_rate(void)
+{
+    double cx = 0.0;
+    int i;
+    for (i = 0; i < PLANT_ORDER; ++i) {
+        cx += PLANT_C[i] * x[i];
+    }
+    return -cx / (ERROR_GAIN * K_G);
+}
+
+/* Stubs: replace with the ADC reads of the command and the gyro, and the amplifier write. */
+static ${name}_real read_command(int k) { return (${name}_real)((k * ${NAME}_PERIOD >= 0.05) ? K_G * $rate : 0.0); }
+static ${name}_real read_gyro_error(int k)
+{
+    double z = ERROR_GAIN * ((double)read_command(k) - K_G * gyro_rate());
+    return (k == (int)(0.2 / ${NAME}_PERIOD)) ? (${name}_real)NAN : (${name}_real)z;
+}
+static void stand_in_gimbal(double u, double u_before)
+{
+    /* One period of the plant: u_before acts until the delay has passed, then u. */
+    double xn[PLANT_ORDER];
+    int i, j;
+    for (i = 0; i < PLANT_ORDER; ++i) {
+        xn[i] = PLANT_B0[i] * u + PLANT_B1[i] * u_before;
+        for (j = 0; j < PLANT_ORDER; ++j) {
+            xn[i] += PLANT_A[i][j] * x[j];
+        }
+    }
+    for (i = 0; i < PLANT_ORDER; ++i) {
+        x[i] = xn[i];
+    }
+}
+
+int main(void)
+{
+    ${name}_state ctrl;
+    double u_before = 0.0;
+    unsigned long faults_seen = 0ul;
+    int k;
+
+    ${name}_init(&ctrl);
+    for (k = 0; k <= (int)(0.3 / ${NAME}_PERIOD); ++k) { /* in a real system: once per timer tick */
+        ${name}_real u = ${name}_step(&ctrl, read_gyro_error(k), read_command(k));
+        if (k % (int)(0.025 / ${NAME}_PERIOD) == 0) {
+            printf("t = %.3f s  cmd = %.5f V  LOS rate = %+.6f rad/s  u = %+.5f V\\n",
+                   k * ${NAME}_PERIOD, (double)read_command(k), gyro_rate(), (double)u);
+        }
+        if (ctrl.n_faults != faults_seen) {
+            /* An input fault held the last output; the next good sample proceeds. A state fault
+               (overflow) would give the safe output until ${name}_reset. */
+            printf("fault 0x%x at t = %.3f s (%lu so far)\\n", ctrl.fault, k * ${NAME}_PERIOD, ctrl.n_faults);
+            faults_seen = ctrl.n_faults;
+        }
+        stand_in_gimbal((double)u, u_before);
+        u_before = (double)u;
+    }
+    return 0;
+}
+"""
+)
+
 # The innovation monitor's parts of the C, filled when the controller has one (else empty).
 MONITOR_MACROS = Template(
     """#define ${NAME}_WINDOW ${window}u      /* W, samples in the innovation monitor's window */
