@@ -131,7 +131,7 @@ def test_design_gives_no_advice_when_the_margins_hold(tmp_path: Path, capsys) ->
 def test_design_from_tradeoff_picks_the_point(delayed: Path, tmp_path: Path, capsys) -> None:
     s = load({"sampling": {"delay": 0.0025}})
     weights = {"control_weight": s.regulator.control_weight * 4, "process_noise_psd": s.estimator.process_noise_psd,
-               "input_noise_psd": 0.0}
+               "input_noise_psd": 0.0, "mode_weight": 0.0}
     point = TradeoffPoint("lqg", 0.0025, 6.0, True, 1e-3, 1e-3, 0.0, weights, {})
     spec = TradeoffSpec(delays=(0.0025,))
     folder = tmp_path / "to" / "designs"

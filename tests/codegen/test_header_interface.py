@@ -50,7 +50,7 @@ def test_the_header_says_what_the_signals_are_and_when_to_call(tmp_path: Path, c
     assert f"torque is {torque:g} in-oz per volt of u" in text and "u > 0 accelerates the gimbal towards positive LOS rate" in text
     assert "every T = 2 ms (a timer interrupt at 500 Hz)" in text
     assert "apply u to the amplifier 2 ms after sampling z" in text
-    for fault in ("INPUT", "STATE", "INNOVATION"):
+    for fault in ("INPUT", "OUTAGE", "STATE", "INNOVATION"):
         what = re.search(rf"GS_LQG_FAULT_{fault} (.*?)(GS_LQG_FAULT_|Design:)", text)
         assert what is not None and len(what.group(1)) > 80, fault  # a meaning and an action, not only a name
     assert "Design: lqg, source = gimbalstab design, delay_aware = True" in text

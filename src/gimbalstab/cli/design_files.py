@@ -118,7 +118,7 @@ def design_summary(d: DesignFile | None, *, family: str) -> str:
     if d is None:
         return ("lqg, the paper's zero-delay design from the config's [estimator] and [regulator]" if family == "lqg"
                 else "pi-notch, the shipped PI + notch tuned on the brassboard preset")
-    keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "gain_margin_db",
+    keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "mode_weight", "gain_margin_db",
             "kp", "integral_corner_hz", "notch_radius")
     shown = [f"{k} = {d.made[k]:g}" if isinstance(d.made[k], float) else f"{k} = {d.made[k]}" for k in keys if k in d.made]
     return ", ".join([d.family, *shown])

@@ -42,8 +42,11 @@ INTERFACE = Template(
  * Faults (bits of state.fault, sticky until ${name}_reset; state.n_faults counts them):
  *   ${NAME}_FAULT_INPUT     z or cmd was not finite or outside |z| <= $z_limit V, |cmd| <= $cmd_limit V.
  *                           The sample was ignored and the last u returned again. One is harmless;
- *                           many in a row mean the gyro or the ADC is lost: check the wiring and
- *                           the sensor, and stop the loop (u = 0) if it does not come back.
+ *                           if they recur, check the gyro, the ADC and their wiring.
+ *   ${NAME}_FAULT_OUTAGE    $input_fault_limit samples in a row were rejected: the held u is stale, so
+ *                           the output is the safe value $safe V, and the next good sample restarts
+ *                           the controller from rest. The gyro or the ADC is lost: stop the loop
+ *                           and find why if it does not come back.
  *   ${NAME}_FAULT_STATE     the controller state overflowed (u_lin not finite): the output is the
  *                           safe value $safe V until ${name}_reset. The loop is not the designed
  *                           one (wrong plant, wrong period or sign); find why before resetting.
@@ -97,7 +100,7 @@ class Interface:
             raise ConfigError(f"must be >= 0 s, found {self.delay!r}", key="delay")
 
     def comment(self, *, name: str, period: float, saturation: float, z_limit: float, cmd_limit: float,
-                safe_output: float) -> str:
+                safe_output: float, input_fault_limit: int) -> str:
         """The header's INTERFACE comment for controller ``name`` at ``period`` s."""
         rate = EXAMPLE_RATE
         apply = ("as soon as it is computed: the design assumes no delay" if self.delay == 0.0 else
@@ -107,7 +110,7 @@ class Interface:
             error_gain=f"{self.error_gain:g}", scale_factor=f"{self.scale_factor:g}", example_rate=f"{rate:g}",
             example_cmd=f"{rate * self.scale_factor:.6g}", u_max=f"{saturation:g}",
             torque_per_volt=f"{self.torque_per_volt:g}", apply=apply, z_limit=f"{z_limit:g}",
-            cmd_limit=f"{cmd_limit:g}", safe=f"{safe_output:g}", design=self.design, margins=self.margins,
+            cmd_limit=f"{cmd_limit:g}", safe=f"{safe_output:g}", input_fault_limit=str(input_fault_limit), design=self.design, margins=self.margins,
         )
 
     def example_values(self, *, period: float) -> dict[str, str]:
