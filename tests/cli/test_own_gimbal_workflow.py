@@ -59,7 +59,7 @@ def test_one_design_file_through_every_command(tmp_path: Path, capsys) -> None:
     ok(["design", *c, "--delay-aware", "--out", str(tmp_path / "delay_aware.toml")])
     assert load_design(tmp_path / "delay_aware.toml").form.order == 7
     ok(["tradeoff", *c, "--gm", "6", "--delays", "0.001", "--test-seeds", "1", "--test-duration", "0.6", "--no-refine",
-        "--no-html", "--out", str(tmp_path / "to")])
+        "--starts", "4", "--restarts", "1", "--no-html", "--out", str(tmp_path / "to")])
     chosen_path = tmp_path / "chosen.toml"
     ok(["design", *c, "--from-tradeoff", str(tmp_path / "to"), "--gm", "6", "--delay", "0.001", "--out", str(chosen_path)])
     chosen = load_design(chosen_path)
