@@ -174,3 +174,21 @@ def test_a_sweep_with_the_design_file_equals_the_sweep_that_designs_it(tmp_path:
     code, _, err = run(["sweep", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "x"), "--serial"], capsys)
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1 and "mode: a design file is a fixed design" in lines[0], err
+
+
+def test_compare_runs_the_design_file_s_lqg_and_records_both_files(delayed: Path, tmp_path: Path, capsys) -> None:
+    from gimbalstab.config.designs import default_pi_design_path
+
+    design = tmp_path / "design.toml"
+    assert run(["design", "--config", str(delayed), "--delay-aware", "--out", str(design)], capsys)[0] == 0
+    code, _, err = run(["simulate", "--config", str(delayed), "--design", str(design), "--out", str(tmp_path / "sim")], capsys)
+    assert code == 0, err
+    pi = default_pi_design_path()
+    code, _, err = run(["compare", "--config", str(delayed), "--design", str(pi), "--design", str(design),
+                        "--out", str(tmp_path / "cmp")], capsys)
+    assert code == 0, err
+    compared = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    simulated = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    np.testing.assert_allclose(compared["lqg"]["metrics"]["los_rate_rms"], simulated["los_rate_rms"], rtol=1e-12, atol=0)
+    command = json.loads((tmp_path / "cmp" / "provenance.json").read_text())["command"]
+    assert f"--design {pi} --design {design}" in command

@@ -75,6 +75,9 @@ def command_line(ctx: typer.Context) -> str:
         elif getattr(param, "is_flag", False):
             if value:
                 words.append(param.opts[0])
+        elif isinstance(value, (list, tuple)):  # an option given more than once, e.g. --design A --design B
+            for item in value:
+                words += [param.opts[0], str(item)]
         else:
             words += [param.opts[0], str(value.value if hasattr(value, "value") else value)]
     return shlex.join(words)
