@@ -3,7 +3,7 @@
  * regenerate with `gimbalstab codegen`.
  *
  * controller : lqg
- * config     : sha256 35014d210d3fc5a77674b6a7d34efcac487cbec8f17c31ca60e667f9649bd82e
+ * config     : sha256 f2bd61a9ba9a98e25316b640f1e944b4c06fc38286fd3bfa0862538bc821c754
  *              (canonical JSON of the scenario the controller was designed for)
  * gains      : sha256 9461736fd1939dea34d0b7510e8901fa18d532b8c6908f49c2e3daecc884150d
  *              (A_c, B_c, C_c, D_c, E_c, u_max, T as little-endian float64)
@@ -12,7 +12,7 @@
  * order n    : 7
  * real       : double
  * cost/step  : 142 flops (66 multiplications, 76 additions), 7 comparisons, 3 finiteness tests
- * faults     : |z| <= 10 V, |cmd| <= 10 V, safe output 0 V; innovation monitor: window 20, gate 65.4207, re-initialises after 40 consecutive violations
+ * faults     : |z| <= 10 V, |cmd| <= 10 V, safe output 0 V, also after 4 rejected samples in a row; innovation monitor: window 20, gate 65.4207, re-initialises after 40 consecutive violations
  *
  * With e = [z, cmd] (gyro error and command, V), one step is
  *   u_lin = C_c x_c + D_c e
@@ -47,8 +47,11 @@
  * Faults (bits of state.fault, sticky until gs_lqg_reset; state.n_faults counts them):
  *   GS_LQG_FAULT_INPUT     z or cmd was not finite or outside |z| <= 10 V, |cmd| <= 10 V.
  *                           The sample was ignored and the last u returned again. One is harmless;
- *                           many in a row mean the gyro or the ADC is lost: check the wiring and
- *                           the sensor, and stop the loop (u = 0) if it does not come back.
+ *                           if they recur, check the gyro, the ADC and their wiring.
+ *   GS_LQG_FAULT_OUTAGE    4 samples in a row were rejected: the held u is stale, so
+ *                           the output is the safe value 0 V, and the next good sample restarts
+ *                           the controller from rest. The gyro or the ADC is lost: stop the loop
+ *                           and find why if it does not come back.
  *   GS_LQG_FAULT_STATE     the controller state overflowed (u_lin not finite): the output is the
  *                           safe value 0 V until gs_lqg_reset. The loop is not the designed
  *                           one (wrong plant, wrong period or sign); find why before resetting.
@@ -77,6 +80,8 @@ typedef double gs_lqg_real;
 #define GS_LQG_FAULT_INPUT 1u /* z or cmd was not finite or outside its span: the sample was rejected */
 #define GS_LQG_FAULT_STATE 2u /* u_lin was not finite: x_c has overflowed; the output is the safe value until gs_lqg_reset */
 #define GS_LQG_FAULT_INNOVATION 4u /* the windowed normalized innovation passed the chi-square gate (never, without a monitor) */
+#define GS_LQG_FAULT_OUTAGE 8u /* GS_LQG_INPUT_FAULT_LIMIT samples in a row were rejected: the output is the safe value, and the next accepted sample restarts from x_c = 0 */
+#define GS_LQG_INPUT_FAULT_LIMIT 4u /* rejected samples in a row after which the held output is stale */
 #define GS_LQG_WINDOW 20u      /* W, samples in the innovation monitor's window */
 #define GS_LQG_RESET_AFTER 40u /* consecutive violations that re-initialise the estimator */
 
@@ -85,6 +90,8 @@ typedef struct {
     gs_lqg_real u_last;   /* the output held on a rejected sample, V */
     unsigned int fault;    /* GS_LQG_FAULT_* bits, sticky until gs_lqg_reset */
     unsigned long n_faults; /* rejected samples since gs_lqg_init */
+    unsigned int outage;   /* rejected samples in a row, counted up to GS_LQG_INPUT_FAULT_LIMIT */
+    unsigned long n_outages; /* runs of rejected samples that reached GS_LQG_INPUT_FAULT_LIMIT since gs_lqg_init */
     gs_lqg_real chi[GS_LQG_WINDOW]; /* nu^2 / (m S) of the last W accepted samples */
     unsigned int head;     /* the slot of chi written next */
     unsigned int run;      /* consecutive violations */
@@ -101,9 +108,11 @@ void gs_lqg_reset(gs_lqg_state *s);
 /*
  * One sample: gyro error z (V) and command cmd (V) in, applied control u (V) out,
  * |u| <= u_max. If z or cmd is not finite or lies outside its span (|z| <= 10 V, |cmd| <= 10 V), the
- * sample is rejected: the state is left unchanged, the last output is returned again
- * and GS_LQG_FAULT_INPUT is raised; the next good sample proceeds normally. If the
- * state has overflowed, GS_LQG_FAULT_STATE is raised and the output goes to the safe
+ * sample is rejected: the state is left unchanged and GS_LQG_FAULT_INPUT is raised.
+ * A run of fewer than GS_LQG_INPUT_FAULT_LIMIT rejected samples returns the last output
+ * again, and the next good sample proceeds normally; from the limit on the output is the
+ * safe value (0 V), GS_LQG_FAULT_OUTAGE is raised, and the next good sample restarts
+ * the controller from a zero state. If the state has overflowed, GS_LQG_FAULT_STATE is raised and the output goes to the safe
  * value (0 V) for every sample until gs_lqg_reset.
  * Each accepted sample's innovation enters the monitor's window of GS_LQG_WINDOW; a window
  * whose sum passes the gate raises GS_LQG_FAULT_INNOVATION, and GS_LQG_RESET_AFTER such
