@@ -5,7 +5,7 @@
  * controller : lqg
  * config     : sha256 f2bd61a9ba9a98e25316b640f1e944b4c06fc38286fd3bfa0862538bc821c754
  *              (canonical JSON of the scenario the controller was designed for)
- * gains      : sha256 9461736fd1939dea34d0b7510e8901fa18d532b8c6908f49c2e3daecc884150d
+ * gains      : sha256 6ecfaefb8cca381e09323f86ef2cc2812ae210ecdf6f661d59a68e667dbdac1d
  *              (A_c, B_c, C_c, D_c, E_c, u_max, T as little-endian float64)
  * period T   : 0.001 s
  * u_max      : 10 V
@@ -60,8 +60,8 @@
  *                           re-initialises its estimator by itself after a run of violations
  *                           (state.n_reinits); if they recur, check the gimbal and the sensor.
  *
- * Design: lqg, source = gimbalstab tradeoff, delay_aware = True, input_noise_psd = 0, control_weight = 0.0001, process_noise_psd = 250, gain_margin_db = 6
- * Margins at the plant input, with the modelled delay: GM [-19.44, +6.40] dB, PM 45.5 deg, delay margin 0.976 ms
+ * Design: lqg, source = gimbalstab tradeoff, delay_aware = True, input_noise_psd = 0, control_weight = 5.8787e-05, process_noise_psd = 250, mode_weight = 5.72781, gain_margin_db = 6
+ * Margins at the plant input, with the modelled delay: GM [-inf, +6.01] dB, PM 42.6 deg, delay margin 1.193 ms
  */
 #ifndef GS_LQG_H
 #define GS_LQG_H

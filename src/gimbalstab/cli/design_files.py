@@ -73,8 +73,13 @@ def advice_lines(
     m: LoopMargins, *, period: float, delay: float, delay_aware: bool, pole_radius: float, from_tradeoff: bool = False
 ) -> list[str]:
     """The controller's own largest pole and, when the margins are short, the next command to run."""
-    lines = [f"controller's own largest |pole| {pole_radius:.6f}"
-             + (" (the controller alone is unstable; the loop may still be stable)" if pole_radius >= 1.0 else "")]
+    if pole_radius > 1.0 + 1e-9:
+        note = " (the controller alone is unstable; the loop may still be stable)"
+    elif pole_radius > 1.0 - 1e-9:
+        note = " (on the unit circle: the controller integrates)"
+    else:
+        note = ""
+    lines = [f"controller's own largest |pole| {pole_radius:.6f}{note}"]
     short = []
     if not ADVICE_DEMAND.met_by_margins(m):
         short.append(f"margins below GM {ADVICE_DEMAND.gain_margin_db:g} dB / PM {ADVICE_DEMAND.phase_margin_deg:g} deg")
