@@ -97,6 +97,10 @@ def test_a_design_for_another_plant_is_refused(tmp_path: Path) -> None:
         (lambda doc: doc["design"].update(family="mpc"), r"^--design: design\.family: must be one of lqg, pi-notch"),
         (lambda doc: doc.update(extra={}), r"^--design: extra: unknown key"),
         (lambda doc: doc["monitor"].update(window=2.5), r"^--design: monitor\.window: must be an integer"),
+        (lambda doc: doc["controller"]["C_c"].__setitem__(0, float("nan")), r"^--design: controller\.C_c: must hold finite"),
+        (lambda doc: doc["design"].update(famly="lqg"), r"^--design: design\.famly: unknown key"),
+        (lambda doc: doc["design"].update(family="pi-notch"), r"^--design: pi_notch: a pi-notch design file needs"),
+        (lambda doc: doc["controller"].pop("saturation"), r"^--design: controller\.saturation: required key is missing"),
     ],
 )
 def test_a_bad_design_file_is_one_error_naming_the_key(tmp_path: Path, edit, match: str) -> None:  # type: ignore[no-untyped-def]

@@ -113,9 +113,8 @@ def designs_by_family(paths: list[Path] | None, scenario: Scenario) -> dict[str,
 def pi_spec_of(designs: dict[str, DesignFile]) -> PINotchSpec:
     """The PI + notch of the ``--design`` files, or the shipped tuned one (its period checked by the caller)."""
     d = designs.get("pi-notch")
-    if d is None or d.pi_spec is None:
-        return load_pi_design(None)
-    return d.pi_spec
+    spec = None if d is None else d.pi_spec  # a pi-notch design file always holds its [pi_notch]
+    return load_pi_design(None) if spec is None else spec
 
 
 def design_summary(d: DesignFile | None, *, family: str) -> str:

@@ -31,7 +31,6 @@ as a PI + notch design with no hashes; only its period is checked.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -52,6 +51,7 @@ from gimbalstab.params import Scenario
 FAMILIES = ("lqg", "pi-notch")
 _TOP = {"design", "controller", "monitor", "pi_notch", "tuning"}
 _FORM = ("A_c", "B_c", "C_c", "D_c", "E_c")
+_DESIGN_KEYS = {"family", "plant_hash", "config_hash", "version", "made", "margins"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -204,11 +204,15 @@ def _array(table: dict[str, Any], key: str, shape: tuple[int, ...], where: str) 
         a = a.reshape(shape)
     if a.shape != shape:
         raise ConfigError(f"must have shape {shape}, found {a.shape}", key=f"{where}.{key}")
+    if not np.all(np.isfinite(a)):
+        raise ConfigError("must hold finite numbers only", key=f"{where}.{key}")
     return a
 
 
 def _float(table: dict[str, Any], key: str, where: str) -> float:
-    v = table.get(key)
+    if key not in table:
+        raise ConfigError("required key is missing", key=f"{where}.{key}")
+    v = table[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ConfigError(f"must be a number, found {v!r}", key=f"{where}.{key}")
     return float(v)
@@ -250,12 +254,20 @@ def design_from_dict(data: dict[str, Any]) -> DesignFile:
     unknown = set(data) - _TOP
     if unknown:
         raise ConfigError("unknown key", key=sorted(unknown)[0])
+    for table in ("design", "controller", "monitor", "pi_notch"):
+        if table in data and not isinstance(data[table], dict):
+            raise ConfigError("must be a table", key=table)
     pi = pi_design_from_dict({"pi_notch": data["pi_notch"]}) if "pi_notch" in data else None
     if "controller" not in data:
         if pi is None:
             raise ConfigError("required table is missing", key="controller")
         return DesignFile(family="pi-notch", form=pi_notch_fixed_gain(pi), pi_spec=pi, made=data.get("tuning", {}))
     meta = data.get("design", {})
+    unknown = set(meta) - _DESIGN_KEYS
+    if unknown:
+        raise ConfigError("unknown key", key=f"design.{sorted(unknown)[0]}")
+    if meta.get("family") == "pi-notch" and pi is None:
+        raise ConfigError("a pi-notch design file needs its [pi_notch] table", key="pi_notch")
     form = _form(data["controller"])
     monitor = _monitor(data["monitor"], order=form.order) if "monitor" in data else None
     return DesignFile(
@@ -280,11 +292,3 @@ def load_design(path: Path, *, option: str = "--design") -> DesignFile:
     except ConfigError as exc:
         raise ConfigError(str(exc), key=option) from None
 
-
-def margin_number(value: Any) -> float:
-    """A margin as ``to_dict`` writes it (a number or "inf"/"-inf") as a float; NaN if absent."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if value in ("inf", "-inf"):
-        return float(value)
-    return math.nan
