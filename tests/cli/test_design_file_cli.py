@@ -192,3 +192,19 @@ def test_compare_runs_the_design_file_s_lqg_and_records_both_files(delayed: Path
     np.testing.assert_allclose(compared["lqg"]["metrics"]["los_rate_rms"], simulated["los_rate_rms"], rtol=1e-12, atol=0)
     command = json.loads((tmp_path / "cmp" / "provenance.json").read_text())["command"]
     assert f"--design {pi} --design {design}" in command
+
+
+def test_other_plant_runs_a_mismatched_design_with_a_warning(delayed: Path, tmp_path: Path, capsys) -> None:
+    design = tmp_path / "design.toml"
+    assert run(["design", "--config", str(delayed), "--delay-aware", "--out", str(design)], capsys)[0] == 0
+    heavier = tmp_path / "heavier.toml"
+    heavier.write_text(DELAYED + "[gimbal]\ninertia = 8.0\n", encoding="utf-8")
+    code, out, err = run(["simulate", "--config", str(heavier), "--design", str(design), "--other-plant"], capsys)
+    assert code == 0, err
+    assert "los_rate_rms" in out
+    warned = [line for line in err.splitlines() if "--other-plant" in line]
+    assert len(warned) == 1 and warned[0].startswith("gimbalstab: warning: --design: the design was made for another plant")
+    period = tmp_path / "period.toml"
+    period.write_text("[sampling]\nperiod = 0.002\ndelay = 0.002\n", encoding="utf-8")
+    code, _, err = run(["simulate", "--config", str(period), "--design", str(design), "--other-plant"], capsys)
+    assert code == 2 and "--design: the design's period 0.0025 s differs" in err  # a period mismatch is never a test

@@ -15,6 +15,7 @@ import typer
 from gimbalstab.cli.advice import designed, explain_design_error
 from gimbalstab.cli.design_files import (
     DESIGN_HELP,
+    OTHER_PLANT_HELP,
     advice_lines,
     controller_pole_radius,
     design_runtime,
@@ -208,6 +209,7 @@ def simulate(
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream."),
     out: Path | None = typer.Option(None, "--out", parser=out_path, metavar="<path>", help="Directory for signals.csv, run.json and metrics.json."),
     design: Path | None = typer.Option(None, "--design", help=DESIGN_HELP),
+    other_plant: bool = typer.Option(False, "--other-plant", help=OTHER_PLANT_HELP),
 ) -> None:
     """Simulate the closed loop under base motion, friction and gyro noise."""
     s = _scenario(config, duration=duration, seed=seed)
@@ -216,7 +218,7 @@ def simulate(
     if design is not None:
         if controller is not ControllerName.lqg:
             raise ConfigError("runs the design file's controller: drop --controller", key="--design")
-        chosen = read_design(design, s)
+        chosen = read_design(design, s, other_plant=other_plant)
         ctrl, name, form = design_runtime(chosen), chosen.family, chosen.form
     elif controller is ControllerName.lqg:
         lqg = designed(s)

@@ -8,7 +8,7 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.design_files import BOTH_HELP, designs_by_family, pi_spec_of
+from gimbalstab.cli.design_files import BOTH_HELP, OTHER_PLANT_HELP, designs_by_family, pi_spec_of
 from gimbalstab.cli.app import (
     app,
     check_run_length,
@@ -154,6 +154,7 @@ def compare(
     ctx: typer.Context,
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     design: list[Path] | None = typer.Option(None, "--design", help=BOTH_HELP),
+    other_plant: bool = typer.Option(False, "--other-plant", help=OTHER_PLANT_HELP),
     out: Path = typer.Option(Path("results/compare"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, table and compare.json."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1)."),
@@ -163,7 +164,7 @@ def compare(
 ) -> None:
     """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins, report.html."""
     s = _scenario(config, duration=duration, seed=seed)
-    chosen = designs_by_family(design, s)
+    chosen = designs_by_family(design, s, other_plant=other_plant)
     spec = pi_spec_of(chosen)
     if "lqg" not in chosen:
         designed(s)  # an impossible plant is refused before the runs

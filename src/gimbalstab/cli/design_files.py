@@ -24,10 +24,13 @@ TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds on
 ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
 
 
-def read_design(path: Path, scenario: Scenario, *, option: str = "--design") -> DesignFile:
-    """The design file at ``path``, refused (naming ``option``) if made for another period or plant."""
+OTHER_PLANT_HELP = "Run a --design made for another plant (same period) on this config's, warned: a mismatch test on purpose."
+
+
+def read_design(path: Path, scenario: Scenario, *, option: str = "--design", other_plant: bool = False) -> DesignFile:
+    """The design file at ``path``, refused (naming ``option``) if made for another period, or plant unless ``other_plant``."""
     d = load_design(path, option=option)
-    d.check(scenario, option=option)
+    d.check(scenario, option=option, other_plant=other_plant)
     return d
 
 
@@ -99,11 +102,11 @@ def advice_lines(
     return lines
 
 
-def designs_by_family(paths: list[Path] | None, scenario: Scenario) -> dict[str, DesignFile]:
+def designs_by_family(paths: list[Path] | None, scenario: Scenario, *, other_plant: bool = False) -> dict[str, DesignFile]:
     """The ``--design`` files of a command that runs both families, at most one of each, keyed by family."""
     out: dict[str, DesignFile] = {}
     for path in paths or []:
-        d = read_design(path, scenario)
+        d = read_design(path, scenario, other_plant=other_plant)
         if d.family in out:
             raise ConfigError(f"two {d.family} designs given; pass at most one of each family", key="--design")
         out[d.family] = d

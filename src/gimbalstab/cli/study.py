@@ -12,7 +12,7 @@ from typing import Any
 import typer
 
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.design_files import BOTH_HELP, designs_by_family, pi_spec_of
+from gimbalstab.cli.design_files import BOTH_HELP, OTHER_PLANT_HELP, designs_by_family, pi_spec_of
 from gimbalstab.cli.app import app, command_line, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
 from gimbalstab.config.dump import scenario_to_toml
@@ -38,6 +38,7 @@ def friction(
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
     laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),
     design: list[Path] | None = typer.Option(None, "--design", help=BOTH_HELP),
+    other_plant: bool = typer.Option(False, "--other-plant", help=OTHER_PLANT_HELP),
     html: bool = typer.Option(
         True, "--html/--no-html", help="Also write every run's signals, config.toml and the one-page report.html."
     ),
@@ -50,7 +51,7 @@ def friction(
     if seed is not None:
         sim["seed"] = seed
     s = load_scenario(config, overrides={"simulation": sim} if sim else None)
-    designs = designs_by_family(design, s)
+    designs = designs_by_family(design, s, other_plant=other_plant)
     spec = pi_spec_of(designs)
     designed(s)  # an impossible plant is refused before the runs (the study keeps the paper's design)
     lqg_form = designs["lqg"].form if "lqg" in designs else None

@@ -31,6 +31,7 @@ as a PI + notch design with no hashes; only its period is checked.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -45,7 +46,7 @@ from gimbalstab.config.loader import read_toml, scenario_to_dict
 from gimbalstab.controllers import InnovationMonitor, lqg_innovation_monitor
 from gimbalstab.design import FixedGainForm, LQGDesign
 from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
 FAMILIES = ("lqg", "pi-notch")
@@ -92,8 +93,11 @@ class DesignFile:
         if self.family not in FAMILIES:
             raise ConfigError(f"must be one of {', '.join(FAMILIES)}, found {self.family!r}", key="design.family")
 
-    def check(self, scenario: Scenario, *, option: str = "--design") -> None:
+    def check(self, scenario: Scenario, *, option: str = "--design", other_plant: bool = False) -> None:
         """Refuse a design made for another sample period or plant than ``scenario``'s.
+
+        With ``other_plant``, a design made for another plant (same period) is a test on
+        purpose: it is warned about (:class:`~gimbalstab.errors.ConfigWarning`), not refused.
 
         Raises
         ------
@@ -107,6 +111,10 @@ class DesignFile:
                 f"the design's period {self.form.period:g} s differs from sampling.period = {period:g} s; {how}", key=option
             )
         if self.plant_hash and self.plant_hash != plant_hash(scenario):
+            if other_plant:
+                warnings.warn(f"{option}: the design was made for another plant than this config's; it is tested on "
+                              "this one as asked (--other-plant)", ConfigWarning, stacklevel=2)
+                return
             raise ConfigError(
                 "the design was made for another plant (its [gimbal], [gyro], [actuator] or sampling.delay "
                 f"differ from this config's); {how}",
