@@ -40,7 +40,7 @@ import numpy as np
 
 from gimbalstab import __version__
 from gimbalstab.codegen import config_hash
-from gimbalstab.config.designs import pi_design_from_dict
+from gimbalstab.config.designs import pi_design_from_dict, required_number
 from gimbalstab.config.dump import dumps_toml
 from gimbalstab.config.loader import read_toml, scenario_to_dict
 from gimbalstab.controllers import InnovationMonitor, lqg_innovation_monitor
@@ -217,15 +217,6 @@ def _array(table: dict[str, Any], key: str, shape: tuple[int, ...], where: str) 
     return a
 
 
-def _float(table: dict[str, Any], key: str, where: str) -> float:
-    if key not in table:
-        raise ConfigError("required key is missing", key=f"{where}.{key}")
-    v = table[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(f"must be a number, found {v!r}", key=f"{where}.{key}")
-    return float(v)
-
-
 def _form(t: dict[str, Any]) -> FixedGainForm:
     unknown = set(t) - {*_FORM, "F_c", "F_d", "period", "saturation"}
     if unknown:
@@ -234,8 +225,8 @@ def _form(t: dict[str, Any]) -> FixedGainForm:
     arrays = dict(zip(_FORM, (_array(t, k, s, "controller") for k, s in
                               zip(_FORM, ((n, n), (n, 2), (n,), (2,), (n,))))))
     extra = {k: _array(t, k, s, "controller") for k, s in (("F_c", (n,)), ("F_d", (2,))) if k in t}
-    return FixedGainForm(**arrays, **extra, saturation=_float(t, "saturation", "controller"),
-                         period=_float(t, "period", "controller"))
+    return FixedGainForm(**arrays, **extra, saturation=required_number(t, "saturation", "controller"),
+                         period=required_number(t, "period", "controller"))
 
 
 def _monitor(t: dict[str, Any], *, order: int) -> InnovationMonitor:
@@ -245,7 +236,7 @@ def _monitor(t: dict[str, Any], *, order: int) -> InnovationMonitor:
         raise ConfigError("unknown key", key=f"monitor.{sorted(unknown)[0]}")
     values: dict[str, Any] = {"H_c": _array(t, "H_c", (order,), "monitor"), "H_d": _array(t, "H_d", (2,), "monitor")}
     for k in ("variance", "weight", "false_alarm", "threshold"):
-        values[k] = _float(t, k, "monitor")
+        values[k] = required_number(t, k, "monitor")
     for k in ("window", "reset_after", "estimator_order"):
         v = t.get(k)
         if isinstance(v, bool) or not isinstance(v, int):

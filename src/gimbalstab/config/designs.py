@@ -91,7 +91,8 @@ def save_pi_design(path: Path, spec: PINotchSpec, *, tuning: dict[str, Any] | No
     return path
 
 
-def _number(table: dict[str, Any], key: str, where: str) -> float:
+def required_number(table: dict[str, Any], key: str, where: str) -> float:
+    """``table[key]`` as a float; a missing or non-numeric value is a ConfigError naming ``where.key``."""
     if key not in table:
         raise ConfigError("required key is missing", key=f"{where}.{key}")
     v = table[key]
@@ -123,17 +124,17 @@ def pi_design_from_dict(data: dict[str, Any]) -> PINotchSpec:
             if k not in _NOTCH_KEYS:
                 raise ConfigError("unknown key", key=f"{where}.{k}")
         try:
-            notches.append(Notch(frequency_hz=_number(n, "frequency_hz", where), radius=_number(n, "radius", where)))
+            notches.append(Notch(frequency_hz=required_number(n, "frequency_hz", where), radius=required_number(n, "radius", where)))
         except ConfigError as exc:
             raise (exc if exc.key and exc.key.startswith(where) else exc.with_prefix(where)) from None
-    tracking = _number(t, "tracking_time", "pi_notch") if "tracking_time" in t else None
+    tracking = required_number(t, "tracking_time", "pi_notch") if "tracking_time" in t else None
     try:
         return PINotchSpec(
-            kp=_number(t, "kp", "pi_notch"),
-            integral_corner_hz=_number(t, "integral_corner_hz", "pi_notch"),
+            kp=required_number(t, "kp", "pi_notch"),
+            integral_corner_hz=required_number(t, "integral_corner_hz", "pi_notch"),
             notches=tuple(notches),
-            period=_number(t, "period", "pi_notch"),
-            saturation=_number(t, "saturation", "pi_notch"),
+            period=required_number(t, "period", "pi_notch"),
+            saturation=required_number(t, "saturation", "pi_notch"),
             tracking_time=tracking,
         )
     except ConfigError as exc:
