@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from gimbalstab.analysis import run_metrics
+from gimbalstab.config.design_file import load_design
 from gimbalstab.controllers import NoControl
 from gimbalstab.design import pi_notch_fixed_gain
 from gimbalstab.sim import sampled_plant, simulate
@@ -35,7 +36,9 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
             str(sized(1.0, 5.0)), "--no-html", "--out", str(out), *sized(["--no-refine", "--starts", "64"], [])]
     code, stdout, err = run(argv, capsys)
     assert code == 0 and error_lines(err) == []
-    assert sorted(p.name for p in out.iterdir()) == ["tradeoff.json", "tradeoff.png", "tradeoff.svg", "tradeoff_table.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "designs", "tradeoff.json", "tradeoff.png", "tradeoff.svg", "tradeoff_table.txt"]
+    assert sorted(p.name for p in (out / "designs").iterdir()) == ["lqg_delay2.5ms_gm6dB.toml", "pi-notch_delay2.5ms_gm6dB.toml"]
     assert stdout.splitlines()[2].split()[:2] == ["2.5", "6"]  # the table's one row: delay (ms), GM (dB)
     doc = json.loads((out / "tradeoff.json").read_text(encoding="utf-8"))
     points = {p["family"]: p for p in doc["points"]}
@@ -49,6 +52,10 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
         "pi-notch": pi_notch_fixed_gain(make_spec(s, TuningSpec(), kp=pi["kp"], corner_hz=pi["integral_corner_hz"],
                                                   radius=pi["notch_radius"])),
     }
+    for family, form in forms.items():  # each design file holds the form the point's parameters give
+        written = load_design(out / "designs" / f"{family}_delay2.5ms_gm6dB.toml").form
+        for name in ("A_c", "B_c", "C_c", "D_c", "E_c"):
+            np.testing.assert_allclose(getattr(written, name), getattr(form, name), rtol=1e-12, atol=1e-14)
     g = 10 ** (gm / 20)
     for family, form in forms.items():
         assert closed_loop_radius(s, form, gain=1.0) < 1.0, family
