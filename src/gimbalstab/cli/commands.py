@@ -234,14 +234,14 @@ def simulate(
         stage = stack.enter_context(staged_output(out)) if out is not None else None
         with progress_display() as bar:
             if stage is None:  # nothing to write: the run's metrics alone, in memory that does not grow with it
-                metrics = metrics_only_summary(plant, ctrl, s, progress=lambda f: bar(controller.value, f))
+                metrics = metrics_only_summary(plant, ctrl, s, progress=lambda f: bar(name, f))
             else:
                 result = run_simulation(
                     plant,
                     ctrl,
                     duration=s.simulation.duration,
                     rng=np.random.default_rng(s.simulation.seed),
-                    progress=lambda f: bar(controller.value, f),
+                    progress=lambda f: bar(name, f),
                 )
                 metrics = run_summary(result, s)
         if loop is not None:
