@@ -21,11 +21,12 @@ from typing import Any
 import numpy as np
 
 from gimbalstab import __version__
+from gimbalstab.codegen.interface import Interface
 from gimbalstab.codegen.names import EXAMPLE_STEM, check_c_name
 from gimbalstab.codegen.plan import StepCost, StepPlan, plan_step, step_cost
 from gimbalstab.codegen.literals import c_literal, c_table, group_sums
 from gimbalstab.codegen.monitor import monitor_parts
-from gimbalstab.codegen.templates import EXAMPLE, HEADER, PROVENANCE, SOURCE
+from gimbalstab.codegen.templates import EXAMPLE, EXAMPLE_LOOP, HEADER, PROVENANCE, SOURCE
 from gimbalstab.controllers.fixed_gain import FaultPolicy
 from gimbalstab.controllers.monitor import InnovationMonitor
 from gimbalstab.design.fixed_gain import FixedGainForm
@@ -90,11 +91,15 @@ class Provenance:
         From :func:`config_hash` of the scenario's canonical dict.
     version
         The gimbalstab version (default: the running one).
+    interface
+        The signals' units and signs, the timing and the design's record, printed as the
+        header's INTERFACE comment (None: no such comment).
     """
 
     controller: str
     config_hash: str
     version: str = __version__
+    interface: Interface | None = None
 
 
 @dataclass(frozen=True)
@@ -243,9 +248,12 @@ def generate_c(
                     f"{policy.input_fault_limit} rejected samples in a row{parts.summary}"),
         ).rstrip("\n")
 
+    interface = "" if provenance.interface is None else "\n" + provenance.interface.comment(
+        name=name, period=float(form.period), saturation=float(form.saturation), z_limit=policy.z_limit,
+        cmd_limit=policy.cmd_limit, safe_output=policy.safe_output, input_fault_limit=policy.input_fault_limit)
     header = HEADER.substitute(
         common,
-        provenance=provenance_for(f"{name}.h"),
+        provenance=provenance_for(f"{name}.h") + interface,
         real=real,
         period_literal=c_literal(form.period),
         spans=spans,
@@ -273,6 +281,8 @@ def generate_c(
         monitor_observe=parts.observe,
         monitor_reinit=parts.reinit,
     )
-    example = EXAMPLE.substitute(common)
+    iface = provenance.interface
+    example = EXAMPLE.substitute(common) if iface is None else EXAMPLE_LOOP.substitute(
+        common, **iface.example_values(period=float(form.period)))
     files = {f"{name}.h": header, f"{name}.c": source, f"{EXAMPLE_STEM}.c": example}
     return CSources(name=name, real=real, header=header, source=source, example=example, cost=cost, files=files)

@@ -1,0 +1,139 @@
+"""Design files on the command line: ``--design FILE`` for any family, picking a trade-off point, advice.
+
+Every command that runs a controller reads it through :func:`read_design`, so a design is
+refused the same way everywhere when it was made for another period or plant.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gimbalstab.analysis.margins import LoopMargins, MarginDemand
+from gimbalstab.config.design_file import DesignFile, load_design
+from gimbalstab.config.designs import load_pi_design
+from gimbalstab.controllers import FixedGainController
+from gimbalstab.design.pi_notch import PINotchSpec
+from gimbalstab.errors import ConfigError
+from gimbalstab.params import Scenario
+
+BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: the LQG designed from --config, the shipped PI + notch)."
+DESIGN_HELP = "Design file (design.toml from `gimbalstab design --out`, `tune` or `tradeoff`), LQG or PI + notch."
+TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per point
+ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
+
+
+OTHER_PLANT_HELP = "Run a --design made for another plant (same period) on this config's, warned: a mismatch test on purpose."
+
+
+def read_design(path: Path, scenario: Scenario, *, option: str = "--design", other_plant: bool = False) -> DesignFile:
+    """The design file at ``path``, refused (naming ``option``) if made for another period, or plant unless ``other_plant``."""
+    d = load_design(path, option=option)
+    d.check(scenario, option=option, other_plant=other_plant)
+    return d
+
+
+def design_runtime(d: DesignFile) -> FixedGainController:
+    """The controller of a design file as the simulator runs it (the bare form, as for a design made in process)."""
+    return FixedGainController(d.form, faults=None)
+
+
+def tradeoff_design_name(family: str, *, delay: float, gain_margin_db: float) -> str:
+    """The file name of one trade-off point, e.g. ``lqg_delay1ms_gm6dB.toml``."""
+    return f"{family}_delay{delay * 1e3:g}ms_gm{gain_margin_db:g}dB.toml"
+
+
+def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margin_db: float) -> Path:
+    """The design file ``gimbalstab tradeoff`` wrote for one family, delay and margin demand.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``--from-tradeoff`` (no such directory or no designs in it) or ``--gm``/``--delay``
+        (no point at that demand), with the points there are.
+    """
+    folder = Path(directory) / TRADEOFF_DESIGNS
+    if not folder.is_dir():
+        raise ConfigError(f"{folder} not found: pass a directory written by 'gimbalstab tradeoff --out'", key="--from-tradeoff")
+    path = folder / tradeoff_design_name(family, delay=delay, gain_margin_db=gain_margin_db)
+    if not path.is_file():
+        there = ", ".join(sorted(p.stem for p in folder.glob("*.toml"))) or "none"
+        raise ConfigError(
+            f"no {family} design at delay {delay * 1e3:g} ms and GM {gain_margin_db:g} dB in {folder} "
+            f"(a demand no design met is not written); found: {there}",
+            key="--gm, --delay",
+        )
+    return path
+
+
+def controller_pole_radius(d: DesignFile) -> float:
+    """The controller's own largest |pole|, max |eig(A_c)| (0 for a static controller)."""
+    return float(max(abs(np.linalg.eigvals(d.form.A_c)), default=0.0)) if d.form.order else 0.0
+
+
+def advice_lines(
+    m: LoopMargins, *, period: float, delay: float, delay_aware: bool, pole_radius: float, from_tradeoff: bool = False
+) -> list[str]:
+    """The controller's own largest pole and, when the margins are short, the next command to run."""
+    if pole_radius > 1.0 + 1e-9:
+        note = " (the controller alone is unstable; the loop may still be stable)"
+    elif pole_radius > 1.0 - 1e-9:
+        note = " (on the unit circle: the controller integrates)"
+    else:
+        note = ""
+    lines = [f"controller's own largest |pole| {pole_radius:.6f}{note}"]
+    short = []
+    if not ADVICE_DEMAND.met_by_margins(m):
+        short.append(f"margins below GM {ADVICE_DEMAND.gain_margin_db:g} dB / PM {ADVICE_DEMAND.phase_margin_deg:g} deg")
+    if not (m.stable and m.delay_margin_s >= period):
+        short.append("delay margin under one sample")
+    if not short:
+        return lines
+    if from_tradeoff:
+        steps = ["'gimbalstab design --from-tradeoff DIR' with a larger --gm (survey more with 'gimbalstab tradeoff --gm ...')"]
+    else:
+        steps = ["'gimbalstab design --config ... --delay-aware' (designs for sampling.delay)"] if delay > 0.0 and not delay_aware else []
+        steps.append(
+            f"'gimbalstab tradeoff --config ... --out tradeoff' then 'gimbalstab design --config ... --from-tradeoff tradeoff "
+            f"--gm {ADVICE_DEMAND.gain_margin_db:g} --delay {delay:g} --out design.toml'"
+        )
+    lines.append(f"advice: {' and '.join(short)}; next run " + ", or ".join(steps))
+    return lines
+
+
+def designs_by_family(paths: list[Path] | None, scenario: Scenario, *, other_plant: bool = False) -> dict[str, DesignFile]:
+    """The ``--design`` files of a command that runs both families, at most one of each, keyed by family."""
+    out: dict[str, DesignFile] = {}
+    for path in paths or []:
+        d = read_design(path, scenario, other_plant=other_plant)
+        if d.family in out:
+            raise ConfigError(f"two {d.family} designs given; pass at most one of each family", key="--design")
+        out[d.family] = d
+    return out
+
+
+def pi_spec_of(designs: dict[str, DesignFile]) -> PINotchSpec:
+    """The PI + notch of the ``--design`` files, or the shipped tuned one (its period checked by the caller)."""
+    d = designs.get("pi-notch")
+    spec = None if d is None else d.pi_spec  # a pi-notch design file always holds its [pi_notch]
+    return load_pi_design(None) if spec is None else spec
+
+
+def design_summary(d: DesignFile | None, *, family: str) -> str:
+    """One line on how a controller was made: its family and record, for a header or a report."""
+    if d is None:
+        return ("lqg, the paper's zero-delay design from the config's [estimator] and [regulator]" if family == "lqg"
+                else "pi-notch, the shipped PI + notch tuned on the brassboard preset")
+    keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "mode_weight", "gain_margin_db",
+            "kp", "integral_corner_hz", "notch_radius")
+    shown = [f"{k} = {d.made[k]:g}" if isinstance(d.made[k], float) else f"{k} = {d.made[k]}" for k in keys if k in d.made]
+    return ", ".join([d.family, *shown])
+
+
+def margins_summary(m: LoopMargins) -> str:
+    """One line: the loop's stable gain interval, least |PM| and delay margin, or that it is unstable."""
+    if not m.stable:
+        return f"UNSTABLE (closed-loop spectral radius {max(abs(m.closed_loop_poles)):.4f})"
+    return (f"GM [{m.gain_margin_lower_db:+.2f}, {m.gain_margin_upper_db:+.2f}] dB, PM {m.phase_margin_deg:.1f} deg, "
+            f"delay margin {m.delay_margin_s * 1e3:.3f} ms")
