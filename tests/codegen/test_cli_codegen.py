@@ -110,7 +110,8 @@ def test_pi_notch_reads_a_design_file(tmp_path: Path, capsys) -> None:
     ("argv", "match"),
     [
         (["--controller", "pi-notch", "--design", "absent.toml"], r"design file not found: .*absent\.toml"),
-        (["--controller", "pi-notch", "--config", "T.toml"], r"pi_notch\.period: the PI design's period 0\.0025 s differs"),
+        (["--controller", "pi-notch", "--config", "T.toml", "--design", "PI.toml"],
+         r"the design's period 0\.0025 s|period 0\.0025 s differs|0\.0025 s.*0\.001 s"),
         (["--controller", "lqg", "--design", "PI.toml"], r"--controller: the design file holds a pi-notch controller, not lqg"),
     ],
 )
@@ -122,6 +123,21 @@ def test_pi_notch_bad_design_is_one_line_and_exit_2(tmp_path: Path, capsys, argv
     assert code == 2 and len(errors) == 1
     assert re.search(match, errors[0]), errors[0]
     assert not (tmp_path / "c").exists()
+
+
+def test_without_a_design_the_pi_notch_is_designed_for_the_config(tmp_path: Path, capsys) -> None:
+    """The shipped PI + notch is the brassboard's: at T = 1 ms one is tuned for the config, with a warning."""
+    (tmp_path / "T.toml").write_text("[sampling]\nperiod = 0.001\n", encoding="utf-8")
+    from tests._helpers import run_cli
+
+    code, _, err = run_cli(["codegen", "--controller", "pi-notch", "--config", str(tmp_path / "T.toml"),
+                            "--out", str(tmp_path / "c")], capsys)
+    assert code == 0, err
+    assert "tuning one for this config" in err
+    header = (tmp_path / "c" / "gs_pi_notch.h").read_text()
+    assert re.search(r"#define GS_PI_NOTCH_PERIOD 0\.001\b", header), header[:2000]
+    code, _, err = run_cli(["codegen", "--controller", "pi-notch", "--out", str(tmp_path / "b")], capsys)
+    assert code == 0 and "tuning one" not in err  # the brassboard's plant: the shipped design
 
 
 def test_the_fault_policy_options_reach_the_c(tmp_path: Path, capsys) -> None:

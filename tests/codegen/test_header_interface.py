@@ -70,7 +70,7 @@ def test_the_header_cites_no_file_outside_the_package(tmp_path: Path, capsys, ar
         text = path.read_text()
         assert not re.search(r"[A-Za-z_]+\.md\b|docs/|DESIGN", text), path.name
     header = next((tmp_path / "c").glob("*.h")).read_text()
-    assert "Design: " + ("lqg, the paper's zero-delay design" if not argv else "pi-notch, the shipped PI + notch") in _comment(header)
+    assert "Design: " + ("lqg, the paper's zero-delay design" if not argv else "pi-notch, designed for this config") in _comment(header)
 
 
 @pytest.mark.parametrize(("controller", "real"), [("lqg", "double"), ("lqg", "float"), ("pi-notch", "double")])

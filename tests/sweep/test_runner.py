@@ -124,6 +124,22 @@ def test_pi_notch_rows_come_from_the_shipped_tuned_design(tmp_path):
     assert pi[0]["los_rate_rms"] != rows[0]["los_rate_rms"]
 
 
+def test_a_spec_without_a_pi_design_tunes_one_for_its_scenario(tmp_path):
+    """The shipped PI + notch is the brassboard's; at T = 1 ms the spec's PI is tuned for its scenario."""
+    import warnings
+
+    from gimbalstab.errors import ConfigWarning
+
+    from gimbalstab.config import load_sweep_spec
+    from tests.sweep._specs import write_spec
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        spec = load_sweep_spec(write_spec(tmp_path, PI_SPEC + SMALL + "[scenario.overrides.sampling]\nperiod = 0.001\n"))
+    assert spec.pi_notch is not None and spec.pi_notch.period == 0.001
+    assert any("tuning one for this config" in str(w.message) for w in caught if issubclass(w.category, ConfigWarning))
+
+
 def test_pi_notch_design_file_is_read_relative_to_the_spec(tmp_path):
     (tmp_path / "pi.toml").write_text(
         "[pi_notch]\nkp = 2.5\nintegral_corner_hz = 8.0\nperiod = 0.0025\nsaturation = 10.0\n", encoding="utf-8"
@@ -137,15 +153,23 @@ def test_pi_notch_design_file_is_read_relative_to_the_spec(tmp_path):
     [
         ('pi_notch_design = "absent.toml"\n', r"^pi_notch_design: design file not found: .*absent\.toml"),
         ('mode = "redesign"\n', r"^mode: mode 'redesign' re-designs .* use mode = 'nominal'"),
-        ('[scenario.overrides.sampling]\nperiod = 0.001\n', r"^pi_notch_design: the PI design's period 0\.0025 s"),
     ],
 )
 def test_bad_pi_notch_specs_name_their_key(tmp_path, extra, match):
     from gimbalstab.errors import ConfigError
 
-    text = PI_SPEC + extra if not extra.startswith("[") else PI_SPEC + SMALL + extra
     with pytest.raises(ConfigError, match=match):
-        load(tmp_path, text if extra.startswith("[") else text + SMALL)
+        load(tmp_path, PI_SPEC + extra + SMALL)
+
+
+def test_a_pi_design_of_another_period_names_its_key(tmp_path):
+    from gimbalstab.config.designs import default_pi_design_path
+    from gimbalstab.errors import ConfigError
+
+    (tmp_path / "shipped.toml").write_text(default_pi_design_path().read_text(), encoding="utf-8")
+    text = PI_SPEC + 'pi_notch_design = "shipped.toml"\n' + SMALL + "[scenario.overrides.sampling]\nperiod = 0.001\n"
+    with pytest.raises(ConfigError, match=r"^pi_notch_design: the PI design's period 0\.0025 s"):
+        load(tmp_path, text)
 
 
 def test_closed_loop_radius_sees_the_computation_delay():

@@ -15,8 +15,7 @@ from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
 from gimbalstab.cli.design_files import DESIGN_HELP, design_summary, margins_summary, read_design
 from gimbalstab.codegen import Interface, Provenance, check_c_name, config_hash, generate_c
 from gimbalstab.config import load_scenario, scenario_to_dict
-from gimbalstab.config.design_file import DesignFile
-from gimbalstab.config.designs import load_pi_design
+from gimbalstab.config.design_file import DesignFile, default_pi_design
 from gimbalstab.controllers import FaultPolicy, InnovationMonitor, lqg_innovation_monitor
 from gimbalstab.design import FixedGainForm, discretize_model, lqg_fixed_gain
 from gimbalstab.design.pi_notch import check_design_period, pi_notch_fixed_gain
@@ -63,7 +62,7 @@ def controller_form(
     if controller is not CodegenController.pi_notch:
         lqg = designed(scenario)
         return lqg_fixed_gain(lqg), lqg_innovation_monitor(lqg, scenario.monitor), None
-    spec = load_pi_design(None)
+    spec = default_pi_design(scenario)
     check_design_period(spec, scenario.sampling.period)
     return pi_notch_fixed_gain(spec), None, None
 
@@ -88,7 +87,7 @@ def codegen(
         None, "--controller", help="Controller to emit (default: the --design file's family, else lqg)."
     ),
     design: Path | None = typer.Option(
-        None, "--design", help=DESIGN_HELP + " Default: LQG designed from --config; PI + notch the shipped one."
+        None, "--design", help=DESIGN_HELP + " Default: both designed for --config (the PI + notch: the shipped one for the brassboard's plant, else tuned now)."
     ),
     real: RealType = typer.Option(RealType.double, "--real", help="C type of gains, state and arithmetic."),
     name: str | None = typer.Option(

@@ -165,7 +165,7 @@ def compare(
     """Compare the paper's LQG with the PI + notch: PSDs (Figs 9, 10), time histories, margins, report.html."""
     s = _scenario(config, duration=duration, seed=seed)
     chosen = designs_by_family(design, s, other_plant=other_plant)
-    spec = pi_spec_of(chosen)
+    spec = pi_spec_of(chosen, s)
     if "lqg" not in chosen:
         designed(s)  # an impossible plant is refused before the runs
     lqg_form = chosen["lqg"].form if "lqg" in chosen else None

@@ -11,14 +11,13 @@ from pathlib import Path
 import numpy as np
 
 from gimbalstab.analysis.margins import LoopMargins, MarginDemand
-from gimbalstab.config.design_file import DesignFile, load_design
-from gimbalstab.config.designs import load_pi_design
+from gimbalstab.config.design_file import DesignFile, default_pi_design, load_design
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
 
-BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: the LQG designed from --config, the shipped PI + notch)."
+BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: both designed for --config; the PI + notch is the shipped one for the brassboard's plant, else tuned now)."
 DESIGN_HELP = "Design file (design.toml from `gimbalstab design --out`, `tune` or `tradeoff`), LQG or PI + notch."
 TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per point
 ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
@@ -113,18 +112,18 @@ def designs_by_family(paths: list[Path] | None, scenario: Scenario, *, other_pla
     return out
 
 
-def pi_spec_of(designs: dict[str, DesignFile]) -> PINotchSpec:
-    """The PI + notch of the ``--design`` files, or the shipped tuned one (its period checked by the caller)."""
+def pi_spec_of(designs: dict[str, DesignFile], scenario: Scenario) -> PINotchSpec:
+    """The PI + notch of the ``--design`` files, or one designed for the config (:func:`default_pi_design`)."""
     d = designs.get("pi-notch")
     spec = None if d is None else d.pi_spec  # a pi-notch design file always holds its [pi_notch]
-    return load_pi_design(None) if spec is None else spec
+    return default_pi_design(scenario) if spec is None else spec
 
 
 def design_summary(d: DesignFile | None, *, family: str) -> str:
     """One line on how a controller was made: its family and record, for a header or a report."""
     if d is None:
         return ("lqg, the paper's zero-delay design from the config's [estimator] and [regulator]" if family == "lqg"
-                else "pi-notch, the shipped PI + notch tuned on the brassboard preset")
+                else "pi-notch, designed for this config: the shipped one for the brassboard's plant, else tuned now")
     keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "mode_weight", "gain_margin_db",
             "kp", "integral_corner_hz", "notch_radius")
     shown = [f"{k} = {d.made[k]:g}" if isinstance(d.made[k], float) else f"{k} = {d.made[k]}" for k in keys if k in d.made]

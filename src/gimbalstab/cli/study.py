@@ -52,7 +52,7 @@ def friction(
         sim["seed"] = seed
     s = load_scenario(config, overrides={"simulation": sim} if sim else None)
     designs = designs_by_family(design, s, other_plant=other_plant)
-    spec = pi_spec_of(designs)
+    spec = pi_spec_of(designs, s)
     designed(s)  # an impossible plant is refused before the runs (the study keeps the paper's design)
     lqg_form = designs["lqg"].form if "lqg" in designs else None
     with staged_output(out) as stage:  # fail on a bad --out before the runs, not after

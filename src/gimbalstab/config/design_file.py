@@ -40,7 +40,8 @@ import numpy as np
 
 from gimbalstab import __version__
 from gimbalstab.codegen import config_hash
-from gimbalstab.config.designs import pi_design_from_dict, required_number
+from gimbalstab.config.designs import load_pi_design, pi_design_from_dict, required_number
+from gimbalstab.config.loader import load_scenario
 from gimbalstab.config.dump import dumps_toml
 from gimbalstab.config.loader import read_toml, scenario_to_dict
 from gimbalstab.controllers import InnovationMonitor, lqg_innovation_monitor
@@ -291,3 +292,28 @@ def load_design(path: Path, *, option: str = "--design") -> DesignFile:
     except ConfigError as exc:
         raise ConfigError(str(exc), key=option) from None
 
+
+
+def default_pi_design(scenario: Scenario) -> PINotchSpec:
+    """The PI + notch a command runs when no design file names one: designed for ``scenario``.
+
+    The shipped design (:func:`gimbalstab.config.designs.load_pi_design`) was tuned for the
+    brassboard preset's plant, so it serves a config whose plant hash is the preset's (friction,
+    noise and run settings may differ). For any other plant a PI + notch is tuned now, with the
+    defaults of ``gimbalstab tune`` (a few seconds), and a warning says so.
+    """
+    from gimbalstab.tuning.search import tune_pi_notch  # numerics, on first use
+
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the preset's own near-Nyquist warning is not this config's
+        preset = load_scenario()
+    if plant_hash(scenario) == plant_hash(preset):
+        return load_pi_design(None)
+    warnings.warn(
+        "no PI + notch design given, and the shipped one is the brassboard's: tuning one for this config "
+        "(`gimbalstab tune --out FILE` saves it for --design)",
+        ConfigWarning,
+        stacklevel=2,
+    )
+    return tune_pi_notch(scenario).spec

@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from gimbalstab.config.design_file import load_design
+from gimbalstab.config.design_file import default_pi_design, load_design
 from gimbalstab.config.designs import load_pi_design
 from gimbalstab.config.loader import SINGLE_MODE_KEYS, load_scenario, read_toml
 from gimbalstab.design.pi_notch import PINotchSpec
@@ -240,7 +240,7 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
     if chosen is not None and chosen.pi_spec is not None:
         pi_notch: PINotchSpec | None = chosen.pi_spec
     else:
-        pi_notch = _pi_design(doc.pi_notch_design, folder=path.parent) if "pi-notch" in doc.controllers else None
+        pi_notch = _pi_design(doc.pi_notch_design, base, folder=path.parent) if "pi-notch" in doc.controllers else None
     parameters = tuple(_parameter(key, d, known) for key, d in doc.parameters.items())
     return SweepSpec(
         base=base,
@@ -257,9 +257,11 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
     )
 
 
-def _pi_design(ref: str | None, *, folder: Path) -> PINotchSpec:
-    """The PI + notch design a spec names (relative to the spec's folder), or the shipped one."""
+def _pi_design(ref: str | None, base: Scenario, *, folder: Path) -> PINotchSpec:
+    """The PI + notch design a spec names (relative to the spec's folder), or one designed for its scenario."""
+    if ref is None:
+        return default_pi_design(base)
     try:
-        return load_pi_design(None if ref is None else folder / ref)
+        return load_pi_design(folder / ref)
     except ConfigError as exc:
         raise ConfigError(exc.message if exc.key is None else str(exc), key="pi_notch_design") from None
