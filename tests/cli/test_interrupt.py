@@ -127,3 +127,23 @@ def test_other_errors_are_not_taken_for_an_interrupt(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(app_module, "run", broken)
     with pytest.raises(RuntimeError, match="a bug"):
         main(["design"])
+
+
+def test_a_ctrl_c_whose_keyboard_interrupt_python_swallowed_still_exits_130(monkeypatch, capsys) -> None:
+    """Python drops a KeyboardInterrupt raised in a weakref callback; the command then ran on and exited 0."""
+    import gimbalstab.cli as cli
+    import gimbalstab.cli.app as app
+
+    def run_on(argv):  # type: ignore[no-untyped-def]
+        try:
+            signal.raise_signal(signal.SIGINT)  # the handler notes it and raises ...
+        except KeyboardInterrupt:
+            pass  # ... and something between here and main() swallows it
+        return None
+
+    monkeypatch.setattr(app, "run", run_on)
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["design"])
+    assert exc.value.code == 130 and "gimbalstab: interrupted" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is put back

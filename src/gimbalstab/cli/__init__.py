@@ -6,6 +6,7 @@ are still loading ends as cleanly as Ctrl-C during the work: "interrupted", exit
 
 from __future__ import annotations
 
+import signal
 import sys
 from typing import Any, NoReturn
 
@@ -24,6 +25,7 @@ def main(argv: list[str] | None = None) -> None:
     Exits 0 on success, 2 with one line on stderr for any error a user can cause, and
     130 after "interrupted" on Ctrl-C, also while the commands are being imported.
     """
+    previous = _watch_sigint()
     try:
         from gimbalstab.cli.app import run
 
@@ -34,6 +36,34 @@ def main(argv: list[str] | None = None) -> None:
         if _caused_by_interrupt(exc):  # e.g. Python wraps it in a RuntimeError inside __set_name__
             interrupted()
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    if _SIGINT.seen:  # a Ctrl-C whose KeyboardInterrupt Python swallowed (in a weakref callback, say)
+        interrupted()
+
+
+class _SIGINT:
+    seen = False
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    _SIGINT.seen = True
+    raise KeyboardInterrupt
+
+
+def _watch_sigint() -> Any:
+    """Note every SIGINT as well as raising KeyboardInterrupt; returns the handler to restore.
+
+    Python drops a KeyboardInterrupt raised inside a weakref callback or a destructor (it
+    prints "Exception ignored"), and an import runs such callbacks: a Ctrl-C there used to let
+    the command run on and exit 0. With the note, it still ends as "interrupted", exit 130.
+    """
+    _SIGINT.seen = False
+    try:
+        return signal.signal(signal.SIGINT, _on_sigint)
+    except ValueError:  # not the main thread: leave the handler alone
+        return None
 
 
 def _caused_by_interrupt(exc: BaseException) -> bool:
