@@ -178,8 +178,8 @@ def drift_figure(table: DriftTable) -> Figure:
         mode.step(tr.time, tr.scheduled.astype(float), where="post", color=COLORS["selftune"])
         mode.set(yticks=[0, 1], yticklabels=["fallback", "scheduled"] if j == 0 else [], xlabel="time (s)",
                  ylim=(-0.2, 1.2))
-        for ax in (est, los, mode):
-            ax.axvline(r.profile.start, color="grey", lw=0.8, ls=":")
+        for ax in (est, los, mode):  # labelled once, in the estimate's legend
+            ax.axvline(r.profile.start, color="grey", lw=0.8, ls=":", label="the drift starts" if ax is est else None)
             ax.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     return fig
