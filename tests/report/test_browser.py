@@ -1,4 +1,4 @@
-"""Every command's page (reproduce, compare, tradeoff, study, sweep), opened in headless Chromium, network blocked.
+"""Every command's page (reproduce, compare, tradeoff, study, sweep, a design), opened in headless Chromium, network blocked.
 
 The browser is the system's (Debian's ``chromium``), driven by Playwright; these tests fail,
 never skip, when it is missing.
@@ -43,6 +43,7 @@ PAGES = {
     "reproduce": ("fig-time_traces", "fig-with_without_control", "fig-psd", "fig-bode", "fig-friction_law", "fig-step"),
     "compare": ("fig-traces", "fig-psd", "fig-bode", "fig-nyquist"),
     "tradeoff": ("fig-tradeoff",),
+    "design": ("fig-bode", "fig-nyquist", "fig-sensitivity", "fig-poles"),
     "study": ("fig-summary", "fig-law_coulomb", "fig-law_coulomb_viscous", "fig-law_stribeck", "fig-law_dahl",
               "fig-law_lugre", "fig-law_karnopp"),
 }
@@ -60,6 +61,9 @@ def written(request, tmp_path_factory) -> tuple[str, Path]:
         out = make_sweep_dir(out, samples=SWEEP_RUNS)
     elif request.param == "study":
         main(["study", "friction", "--out", str(out)])
+    elif request.param == "design":
+        main(["design", "--out", str(out / "lqg.toml")])
+        main(["report", "--design", str(out / "lqg.toml"), "--out", str(out)])
     else:
         main([request.param, "--out", str(out)])
     return request.param, out
@@ -82,6 +86,8 @@ def expected_hover(command: str, out: Path) -> tuple[str, str, list[str]]:
         return "fig-summary", "LQG", [f"{first['lqg']['los_rate_rms'] * 1e3:.3f} mrad/s", first["law"]]
     if command == "reproduce":
         margins = json.loads((out / "summary.json").read_text())["margins"]
+    elif command == "design":
+        margins = json.loads((out / "design.json").read_text())["margins"]
     else:
         margins = json.loads((out / "compare.json").read_text())["lqg"]["margins"]
     f_c, pm = margins["crossovers_hz"][0], margins["phase_margins_deg"][0]

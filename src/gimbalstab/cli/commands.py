@@ -21,6 +21,7 @@ from gimbalstab.cli.design_files import (
     design_runtime,
     pick_from_tradeoff,
     read_design,
+    write_design_page,
 )
 from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_scenario
@@ -283,8 +284,27 @@ def reproduce(
 
 @app.command()
 def report(
-    directory: Path = typer.Argument(..., metavar="DIR", help="A directory written by reproduce, compare, tradeoff, study friction or sweep."),
+    ctx: typer.Context,
+    directory: Path | None = typer.Argument(None, metavar="[DIR]", help="A directory written by reproduce, compare, tradeoff, study friction, sweep or report --design."),
+    design: Path | None = typer.Option(None, "--design", help=DESIGN_HELP + " Writes a page of its loop on --config's plant into --out."),
+    config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP + " With --design only."),
+    out: Path = typer.Option(Path("design_report"), "--out", parser=out_path, metavar="<path>", help="With --design: the directory for the page and its files."),
+    other_plant: bool = typer.Option(False, "--other-plant", help=OTHER_PLANT_HELP),
 ) -> None:
-    """Rebuild DIR/report.html from the JSON and signal files in DIR, without running anything."""
-    path = write_report(directory)
+    """Rebuild DIR/report.html from the JSON and signal files in DIR; or, with --design, a design's page."""
+    if design is None:
+        if directory is None:
+            raise ConfigError("give a directory to rebuild, or --design FILE for a design's page", key="DIR")
+        for option, given in (("--config", config is not None), ("--other-plant", other_plant)):
+            if given:
+                raise ConfigError("is for a design's page: use it with --design", key=option)
+        path = write_report(directory)
+    else:
+        if directory is not None:
+            raise ConfigError("give either a directory to rebuild or --design, not both", key="DIR")
+        s = _scenario(config)
+        chosen = read_design(design, s, other_plant=other_plant)
+        with staged_output(out) as stage:
+            files = write_design_page(chosen, s, stage, command=command_line(ctx), config_toml=scenario_to_toml(s))
+            path = published(files, stage=stage, out=out)[-1]
     typer.echo(f"wrote {path}")

@@ -10,12 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from gimbalstab.analysis.margins import LoopMargins, MarginDemand
-from gimbalstab.config.design_file import DesignFile, default_pi_design, load_design
+from gimbalstab.analysis.margins import LoopMargins, MarginDemand, fixed_gain_loop, loop_margins
+from gimbalstab.config.design_file import DesignFile, default_pi_design, dumps_design, load_design, plant_hash
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
+from gimbalstab.report.design_html import write_design_data, write_design_report
 
 BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: both designed for --config; the PI + notch is the shipped one for the brassboard's plant, else tuned now)."
 DESIGN_HELP = "Design file (design.toml from `gimbalstab design --out`, `tune` or `tradeoff`), LQG or PI + notch."
@@ -136,3 +137,19 @@ def margins_summary(m: LoopMargins) -> str:
         return f"UNSTABLE (closed-loop spectral radius {max(abs(m.closed_loop_poles)):.4f})"
     return (f"GM [{m.gain_margin_lower_db:+.2f}, {m.gain_margin_upper_db:+.2f}] dB, PM {m.phase_margin_deg:.1f} deg, "
             f"delay margin {m.delay_margin_s * 1e3:.3f} ms")
+
+
+def write_design_page(d: DesignFile, scenario: Scenario, out: Path, *, command: str, config_toml: str) -> list[Path]:
+    """A design's files and page (:mod:`gimbalstab.report.design_html`) in ``out``, the page last.
+
+    The margins are measured on ``scenario``'s plant at its delay; the file's own are shown beside
+    them where they differ (a design tested on another plant on purpose).
+    """
+    delay = scenario.sampling.delay
+    loop = fixed_gain_loop(scenario, d.form, delay=delay)
+    summary = {"family": d.family, "order": d.form.order, "period": d.form.period, "delay": delay, "made": d.made,
+               "plant_matches": not d.plant_hash or d.plant_hash == plant_hash(scenario),
+               "margins": loop_margins(loop).to_dict(), "margins_in_file": d.margins}
+    files = write_design_data(out, summary=summary, design_toml=dumps_design(d), loop=loop, command=command,
+                              config_toml=config_toml)
+    return files + [write_design_report(out)]

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from gimbalstab.errors import ReportError
 from gimbalstab.report.compare_html import write_comparison_report
+from gimbalstab.report.design_html import write_design_report
 from gimbalstab.report.html import write_reproduction_report
 from gimbalstab.report.study_html import write_study_report
 from gimbalstab.report.sweep_html import write_sweep_report
@@ -20,11 +21,12 @@ KINDS = {
     "compare.json": write_comparison_report,
     "tradeoff.json": write_tradeoff_report,
     "study.json": write_study_report,
+    "design.json": write_design_report,
 }
 
 
 def write_report(directory: Path) -> Path:
-    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare``, ``tradeoff``, ``study friction`` or ``sweep``.
+    """Rebuild ``report.html`` in a directory written by ``reproduce``, ``compare``, ``tradeoff``, ``study friction``, ``sweep`` or ``report --design``.
 
     Which command wrote it is told by its files (:data:`KINDS`), the first found in that order.
 
@@ -39,6 +41,6 @@ def write_report(directory: Path) -> Path:
         if (directory / name).exists():
             return build(directory)
     raise ReportError(
-        f"{directory / 'summary.json'}: file not found, nor compare.json, tradeoff.json, study.json or manifest.json: "
-        "the directory holds no reproduction, comparison, trade-off, study or sweep to report"
+        f"{directory / 'summary.json'}: file not found, nor compare.json, tradeoff.json, study.json, manifest.json or design.json: "
+        "the directory holds no reproduction, comparison, trade-off, study, sweep or design to report"
     )
