@@ -13,6 +13,7 @@ import warnings
 from dataclasses import dataclass, field
 
 from gimbalstab.errors import ConfigError, ConfigWarning
+from gimbalstab.params_gimbal import GimbalParams, LtiBodyParams, ModeParams  # noqa: F401  (re-exported)
 from gimbalstab.params_library import (
     BASE_MOTION_MODELS,
     DahlParams,
@@ -45,50 +46,6 @@ BYTES_PER_SUBSTEP = 8
 
 #: Rate gyro models of :class:`GyroParams`.
 GYRO_MODELS = ("second_order", "ideal")
-
-
-@dataclass(frozen=True, kw_only=True)
-class ModeParams:
-    """One flexible mode of the torque-to-LOS-rate path: alpha s / (s^2 + 2 zeta w s + w^2)."""
-
-    frequency_hz: float  # w / (2 pi), Hz
-    damping: float  # zeta, dimensionless
-    modal_gain: float  # alpha, (rad/s)/(in-oz s); negative on the brassboard (non-collocated)
-
-    def __post_init__(self) -> None:
-        check_finite(self)
-        positive(self, "frequency_hz")
-        nonnegative(self, "damping")
-
-    @property
-    def frequency(self) -> float:
-        """w, rad/s."""
-        return 2.0 * math.pi * self.frequency_hz
-
-
-@dataclass(frozen=True, kw_only=True)
-class GimbalParams:
-    """Rigid body plus N >= 0 flexible modes: G(s) = 1/(J s) + sum_i alpha_i s / (s^2 + 2 zeta_i w_i s + w_i^2).
-
-    The brassboard has one mode (Table I); ``modes = ()`` is a rigid body.
-    """
-
-    inertia: float  # J, in-oz-s^2
-    modes: tuple[ModeParams, ...] = ()
-
-    def __post_init__(self) -> None:
-        check_finite(self)
-        positive(self, "inertia")
-        if not isinstance(self.modes, tuple) or not all(isinstance(m, ModeParams) for m in self.modes):
-            raise ConfigError(f"must be a tuple of ModeParams, found {self.modes!r}", key="modes")
-
-    @property
-    def instant_gain(self) -> float:
-        """1/J + sum_i alpha_i, (rad/s)/(in-oz s): how the LOS rate first responds to a torque step."""
-        gain = 1.0 / self.inertia
-        for mode in self.modes:
-            gain += mode.modal_gain
-        return gain
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -320,7 +277,9 @@ class Scenario:
         self._check_run_size()
         self._check_model_library()
         nyquist = self.sampling.nyquist_hz
-        modes = {f"gimbal.modes[{i}].frequency_hz": m.frequency_hz for i, m in enumerate(self.gimbal.modes)}
+        lti = self.gimbal.lti is not None
+        modes = {f"gimbal.lti (its mode {i})" if lti else f"gimbal.modes[{i}].frequency_hz":
+                 m.frequency_hz for i, m in enumerate(self.gimbal.modes)}
         if self.gyro.model == "second_order":
             modes["gyro.frequency_hz"] = self.gyro.frequency_hz
         for key, freq in modes.items():

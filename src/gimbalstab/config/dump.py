@@ -11,6 +11,7 @@ from typing import Any
 from gimbalstab import params
 from gimbalstab.config.schema import FILE_KEYS
 from gimbalstab.errors import ConfigError
+from gimbalstab.params_gimbal import written_fields
 
 
 def scenario_to_toml(scenario: params.Scenario) -> str:
@@ -44,7 +45,7 @@ def scenario_to_toml(scenario: params.Scenario) -> str:
 def _plain(value: Any) -> Any:
     """Dataclasses as dicts (without the fields read from a file), tuples as lists; floats kept."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value) if not f.metadata.get("from_file")}
+        return {f.name: _plain(getattr(value, f.name)) for f in written_fields(value)}
     if isinstance(value, tuple | list):
         return [_plain(v) for v in value]
     return value

@@ -15,6 +15,7 @@ from gimbalstab.config.faults import build_faults
 from gimbalstab.config.schema import FILE_KEYS, ScenarioFile, build_scenario
 from gimbalstab.model.faults import Fault
 from gimbalstab.errors import ConfigError
+from gimbalstab.params_gimbal import written_fields
 
 PRESETS = ("brassboard",)
 
@@ -99,10 +100,44 @@ def _split_single_mode(doc: dict[str, Any]) -> tuple[dict[str, Any], dict[str, A
     return {**doc, "gimbal": rest}, mode
 
 
+#: The ``[gimbal]`` keys that describe the path as blocks; ``[gimbal.lti]`` replaces them all.
+BLOCK_KEYS = ("inertia", "modes", *SINGLE_MODE_KEYS)
+
+
+def _split_lti(base: dict[str, Any], override: dict[str, Any]) -> tuple[dict[str, Any], Any]:
+    """``override`` without its ``[gimbal.lti]`` table, and that table (None if it has none).
+
+    The blocks and the LTI model are two descriptions of one path: a file gives one of them.
+    """
+    gimbal = override.get("gimbal")
+    if not isinstance(gimbal, dict):
+        return override, None
+    blocks = [k for k in BLOCK_KEYS if k in gimbal]
+    if "lti" not in gimbal:
+        if blocks and isinstance(base.get("gimbal"), dict) and "lti" in base["gimbal"]:
+            raise ConfigError("the plant is given as [gimbal.lti], whose modal form is its inertia and modes; "
+                              "change gimbal.lti instead", key=f"gimbal.{blocks[0]}")
+        return override, None
+    if blocks:
+        raise ConfigError(f"give the plant as [gimbal.lti] or as gimbal.inertia and [[gimbal.modes]], not both; "
+                          f"found gimbal.{blocks[0]} too", key="gimbal.lti")
+    if not isinstance(gimbal["lti"], dict):
+        raise ConfigError(f"must be a table, found {gimbal['lti']!r}", key="gimbal.lti")
+    rest = {k: v for k, v in gimbal.items() if k != "lti"}
+    return {**override, "gimbal": rest}, copy.deepcopy(gimbal["lti"])
+
+
 def _overlay_doc(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    """:func:`_overlay`, with single-mode ``[gimbal]`` keys applied to the one mode of ``base``."""
+    """:func:`_overlay`, with single-mode ``[gimbal]`` keys applied to the one mode of ``base``.
+
+    A ``[gimbal.lti]`` table in ``override`` replaces the base's plant, blocks or LTI model.
+    """
+    override, lti = _split_lti(base, override)
     override, mode = _split_single_mode(override)
     merged = _overlay(base, override)
+    if lti is not None:
+        merged["gimbal"] = {k: v for k, v in merged["gimbal"].items() if k not in BLOCK_KEYS}
+        merged["gimbal"]["lti"] = lti
     if mode:
         modes = merged["gimbal"]["modes"]
         if len(modes) != 1:
@@ -180,16 +215,15 @@ def scenario_to_dict(scenario: params.Scenario) -> dict[str, Any]:
     """The scenario as nested TOML-shaped tables (inf kept as the string ``"inf"`` for JSON).
 
     Data read from a CSV file (a PSD table, a base-rate record) are left out: the table's
-    ``file`` key stands for them.
+    ``file`` key stands for them. So are a gimbal's inertia and modes when it has
+    ``[gimbal.lti]``: that model is the plant, and they are its modal form.
     """
     return {f.name: _table_to_dict(getattr(scenario, f.name)) for f in dataclasses.fields(scenario)}
 
 
 def _table_to_dict(table: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for f in dataclasses.fields(table):
-        if f.metadata.get("from_file"):
-            continue
+    for f in written_fields(table):
         v = getattr(table, f.name)
         if dataclasses.is_dataclass(v):
             out[f.name] = _table_to_dict(v)

@@ -28,9 +28,24 @@ class Mode(_Table):
     modal_gain: float
 
 
+class Lti(_Table):
+    """[gimbal.lti]: arrays are checked (flat, rectangular, finite, SISO) by params.LtiBodyParams."""
+
+    num: list[Any] = []
+    den: list[Any] = []
+    A: list[Any] = []
+    B: list[Any] = []
+    C: list[Any] = []
+    D: list[Any] = []
+    outputs: list[str] = []
+    los_output: str = ""
+    bearing_output: str = ""
+
+
 class Gimbal(_Table):
-    inertia: float
-    modes: list[Mode]
+    inertia: float | None = None  # None only with lti (the loader drops the preset's)
+    modes: list[Mode] | None = None
+    lti: Lti | None = None
 
 
 class Gyro(_Table):
@@ -222,11 +237,26 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
         doc = ScenarioFile.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc) from None
-    tables = {name: _construct(target, getattr(doc, name).model_dump(), name) for name, target in _TARGETS.items()}
+    tables = {name: _construct(target, getattr(doc, name).model_dump(exclude_none=True), name)
+              for name, target in _TARGETS.items() if name != "gimbal"}
+    tables["gimbal"] = _gimbal(doc.gimbal)
     scenario = params.Scenario(**tables)
     check_step_test(scenario)
     build_faults(doc.faults, period=scenario.sampling.period)  # checked here, built by load_faults
     return scenario
+
+
+def _gimbal(table: Gimbal) -> params.GimbalParams:
+    """[gimbal]: the blocks (inertia and modes), or one LTI model ([gimbal.lti]) and its modal form."""
+    if table.lti is None:
+        if table.inertia is None:
+            raise ConfigError("required key is missing (or give the plant as [gimbal.lti])", key="gimbal.inertia")
+        return typing.cast(params.GimbalParams,
+                           _construct(params.GimbalParams, table.model_dump(exclude_none=True), "gimbal"))
+    try:
+        return params.GimbalParams.from_lti(params.LtiBodyParams(**table.lti.model_dump()))
+    except ConfigError as exc:
+        raise exc.with_prefix("gimbal.lti") from None
 
 
 #: The shortest step test (Fig. 8) that can show a rise and a settling, in sample periods.

@@ -21,6 +21,7 @@ from gimbalstab.errors import ConfigError
 from gimbalstab.model.lti import ContinuousSS
 from gimbalstab.model.plant import GimbalModel, assemble
 from gimbalstab.params import ActuatorParams, EstimatorParams, GyroParams
+from gimbalstab.params_gimbal import rigid_body_poles
 
 Array = np.ndarray
 
@@ -93,8 +94,7 @@ def _real_modal(A: Array, B: Array, C: Array) -> tuple[Array, Array, Array]:
 def _rigid_body_coordinates(A: Array, c: Array) -> tuple[Array, Array]:
     """T and T^-1 with (T x)_0 = c . x and T v = e_0 for the rigid-body direction v (A v = 0, c . v = 1)."""
     lam = np.linalg.eigvals(A)
-    size = max(1.0, float(np.max(np.abs(lam))))
-    if np.count_nonzero(np.abs(lam) <= 1e-8 * size) != 1:
+    if np.count_nonzero(rigid_body_poles(lam)) != 1:
         raise ConfigError(
             "needs exactly one rigid-body pole at s = 0 (a gimbal on bearings integrates torque into rate); "
             f"found poles {', '.join(f'{p:.4g}' for p in np.sort_complex(lam))}",
@@ -153,12 +153,14 @@ def gimbal_model_from_lti(
     """
     A, B, C, D, names = _matrices(sys)
     A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
-    if B.shape[1] != 1:
-        raise ConfigError(f"must have one input, the torque (in-oz); found {B.shape[1]} inputs", key="from_lti")
+    if D.shape[1] != 1:
+        raise ConfigError(f"must have one input, the torque (in-oz); found {D.shape[1]} inputs", key="from_lti")
+    if np.any(D != 0.0):  # before the states: a realisation may cancel s / s down to a D alone
+        raise ConfigError("must be strictly proper (D = 0): a rate cannot follow a torque step at once", key="from_lti")
     if A.shape[0] == 0:
         raise ConfigError("must have at least one state (the rigid body)", key="from_lti")
-    if np.any(D != 0.0):
-        raise ConfigError("must be strictly proper (D = 0): a rate cannot follow a torque step at once", key="from_lti")
+    if B.shape[1] != 1:
+        raise ConfigError(f"must have one input, the torque (in-oz); found {B.shape[1]} inputs", key="from_lti")
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(C))):
         raise ConfigError("must have finite matrices", key="from_lti")
     los = _output(names, los_output, "los_output")
@@ -166,12 +168,15 @@ def gimbal_model_from_lti(
     A, B, C = _real_modal(A, B, C)
     T, T_inv = _rigid_body_coordinates(A, C[los])
     A_r, B_r, C_r = T @ A @ T_inv, T @ B, C @ T_inv
-    # Balance the other states (x <- S^-1 x, S diagonal with S_00 = 1, so state 0 stays the LOS rate):
-    # a realisation whose entries span many decades makes the Riccati solvers' rank tests fail.
-    S = scipy.linalg.matrix_balance(A_r, permute=False, separate=True)[1][0]
-    S = S / S[0]
-    A_r, B_r, C_r = A_r * (S[None, :] / S[:, None]), B_r / S[:, None], C_r * S[None, :]
     A_r[:, 0] = 0.0  # A v = 0 exactly: the rigid body integrates
+    # Balance the other states among themselves (x <- S^-1 x, S diagonal with S_00 = 1, so state 0
+    # stays the LOS rate): a realisation whose entries span many decades makes the Riccati solvers'
+    # rank tests fail. The rigid body's row and column stay out of it: round-off in them (a column
+    # of 1e-30s) would set the scales.
+    S = np.ones(A.shape[0])
+    if A.shape[0] > 1:
+        S[1:] = scipy.linalg.matrix_balance(A_r[1:, 1:], permute=False, separate=True)[1][0]
+    A_r, B_r, C_r = A_r * (S[None, :] / S[:, None]), B_r / S[:, None], C_r * S[None, :]
     c_los = np.zeros(A.shape[0])
     c_los[0] = 1.0
     body = ContinuousSS(A=A_r, B=B_r, C=c_los[None, :], D=np.zeros((1, 1)))

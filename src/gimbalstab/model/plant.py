@@ -203,7 +203,7 @@ class GimbalModel:
 def build_model(
     *, gimbal: GimbalParams, gyro: GyroParams, actuator: ActuatorParams, estimator: EstimatorParams
 ) -> GimbalModel:
-    """Assemble the continuous model from its blocks.
+    """Assemble the continuous model from its blocks, or around ``gimbal.lti`` when the gimbal has one.
 
     Examples
     --------
@@ -213,6 +213,13 @@ def build_model(
     >>> m.design.A.shape, m.states.names[m.states.gyro_rate]
     ((6, 6), 'gyro_rate')
     """
+    if gimbal.lti is not None:  # the path as one LTI model ([gimbal.lti]), not the blocks
+        A, B, C, D = gimbal.lti.matrices()
+        bearing = gimbal.lti.bearing_index
+        return GimbalModel.from_lti(
+            ContinuousSS(A=A, B=B, C=C, D=D), gyro=gyro, actuator=actuator, estimator=estimator,
+            los_output=f"y[{gimbal.lti.los_index}]", bearing_output=None if bearing is None else f"y[{bearing}]",
+        )
     body = rigid_body_with_modes(gimbal)
     names = ["los_rate"] + [f"mode_{i + 1}_{s}" for i in range(len(gimbal.modes)) for s in ("p", "q")]
     bearing = np.zeros(body.A.shape[0])
