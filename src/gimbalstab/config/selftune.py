@@ -176,6 +176,10 @@ def selftune_specs(data: dict[str, Any], scenario: Scenario) -> tuple[SelfTuneSp
         Naming the key path, e.g. ``selftune.forgetting_factor``, or
         ``selftune.frequency_range_hz`` for a range without the nominal frequency.
     """
+    if scenario.gimbal.lti is not None:
+        raise ConfigError("self-tuning schedules designs over a mode's frequency (and drifts a mode or the inertia), "
+                          "which a [gimbal.lti] model does not take as parameters: give the plant as gimbal.inertia "
+                          "and [[gimbal.modes]]", key="gimbal.lti")
     doc = _parse(data)
     top = _given(doc)
     if "frequency_range_hz" not in top:

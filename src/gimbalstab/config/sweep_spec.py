@@ -22,7 +22,7 @@ from gimbalstab.config.loader import SINGLE_MODE_KEYS, load_scenario, read_toml
 from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
-from gimbalstab.sweep.sampling import sweepable_keys
+from gimbalstab.sweep.sampling import is_modal_form_key, sweepable_keys
 from gimbalstab.sweep.spec import (
     DEFAULT_MAX_SATURATION,
     DEFAULT_METRICS,
@@ -241,6 +241,12 @@ def load_sweep_spec(path: Path, *, overrides: dict[str, Any] | None = None) -> S
         pi_notch: PINotchSpec | None = chosen.pi_spec
     else:
         pi_notch = _pi_design(doc.pi_notch_design, base, folder=path.parent) if "pi-notch" in doc.controllers else None
+    if base.gimbal.lti is not None:
+        fixed = next((key for key in doc.parameters if is_modal_form_key(key)), None)
+        if fixed is not None:
+            raise ConfigError(f"cannot vary {fixed!r}: the plant is given as [gimbal.lti], whose inertia and modes "
+                              "are that model's modal form; vary the other tables, or give the plant as "
+                              "gimbal.inertia and [[gimbal.modes]]", key=f'parameters."{fixed}"')
     parameters = tuple(_parameter(key, d, known) for key, d in doc.parameters.items())
     return SweepSpec(
         base=base,

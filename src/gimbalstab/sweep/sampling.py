@@ -37,7 +37,20 @@ def sweepable_keys(scenario: Scenario) -> dict[str, float]:
         out.update(_float_fields(obj, table.name))
     for i, mode in enumerate(scenario.gimbal.modes):
         out.update(_float_fields(mode, f"gimbal.modes[{i}]"))
+    if scenario.gimbal.lti is not None:  # they are the LTI model's modal form, not parameters of their own
+        out = {k: v for k, v in out.items() if not is_modal_form_key(k)}
     return out
+
+
+def is_modal_form_key(key: str) -> bool:
+    """Whether ``key`` is ``gimbal.inertia`` or a mode's key: what a [gimbal.lti] plant derives, not takes.
+
+    Examples
+    --------
+    >>> is_modal_form_key("gimbal.modes[1].frequency_hz"), is_modal_form_key("gyro.damping")
+    (True, False)
+    """
+    return key == "gimbal.inertia" or _MODE_KEY.match(key) is not None
 
 
 def _float_fields(obj: Any, prefix: str) -> dict[str, float]:
