@@ -325,6 +325,9 @@ class Scenario:
     def _check_model_library(self) -> None:
         """Checks that need two tables: the friction, base-motion and gyro blocks against the plant and run."""
         f, b = self.friction, self.base_motion
+        if f.relative_rate == "bearing" and self.gimbal.lti is not None and not self.gimbal.lti.bearing_output:
+            raise ConfigError("needs a bearing-rate output of the LTI model: name it with gimbal.lti.bearing_output, "
+                              "or use relative_rate = 'los'", key="friction.relative_rate")
         if f.law == "karnopp" and f.relative_rate == "los" and self.gimbal.instant_gain <= 0:
             raise ConfigError(
                 "law = 'karnopp' needs relative_rate = 'bearing': the LOS rate responds to bearing torque "

@@ -237,9 +237,10 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
         doc = ScenarioFile.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc) from None
-    tables = {name: _construct(target, getattr(doc, name).model_dump(exclude_none=True), name)
-              for name, target in _TARGETS.items() if name != "gimbal"}
-    tables["gimbal"] = _gimbal(doc.gimbal)
+    tables: dict[str, Any] = {
+        name: _gimbal(doc.gimbal) if name == "gimbal" else _construct(target, getattr(doc, name).model_dump(), name)
+        for name, target in _TARGETS.items()
+    }
     scenario = params.Scenario(**tables)
     check_step_test(scenario)
     build_faults(doc.faults, period=scenario.sampling.period)  # checked here, built by load_faults

@@ -215,10 +215,10 @@ def build_model(
     """
     if gimbal.lti is not None:  # the path as one LTI model ([gimbal.lti]), not the blocks
         A, B, C, D = gimbal.lti.matrices()
-        bearing = gimbal.lti.bearing_index
+        row = gimbal.lti.bearing_index
         return GimbalModel.from_lti(
             ContinuousSS(A=A, B=B, C=C, D=D), gyro=gyro, actuator=actuator, estimator=estimator,
-            los_output=f"y[{gimbal.lti.los_index}]", bearing_output=None if bearing is None else f"y[{bearing}]",
+            los_output=f"y[{gimbal.lti.los_index}]", bearing_output=None if row is None else f"y[{row}]",
         )
     body = rigid_body_with_modes(gimbal)
     names = ["los_rate"] + [f"mode_{i + 1}_{s}" for i in range(len(gimbal.modes)) for s in ("p", "q")]
