@@ -99,3 +99,24 @@ def test_bad_lti_tables_give_one_line_and_exit_2(tmp_path, capsys, toml: str, me
         lines = error_lines(err)
         assert code == 2 and out == "" and len(lines) == 1, err
         assert lines[0].startswith("gimbalstab: error: ") and message in lines[0], lines[0]
+
+
+def test_sweeping_a_mode_of_an_lti_plant_and_selftune_on_it_give_one_line_and_exit_2(tmp_path, capsys) -> None:
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'samples = 2\n[scenario]\nconfig = {str(EXAMPLE)!r}\n[parameters."gimbal.modes[0].frequency_hz"]\n'
+                    'distribution = "tolerance"\npercent = 5.0\n', encoding="utf-8")
+    cases = [
+        (["sweep", str(spec), "--out", str(tmp_path / "sweep"), "--serial"],
+         'parameters."gimbal.modes[0].frequency_hz": cannot vary \'gimbal.modes[0].frequency_hz\': the plant is given '
+         "as [gimbal.lti]"),
+        (["selftune", "--config", str(EXAMPLE), "--out", str(tmp_path / "st")],
+         "gimbal.lti: self-tuning schedules designs over a mode's frequency"),
+        (["selftune", "--config", str(EXAMPLE), "--drift", "--out", str(tmp_path / "st")],
+         "gimbal.lti: self-tuning schedules designs over a mode's frequency"),
+    ]
+    for argv, message in cases:
+        code, out, err = run(argv, capsys)
+        lines = error_lines(err)
+        assert code == 2 and len(lines) == 1, err
+        assert lines[0].startswith("gimbalstab: error: ") and message in lines[0], lines[0]
+        assert not (tmp_path / "sweep").exists() and not (tmp_path / "st").exists()
