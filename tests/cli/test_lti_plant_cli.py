@@ -85,6 +85,7 @@ def test_design_and_simulate_on_the_brassboards_transfer_function_match_the_pres
          "found gimbal.inertia too"),
         ("[gimbal.lti]\nnum = [1.0]\nden = [7.34, 0.0]\ninertia = 7.0\n", "gimbal.lti.inertia: unknown key"),
         ("[gimbal]\nlti = 3\n", "gimbal.lti: must be a table, found 3"),
+        ("[gimbal.lti]\nfile = \"nowhere.json\"\n", "gimbal.lti.file: file not found: "),
         ("[gimbal.lti]\nnum = [1.0]\nden = [7.34, 0.0]\n[friction]\nrelative_rate = \"bearing\"\n",
          "friction.relative_rate: needs a bearing-rate output of the LTI model"),
         ("[sampling]\nperiod = 0.0025\n[gimbal.lti]\nnum = [0.0, 1.0, 0.0, 7.0e6]\nden = [1.0, 50.0, 7.0e6, 0.0]\n",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import tomllib
 import warnings
 from pathlib import Path
@@ -189,3 +190,38 @@ def test_the_modal_form_cannot_be_set_apart_from_the_model() -> None:
 def test_bad_lti_tables_in_python(lti, message) -> None:
     with pytest.raises(ConfigError, match=message):
         LtiBodyParams(**lti)
+
+
+def test_the_model_may_come_from_a_json_file_next_to_the_config(tmp_path) -> None:
+    ref = load({"friction": {"relative_rate": "bearing"}})
+    ss = brassboard_ss(ref)
+    (tmp_path / "plant.json").write_text(json.dumps({k: ss[k] for k in ("A", "B", "C", "outputs")}), encoding="utf-8")
+    cfg = tmp_path / "gimbal.toml"
+    cfg.write_text('[gimbal.lti]\nfile = "plant.json"\nlos_output = "los"\nbearing_output = "bearing"\n'
+                   '[friction]\nrelative_rate = "bearing"\n', encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)
+        s = load_scenario(cfg)
+    assert s.gimbal == load({"gimbal": {"lti": ss}, "friction": {"relative_rate": "bearing"}}).gimbal
+    assert "file" not in tomllib.loads(scenario_to_toml(s))["gimbal"]["lti"]  # the dump holds the arrays
+
+
+@pytest.mark.parametrize(
+    "json_text, table, message",
+    [
+        (None, "", r"^gimbal\.lti\.file: file not found: .*missing\.json$"),
+        ("[1, 2]", "", r"^gimbal\.lti\.file: .*plant\.json must hold one JSON object, found list$"),
+        ("{", "", r"^gimbal\.lti\.file: .*plant\.json is not valid JSON"),
+        ('{"num": [1.0], "den": [7.34, 0.0], "poles": []}', "", r"^gimbal\.lti\.file: .*plant\.json: unknown key 'poles'"),
+        ('{"num": [1.0], "den": [7.34, 0.0]}', "num = [2.0]\n", r"^gimbal\.lti\.num: is given in the table and in .*"),
+        ('{"num": [1.0, 0.0], "den": [7.34, 0.0]}', "", r"^gimbal\.lti\.file: .*plant\.json: num: has degree 1, den's"),
+    ],
+)
+def test_bad_json_files_are_named(tmp_path, json_text, table, message) -> None:
+    name = "missing.json" if json_text is None else "plant.json"
+    if json_text is not None:
+        (tmp_path / name).write_text(json_text, encoding="utf-8")
+    cfg = tmp_path / "gimbal.toml"
+    cfg.write_text(f'[gimbal.lti]\nfile = "{name}"\n{table}', encoding="utf-8")
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(cfg)

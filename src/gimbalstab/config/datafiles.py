@@ -1,4 +1,4 @@
-"""Two-column CSV data files named in a config (PSD tables, base-rate records).
+"""Data files named in a config: two-column CSVs (PSD tables, base-rate records), a JSON table ([gimbal.lti]).
 
 Format: one row per line, two numbers separated by a comma; blank lines and lines
 starting with ``#`` are skipped, and the first remaining line may be a header.
@@ -9,8 +9,11 @@ The first column must be strictly increasing. Every error is a one-line
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
+
+from typing import Any
 
 from gimbalstab.errors import ConfigError
 
@@ -76,3 +79,18 @@ def read_two_columns(path: str, *, key: str, columns: str) -> tuple[tuple[float,
     if len(first) < 2:
         raise ConfigError(f"{file} must hold at least 2 data rows ({columns}), found {len(first)}", key=key)
     return tuple(first), tuple(second)
+
+
+def read_json_table(path: str, *, key: str) -> dict[str, Any]:
+    """A JSON file holding one object (the keys of a TOML table); every error names ``key``."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8-sig"))
+    except FileNotFoundError:
+        raise ConfigError(f"file not found: {path}", key=key) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read {path}: {exc.__class__.__name__}", key=key) from None
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{path} is not valid JSON: {exc}", key=key) from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path} must hold one JSON object, found {type(data).__name__}", key=key)
+    return data

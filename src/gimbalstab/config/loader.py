@@ -44,9 +44,13 @@ def read_toml(path: Path, *, what: str = "config file") -> dict[str, Any]:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
 
 
+#: The JSON file of a [gimbal.lti] table; read once, its arrays are what a dump of the scenario writes.
+LTI_FILE_KEY = ("gimbal", "lti", "file")
+
+
 def _resolve_files(doc: dict[str, Any], base: Path) -> dict[str, Any]:
     """Make the data-file paths of a config file relative to that file's directory."""
-    for path in FILE_KEYS:
+    for path in (*FILE_KEYS, LTI_FILE_KEY):
         table: Any = doc
         for part in path[:-1]:
             table = table.get(part) if isinstance(table, dict) else None

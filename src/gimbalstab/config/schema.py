@@ -13,7 +13,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from gimbalstab import params
-from gimbalstab.config.datafiles import read_two_columns
+from gimbalstab.config.datafiles import read_json_table, read_two_columns
 from gimbalstab.config.faults import FaultTable, build_faults
 from gimbalstab.errors import ConfigError
 
@@ -40,6 +40,7 @@ class Lti(_Table):
     outputs: list[str] = []
     los_output: str = ""
     bearing_output: str = ""
+    file: str = ""  # a JSON object with any of the keys above, relative to the config file
 
 
 class Gimbal(_Table):
@@ -254,10 +255,27 @@ def _gimbal(table: Gimbal) -> params.GimbalParams:
             raise ConfigError("required key is missing (or give the plant as [gimbal.lti])", key="gimbal.inertia")
         return typing.cast(params.GimbalParams,
                            _construct(params.GimbalParams, table.model_dump(exclude_none=True), "gimbal"))
+    values = table.lti.model_dump()
+    file = values.pop("file")
+    given = _lti_file(file, values) if file else {}
     try:
-        return params.GimbalParams.from_lti(params.LtiBodyParams(**table.lti.model_dump()))
+        return params.GimbalParams.from_lti(params.LtiBodyParams(**{**values, **given}))
     except ConfigError as exc:
+        if exc.key in given:
+            raise ConfigError(f"{file}: {exc}", key="gimbal.lti.file") from None
         raise exc.with_prefix("gimbal.lti") from None
+
+
+def _lti_file(file: str, table: dict[str, Any]) -> dict[str, Any]:
+    """The keys of ``[gimbal.lti]`` that its JSON ``file`` holds; a key in both is refused."""
+    data = read_json_table(file, key="gimbal.lti.file")
+    for name in data:
+        if name not in table:
+            raise ConfigError(f"{file}: unknown key {name!r}; expected some of {', '.join(table)}",
+                              key="gimbal.lti.file")
+        if table[name] not in ([], ""):
+            raise ConfigError(f"is given in the table and in {file}: give it once", key=f"gimbal.lti.{name}")
+    return data
 
 
 #: The shortest step test (Fig. 8) that can show a rise and a settling, in sample periods.
