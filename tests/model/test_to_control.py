@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from unittest import mock
 
 import control
 import numpy as np
@@ -18,9 +19,20 @@ from tests._plants import two_mode
 FREQ = np.array([0.3, 3.0, 30.0, 100.0, 159.0, 166.0, 170.0, 199.0])  # Hz, below the 200 Hz Nyquist
 
 
+def _refuse_laub(self, x):  # noqa: ANN001, ANN202
+    raise ImportError("evaluated with python-control's own code, not slycot's")
+
+
 def _theirs(sys, freq_hz: np.ndarray) -> np.ndarray:
-    """python-control's response, (len(freq), outputs, inputs)."""
-    r = control.frequency_response(sys, 2 * np.pi * freq_hz)
+    """python-control's response, (len(freq), outputs, inputs), from its own solver.
+
+    With slycot installed, python-control evaluates a state space by Laub's method (slycot's
+    TB05AD), whose error on the sampled brassboard grows with frequency to 4.3e-10 relative at
+    199 Hz against a 40-digit evaluation, where ours is 4.4e-12: too coarse an oracle for 1e-10.
+    Its own fall-back (a linear solve per frequency) is the oracle here, slycot or not.
+    """
+    with mock.patch.object(control.StateSpace, "slycot_laub", _refuse_laub):
+        r = control.frequency_response(sys, 2 * np.pi * freq_hz)
     return np.moveaxis(np.asarray(r.complex).reshape(sys.noutputs, sys.ninputs, len(freq_hz)), -1, 0)
 
 
