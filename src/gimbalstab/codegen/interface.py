@@ -16,8 +16,8 @@ from gimbalstab.errors import ConfigError
 
 EXAMPLE_RATE = 0.005  # rad/s: the command of the examples, a small slew well inside the saturation
 
-INTERFACE = Template(
-    """/*
+#: The signals and the call order (placeholders filled by :meth:`Interface.comment`).
+INTERFACE_SIGNALS = """/*
  * INTERFACE
  *
  * Signals (all in volts, sampled once per period T = $period_ms ms):
@@ -39,7 +39,10 @@ INTERFACE = Template(
  *   Call ${name}_init once before the first sample. A late or missed call is not
  *   compensated: run ${name}_step at a fixed rate, from one context only.
  *
- * Faults (bits of state.fault, sticky until ${name}_reset; state.n_faults counts them):
+"""
+
+#: The fault bits of a fixed-gain controller; another controller passes its own to :meth:`Interface.comment`.
+FIXED_GAIN_FAULTS = """ * Faults (bits of state.fault, sticky until ${name}_reset; state.n_faults counts them):
  *   ${NAME}_FAULT_INPUT     z or cmd was not finite or outside |z| <= $z_limit V, |cmd| <= $cmd_limit V.
  *                           The sample was ignored and the last u returned again. One is harmless;
  *                           if they recur, check the gyro, the ADC and their wiring.
@@ -55,10 +58,13 @@ INTERFACE = Template(
  *                           re-initialises its estimator by itself after a run of violations
  *                           (state.n_reinits); if they recur, check the gimbal and the sensor.
  *
- * Design: $design
+"""
+
+INTERFACE_TAIL = """ * Design: $design
  * Margins at the plant input, with the modelled delay: $margins
  */"""
-)
+
+INTERFACE = Template(INTERFACE_SIGNALS + FIXED_GAIN_FAULTS + INTERFACE_TAIL)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -100,12 +106,16 @@ class Interface:
             raise ConfigError(f"must be >= 0 s, found {self.delay!r}", key="delay")
 
     def comment(self, *, name: str, period: float, saturation: float, z_limit: float, cmd_limit: float,
-                safe_output: float, input_fault_limit: int) -> str:
-        """The header's INTERFACE comment for controller ``name`` at ``period`` s."""
+                safe_output: float, input_fault_limit: int, faults: str = FIXED_GAIN_FAULTS) -> str:
+        """The header's INTERFACE comment for controller ``name`` at ``period`` s.
+
+        ``faults`` is the text of the fault bits, with the same placeholders as
+        :data:`FIXED_GAIN_FAULTS` (``$$NAME``, ``$$z_limit``, ``$$safe``, ...).
+        """
         rate = EXAMPLE_RATE
         apply = ("as soon as it is computed: the design assumes no delay" if self.delay == 0.0 else
                  f"{self.delay * 1e3:g} ms after sampling z in step 1 (the delay the design was made and checked for)")
-        return INTERFACE.substitute(
+        return Template(INTERFACE_SIGNALS + faults + INTERFACE_TAIL).substitute(
             name=name, NAME=name.upper(), period_ms=f"{period * 1e3:g}", rate_hz=f"{1.0 / period:g}",
             error_gain=f"{self.error_gain:g}", scale_factor=f"{self.scale_factor:g}", example_rate=f"{rate:g}",
             example_cmd=f"{rate * self.scale_factor:.6g}", u_max=f"{saturation:g}",

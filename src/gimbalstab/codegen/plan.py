@@ -66,21 +66,27 @@ class StepCost:
         The four comparisons of z and cmd with their spans and the two of the saturation.
     finiteness_tests
         ``isfinite`` on z, cmd and u_lin.
+    divisions, square_roots
+        Real divides and square roots (none in a fixed-gain step).
     """
 
     multiplications: int
     additions: int
     comparisons: int
     finiteness_tests: int
+    divisions: int = 0
+    square_roots: int = 0
 
     @property
     def flops(self) -> int:
-        """Multiplications plus additions: the usual flop count."""
-        return self.multiplications + self.additions
+        """Multiplications, additions, divisions and square roots, one flop each: the usual flop count."""
+        return self.multiplications + self.additions + self.divisions + self.square_roots
 
     def summary(self) -> str:
+        other = "".join(f", {n} {what}" for n, what in ((self.divisions, "divisions"),
+                                                         (self.square_roots, "square roots")) if n)
         return (
-            f"{self.flops} flops ({self.multiplications} multiplications, {self.additions} additions), "
+            f"{self.flops} flops ({self.multiplications} multiplications, {self.additions} additions{other}), "
             f"{self.comparisons} comparisons, {self.finiteness_tests} finiteness tests"
         )
 

@@ -92,6 +92,33 @@ ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd);
 """
 )
 
+#: The input gate at the top of every generated step: reject a sample with z or cmd not
+#: finite or outside its span, fail safe after an outage, restart after one, and hold the
+#: safe output after a state fault. It needs ``${name}_restart`` and the ``s->u_last``, ``fault``,
+#: ``n_faults``, ``outage`` and ``n_outages`` fields, and the constants Z_LIMIT, CMD_LIMIT, U_SAFE.
+INPUT_GATE = """    if (!(isfinite(z) && isfinite(cmd)) || z > Z_LIMIT || z < -Z_LIMIT || cmd > CMD_LIMIT || cmd < -CMD_LIMIT) {
+        s->fault |= ${NAME}_FAULT_INPUT;
+        s->n_faults++;
+        if (s->outage < ${NAME}_INPUT_FAULT_LIMIT) {
+            s->outage++;
+            if (s->outage == ${NAME}_INPUT_FAULT_LIMIT) { /* the held output is stale: fail safe */
+                s->fault |= ${NAME}_FAULT_OUTAGE;
+                s->n_outages++;
+                s->u_last = U_SAFE;
+            }
+        }
+        return s->u_last;
+    }
+    if (s->outage >= ${NAME}_INPUT_FAULT_LIMIT) {
+        ${name}_restart(s); /* trusted again after an outage: re-acquire from rest */
+    }
+    s->outage = 0u;
+    if (s->fault & ${NAME}_FAULT_STATE) {
+        s->n_faults++;
+        return s->u_last; /* U_SAFE, since the state fault */
+    }
+"""
+
 SOURCE = Template(
     """$provenance
 #include <math.h> /* isfinite (a macro: no libm is linked) */
@@ -131,28 +158,9 @@ void ${name}_reset(${name}_state *s)
 ${name}_real ${name}_step(${name}_state *s, ${name}_real z, ${name}_real cmd)
 {
 $declarations
-    if (!(isfinite(z) && isfinite(cmd)) || z > Z_LIMIT || z < -Z_LIMIT || cmd > CMD_LIMIT || cmd < -CMD_LIMIT) {
-        s->fault |= ${NAME}_FAULT_INPUT;
-        s->n_faults++;
-        if (s->outage < ${NAME}_INPUT_FAULT_LIMIT) {
-            s->outage++;
-            if (s->outage == ${NAME}_INPUT_FAULT_LIMIT) { /* the held output is stale: fail safe */
-                s->fault |= ${NAME}_FAULT_OUTAGE;
-                s->n_outages++;
-                s->u_last = U_SAFE;
-            }
-        }
-        return s->u_last;
-    }
-    if (s->outage >= ${NAME}_INPUT_FAULT_LIMIT) {
-        ${name}_restart(s); /* trusted again after an outage: re-acquire from x_c = 0 */
-    }
-    s->outage = 0u;
-    if (s->fault & ${NAME}_FAULT_STATE) {
-        s->n_faults++;
-        return s->u_last; /* U_SAFE, since the state fault */
-    }
-
+"""
+    + INPUT_GATE
+    + """
     u_lin = $output;
     if (!isfinite(u_lin)) {
         s->fault |= ${NAME}_FAULT_STATE;

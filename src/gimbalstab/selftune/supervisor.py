@@ -63,6 +63,7 @@ class Supervisor:
         self.period = period
         self.step_limit = spec.rate_limit * period  # Hz per sample
         self.lam = math.exp(-period / spec.return_time)  # the innovation watchdog's memory
+        self.return_threshold = spec.return_time - 1e-12  # s: trusted_for reaches return_time despite rounding
         self.reset()
 
     def reset(self) -> None:
@@ -112,7 +113,7 @@ class Supervisor:
             return self.mode
         settled = abs(target - self.frequency_hz) <= self.spec.settle_tolerance
         self.trusted_for = self.trusted_for + self.period if not reason and settled else 0.0
-        if self.trusted_for >= self.spec.return_time - 1e-12:
+        if self.trusted_for >= self.return_threshold:
             self._switch(SCHEDULED, "trusted", time)
         return self.mode
 

@@ -1,0 +1,94 @@
+"""The generated C of the self-tuning LQG, compiled and loaded, behind the Python controller protocol.
+
+As :mod:`gimbalstab.codegen.sil` does for the fixed-gain C: the sources and a shim that holds
+one ``<name>_state`` and reads its fields are compiled into a fresh temporary directory with
+the system's C compiler (``$CC`` or ``cc``, ``-std=c99 -O2``, linked with libm for ``sqrt``)
+and loaded with :mod:`ctypes`.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from gimbalstab.codegen import Provenance
+from gimbalstab.codegen.sil import SILError, _compile
+from gimbalstab.controllers.fixed_gain import FaultPolicy
+from gimbalstab.selftune.build import SelfTuneDesign
+from gimbalstab.selftune.c_emit import generate_selftune_c
+
+#: The fields the shim reads, as (name, C type of ctypes).
+FIELDS: tuple[tuple[str, type], ...] = (
+    ("estimate_hz", ctypes.c_double), ("spread_hz", ctypes.c_double), ("frequency_hz", ctypes.c_double),
+    ("innovation_ratio", ctypes.c_double), ("scheduled", ctypes.c_uint), ("reason", ctypes.c_uint),
+    ("switch_k", ctypes.c_ulong), ("n_switches", ctypes.c_ulong), ("n_fallbacks", ctypes.c_ulong),
+    ("n_changes", ctypes.c_ulong), ("fault", ctypes.c_uint), ("n_faults", ctypes.c_ulong),
+    ("outage", ctypes.c_uint), ("n_outages", ctypes.c_ulong),
+)
+_C_TYPES = {ctypes.c_double: "double", ctypes.c_uint: "unsigned int", ctypes.c_ulong: "unsigned long"}
+
+
+def _shim(name: str) -> str:
+    lines = [f'#include "{name}.h"', f"static {name}_state s;",
+             f"void sil_init(void) {{ {name}_init(&s); }}", f"void sil_reset(void) {{ {name}_reset(&s); }}",
+             f"double sil_step(double z, double cmd) {{ return {name}_step(&s, z, cmd); }}"]
+    lines += [f"{_C_TYPES[t]} sil_{f}(void) {{ return s.{f}; }}" for f, t in FIELDS]
+    return "\n".join(lines) + "\n"
+
+
+class CompiledSelfTune:
+    """A generated self-tuning LQG in a shared library: ``reset()``, ``step(z, cmd) -> u``, ``period``,
+    and :meth:`field` for any of :data:`FIELDS`."""
+
+    def __init__(self, library: Path, *, period: float) -> None:
+        self.lib = ctypes.CDLL(str(library))
+        self.period = period
+        self.lib.sil_step.restype = ctypes.c_double
+        self.lib.sil_step.argtypes = [ctypes.c_double, ctypes.c_double]
+        for f, t in FIELDS:
+            getattr(self.lib, f"sil_{f}").restype = t
+        self.lib.sil_init()
+
+    def reset(self) -> None:
+        self.lib.sil_reset()
+
+    def step(self, z: float, cmd: float) -> float:
+        return float(self.lib.sil_step(z, cmd))
+
+    def field(self, name: str) -> float:
+        """The state's field ``name`` (one of :data:`FIELDS`) after the last step."""
+        return getattr(self.lib, f"sil_{name}")()  # type: ignore[no-any-return]
+
+    @property
+    def friction_estimate(self) -> float:
+        return math.nan  # the state's T_f hat is not read back
+
+
+def compiled_selftune(design: SelfTuneDesign, *, name: str = "gs_selftune_sil",
+                      faults: FaultPolicy | None = None) -> CompiledSelfTune:
+    """Generate, compile and load the C of ``design``, a fresh library per call.
+
+    Raises
+    ------
+    SILError
+        When there is no C compiler or it fails; the message says which and why.
+    """
+    cc = os.environ.get("CC") or shutil.which("cc")
+    if not cc:
+        raise SILError("no C compiler found for the C runs: install cc or set $CC")
+    sources = generate_selftune_c(design, name=name, faults=faults,
+                                  provenance=Provenance(controller="sil", config_hash="0" * 64))
+    directory = Path(tempfile.mkdtemp(prefix="gimbalstab-sil-"))
+    try:  # the loaded library stays mapped once its file is gone
+        sources.write(directory)
+        (directory / "sil_shim.c").write_text(_shim(name), encoding="utf-8")
+        library = directory / f"lib{name}.so"
+        _compile([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"{name}.c", "sil_shim.c", "-o", library.name, "-lm"],
+                 directory)
+        return CompiledSelfTune(library, period=float(design.controller().period))
+    finally:
+        shutil.rmtree(directory, ignore_errors=True)
