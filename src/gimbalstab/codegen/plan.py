@@ -83,8 +83,8 @@ class StepCost:
         return self.multiplications + self.additions + self.divisions + self.square_roots
 
     def summary(self) -> str:
-        other = "".join(f", {n} {what}" for n, what in ((self.divisions, "divisions"),
-                                                         (self.square_roots, "square roots")) if n)
+        other = "".join(f", {n} {what}{'s' if n != 1 else ''}" for n, what in (
+            (self.divisions, "division"), (self.square_roots, "square root")) if n)
         return (
             f"{self.flops} flops ({self.multiplications} multiplications, {self.additions} additions{other}), "
             f"{self.comparisons} comparisons, {self.finiteness_tests} finiteness tests"

@@ -14,7 +14,9 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 from gimbalstab.codegen.emit import CSources, Provenance, generate_c
 from gimbalstab.controllers.fixed_gain import FaultPolicy
@@ -32,6 +34,9 @@ unsigned long sil_n_faults(void) {{ return s.n_faults; }}
 unsigned int sil_outage(void) {{ return s.outage; }}
 unsigned long sil_n_outages(void) {{ return s.n_outages; }}
 """
+
+
+T = TypeVar("T")
 
 
 class SILError(GimbalstabError, RuntimeError):
@@ -89,20 +94,35 @@ def compiled_controller(
     SILError
         When there is no C compiler or it fails; the message says which and why.
     """
-    cc = os.environ.get("CC") or shutil.which("cc")
-    if not cc:
-        raise SILError("no C compiler found for the C runs: install cc or set $CC")
     sources: CSources = generate_c(
         form, name=name, real=real, provenance=Provenance(controller="sil", config_hash="0" * 64), faults=faults,
         monitor=monitor,
     )
+    return compile_and_load(sources, shim=SHIM.format(name=name),
+                            load=lambda library: CompiledController(library, period=form.period))
+
+
+def compile_and_load(sources: CSources, *, shim: str, load: Callable[[Path], T], libraries: tuple[str, ...] = ()) -> T:
+    """Compile ``sources`` and ``shim`` into a shared library in a fresh temporary directory and return ``load(it)``.
+
+    ``libraries`` are linked after the objects (e.g. ``("-lm",)``).
+
+    Raises
+    ------
+    SILError
+        When there is no C compiler or it fails; the message says which and why.
+    """
+    cc = os.environ.get("CC") or shutil.which("cc")
+    if not cc:
+        raise SILError("no C compiler found for the C runs: install cc or set $CC")
     directory = Path(tempfile.mkdtemp(prefix="gimbalstab-sil-"))
     try:  # the loaded library stays mapped once its file is gone
         sources.write(directory)
-        (directory / "sil_shim.c").write_text(SHIM.format(name=name), encoding="utf-8")
-        library = directory / f"lib{name}.so"
-        _compile([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"{name}.c", "sil_shim.c", "-o", library.name], directory)
-        return CompiledController(library, period=form.period)
+        (directory / "sil_shim.c").write_text(shim, encoding="utf-8")
+        library = directory / f"lib{sources.name}.so"
+        _compile([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"{sources.name}.c", "sil_shim.c", "-o", library.name,
+                  *libraries], directory)
+        return load(library)
     finally:
         shutil.rmtree(directory, ignore_errors=True)
 

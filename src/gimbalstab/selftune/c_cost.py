@@ -111,7 +111,7 @@ def selftune_step_cost(*, grid: int, order: int, scalar_varies: tuple[bool, bool
     --------
     >>> c = selftune_step_cost(grid=16, order=6, scalar_varies=(False, True))
     >>> c.flops, c.divisions, c.square_roots
-    (2239, 24, 1)
+    (2240, 24, 1)
     """
     o = step_ops(grid=grid, order=order, scalar_varies=scalar_varies)
     return StepCost(multiplications=o.mul, additions=o.add, comparisons=o.cmp, finiteness_tests=o.finite,

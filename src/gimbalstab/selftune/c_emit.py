@@ -120,7 +120,7 @@ def generate_selftune_c(design: SelfTuneDesign, *, name: str, provenance: Proven
     tables = selftune_tables(design)
     n, m = est.K.shape
     fb, T, u_max = design.fallback, float(ctrl.period), float(design.fallback.saturation)
-    varies = tuple(bool(np.any(np.diff(tables[k]) != 0.0)) for k in ("G_U", "G_C"))
+    varies = (bool(np.any(np.diff(tables["G_U"]) != 0.0)), bool(np.any(np.diff(tables["G_C"]) != 0.0)))
     cost = selftune_step_cost(grid=n, order=m, scalar_varies=varies)
     constants = {
         "error_gain": float(fb.error_gain), "u_max_literal": u_max, "z_limit_literal": policy.z_limit,

@@ -10,26 +10,24 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
+from typing import Any
 
 from gimbalstab.codegen import Provenance
-from gimbalstab.codegen.sil import SILError, _compile
+from gimbalstab.codegen.sil import compile_and_load
 from gimbalstab.controllers.fixed_gain import FaultPolicy
 from gimbalstab.selftune.build import SelfTuneDesign
 from gimbalstab.selftune.c_emit import generate_selftune_c
 
 #: The fields the shim reads, as (name, C type of ctypes).
-FIELDS: tuple[tuple[str, type], ...] = (
+FIELDS: tuple[tuple[str, type[ctypes._SimpleCData[Any]]], ...] = (
     ("estimate_hz", ctypes.c_double), ("spread_hz", ctypes.c_double), ("frequency_hz", ctypes.c_double),
     ("innovation_ratio", ctypes.c_double), ("scheduled", ctypes.c_uint), ("reason", ctypes.c_uint),
     ("switch_k", ctypes.c_ulong), ("n_switches", ctypes.c_ulong), ("n_fallbacks", ctypes.c_ulong),
     ("n_changes", ctypes.c_ulong), ("fault", ctypes.c_uint), ("n_faults", ctypes.c_ulong),
     ("outage", ctypes.c_uint), ("n_outages", ctypes.c_ulong),
 )
-_C_TYPES = {ctypes.c_double: "double", ctypes.c_uint: "unsigned int", ctypes.c_ulong: "unsigned long"}
+_C_TYPES: dict[type[ctypes._SimpleCData[Any]], str] = {ctypes.c_double: "double", ctypes.c_uint: "unsigned int", ctypes.c_ulong: "unsigned long"}
 
 
 def _shim(name: str) -> str:
@@ -61,7 +59,7 @@ class CompiledSelfTune:
 
     def field(self, name: str) -> float:
         """The state's field ``name`` (one of :data:`FIELDS`) after the last step."""
-        return getattr(self.lib, f"sil_{name}")()  # type: ignore[no-any-return]
+        return float(getattr(self.lib, f"sil_{name}")())
 
     @property
     def friction_estimate(self) -> float:
@@ -74,21 +72,11 @@ def compiled_selftune(design: SelfTuneDesign, *, name: str = "gs_selftune_sil",
 
     Raises
     ------
-    SILError
+    gimbalstab.codegen.sil.SILError
         When there is no C compiler or it fails; the message says which and why.
     """
-    cc = os.environ.get("CC") or shutil.which("cc")
-    if not cc:
-        raise SILError("no C compiler found for the C runs: install cc or set $CC")
     sources = generate_selftune_c(design, name=name, faults=faults,
                                   provenance=Provenance(controller="sil", config_hash="0" * 64))
-    directory = Path(tempfile.mkdtemp(prefix="gimbalstab-sil-"))
-    try:  # the loaded library stays mapped once its file is gone
-        sources.write(directory)
-        (directory / "sil_shim.c").write_text(_shim(name), encoding="utf-8")
-        library = directory / f"lib{name}.so"
-        _compile([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"{name}.c", "sil_shim.c", "-o", library.name, "-lm"],
-                 directory)
-        return CompiledSelfTune(library, period=float(design.controller().period))
-    finally:
-        shutil.rmtree(directory, ignore_errors=True)
+    period = float(design.controller().period)
+    return compile_and_load(sources, shim=_shim(name), libraries=("-lm",),
+                            load=lambda library: CompiledSelfTune(library, period=period))

@@ -356,11 +356,7 @@ static void ${name}_restart(${name}_state *s)
 void ${name}_init(${name}_state *s)
 {
     ${name}_reset(s);
-    s->n_faults = 0ul;
-    s->n_outages = 0ul;
-    s->n_switches = 0ul;
-    s->n_fallbacks = 0ul;
-    s->n_changes = 0ul;
+    s->n_faults = s->n_outages = s->n_switches = s->n_fallbacks = s->n_changes = 0ul;
 }
 
 void ${name}_reset(${name}_state *s)
