@@ -26,7 +26,8 @@ from gimbalstab.controllers.fixed_gain import FaultPolicy
 from gimbalstab.errors import ConfigError
 from gimbalstab.selftune.build import SelfTuneDesign
 from gimbalstab.selftune.c_cost import selftune_step_cost
-from gimbalstab.selftune.c_templates import FAULTS, HEADER, PROVENANCE, SOURCE
+from gimbalstab.selftune.c_header import FAULTS, HEADER, PROVENANCE
+from gimbalstab.selftune.c_templates import SOURCE
 
 Array = np.ndarray
 
