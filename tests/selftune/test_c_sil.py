@@ -25,7 +25,7 @@ from gimbalstab.selftune.c_emit import generate_selftune_c
 from gimbalstab.selftune.c_sil import CompiledSelfTune, compiled_selftune
 from gimbalstab.selftune.supervisor import SCHEDULED
 from gimbalstab.sim import sampled_plant, simulate
-from tests.codegen._sil import STRICT, compile_c
+from tests.codegen._sil import DRIVER, SANITIZE, STRICT, compile_c, compiler, run_driver
 
 RTOL = 1e-12  # relative, per sample, to |u| + u_max
 U_MAX = 10.0
@@ -142,8 +142,28 @@ def test_the_sources_compile_cleanly_and_the_example_runs(design, tmp_path: Path
                                                                               config_hash="0" * 64))
     src.write(tmp_path)
     compile_c([*STRICT, "-O2", "-c", "gs_selftune.c"], cwd=tmp_path)
-    compile_c(["-std=c99", "-O2", "main_example.c", "gs_selftune.c", "-o", "example", "-lm"], cwd=tmp_path)
-    out = subprocess.run([str(tmp_path / "example")], capture_output=True, text=True, timeout=30).stdout
+    build = next(line for line in src.example.splitlines() if line.startswith(" *   cc "))[len(" *   "):]
+    proc = subprocess.run(build.replace("cc ", f"{compiler()} ", 1), shell=True, cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)  # the command the example's comment gives, as given
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
     assert out.count("u = ") == 10 and "fault 0x1 at sample 5" in out
     assert "#define GS_SELFTUNE_GRID 16" in src.header and "#define GS_SELFTUNE_ORDER 6" in src.header
     assert "malloc" not in src.source and "static const gs_selftune_real AD[16][36]" in src.source
+
+
+def test_it_runs_clean_under_the_sanitizers(runs, design, compiled, tmp_path: Path):
+    """AddressSanitizer and UBSan on the closed-loop inputs, a NaN, an outage and a reset; the same u as -O2."""
+    _, _, c, _ = runs
+    name = "gs_selftune_asan"
+    generate_selftune_c(design, name=name, provenance=Provenance(controller="test", config_hash="0" * 64)) \
+        .write(tmp_path)
+    (tmp_path / "driver.c").write_text(DRIVER.replace("NAME", name), encoding="utf-8")
+    compile_c([*STRICT, *SANITIZE, "driver.c", f"{name}.c", "-o", "driver", "-lm"], cwd=tmp_path)
+    inputs = c.inputs[:300] + [(float("nan"), 0.0)] + [(20.0, 0.0)] * 4 + c.inputs[300:600]
+    lines = [f"{z!r} {cmd!r}" for z, cmd in inputs]
+    u, fault, n_faults, n_outages = run_driver(tmp_path / "driver", lines[:450] + ["reset"] + lines[450:])
+    assert n_faults[-1] == 5 and n_outages[-1] == 1 and fault[-1] == 0  # the reset cleared the bits
+    compiled.lib.sil_init()
+    u_o2 = _replay(compiled, inputs[:450])
+    np.testing.assert_allclose(u[:450], u_o2, rtol=0, atol=RTOL * (np.max(np.abs(u_o2)) + U_MAX))

@@ -167,6 +167,6 @@ def generate_selftune_c(design: SelfTuneDesign, *, name: str, provenance: Proven
         for k, v in tables.items())
     source = SOURCE.substitute(common, provenance=provenance_for(f"{name}.c"), tables=text,
                                **{k: _literal(float(v), f"selftune.{k}") for k, v in constants.items()})
-    example = EXAMPLE.substitute(common)
+    example = EXAMPLE.substitute(common, link=" -lm")  # sqrt
     files = {f"{name}.h": header, f"{name}.c": source, f"{EXAMPLE_STEM}.c": example}
     return CSources(name=name, real="double", header=header, source=source, example=example, cost=cost, files=files)
