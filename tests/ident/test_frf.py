@@ -62,9 +62,9 @@ def test_noise_free_loop_gives_the_exact_response() -> None:
     "n, band, zero_r, message",
     [
         (300, (5.0, 400.0), False, "shorter than two periods"),
-        (1900, (5.0, 400.0), False, "at least 10 are needed"),
+        (2100, (5.0, 400.0), False, "at least 11 are needed"),
         (2000, (450.0, 490.0), False, "no power in the band"),
-        (2000, (5.0, 400.0), True, "no power in the band"),
+        (2400, (5.0, 400.0), True, "no power in the band"),
     ],
 )
 def test_bad_logs_are_named_errors(n: int, band: tuple[float, float], zero_r: bool, message: str) -> None:

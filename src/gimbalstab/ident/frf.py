@@ -125,7 +125,7 @@ def estimate_frf(
     Raises
     ------
     ConfigError
-        The log holds fewer than two excitation periods past the transient, or is shorter than two periods of the band's
+        The log holds fewer than three excitation periods past the transient, or is shorter than two periods of the band's
         lowest frequency; the band holds no excitation; the coherence is below 0.5 at more
         than 90 % of the band's lines.
 
@@ -148,9 +148,9 @@ def estimate_frf(
                           f"band's lowest frequency {low:g} Hz", key="log")
     periods = n // P
     sos, drop = highpass(low_hz=low, period=period, samples_per_period=P)
-    if periods < drop + 2:
-        raise ConfigError(f"the log holds {n / P:.3g} excitation periods of {P * period:.4g} s; at least {drop + 2} "
-                          f"are needed ({drop} transient, two averaged)", key="log")
+    if periods < drop + 3:
+        raise ConfigError(f"the log holds {n / P:.3g} excitation periods of {P * period:.4g} s; at least {drop + 3} "
+                          f"are needed ({drop} transient, three averaged)", key="log")
     # One high-pass on r, u and z alike leaves S_rz / S_ru unchanged, and keeps the LOS drift
     # below the band from leaking into the band through the boxcar's sidelobes.
     r_, u_, z_ = (scipy.signal.sosfilt(sos, x)[drop * P : periods * P] for x in (r, u, z))
@@ -173,7 +173,10 @@ def estimate_frf(
     n_d = periods - drop
     # E|Z - G U|^2: what of z the excitation does not explain, through the estimated G
     S_ee = np.maximum(S_zz - 2.0 * np.real(np.conj(G) * S_uz) + np.abs(G) ** 2 * S_uu, 0.0)
-    sigma = np.sqrt(S_ee * S_rr / (n_d * np.abs(S_ru) ** 2))  # var(G_hat) = S_ee / (n_d S_uu^r)
+    # var(G_hat) = S_ee / (n_d S_uu^r). S_ee is a scaled chi-square of 2 (n_d - 1) degrees of freedom
+    # of mean (n_d - 1) / n_d of the truth, so E[|G_hat - G|^2 / sigma^2] = n_d / (n_d - 2) with n_d;
+    # with n_d - 2, 1 / sigma^2, the fit's weight, is unbiased (the sample maximum likelihood's correction).
+    sigma = np.sqrt(S_ee * S_rr / ((n_d - 2) * np.abs(S_ru) ** 2))
     coherence = np.clip(np.abs(S_rz) ** 2 / (S_rr * S_zz), 0.0, 1.0)
     good = float(np.mean(coherence >= MIN_COHERENCE))
     if check_coherence and good < MIN_COHERENT_FRACTION:
