@@ -10,13 +10,16 @@ Not a test: it prints figures and never fails on a time.
 
     python benchmarks/bench_identify.py [--json]
 
-With ``--damping SUBSTEPS`` it measures instead how well the mode's damping is recovered at that
-many plant substeps, on seeds 1 to 5 (about 10 s a seed at 64): the error in % and in standard
-errors, and the friction damping b the fit found. ``--friction coulomb|none|viscous`` chooses the
-truth's friction (the preset's Coulomb law; none; a linear damper of 70 in-oz s/rad), and
-``--seconds`` the experiment's length.
+With ``--damping SUBSTEPS`` it measures instead how well the plant is recovered at that many
+plant substeps, on seeds 1 to 5 (a few seconds a seed at 64): every parameter's error in % and
+in standard errors, and the friction damping b the fit found. ``--gimbal brassboard|two_mode``
+chooses the gimbal (``examples/two_mode.toml``), ``--friction coulomb|none|viscous`` the truth's
+friction (the preset's Coulomb law; none; a linear damper of 70 in-oz s/rad), ``--seconds`` the
+experiment's length, ``--rms`` the excitation's, and ``--rate-bias`` the experiment's rate bias
+in rad/s (default: ``run_experiment``'s, 6 rms of the base rate; 0: none).
 
-    python benchmarks/bench_identify.py --damping 64 [--friction coulomb|none|viscous] [--seconds 30]
+    python benchmarks/bench_identify.py --damping 64 [--gimbal brassboard|two_mode]
+        [--friction coulomb|none|viscous] [--seconds 30] [--rms 2] [--rate-bias 0]
 """
 
 from __future__ import annotations
@@ -25,11 +28,13 @@ import argparse
 import json
 import time
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from gimbalstab.config import load_scenario
+from gimbalstab.config.loader import read_toml
 from gimbalstab.ident import ExcitationSpec, PlantStructure, design_excitation, fit_structure, frf_of_log, identify
 from gimbalstab.ident import run_experiment, validate
 
@@ -53,18 +58,36 @@ FRICTION = {
 }
 
 
-def damping_recovery(substeps: int, friction: str, seeds: range, *, seconds: int = 30) -> list[dict[str, float]]:
-    """Per seed: the brassboard mode's damping error (%, standard errors) and the fitted b, at ``substeps``."""
-    s = load_scenario(overrides={"sampling": {"substeps": substeps}, "friction": FRICTION[friction]})
-    true = s.gimbal.modes[0].damping
-    e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0,
-                                         periods=seconds, sample_period=s.sampling.period))
+TWO_MODE = Path(__file__).resolve().parents[1] / "examples" / "two_mode.toml"
+
+
+def recovery(gimbal: str, substeps: int, friction: str, seeds: range, *, seconds: int = 30, rms: float = 2.0,
+             rate_bias: float | None = None) -> list[dict[str, Any]]:
+    """Per seed: every parameter's error (%, standard errors), the fitted b and the rate bias, at ``substeps``."""
+    doc = read_toml(TWO_MODE) if gimbal == "two_mode" else {}
+    doc["sampling"] = {**doc.get("sampling", {}), "substeps": substeps}
+    doc["friction"] = FRICTION[friction]
+    s = load_scenario(overrides=doc)
+    T = s.sampling.period
+    e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=0.95 * 0.5 / T, rms=rms, period_s=1.0,
+                                         periods=seconds, sample_period=T))
+    kckt = s.actuator.torque_gain
+    truth = {"rigid_body_gain": kckt / s.gimbal.inertia}
+    for i, m in enumerate(s.gimbal.modes):
+        truth.update({f"modes[{i}].frequency_hz": m.frequency_hz, f"modes[{i}].damping": m.damping,
+                      f"modes[{i}].gain_per_volt": m.modal_gain * kckt})
     rows = []
     for seed in seeds:
-        result = identify(run_experiment(s, e, rng=np.random.default_rng(seed)), scenario=s, modes=1)
-        zeta, se = result.parameter("modes[0].damping")
-        rows.append({"seed": seed, "damping": zeta, "error_percent": 100.0 * (zeta - true) / true,
-                     "error_sigma": (zeta - true) / se, "friction_damping": result.parameter("friction_damping")[0]})
+        log = run_experiment(s, e, rng=np.random.default_rng(seed), rate_bias=rate_bias)
+        result = identify(log, scenario=s, modes=len(s.gimbal.modes))
+        row: dict[str, Any] = {"seed": seed, "rate_bias": log.meta["rate_bias"]["rate"],
+                               "reversals": log.meta["rate_bias"]["relative_rate_reversals"],
+                               "friction_damping": result.parameter("friction_damping")[0],
+                               "chi2_reduced": result.fit.chi2_reduced}
+        for name, true in truth.items():
+            value, se = result.parameter(name)
+            row[name] = {"error_percent": 100.0 * (value - true) / true, "error_sigma": (value - true) / se}
+        rows.append(row)
     return rows
 
 
@@ -75,18 +98,24 @@ def main() -> None:
     ap.add_argument("--damping", type=int, metavar="SUBSTEPS", help="measure the damping's recovery instead")
     ap.add_argument("--friction", choices=sorted(FRICTION), default="coulomb")
     ap.add_argument("--seconds", type=int, default=30, help="length of the --damping experiments, s")
+    ap.add_argument("--gimbal", choices=("brassboard", "two_mode"), default="brassboard")
+    ap.add_argument("--rms", type=float, default=2.0, help="rms of the --damping experiments' excitation, V")
+    ap.add_argument("--rate-bias", type=float, default=None, help="rate bias of the --damping experiments, rad/s")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the brassboard's near-Nyquist ConfigWarning
     if args.damping is not None:
-        rows = damping_recovery(args.damping, args.friction, range(1, 6), seconds=args.seconds)
+        rows = recovery(args.gimbal, args.damping, args.friction, range(1, 6), seconds=args.seconds, rms=args.rms,
+                        rate_bias=args.rate_bias)
         if args.json:
             print(json.dumps(rows))
             return
-        print(f"brassboard, {args.seconds} s, {args.damping} substeps, friction {args.friction}: the mode's damping "
-              "(true 0.01)")
+        print(f"{args.gimbal}, {args.seconds} s, {args.rms:g} V rms, {args.damping} substeps, friction "
+              f"{args.friction}, rate bias {rows[0]['rate_bias']:.3g} rad/s: error in % / in standard errors")
+        names = [k for k in rows[0] if isinstance(rows[0][k], dict)]
+        print("  seed  " + "  ".join(f"{n:>22}" for n in names) + "   b in-oz s/rad  reversals")
         for r in rows:
-            print(f"  seed {r['seed']}: {r['error_percent']:+6.1f} %  {r['error_sigma']:+5.1f} sigma  "
-                  f"b = {r['friction_damping']:6.1f} in-oz s/rad")
+            cells = "  ".join(f"{r[n]['error_percent']:+9.2f} % {r[n]['error_sigma']:+6.1f} s" for n in names)
+            print(f"  {r['seed']:4d}  {cells}   {r['friction_damping']:13.1f}  {r['reversals']:9d}")
         return
     s = load_scenario()
     e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0, periods=30,

@@ -160,6 +160,7 @@ def test_an_frf_csv_is_fitted(tmp_path, capsys) -> None:
         (["--band", "1", "300"], "--band: needs 0 < low < high < Nyquist = 200 Hz, found [1.0, 300.0]"),
         (["--duration", "1"], "--duration: must be an integer >= 2"),
         (["--rms", "-1"], "--rms: must be a finite number > 0"),
+        (["--rate-bias", "fast"], "--rate-bias: must be a rate in rad/s or 'auto', found 'fast'"),
     ],
 )
 def test_bad_experiment_options_give_one_line_and_write_nothing(tmp_path, capsys, argv, message) -> None:
@@ -197,9 +198,12 @@ def test_validate_writes_its_fits_and_figure(logged, identified, tmp_path, capsy
     code, stdout, err = run(["validate", str(identified), str(out / "experiment.csv"), "--out", str(report),
                              "--figure"], capsys)
     assert code == 0, err
-    assert "noise limit" in stdout and "plant + friction damping b = " in stdout
+    # under the rate bias the friction is a constant torque: b is zero to within its noise, and a
+    # plant with b is simulated only when it came out positive
+    b = strict_json(identified.with_suffix(".json"))["parameters"]["friction_damping"]["value"]
+    assert "noise limit" in stdout and ("plant + friction damping b = " in stdout) == (b > 0)
     doc = strict_json(report)
-    assert [m["label"].split(" ")[0] for m in doc["models"]] == ["plant", "plant"]
+    assert [m["label"].split(" ")[0] for m in doc["models"]] == ["plant"] * (1 + (b > 0))
     assert doc["periods_averaged"] == 4 and doc["lines"] == 186
     for m in doc["models"]:
         assert m["period_fit_percent"] > 0.0 and m["frf_fit_percent"] > 0.0
@@ -292,5 +296,6 @@ def test_the_readme_walk_through_runs(tmp_path, capsys, monkeypatch) -> None:
         assert code == 0, (command, err)
     mode = strict_json(tmp_path / "plant.json")["physical"]["modes"][0]
     assert mode["frequency_hz"]["value"] == pytest.approx(140.0, rel=0.01)
-    assert len(strict_json(tmp_path / "plant_validation.json")["models"]) == 2
+    b = strict_json(tmp_path / "plant.json")["parameters"]["friction_damping"]["value"]
+    assert len(strict_json(tmp_path / "plant_validation.json")["models"]) == 1 + (b > 0)
     assert (tmp_path / "c_plant" / "gs_lqg.c").is_file()

@@ -1,8 +1,9 @@
 """Recovery from simulated closed-loop experiments: friction, base motion and gyro noise on.
 
 A 30 s multisine (5 Hz to 95 % of Nyquist, 2 V rms, one-second periods) under the default
-stabilising PI, on the brassboard and on the two-mode gimbal, five seeds each. Reduced size
-for CI: the plant takes 16 substeps per sample instead of the preset's 64.
+stabilising PI and its default rate bias, on the brassboard and on the two-mode gimbal, five
+seeds each. Reduced size for CI: the plant takes 16 substeps per sample instead of the
+preset's 64; two seeds of the brassboard run at 64.
 """
 
 from __future__ import annotations
@@ -46,19 +47,17 @@ def test_identify_recovers_the_plant_within_tolerance_and_three_standard_errors(
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 3])
-def test_at_the_presets_substeps_frequency_and_gains_still_hold(seed: int) -> None:
-    """At 64 substeps the rigid body, the frequency and the modal gain meet their tolerances.
+def test_at_the_presets_substeps_the_plant_is_recovered_as_well(seed: int) -> None:
+    """At 64 substeps every parameter meets its tolerance and lies within 3 standard errors.
 
-    The damping does not on these two seeds (+27 % and -23 %, 4.7 and 3.9 standard errors;
-    docs/identification.md, "What friction does to the mode"), so it is not asserted here.
+    These two seeds put the damping at +27 % and -23 % (4.7 and 3.9 standard errors) without the
+    rate bias (docs/identification.md, "What friction does to the mode").
     """
     s = load()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConfigWarning)
         result = identify(experiment(s, seconds=30, seed=seed), scenario=s, modes=1)
     for name, true in true_theta(s).items():
-        if name.endswith("damping"):
-            continue
         value, se = result.parameter(name)
         tol = TOLERANCE[name.split(".")[-1]]
         assert abs(value - true) <= tol * abs(true) and abs(value - true) <= 3.0 * se, (name, value, true, se)

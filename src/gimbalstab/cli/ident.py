@@ -49,6 +49,8 @@ def experiment(
     duration: float = typer.Option(30.0, "--duration", help="Length of the experiment, s (whole periods)."),
     kp: float = typer.Option(DEFAULT_KP, "--kp", help="Proportional gain of the stabilising PI, V/V."),
     integral_corner: float = typer.Option(DEFAULT_INTEGRAL_CORNER_HZ, "--integral-corner", help="Integral corner of the PI, Hz."),
+    rate_bias: str = typer.Option("auto", "--rate-bias", help="Constant rate the PI holds, rad/s, so that the friction "
+                                  "never reverses; 'auto': 6 rms of the base rate; 0: none."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the base motion and gyro noise (default: config's)."),
 ) -> None:
     """Design an excitation and run the identification experiment on the simulator, in closed loop."""
@@ -67,10 +69,11 @@ def experiment(
     if not (kp > 0 and integral_corner > 0):
         raise ConfigError(f"the stabilising PI needs kp > 0 and an integral corner > 0 Hz, found {kp}, "
                           f"{integral_corner}", key="--kp")
+    bias = _parse_rate_bias(rate_bias)
     excitation = design_excitation(spec)
     rng = np.random.default_rng(s.simulation.seed if seed is None else seed)
     with progress_display() as bar:
-        log = run_experiment(s, excitation, rng=rng, kp=kp, integral_corner_hz=integral_corner,
+        log = run_experiment(s, excitation, rng=rng, kp=kp, integral_corner_hz=integral_corner, rate_bias=bias,
                              config_hash=config_hash(scenario_to_dict(s)), progress=lambda f: bar("experiment", f))
     written = log.save(out)
     table = out / "excitation.csv"
@@ -82,7 +85,22 @@ def experiment(
     typer.echo(f"{signal.value}: {len(excitation.lines_hz)} lines in [{low:g}, {high:g}] Hz, {rms:g} V rms, "
                f"{spec.periods} periods of {period:g} s at T = {T:g} s; u saturated "
                f"{100 * log.meta['saturated_fraction']:.2f} % of the time")
+    b = log.meta["rate_bias"]
+    typer.echo(f"rate bias {b['rate']:.3g} rad/s (travel {b['travel_rad']:.3g} rad); the friction's relative rate "
+               f"reversed {b['relative_rate_reversals']} times after the dropped periods")
     typer.echo(f"wrote {', '.join(p.name for p in written)} to {out}/")
+
+
+def _parse_rate_bias(text: str) -> float | None:
+    if text == "auto":
+        return None
+    try:
+        rate = float(text)
+    except ValueError:
+        raise ConfigError(f"must be a rate in rad/s or 'auto', found {text!r}", key="--rate-bias") from None
+    if not np.isfinite(rate):
+        raise ConfigError(f"must be a finite rate in rad/s or 'auto', found {text!r}", key="--rate-bias")
+    return rate
 
 
 def _parse_modes(modes: str) -> int | Literal["auto"]:
@@ -150,7 +168,9 @@ def identify(
         truth = linear_truth(s, result.frf.frequency_hz) if log.meta.get("config_hash") == config_hash(
             scenario_to_dict(s)) else None
         bias = closed_loop_bias(result.frf, truth) if truth is not None else None
-        coulomb = s.friction.law != "coulomb_viscous" or s.friction.coulomb_torque > 0
+        rate_bias = log.meta.get("rate_bias")
+        reversals = rate_bias.get("relative_rate_reversals", 1) if isinstance(rate_bias, dict) else 1  # unknown: 1
+        coulomb = (s.friction.law != "coulomb_viscous" or s.friction.coulomb_torque > 0) and reversals != 0
     text = plant_toml(result, source=data.name)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")

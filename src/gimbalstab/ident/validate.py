@@ -1,7 +1,7 @@
 """``validate``: the identified plant simulated on the logged excitation, and how well it fits the log.
 
 The plant runs on the simulator in the experiment's closed loop (the stabilising PI of the
-log's sidecar, the logged excitation r added to its command, the same saturation), without
+log's sidecar with its rate bias, the logged excitation r added to its command, the same saturation), without
 friction, base motion or gyro noise, and optionally with the viscous friction damping the fit
 found. Its gyro-error reading is compared with the logged z by the NRMSE fit of MATLAB's
 ``compare`` (:func:`~gimbalstab.ident.fit.fit_percent`) three ways:
@@ -43,6 +43,7 @@ from gimbalstab.ident.fit import fit_percent
 from gimbalstab.ident.frf import FRFEstimate, highpass
 from gimbalstab.ident.identify import frf_of_log
 from gimbalstab.ident.model import PlantStructure
+from gimbalstab.ident.ratebias import RateBias
 from gimbalstab.params import Scenario
 from gimbalstab.params_library import ViscousFrictionParams
 from gimbalstab.sim import sampled_plant
@@ -176,6 +177,7 @@ def validate(
         raise ConfigError(f"is {T!r} s, but the log was sampled at {log.period!r} s (its sidecar's period)",
                           key="sampling.period")
     kp, corner = _controller(log.meta)
+    bias = RateBias.from_meta(log.meta)
     frf = frf_of_log(log)
     exc = log.meta["excitation"]
     P = int(round(float(exc["period_s"]) / T))
@@ -221,7 +223,7 @@ def validate(
 
         plant = sampled_plant(s, friction=b > 0, base_motion=False, gyro_noise=False)
         res = injected_loop(s, plant, log.r, rng=np.random.default_rng(0), kp=kp, integral_corner_hz=corner,
-                            progress=part)
+                            rate_bias=bias, progress=part)
         simulated = periods_of(res.measurement)
         structure = PlantStructure(scenario=s, modes=len(s.gimbal.modes), friction_damping=True)
         G = structure.response(structure.theta_of(s.gimbal, friction_damping=b), frf.frequency_hz)
