@@ -82,6 +82,7 @@ def recovery(gimbal: str, substeps: int, friction: str, seeds: range, *, seconds
         result = identify(log, scenario=s, modes=len(s.gimbal.modes))
         row: dict[str, Any] = {"seed": seed, "rate_bias": log.meta["rate_bias"]["rate"],
                                "reversals": log.meta["rate_bias"]["relative_rate_reversals"],
+                               "least_relative_rate": log.meta["rate_bias"]["relative_rate_least"],
                                "friction_damping": result.parameter("friction_damping")[0],
                                "chi2_reduced": result.fit.chi2_reduced}
         for name, true in truth.items():
@@ -112,10 +113,11 @@ def main() -> None:
         print(f"{args.gimbal}, {args.seconds} s, {args.rms:g} V rms, {args.damping} substeps, friction "
               f"{args.friction}, rate bias {rows[0]['rate_bias']:.3g} rad/s: error in % / in standard errors")
         names = [k for k in rows[0] if isinstance(rows[0][k], dict)]
-        print("  seed  " + "  ".join(f"{n:>22}" for n in names) + "   b in-oz s/rad  reversals")
+        print("  seed  " + "  ".join(f"{n:>22}" for n in names) + "   b in-oz s/rad  reversals  least rate, rad/s")
         for r in rows:
             cells = "  ".join(f"{r[n]['error_percent']:+9.2f} % {r[n]['error_sigma']:+6.1f} s" for n in names)
-            print(f"  {r['seed']:4d}  {cells}   {r['friction_damping']:13.1f}  {r['reversals']:9d}")
+            print(f"  {r['seed']:4d}  {cells}   {r['friction_damping']:13.1f}  {r['reversals']:9d}  "
+                  f"{r['least_relative_rate']:+.3f}")
         return
     s = load_scenario()
     e = design_excitation(ExcitationSpec(band_low_hz=5.0, band_high_hz=190.0, rms=2.0, period_s=1.0, periods=30,

@@ -31,6 +31,8 @@ def test_the_default_bias_is_six_rms_of_the_base_rate_from_the_shaping_filters_s
     # the draw's rms over 30 s of a process correlated over about a second: within ~10 %;
     # the excitation's rigid-body rate (about 6 mrad/s) adds 0.2 %
     assert rate == pytest.approx(RATE_BIAS_RMS * rms, rel=0.1)
+    linear = load({"sampling": {"substeps": 4}, "friction": {"coulomb_torque": 0.0}})  # no Coulomb part: no bias
+    assert default_rate(linear, excitation(linear, seconds=30)) == 0.0
 
 
 def test_under_the_default_bias_the_friction_never_reverses_and_without_it_the_experiment_warns() -> None:

@@ -50,7 +50,7 @@ def experiment(
     kp: float = typer.Option(DEFAULT_KP, "--kp", help="Proportional gain of the stabilising PI, V/V."),
     integral_corner: float = typer.Option(DEFAULT_INTEGRAL_CORNER_HZ, "--integral-corner", help="Integral corner of the PI, Hz."),
     rate_bias: str = typer.Option("auto", "--rate-bias", help="Constant rate the PI holds, rad/s, so that the friction "
-                                  "never reverses; 'auto': 6 rms of the base rate; 0: none."),
+                                  "never reverses; 'auto': 6 rms of the base rate (0 without Coulomb friction); 0: none."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the base motion and gyro noise (default: config's)."),
 ) -> None:
     """Design an excitation and run the identification experiment on the simulator, in closed loop."""

@@ -145,8 +145,12 @@ def default_rate(scenario: Scenario, excitation: Excitation) -> float:
 
     The base rate's rms is that of one draw of the config's base motion over the experiment's
     length (its own generator, seed 0: the experiment's streams are untouched); the excitation's
-    rigid-body rate is (K_c K_T / J) times the integral of r over one period.
+    rigid-body rate is (K_c K_T / J) times the integral of r over one period. 0 when the friction
+    has no Coulomb part (``friction.coulomb_torque = 0``): a linear friction needs no bias, and a
+    viscous one would carry b w_0 of torque (70 in-oz s/rad at 0.54 rad/s saturates the brassboard).
     """
+    if scenario.friction.coulomb_torque == 0.0:
+        return 0.0
     plant = sampled_plant(scenario)
     T = scenario.sampling.period
     base = 0.0
