@@ -50,7 +50,7 @@ def test_identify_recovers_the_plant_within_tolerance_and_three_standard_errors(
 def test_at_the_presets_substeps_the_plant_is_recovered_as_well(seed: int) -> None:
     """At 64 substeps every parameter meets its tolerance and lies within 3 standard errors.
 
-    These two seeds put the damping at +27 % and -23 % (4.7 and 3.9 standard errors) without the
+    These two seeds put the damping at +27 % and -23 % (4.5 and 3.8 standard errors) without the
     rate bias (docs/identification.md, "What friction does to the mode").
     """
     s = load()
