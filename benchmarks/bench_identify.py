@@ -144,7 +144,7 @@ def main() -> None:
     print(f"  fit, 1 mode         {t_fit * 1e3:8.1f} ms  ({t_fit / t_frf:.1f} x the FRF)")
     print(f"  identify, 1 mode    {t_all * 1e3:8.1f} ms  ({t_all / TARGET:.3f} of the {TARGET:g} s target)")
     print(f"  identify, auto 0-4  {t_auto * 1e3:8.1f} ms  ({t_auto / TARGET:.3f} of the target)")
-    print(f"  validate, 2 models  {t_val * 1e3:8.1f} ms  ({t_val / t_exp:.1f} x the experiment)")
+    print(f"  validate            {t_val * 1e3:8.1f} ms  ({t_val / t_exp:.1f} x the experiment; b = {b:.3g})")
 
 
 if __name__ == "__main__":

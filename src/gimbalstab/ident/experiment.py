@@ -65,7 +65,7 @@ class ExperimentLog:
         T, the loop's sample period, s.
     meta
         The sidecar: excitation (signal, band, rms, period, periods, lines), the
-        stabilising controller, the rate bias (rate rad/s, ramp s, travel rad, and the
+        stabilising controller, the rate bias (rate rad/s, ramp s, lead-in s, travel rad, and the
         friction's relative rate after the dropped periods: its least value in the bias's
         direction, rad/s, and its reversals), the config hash; plain JSON data.
     """
