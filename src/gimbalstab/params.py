@@ -98,35 +98,41 @@ class FrictionParams:
 
     The default law is the smoothed Coulomb T_f = T_o clip((x1 - base_rate)/eps, -1, 1)
     (docs/model.md). Every law shares T_o as its Coulomb level; the others' extra
-    parameters are in their own sub-tables. Every sub-table is range-checked; the checks
-    against T_o (breakaway >= T_o) apply to the selected law only.
+    parameters are in their own sub-tables: a field each for the six laws of
+    ``FRICTION_LAWS``, and ``tables`` for any law added to the registry of
+    :mod:`gimbalstab.model.friction.registry`. :meth:`table` reads either. Every sub-table
+    is range-checked; the checks against T_o (a sub-table's ``check_friction``, e.g.
+    breakaway >= T_o) apply to the selected law only.
     """
 
     coulomb_torque: float  # T_o, in-oz
     smoothing_rate: float  # eps, rad/s
-    law: str = "coulomb"  # one of FRICTION_LAWS
+    law: str = "coulomb"  # one of FRICTION_LAWS or of the names in ``tables``
     relative_rate: str = "los"  # "los": LOS rate - base (Fig. 1); "bearing": rigid-body rate - base
     coulomb_viscous: ViscousFrictionParams = field(default_factory=ViscousFrictionParams)
     stribeck: StribeckParams = field(default_factory=StribeckParams)
     dahl: DahlParams = field(default_factory=DahlParams)
     lugre: LuGreParams = field(default_factory=LuGreParams)
     karnopp: KarnoppParams = field(default_factory=KarnoppParams)
+    # (name, sub-table) of each law beyond FRICTION_LAWS; written as [friction.<name>]
+    tables: tuple[tuple[str, object], ...] = field(default=(), metadata={"law_tables": True})
 
     def __post_init__(self) -> None:
         check_finite(self)
         nonnegative(self, "coulomb_torque")
         positive(self, "smoothing_rate")
-        one_of(self, "law", FRICTION_LAWS)
+        one_of(self, "law", FRICTION_LAWS + tuple(name for name, _ in self.tables))
         one_of(self, "relative_rate", RELATIVE_RATES)
-        if self.law in ("stribeck", "lugre", "karnopp"):
-            ts = getattr(self, self.law).breakaway_torque
-            if ts < self.coulomb_torque:
-                raise ConfigError(
-                    f"must be >= friction.coulomb_torque = {self.coulomb_torque}, found {ts!r}",
-                    key=f"{self.law}.breakaway_torque",
-                )
-        if self.law in ("dahl", "lugre") and not self.coulomb_torque > 0:
-            raise ConfigError(f"must be > 0 for law = {self.law!r}, found {self.coulomb_torque!r}", key="coulomb_torque")
+        check = getattr(self.table(self.law), "check_friction", None)
+        if check is not None:
+            check(law=self.law, coulomb_torque=self.coulomb_torque)
+
+    def table(self, law: str) -> object | None:
+        """The ``[friction.<law>]`` sub-table of ``law``; None for a law without one (``coulomb``)."""
+        for name, table in self.tables:
+            if name == law:
+                return table
+        return getattr(self, law) if law in FRICTION_LAWS and law != "coulomb" else None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, fields
 
 from gimbalstab.errors import ConfigError
 
+#: The laws whose sub-tables FrictionParams names; the registry (model.friction.registry) lists all laws.
 FRICTION_LAWS = ("coulomb", "coulomb_viscous", "stribeck", "dahl", "lugre", "karnopp")
 RELATIVE_RATES = ("los", "bearing")
 BASE_MOTION_MODELS = ("shaped", "psd_table", "sinusoids", "recorded")
@@ -70,6 +71,19 @@ def _same_length(obj: object, first: str, *others: str) -> None:
             raise ConfigError(f"must have as many entries as {first} ({n}), found {len(getattr(obj, name))}", key=name)
 
 
+def breakaway_at_least(table: object, *, law: str, coulomb_torque: float) -> None:
+    """Refuse a breakaway torque T_s below the Coulomb level T_o, keyed ``<law>.breakaway_torque``."""
+    ts = getattr(table, "breakaway_torque")
+    if ts < coulomb_torque:
+        raise ConfigError(f"must be >= friction.coulomb_torque = {coulomb_torque}, found {ts!r}", key=f"{law}.breakaway_torque")
+
+
+def coulomb_positive(*, law: str, coulomb_torque: float) -> None:
+    """Refuse T_o <= 0 for a law that divides by it, keyed ``coulomb_torque``."""
+    if not coulomb_torque > 0:
+        raise ConfigError(f"must be > 0 for law = {law!r}, found {coulomb_torque!r}", key="coulomb_torque")
+
+
 @dataclass(frozen=True, kw_only=True)
 class ViscousFrictionParams:
     """[friction.coulomb_viscous]: T_f = T_o clip(v/eps, -1, 1) + b v."""
@@ -95,6 +109,10 @@ class StribeckParams:
         positive(self, "breakaway_torque", "stribeck_rate", "exponent")
         nonnegative(self, "viscous_coefficient")
 
+    def check_friction(self, *, law: str, coulomb_torque: float) -> None:
+        """The checks against ``[friction]`` when this law is selected: T_s >= T_o."""
+        breakaway_at_least(self, law=law, coulomb_torque=coulomb_torque)
+
 
 @dataclass(frozen=True, kw_only=True)
 class DahlParams:
@@ -106,6 +124,10 @@ class DahlParams:
     def __post_init__(self) -> None:
         check_finite(self)
         positive(self, "stiffness", "exponent")
+
+    def check_friction(self, *, law: str, coulomb_torque: float) -> None:
+        """The checks against ``[friction]`` when this law is selected: T_o > 0."""
+        coulomb_positive(law=law, coulomb_torque=coulomb_torque)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -124,6 +146,11 @@ class LuGreParams:
         positive(self, "breakaway_torque", "stribeck_rate", "exponent", "stiffness")
         nonnegative(self, "damping", "viscous_coefficient")
 
+    def check_friction(self, *, law: str, coulomb_torque: float) -> None:
+        """The checks against ``[friction]`` when this law is selected: T_s >= T_o and T_o > 0."""
+        breakaway_at_least(self, law=law, coulomb_torque=coulomb_torque)
+        coulomb_positive(law=law, coulomb_torque=coulomb_torque)
+
 
 @dataclass(frozen=True, kw_only=True)
 class KarnoppParams:
@@ -137,6 +164,10 @@ class KarnoppParams:
         check_finite(self)
         positive(self, "breakaway_torque", "zero_rate_band")
         nonnegative(self, "viscous_coefficient")
+
+    def check_friction(self, *, law: str, coulomb_torque: float) -> None:
+        """The checks against ``[friction]`` when this law is selected: T_s >= T_o."""
+        breakaway_at_least(self, law=law, coulomb_torque=coulomb_torque)
 
 
 @dataclass(frozen=True, kw_only=True)

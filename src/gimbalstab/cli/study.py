@@ -36,7 +36,7 @@ def friction(
     out: Path = typer.Option(Path("results/study_friction"), "--out", parser=out_path, metavar="<path>", help="Directory for the figures, study.json and the table."),
     duration: float | None = typer.Option(None, "--duration", help="Simulated time of each run, s (default 20)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random stream (default 1); shared by all runs."),
-    laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: all six)."),
+    laws: str | None = typer.Option(None, "--laws", help="Friction laws, comma-separated (default: every registered law)."),
     design: list[Path] | None = typer.Option(None, "--design", help=BOTH_HELP),
     other_plant: bool = typer.Option(False, "--other-plant", help=OTHER_PLANT_HELP),
     html: bool = typer.Option(

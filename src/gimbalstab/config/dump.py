@@ -45,7 +45,13 @@ def scenario_to_toml(scenario: params.Scenario) -> str:
 def _plain(value: Any) -> Any:
     """Dataclasses as dicts (without the fields read from a file), tuples as lists; floats kept."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in written_fields(value)}
+        out: dict[str, Any] = {}
+        for f in written_fields(value):
+            if f.metadata.get("law_tables"):  # FrictionParams.tables: each (name, table) as its own sub-table
+                out.update({name: _plain(sub) for name, sub in getattr(value, f.name)})
+            else:
+                out[f.name] = _plain(getattr(value, f.name))
+        return out
     if isinstance(value, tuple | list):
         return [_plain(v) for v in value]
     return value

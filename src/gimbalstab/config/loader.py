@@ -12,7 +12,7 @@ from typing import Any
 
 from gimbalstab import params
 from gimbalstab.config.faults import build_faults
-from gimbalstab.config.schema import FILE_KEYS, ScenarioFile, build_scenario
+from gimbalstab.config.schema import FILE_KEYS, ScenarioFile, build_scenario, with_law_tables
 from gimbalstab.model.faults import Fault
 from gimbalstab.errors import ConfigError
 from gimbalstab.params_gimbal import written_fields
@@ -189,7 +189,7 @@ def load_scenario(
 
 
 def _document(config: Path | None, *, preset: str, overrides: dict[str, Any] | None) -> dict[str, Any]:
-    data = read_toml(preset_path(preset))
+    data = with_law_tables(read_toml(preset_path(preset)))  # a registered law's table may be set too
     if config is not None:
         data = _overlay_doc(data, _resolve_files(read_toml(Path(config)), Path(config).parent))
     if overrides:
@@ -229,7 +229,9 @@ def _table_to_dict(table: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in written_fields(table):
         v = getattr(table, f.name)
-        if dataclasses.is_dataclass(v):
+        if f.metadata.get("law_tables"):  # FrictionParams.tables: each (name, table) as its own sub-table
+            out.update({name: _table_to_dict(sub) for name, sub in v})
+        elif dataclasses.is_dataclass(v):
             out[f.name] = _table_to_dict(v)
         elif isinstance(v, tuple):
             out[f.name] = [_table_to_dict(e) if dataclasses.is_dataclass(e) else e for e in v]

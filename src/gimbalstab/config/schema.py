@@ -7,15 +7,18 @@ too; this module only guarantees that every table and key is known and typed.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, create_model
 
 from gimbalstab import params
 from gimbalstab.config.datafiles import read_json_table, read_two_columns
 from gimbalstab.config.faults import FaultTable, build_faults
 from gimbalstab.errors import ConfigError
+from gimbalstab.model.friction import registry
+from gimbalstab.model.friction.registry import FrictionLawEntry
 
 
 class _Table(BaseModel):
@@ -61,49 +64,6 @@ class Actuator(_Table):
     amplifier_gain: float
     torque_constant: float
     saturation: float
-
-
-class CoulombViscous(_Table):
-    viscous_coefficient: float
-
-
-class Stribeck(_Table):
-    breakaway_torque: float
-    stribeck_rate: float
-    exponent: float
-    viscous_coefficient: float
-
-
-class Dahl(_Table):
-    stiffness: float
-    exponent: float
-
-
-class LuGre(_Table):
-    breakaway_torque: float
-    stribeck_rate: float
-    exponent: float
-    stiffness: float
-    damping: float
-    viscous_coefficient: float
-
-
-class Karnopp(_Table):
-    breakaway_torque: float
-    zero_rate_band: float
-    viscous_coefficient: float
-
-
-class Friction(_Table):
-    law: Literal["coulomb", "coulomb_viscous", "stribeck", "dahl", "lugre", "karnopp"]
-    relative_rate: Literal["los", "bearing"]
-    coulomb_torque: float
-    smoothing_rate: float
-    coulomb_viscous: CoulombViscous
-    stribeck: Stribeck
-    dahl: Dahl
-    lugre: LuGre
-    karnopp: Karnopp
 
 
 class PsdTable(_Table):
@@ -186,7 +146,7 @@ class ScenarioFile(_Table):
     gimbal: Gimbal
     gyro: Gyro
     actuator: Actuator
-    friction: Friction
+    friction: dict[str, Any]  # its layout comes from the friction-law registry: scenario_file_model()
     base_motion: BaseMotion
     gyro_noise: GyroNoise
     estimator: Estimator
@@ -196,6 +156,51 @@ class ScenarioFile(_Table):
     monitor: Monitor
     faults: list[FaultTable] = []
     selftune: dict[str, Any] = {}  # read and checked by `gimbalstab selftune` (config.selftune); others ignore it
+
+
+def law_table_defaults(table: type) -> dict[str, Any]:
+    """A law's ``[friction.<law>]`` table as its parameter dataclass's defaults (the registry gives every field one)."""
+    return dataclasses.asdict(table())
+
+
+def with_law_tables(doc: dict[str, Any]) -> dict[str, Any]:
+    """``doc`` (a preset) with the default table of each registered law it lacks, so a config may set its keys."""
+    friction = dict(doc.get("friction", {}))
+    for e in registry.laws():
+        if e.table is not None and e.name not in friction:
+            friction[e.name] = law_table_defaults(e.table)
+    return {**doc, "friction": friction}
+
+
+def _law_table(table: type) -> tuple[type, Any]:
+    """A ``[friction.<law>]`` model from the law's parameter dataclass: its fields, types and defaults."""
+    hints = typing.get_type_hints(table)
+    fields: dict[str, Any] = {name: (hints[name], v) for name, v in law_table_defaults(table).items()}
+    model = create_model(table.__name__, __base__=_Table, **fields)
+    return model, model()
+
+
+@functools.cache
+def _scenario_file_model(laws: tuple[FrictionLawEntry, ...]) -> type[ScenarioFile]:
+    tables = {e.name: _law_table(e.table) for e in laws if e.table is not None}
+    fields: dict[str, Any] = {
+        "law": (Literal[tuple(e.name for e in laws)], ...),
+        "relative_rate": (Literal["los", "bearing"], ...),
+        "coulomb_torque": (float, ...),
+        "smoothing_rate": (float, ...),
+        **tables,
+    }
+    friction = create_model("Friction", __base__=_Table, **fields)
+    return create_model("ScenarioFile", __base__=ScenarioFile, friction=(friction, ...))
+
+
+def scenario_file_model() -> type[ScenarioFile]:
+    """The TOML layout with ``[friction]`` derived from the friction-law registry as it is now.
+
+    ``law`` is one of the registered names and each law's ``[friction.<law>]`` sub-table has
+    its parameter dataclass's fields; a sub-table whose fields all have defaults may be left out.
+    """
+    return _scenario_file_model(registry.laws())
 
 
 _TARGETS: dict[str, type] = {
@@ -235,11 +240,13 @@ def _first_error(exc: ValidationError) -> ConfigError:
 def build_scenario(data: dict[str, Any]) -> params.Scenario:
     """Validate a merged TOML document and build the frozen :class:`~gimbalstab.params.Scenario`."""
     try:
-        doc = ScenarioFile.model_validate(data)
+        doc = scenario_file_model().model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc) from None
+    dumped = {name: getattr(doc, name).model_dump() for name in _TARGETS if name != "gimbal"}
+    dumped["friction"] = _law_tables(dumped["friction"])
     tables: dict[str, Any] = {
-        name: _gimbal(doc.gimbal) if name == "gimbal" else _construct(target, getattr(doc, name).model_dump(), name)
+        name: _gimbal(doc.gimbal) if name == "gimbal" else _construct(target, dumped[name], name)
         for name, target in _TARGETS.items()
     }
     scenario = params.Scenario(**tables)
@@ -349,6 +356,17 @@ def _construct(target: type, data: dict[str, Any], key: str) -> Any:
         return target(**kwargs)
     except ConfigError as exc:
         raise _file_key(exc, target, kwargs).with_prefix(key) from None
+
+
+def _law_tables(friction: dict[str, Any]) -> dict[str, Any]:
+    """``[friction]`` with the sub-tables of laws beyond FRICTION_LAWS built and moved to ``tables``."""
+    out, tables = dict(friction), []
+    for e in registry.laws():
+        if e.table is not None and e.name not in params.FRICTION_LAWS:
+            tables.append((e.name, _construct(e.table, out.pop(e.name), f"friction.{e.name}")))
+    if tables:
+        out["tables"] = tuple(tables)
+    return out
 
 
 def _tuple_item(hint: Any) -> type | None:

@@ -32,7 +32,7 @@ from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fix
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
-from gimbalstab.params_library import FRICTION_LAWS
+from gimbalstab.model.friction import registry
 from gimbalstab.report import study_figures as sf
 from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import json_safe, write_json
@@ -41,9 +41,6 @@ from gimbalstab.sim import SimResult, sampled_plant, simulate
 
 #: The controllers of every row, keyed as in ``study.json``, with their display names.
 CONTROLLERS: dict[str, str] = {"no_control": "no control", "pi_notch": "PI + notch", "lqg": "LQG"}
-
-#: Laws that need the bearing rate whatever the scenario says (Karnopp must stick the rate it sees).
-BEARING_ONLY = ("karnopp",)
 
 Progress = Callable[[str, float], None]
 
@@ -55,7 +52,7 @@ class LawResult:
     Attributes
     ----------
     law
-        One of :data:`gimbalstab.params_library.FRICTION_LAWS`.
+        One of the registered laws (:func:`gimbalstab.model.friction.registry.law_names`).
     scenario
         The scenario the runs used: the base one with ``friction.law`` (and, for Karnopp,
         ``friction.relative_rate``) replaced.
@@ -102,25 +99,26 @@ def parse_laws(text: str | None) -> tuple[str, ...]:
     ('dahl', 'coulomb')
     """
     if text is None:
-        return FRICTION_LAWS
+        return registry.law_names()
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     return check_laws(names)
 
 
 def check_laws(laws: Sequence[str]) -> tuple[str, ...]:
-    """``laws`` as a tuple, if each is a known friction law given once; else a ConfigError keyed ``laws``."""
+    """``laws`` as a tuple, if each is a registered friction law given once; else a ConfigError keyed ``laws``."""
+    known = registry.law_names()
     if not laws:
-        raise ConfigError(f"needs at least one friction law of {', '.join(FRICTION_LAWS)}", key="laws")
+        raise ConfigError(f"needs at least one friction law of {', '.join(known)}", key="laws")
     for name in laws:
-        if name not in FRICTION_LAWS:
-            raise ConfigError(f"unknown friction law {name!r}; expected some of {', '.join(FRICTION_LAWS)}", key="laws")
+        if name not in known:
+            raise ConfigError(f"unknown friction law {name!r}; expected some of {', '.join(known)}", key="laws")
         if list(laws).count(name) > 1:
             raise ConfigError(f"friction law {name!r} is given more than once", key="laws")
     return tuple(laws)
 
 
 def law_scenario(base: Scenario, law: str) -> Scenario:
-    """``base`` with ``friction.law = law``: Karnopp on the bearing rate, the others on the base's rate.
+    """``base`` with ``friction.law = law``: a law that sticks (Karnopp) on the bearing rate, the others on the base's.
 
     The law's parameters are those of the base scenario's ``[friction.<law>]`` sub-table
     (the preset's defaults unless the user's config overrides them).
@@ -132,7 +130,7 @@ def law_scenario(base: Scenario, law: str) -> Scenario:
     'bearing'
     """
     check_laws([law])
-    rate = "bearing" if law in BEARING_ONLY else base.friction.relative_rate
+    rate = "bearing" if registry.entry(law).bearing_only else base.friction.relative_rate
     friction = dataclasses.replace(base.friction, law=law, relative_rate=rate)
     with warnings.catch_warnings():  # the base has warned already; only the friction changes here
         warnings.simplefilter("ignore", ConfigWarning)
@@ -143,10 +141,11 @@ def law_parameters(scenario: Scenario) -> dict[str, Any]:
     """The friction parameters the scenario's law uses, as in its TOML tables."""
     f = scenario.friction
     out: dict[str, Any] = {"coulomb_torque": f.coulomb_torque}
-    if f.law in ("coulomb", "coulomb_viscous", "stribeck"):
+    if "smoothing_rate" in {field.name for field in dataclasses.fields(registry.entry(f.law).law)}:
         out["smoothing_rate"] = f.smoothing_rate
-    if f.law != "coulomb":
-        out.update(dataclasses.asdict(getattr(f, f.law)))
+    table = f.table(f.law)
+    if table is not None:
+        out.update(dataclasses.asdict(table))  # type: ignore[call-overload]
     return out
 
 
@@ -219,7 +218,7 @@ def friction_study(
     scenario: Scenario,
     pi_spec: PINotchSpec,
     *,
-    laws: Sequence[str] = FRICTION_LAWS,
+    laws: Sequence[str] | None = None,
     lqg_form: FixedGainForm | None = None,
     progress: Progress | None = None,
 ) -> FrictionStudy:
@@ -233,7 +232,7 @@ def friction_study(
     pi_spec
         The PI + notch baseline (e.g. :func:`gimbalstab.config.designs.load_pi_design`).
     laws
-        Friction laws to run, in order (default: all six).
+        Friction laws to run, in order (default: every registered law).
     lqg_form
         The LQG to run, in the fixed-gain form (e.g. a design file's); None runs the
         paper's LQG designed for the scenario (kept as the study's ``design`` either way).
@@ -254,7 +253,7 @@ def friction_study(
     >>> study.rows[0]["lqg_beats_none"]
     True
     """
-    laws = check_laws(laws)
+    laws = check_laws(registry.law_names() if laws is None else laws)
     check_design_period(pi_spec, scenario.sampling.period)
     sim = scenario.simulation
     design = design_scenario(scenario)  # eq. (1) with the estimator's tau: the same for every law
@@ -281,7 +280,7 @@ def friction_study(
         "period": scenario.sampling.period,
         "substeps": scenario.sampling.substeps,
         "relative_rate": scenario.friction.relative_rate,
-        "bearing_only_laws": list(BEARING_ONLY),
+        "bearing_only_laws": [e.name for e in registry.laws() if e.bearing_only],
         "estimator_friction_time_constant": scenario.estimator.friction_time_constant,
         "estimator_process_noise_psd": scenario.estimator.process_noise_psd,
         "pi_design": {

@@ -19,7 +19,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from gimbalstab.errors import ReportError
-from gimbalstab.params_library import FRICTION_LAWS
+from gimbalstab.model.friction import registry
 from gimbalstab.report.files import read_json, read_png, read_provenance, read_run, write_provenance
 from gimbalstab.report.interactive import LQG_COLOR, MARK_COLOR, MRAD, NONE_COLOR, TRUTH_COLOR, finish_layout
 from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
@@ -79,8 +79,9 @@ def load_study_bundle(directory: Path) -> StudyBundle:
     path = directory / "study.json"
     summary = read_json(path, required=("settings", "laws", "lqg_loses_to_none", "lqg_loses_to_pi"))
     rows = summary["laws"]
-    if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) and r.get("law") in FRICTION_LAWS for r in rows):
-        raise ReportError(f"{path}: 'laws' must be a non-empty list of rows, each with its law, one of {', '.join(FRICTION_LAWS)}")
+    known = registry.law_names()
+    if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) and r.get("law") in known for r in rows):
+        raise ReportError(f"{path}: 'laws' must be a non-empty list of rows, each with its law, one of {', '.join(known)}")
     provenance, config_toml = read_provenance(directory)
     runs = {r["law"]: {key: read_run(directory / "runs" / r["law"] / key) for key in CONTROLLERS} for r in rows}
     stems = tuple(f"friction_{r['law']}" for r in rows) + ("friction_summary",)

@@ -28,8 +28,8 @@ Inside :func:`advance` each array is taken out of its record once: an array pass
 inlined helper, or read from a record, at every sample would cost reference counting
 there, which is why the per-sample steps are written out in its loop.
 
-Adding a friction law: give it a code in :mod:`gimbalstab.sim.kernel_friction` and a branch
-of its ``friction_torque``; the packing reads ``law.code`` and ``law.params``.
+Adding a friction law: its entry in :mod:`gimbalstab.model.friction.registry` gives it a code
+and a compiled step (docs/architecture.md); the packing reads ``law.code`` and ``law.params``.
 """
 
 from __future__ import annotations

@@ -4,9 +4,10 @@ Every law is a frozen dataclass with one interface, so the reference loop and a
 compiled kernel can drive any of them the same way:
 
 ``code: ClassVar[int]``
-    Which law, for a kernel's dispatch (table below).
+    Which law, for a kernel's dispatch: its place in the registry
+    (:mod:`gimbalstab.model.friction.registry`), which sets it.
 ``params -> np.ndarray``
-    The law's parameters as a 1-D float64 array, in the layout below.
+    The law's parameters as a 1-D float64 array, in the layout its class's docstring gives.
 ``state_size: ClassVar[int]`` and ``initial_state() -> np.ndarray``
     The law's internal state is explicit: a float64 array of that length (empty for
     memoryless laws), zero at the start of a run.
@@ -19,22 +20,10 @@ compiled kernel can drive any of them the same way:
     not modified. T_f opposes the relative rate: the plant sees net torque
     ``K_c K_T u - T_f``.
 
-========  =================  ====  =====================================================
-code      law                state params
-========  =================  ====  =====================================================
-0         coulomb            -     [T_o, eps]
-1         coulomb_viscous    -     [T_o, eps, b]
-2         stribeck           -     [T_c, T_s, v_s, delta, b, eps]
-3         dahl               [T]   [T_c, sigma, alpha]
-4         lugre              [z]   [T_c, T_s, v_s, delta, sigma0, sigma1, sigma2]
-5         karnopp            -     [T_c, T_s, b, dv]
-========  =================  ====  =====================================================
-
-Mirroring a law in a kernel: hold ``params`` and ``state`` as float64 arrays, switch on
-``code``, and reproduce ``step`` line for line (each is a few scalar operations with
-``exp``/``expm1``; Dahl and LuGre use the exact exponential update of
-:func:`gimbalstab.model.friction.dynamic._relax`). A test should drive the kernel and
-``step`` with the same rates and compare to rtol 1e-12.
+The laws, their parameter tables and their compiled steps are listed once, in
+:mod:`gimbalstab.model.friction.registry`; each class's docstring gives its ``params``
+layout. A law's ``*_step`` function is both its reference and its compiled step, so the
+kernel and ``step`` agree to rounding (a test drives both with the same rates).
 
 The relative rate is ``c . x - base_rate`` with ``c`` from :meth:`~gimbalstab.model.plant.StateMap.relative_rate`:
 the LOS rate x1 (the paper's Fig. 1, the default) or the bearing rate x1 + x3 / w_r^2.
@@ -52,6 +41,7 @@ from typing import ClassVar, Protocol
 
 import numpy as np
 
+from gimbalstab.model.friction import registry
 from gimbalstab.model.friction.coulomb import CoulombViscous, SmoothedCoulomb, Stribeck, stribeck_level
 from gimbalstab.model.friction.dynamic import Dahl, LuGre
 from gimbalstab.model.friction.karnopp import Karnopp
@@ -77,7 +67,12 @@ class FrictionLaw(Protocol):
 
 
 def friction_law(p: FrictionParams) -> FrictionLaw:
-    """The law that ``p.law`` names, with its parameters.
+    """The law that ``p.law`` names, with its parameters (from the registry).
+
+    Raises
+    ------
+    ConfigError
+        Keyed ``friction.law``, if no registered law has that name.
 
     Examples
     --------
@@ -86,43 +81,9 @@ def friction_law(p: FrictionParams) -> FrictionLaw:
     >>> law.code, law.state_size
     (4, 1)
     """
-    To, eps = p.coulomb_torque, p.smoothing_rate
-    if p.law == "coulomb":
-        return SmoothedCoulomb(coulomb_torque=To, smoothing_rate=eps)
-    if p.law == "coulomb_viscous":
-        return CoulombViscous(
-            coulomb_torque=To, smoothing_rate=eps, viscous_coefficient=p.coulomb_viscous.viscous_coefficient
-        )
-    if p.law == "stribeck":
-        s = p.stribeck
-        return Stribeck(
-            coulomb_torque=To,
-            breakaway_torque=s.breakaway_torque,
-            stribeck_rate=s.stribeck_rate,
-            exponent=s.exponent,
-            viscous_coefficient=s.viscous_coefficient,
-            smoothing_rate=eps,
-        )
-    if p.law == "dahl":
-        return Dahl(coulomb_torque=To, stiffness=p.dahl.stiffness, exponent=p.dahl.exponent)
-    if p.law == "lugre":
-        g = p.lugre
-        return LuGre(
-            coulomb_torque=To,
-            breakaway_torque=g.breakaway_torque,
-            stribeck_rate=g.stribeck_rate,
-            exponent=g.exponent,
-            stiffness=g.stiffness,
-            damping=g.damping,
-            viscous_coefficient=g.viscous_coefficient,
-        )
-    k = p.karnopp
-    return Karnopp(
-        coulomb_torque=To,
-        breakaway_torque=k.breakaway_torque,
-        viscous_coefficient=k.viscous_coefficient,
-        zero_rate_band=k.zero_rate_band,
-    )
+    e = registry.entry(p.law)
+    law: FrictionLaw = e.law.from_table(p, p.table(e.name))  # type: ignore[attr-defined]
+    return law
 
 
 __all__ = [
@@ -135,6 +96,7 @@ __all__ = [
     "SmoothedCoulomb",
     "Stribeck",
     "friction_law",
+    "registry",
     "stick_torque",
     "stribeck_level",
 ]

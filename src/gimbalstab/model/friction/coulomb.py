@@ -1,33 +1,80 @@
 """Memoryless friction laws: smoothed Coulomb, Coulomb + viscous, Stribeck.
 
 Each is a function of the held relative rate alone, so its state is empty and the
-torque it holds over a substep is exactly the law evaluated at that rate.
+torque it holds over a substep is exactly the law evaluated at that rate. Each law's
+``*_step`` function is its one implementation: the class's ``step`` calls it, and the
+compiled kernel compiles it (``register_jitable``: plain Python here, inlined by numba there).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from functools import cached_property
+from typing import Any, ClassVar
 
 import numpy as np
+from numba.extending import register_jitable
 
 from gimbalstab.params import FrictionParams
+from gimbalstab.params_library import StribeckParams, ViscousFrictionParams
 
 Array = np.ndarray
 _EMPTY = np.zeros(0)
 _EMPTY.setflags(write=False)
 
 
+@register_jitable
 def _sat(x: float) -> float:
+    """x clipped to [-1, 1] (branches, which predict well: a substep is mostly saturated like the last)."""
     return 1.0 if x > 1.0 else -1.0 if x < -1.0 else x
 
 
+@register_jitable
+def coulomb_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """:class:`SmoothedCoulomb`: T_o sat(v / eps), ``p = [T_o, eps]``; the state ``s`` passes through."""
+    return p[0] * _sat(rel / p[1]), s
+
+
+@register_jitable
+def coulomb_viscous_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """:class:`CoulombViscous`: T_o sat(v / eps) + b v, ``p = [T_o, eps, b]``."""
+    return p[0] * _sat(rel / p[1]) + p[2] * rel, s
+
+
+@register_jitable
+def _level(v: float, tc: float, ts: float, vs: float, delta: float) -> float:
+    """g(v) = T_c + (T_s - T_c) exp(-|v / v_s|^delta), in-oz (positional, for compiled callers)."""
+    return tc + (ts - tc) * math.exp(-(abs(v / vs) ** delta))
+
+
+@register_jitable
+def stribeck_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """:class:`Stribeck`: sat(v / eps) g(v) + b v, ``p = [T_c, T_s, v_s, delta, b, eps]``."""
+    return _sat(rel / p[5]) * _level(rel, p[0], p[1], p[2], p[3]) + p[4] * rel, s
+
+
+class _ParamTuple:
+    """A law's ``params`` as a tuple of floats, as its ``*_step`` takes them (computed once)."""
+
+    @cached_property
+    def _p(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in self.params)  # type: ignore[attr-defined]
+
+
+class _Memoryless(_ParamTuple):
+    """A law whose state is empty."""
+
+    def initial_state(self) -> Array:
+        """The empty state."""
+        return _EMPTY
+
+
 @dataclass(frozen=True)
-class SmoothedCoulomb:
+class SmoothedCoulomb(_Memoryless):
     """T_f = T_o clip(dtheta / eps, -1, 1): Fig. 2(b), made continuous near zero (Sec. V).
 
-    Kernel code 0, state size 0, ``params = [T_o, eps]``.
+    State size 0, ``params = [T_o, eps]``.
 
     Parameters
     ----------
@@ -45,12 +92,13 @@ class SmoothedCoulomb:
     coulomb_torque: float  # in-oz
     smoothing_rate: float  # rad/s
 
-    code: ClassVar[int] = 0
+    code: ClassVar[int] = -1  # set by the registry
     state_size: ClassVar[int] = 0
     needs_external_torque: ClassVar[bool] = False
 
     @classmethod
-    def from_params(cls, p: FrictionParams) -> SmoothedCoulomb:
+    def from_table(cls, p: FrictionParams, table: None) -> SmoothedCoulomb:
+        """The law of ``[friction]`` (it has no sub-table)."""
         return cls(coulomb_torque=p.coulomb_torque, smoothing_rate=p.smoothing_rate)
 
     @property
@@ -58,14 +106,9 @@ class SmoothedCoulomb:
         """``[T_o (in-oz), eps (rad/s)]``."""
         return np.array([self.coulomb_torque, self.smoothing_rate])
 
-    def initial_state(self) -> Array:
-        """The empty state."""
-        return _EMPTY
-
     def torque(self, relative_rate: float) -> float:
         """Friction torque (in-oz) opposing a relative rate (rad/s)."""
-        s = relative_rate / self.smoothing_rate
-        return self.coulomb_torque * (1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+        return coulomb_step(self._p, relative_rate, 0.0, 0.0, 0.0)[0]
 
     def torque_array(self, relative_rate: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`torque`."""
@@ -73,14 +116,14 @@ class SmoothedCoulomb:
 
     def step(self, state: Array, rel_rate: float, h: float, external_torque: float) -> tuple[float, Array]:
         """Torque held over a substep (in-oz) and the (empty) next state; ``h`` is unused."""
-        return self.torque(rel_rate), state
+        return coulomb_step(self._p, rel_rate, 0.0, h, external_torque)[0], state
 
 
 @dataclass(frozen=True)
-class CoulombViscous:
+class CoulombViscous(_Memoryless):
     """T_f = T_o clip(dtheta / eps, -1, 1) + b dtheta.
 
-    Kernel code 1, state size 0, ``params = [T_o, eps, b]``.
+    State size 0, ``params = [T_o, eps, b]``.
 
     Parameters
     ----------
@@ -101,38 +144,40 @@ class CoulombViscous:
     smoothing_rate: float  # rad/s
     viscous_coefficient: float  # in-oz s/rad
 
-    code: ClassVar[int] = 1
+    code: ClassVar[int] = -1  # set by the registry
     state_size: ClassVar[int] = 0
     needs_external_torque: ClassVar[bool] = False
+
+    @classmethod
+    def from_table(cls, p: FrictionParams, table: ViscousFrictionParams) -> CoulombViscous:
+        """The law of ``[friction]`` and ``[friction.coulomb_viscous]``."""
+        return cls(coulomb_torque=p.coulomb_torque, smoothing_rate=p.smoothing_rate,
+                   viscous_coefficient=table.viscous_coefficient)
 
     @property
     def params(self) -> Array:
         """``[T_o (in-oz), eps (rad/s), b (in-oz s/rad)]``."""
         return np.array([self.coulomb_torque, self.smoothing_rate, self.viscous_coefficient])
 
-    def initial_state(self) -> Array:
-        """The empty state."""
-        return _EMPTY
-
     def torque(self, relative_rate: float) -> float:
         """Friction torque (in-oz) at a relative rate (rad/s)."""
-        return self.coulomb_torque * _sat(relative_rate / self.smoothing_rate) + self.viscous_coefficient * relative_rate
+        return coulomb_viscous_step(self._p, relative_rate, 0.0, 0.0, 0.0)[0]
 
     def step(self, state: Array, rel_rate: float, h: float, external_torque: float) -> tuple[float, Array]:
         """Torque held over a substep (in-oz) and the (empty) next state."""
-        return self.torque(rel_rate), state
+        return coulomb_viscous_step(self._p, rel_rate, 0.0, h, external_torque)[0], state
 
 
 def stribeck_level(v: float, *, coulomb: float, breakaway: float, stribeck_rate: float, exponent: float) -> float:
     """g(v) = T_c + (T_s - T_c) exp(-|v / v_s|^delta), in-oz: the Stribeck curve's magnitude."""
-    return coulomb + (breakaway - coulomb) * math.exp(-(abs(v / stribeck_rate) ** exponent))
+    return _level(v, coulomb, breakaway, stribeck_rate, exponent)
 
 
 @dataclass(frozen=True)
-class Stribeck:
+class Stribeck(_Memoryless):
     """T_f = clip(dtheta / eps, -1, 1) g(dtheta) + b dtheta, g from :func:`stribeck_level`.
 
-    Kernel code 2, state size 0, ``params = [T_c, T_s, v_s, delta, b, eps]``.
+    State size 0, ``params = [T_c, T_s, v_s, delta, b, eps]``.
 
     Parameters
     ----------
@@ -164,9 +209,16 @@ class Stribeck:
     viscous_coefficient: float  # in-oz s/rad
     smoothing_rate: float  # rad/s
 
-    code: ClassVar[int] = 2
+    code: ClassVar[int] = -1  # set by the registry
     state_size: ClassVar[int] = 0
     needs_external_torque: ClassVar[bool] = False
+
+    @classmethod
+    def from_table(cls, p: FrictionParams, table: StribeckParams) -> Stribeck:
+        """The law of ``[friction]`` and ``[friction.stribeck]``."""
+        return cls(coulomb_torque=p.coulomb_torque, breakaway_torque=table.breakaway_torque,
+                   stribeck_rate=table.stribeck_rate, exponent=table.exponent,
+                   viscous_coefficient=table.viscous_coefficient, smoothing_rate=p.smoothing_rate)
 
     @property
     def params(self) -> Array:
@@ -182,21 +234,10 @@ class Stribeck:
             ]
         )
 
-    def initial_state(self) -> Array:
-        """The empty state."""
-        return _EMPTY
-
     def torque(self, relative_rate: float) -> float:
         """Friction torque (in-oz) at a relative rate (rad/s)."""
-        g = stribeck_level(
-            relative_rate,
-            coulomb=self.coulomb_torque,
-            breakaway=self.breakaway_torque,
-            stribeck_rate=self.stribeck_rate,
-            exponent=self.exponent,
-        )
-        return _sat(relative_rate / self.smoothing_rate) * g + self.viscous_coefficient * relative_rate
+        return stribeck_step(self._p, relative_rate, 0.0, 0.0, 0.0)[0]
 
     def step(self, state: Array, rel_rate: float, h: float, external_torque: float) -> tuple[float, Array]:
         """Torque held over a substep (in-oz) and the (empty) next state."""
-        return self.torque(rel_rate), state
+        return stribeck_step(self._p, rel_rate, 0.0, h, external_torque)[0], state

@@ -3,22 +3,28 @@
 Both are advanced by the exact solution of their state equation for a relative rate
 held constant over the substep, so the update is unconditionally stable for any
 substep ``h`` and any stiffness; the torque returned is the exact (or, for Dahl with
-an exponent other than 1, Simpson's) average of the law's torque over the substep.
+an exponent other than 1, Simpson's) average of the law's torque over the substep. As for
+the memoryless laws, each law's ``*_step`` function is its one implementation, run by the
+class's ``step`` and compiled into the kernel.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+from numba.extending import register_jitable
 
-from gimbalstab.model.friction.coulomb import stribeck_level
+from gimbalstab.model.friction.coulomb import _level, _ParamTuple
+from gimbalstab.params import FrictionParams
+from gimbalstab.params_library import DahlParams, LuGreParams
 
 Array = np.ndarray
 
 
+@register_jitable
 def _relax(z0: float, z_ss: float, a: float, h: float) -> tuple[float, float]:
     """End value and substep mean of dz/dt = a (z_ss - z), a >= 0, over h: an exact exponential."""
     ah = a * h
@@ -28,15 +34,70 @@ def _relax(z0: float, z_ss: float, a: float, h: float) -> tuple[float, float]:
     return z0 + (z_ss - z0) * e, z_ss + (z0 - z_ss) * (e / ah)
 
 
+@register_jitable
+def _dahl_u_after(u0: float, travel: float, k: float, a: float) -> float:
+    """u = 1 - T sgn(v)/T_c after ``travel`` rad of du/dtheta = -k u^alpha, k = sigma / T_c."""
+    if a == 1.0:
+        return u0 * math.exp(-k * travel)
+    u0 = max(u0, 0.0)
+    if u0 == 0.0:
+        return 0.0
+    w = u0 ** (1.0 - a) - (1.0 - a) * k * travel
+    if a < 1.0:
+        return w ** (1.0 / (1.0 - a)) if w > 0.0 else 0.0
+    return float(w ** (1.0 / (1.0 - a)))
+
+
+@register_jitable
+def dahl_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """:class:`Dahl`: mean torque over the substep and the next torque state, ``p = [T_c, sigma, alpha]``."""
+    if rel == 0.0:
+        return s, s
+    sg = 1.0 if rel > 0.0 else -1.0
+    Tc, travel = p[0], abs(rel) * h
+    u0 = 1.0 - sg * s / Tc
+    if p[2] == 1.0:
+        u1, u_mean = _relax(u0, 0.0, (p[1] / Tc) * abs(rel), h)
+    else:
+        k = p[1] / Tc
+        u1 = _dahl_u_after(u0, travel, k, p[2])
+        um = _dahl_u_after(u0, 0.5 * travel, k, p[2])
+        u_mean = (u0 + 4.0 * um + u1) / 6.0  # Simpson over the substep
+    return sg * Tc * (1.0 - u_mean), sg * Tc * (1.0 - u1)
+
+
+@register_jitable
+def lugre_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """:class:`LuGre`: mean torque over the substep and the next bristle state z (rad).
+
+    ``p = [T_c, T_s, v_s, delta, sigma0, sigma1, sigma2]``.
+    """
+    if rel == 0.0:
+        return p[4] * s, s
+    g = _level(rel, p[0], p[1], p[2], p[3])
+    a = p[4] * abs(rel) / g
+    z_ss = math.copysign(g, rel) / p[4]
+    z1, z_mean = _relax(s, z_ss, a, h)
+    return p[4] * z_mean + p[5] * (z1 - s) / h + p[6] * rel, z1
+
+
+class _OneState(_ParamTuple):
+    """A law whose state is one float, stepped by its ``*_step``."""
+
+    def _step(self, fn: Any, state: Array, rel_rate: float, h: float) -> tuple[float, Array]:
+        torque, s1 = fn(self._p, rel_rate, float(state[0]), h, 0.0)
+        return torque, (state if rel_rate == 0.0 else np.array([s1]))
+
+
 @dataclass(frozen=True)
-class Dahl:
+class Dahl(_OneState):
     """Dahl (1968): dT/dx = sigma |1 - T sgn(v) / T_c|^alpha sgn(1 - T sgn(v) / T_c).
 
     The torque depends on the relative displacement x only, not on its rate: it traces a
     rate-independent hysteresis loop, of reversal torque ``T_c tanh(sigma A / T_c)`` for
     alpha = 1 and a displacement amplitude A.
 
-    Kernel code 3, state size 1 (``[T]``, the friction torque, in-oz),
+    State size 1 (``[T]``, the friction torque, in-oz),
     ``params = [T_c, sigma, alpha]``.
 
     Parameters
@@ -61,9 +122,14 @@ class Dahl:
     stiffness: float  # in-oz/rad
     exponent: float  # -
 
-    code: ClassVar[int] = 3
+    code: ClassVar[int] = -1  # set by the registry
     state_size: ClassVar[int] = 1
     needs_external_torque: ClassVar[bool] = False
+
+    @classmethod
+    def from_table(cls, p: FrictionParams, table: DahlParams) -> Dahl:
+        """The law of ``[friction]`` and ``[friction.dahl]``."""
+        return cls(coulomb_torque=p.coulomb_torque, stiffness=table.stiffness, exponent=table.exponent)
 
     @property
     def params(self) -> Array:
@@ -74,39 +140,13 @@ class Dahl:
         """``[0.0]``: no presliding torque."""
         return np.zeros(1)
 
-    def _u_after(self, u0: float, travel: float) -> float:
-        """u = 1 - T sgn(v)/T_c after ``travel`` rad: du/dtheta = -(sigma/T_c) u^alpha."""
-        k, a = self.stiffness / self.coulomb_torque, self.exponent
-        if a == 1.0:
-            return u0 * math.exp(-k * travel)
-        u0 = max(u0, 0.0)
-        if u0 == 0.0:
-            return 0.0
-        w = u0 ** (1.0 - a) - (1.0 - a) * k * travel
-        if a < 1.0:
-            return w ** (1.0 / (1.0 - a)) if w > 0.0 else 0.0
-        return float(w ** (1.0 / (1.0 - a)))
-
     def step(self, state: Array, rel_rate: float, h: float, external_torque: float) -> tuple[float, Array]:
         """Mean torque over the substep (in-oz) and the next state ``[T]``."""
-        T0 = float(state[0])
-        if rel_rate == 0.0:
-            return T0, state
-        s = 1.0 if rel_rate > 0.0 else -1.0
-        Tc, travel = self.coulomb_torque, abs(rel_rate) * h
-        u0 = 1.0 - s * T0 / Tc
-        if self.exponent == 1.0:
-            k = self.stiffness / Tc
-            u1, u_mean = _relax(u0, 0.0, k * abs(rel_rate), h)
-        else:
-            u1 = self._u_after(u0, travel)
-            um = self._u_after(u0, 0.5 * travel)
-            u_mean = (u0 + 4.0 * um + u1) / 6.0  # Simpson over the substep
-        return s * Tc * (1.0 - u_mean), np.array([s * Tc * (1.0 - u1)])
+        return self._step(dahl_step, state, rel_rate, h)
 
 
 @dataclass(frozen=True)
-class LuGre:
+class LuGre(_OneState):
     """LuGre (Canudas de Wit, Olsson, Astrom and Lischinsky, 1995), per unit bristle angle z.
 
     dz/dt = v - sigma0 |v| z / g(v),  T = sigma0 z + sigma1 dz/dt + sigma2 v,
@@ -118,7 +158,7 @@ class LuGre:
     update is unconditionally stable. The torque returned is the exact substep mean
     sigma0 mean(z) + sigma1 (z1 - z0)/h + sigma2 v.
 
-    Kernel code 4, state size 1 (``[z]``, rad), ``params = [T_c, T_s, v_s, delta, sigma0,
+    State size 1 (``[z]``, rad), ``params = [T_c, T_s, v_s, delta, sigma0,
     sigma1, sigma2]``.
 
     Parameters
@@ -153,9 +193,16 @@ class LuGre:
     damping: float  # sigma1, in-oz s/rad
     viscous_coefficient: float  # sigma2, in-oz s/rad
 
-    code: ClassVar[int] = 4
+    code: ClassVar[int] = -1  # set by the registry
     state_size: ClassVar[int] = 1
     needs_external_torque: ClassVar[bool] = False
+
+    @classmethod
+    def from_table(cls, p: FrictionParams, table: LuGreParams) -> LuGre:
+        """The law of ``[friction]`` and ``[friction.lugre]``."""
+        return cls(coulomb_torque=p.coulomb_torque, breakaway_torque=table.breakaway_torque,
+                   stribeck_rate=table.stribeck_rate, exponent=table.exponent, stiffness=table.stiffness,
+                   damping=table.damping, viscous_coefficient=table.viscous_coefficient)
 
     @property
     def params(self) -> Array:
@@ -178,13 +225,7 @@ class LuGre:
 
     def level(self, v: float) -> float:
         """g(v), in-oz."""
-        return stribeck_level(
-            v,
-            coulomb=self.coulomb_torque,
-            breakaway=self.breakaway_torque,
-            stribeck_rate=self.stribeck_rate,
-            exponent=self.exponent,
-        )
+        return _level(v, self.coulomb_torque, self.breakaway_torque, self.stribeck_rate, self.exponent)
 
     def steady_torque(self, v: float) -> float:
         """Torque in steady sliding at relative rate ``v`` (rad/s): g(v) sgn(v) + sigma2 v, in-oz."""
@@ -192,12 +233,4 @@ class LuGre:
 
     def step(self, state: Array, rel_rate: float, h: float, external_torque: float) -> tuple[float, Array]:
         """Mean torque over the substep (in-oz) and the next state ``[z]`` (rad)."""
-        z0 = float(state[0])
-        if rel_rate == 0.0:
-            return self.stiffness * z0, state
-        g = self.level(rel_rate)
-        a = self.stiffness * abs(rel_rate) / g
-        z_ss = math.copysign(g, rel_rate) / self.stiffness
-        z1, z_mean = _relax(z0, z_ss, a, h)
-        T = self.stiffness * z_mean + self.damping * (z1 - z0) / h + self.viscous_coefficient * rel_rate
-        return T, np.array([z1])
+        return self._step(lugre_step, state, rel_rate, h)

@@ -3,17 +3,29 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+from numba.extending import register_jitable
+
+from gimbalstab.model.friction.coulomb import _Memoryless
+from gimbalstab.params import FrictionParams
+from gimbalstab.params_library import KarnoppParams
 
 Array = np.ndarray
-_EMPTY = np.zeros(0)
-_EMPTY.setflags(write=False)
+
+
+@register_jitable
+def karnopp_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """:class:`Karnopp`: clip(stick, -T_s, T_s) in the band |v| < dv, else T_c sgn(v) + b v; ``p = [T_c, T_s, b, dv]``."""
+    if abs(rel) < p[3]:
+        Ts = p[1]
+        return (Ts if stick > Ts else -Ts if stick < -Ts else stick), s
+    return (1.0 if rel > 0.0 else -1.0) * p[0] + p[2] * rel, s
 
 
 @dataclass(frozen=True)
-class Karnopp:
+class Karnopp(_Memoryless):
     """Stick inside ``|v| < dv`` while the torque needed to stick is below breakaway; slip otherwise.
 
     - ``|v| >= dv`` (slip): T = T_c sgn(v) + b v.
@@ -28,7 +40,7 @@ class Karnopp:
     :func:`gimbalstab.model.friction.stick_torque`; it is the only law that needs it
     (``needs_external_torque``).
 
-    Kernel code 5, state size 0, ``params = [T_c, T_s, b, dv]``.
+    State size 0, ``params = [T_c, T_s, b, dv]``.
 
     Parameters
     ----------
@@ -56,18 +68,20 @@ class Karnopp:
     viscous_coefficient: float  # in-oz s/rad
     zero_rate_band: float  # rad/s
 
-    code: ClassVar[int] = 5
+    code: ClassVar[int] = -1  # set by the registry
     state_size: ClassVar[int] = 0
     needs_external_torque: ClassVar[bool] = True
+
+    @classmethod
+    def from_table(cls, p: FrictionParams, table: KarnoppParams) -> Karnopp:
+        """The law of ``[friction]`` and ``[friction.karnopp]``."""
+        return cls(coulomb_torque=p.coulomb_torque, breakaway_torque=table.breakaway_torque,
+                   viscous_coefficient=table.viscous_coefficient, zero_rate_band=table.zero_rate_band)
 
     @property
     def params(self) -> Array:
         """``[T_c, T_s (in-oz), b (in-oz s/rad), dv (rad/s)]``."""
         return np.array([self.coulomb_torque, self.breakaway_torque, self.viscous_coefficient, self.zero_rate_band])
-
-    def initial_state(self) -> Array:
-        """The empty state."""
-        return _EMPTY
 
     def sticks(self, rel_rate: float, external_torque: float) -> bool:
         """Whether the bearing is held over this substep."""
@@ -75,8 +89,4 @@ class Karnopp:
 
     def step(self, state: Array, rel_rate: float, h: float, external_torque: float) -> tuple[float, Array]:
         """Torque held over a substep (in-oz) and the (empty) next state."""
-        if abs(rel_rate) < self.zero_rate_band:
-            Ts = self.breakaway_torque
-            return (Ts if external_torque > Ts else -Ts if external_torque < -Ts else external_torque), state
-        sign = 1.0 if rel_rate > 0.0 else -1.0
-        return sign * self.coulomb_torque + self.viscous_coefficient * rel_rate, state
+        return karnopp_step(self._p, rel_rate, 0.0, h, external_torque)[0], state
