@@ -75,7 +75,8 @@ def breakaway_at_least(table: object, *, law: str, coulomb_torque: float) -> Non
     """Refuse a breakaway torque T_s below the Coulomb level T_o, keyed ``<law>.breakaway_torque``."""
     ts = getattr(table, "breakaway_torque")
     if ts < coulomb_torque:
-        raise ConfigError(f"must be >= friction.coulomb_torque = {coulomb_torque}, found {ts!r}", key=f"{law}.breakaway_torque")
+        raise ConfigError(f"must be >= friction.coulomb_torque = {coulomb_torque}, found {ts!r}",
+                          key=f"{law}.breakaway_torque")
 
 
 def coulomb_positive(*, law: str, coulomb_torque: float) -> None:

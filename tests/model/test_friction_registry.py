@@ -86,7 +86,8 @@ def test_a_law_from_a_test_module_loads_from_toml(toy: int, tmp_path: Path) -> N
     assert s.friction.table(TOY) == LinearDamperParams(coefficient=3.5)
     assert friction_law(s.friction) == LinearDamper(coefficient=3.5)
     # the table may be left out: its dataclass defaults apply
-    assert friction_law(load(friction={"law": TOY}).friction) == LinearDamper(coefficient=LinearDamperParams().coefficient)
+    default = LinearDamper(coefficient=LinearDamperParams().coefficient)
+    assert friction_law(load(friction={"law": TOY}).friction) == default
     # written back and read again, the same scenario
     again = tmp_path / "again.toml"
     again.write_text(scenario_to_toml(s), encoding="utf-8")

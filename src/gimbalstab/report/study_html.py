@@ -81,7 +81,8 @@ def load_study_bundle(directory: Path) -> StudyBundle:
     rows = summary["laws"]
     known = registry.law_names()
     if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) and r.get("law") in known for r in rows):
-        raise ReportError(f"{path}: 'laws' must be a non-empty list of rows, each with its law, one of {', '.join(known)}")
+        raise ReportError(f"{path}: 'laws' must be a non-empty list of rows, each with its law, "
+                          f"one of {', '.join(known)}")
     provenance, config_toml = read_provenance(directory)
     runs = {r["law"]: {key: read_run(directory / "runs" / r["law"] / key) for key in CONTROLLERS} for r in rows}
     stems = tuple(f"friction_{r['law']}" for r in rows) + ("friction_summary",)

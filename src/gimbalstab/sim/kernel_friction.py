@@ -24,21 +24,25 @@ FRICTION_SLOTS = 8  # compiled laws the dispatch holds
 
 
 @numba.njit(cache=True, inline="always")
-def _no_law(p: tuple[float, ...], rel: float, s: float, h: float, stick: float) -> tuple[float, float]:  # pragma: no cover
+def _no_law(
+    p: tuple[float, ...], rel: float, s: float, h: float, stick: float
+) -> tuple[float, float]:  # pragma: no cover - compiled
     """An empty slot: no torque."""
     return 0.0, s
 
 
 def _slots() -> tuple[CompiledStep, ...]:
+    """The built-in laws' compiled steps in code order, padded with empty slots."""
     if len(BUILT_IN) > FRICTION_SLOTS:
-        raise RuntimeError(f"the kernel holds {FRICTION_SLOTS} compiled friction laws, the registry has {len(BUILT_IN)}")
+        raise RuntimeError(f"the kernel holds {FRICTION_SLOTS} compiled friction laws, the registry {len(BUILT_IN)}")
     steps: list[CompiledStep] = [e.compiled_step if e.compiled_step is not None else _no_law for e in BUILT_IN]
     return tuple(steps + [_no_law] * (FRICTION_SLOTS - len(steps)))
 
 
 #: The codes the kernel runs: the built-in laws with a compiled step (a law registered at run time is not one).
 FRICTION_CODES = tuple(code for code, e in enumerate(BUILT_IN) if e.compiled_step is not None)
-FRICTION_SMOOTHED_COULOMB = next(code for code, e in enumerate(BUILT_IN) if e.name == "coulomb")  # the closed form's law
+#: The law whose saturated samples the kernel takes in closed form.
+FRICTION_SMOOTHED_COULOMB = next(code for code, e in enumerate(BUILT_IN) if e.name == "coulomb")
 _S0, _S1, _S2, _S3, _S4, _S5, _S6, _S7 = _slots()
 
 

@@ -17,7 +17,7 @@ Array = np.ndarray
 
 @register_jitable
 def karnopp_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
-    """:class:`Karnopp`: clip(stick, -T_s, T_s) in the band |v| < dv, else T_c sgn(v) + b v; ``p = [T_c, T_s, b, dv]``."""
+    """:class:`Karnopp`: clip(stick, -T_s, T_s) for |v| < dv, else T_c sgn(v) + b v; ``p = [T_c, T_s, b, dv]``."""
     if abs(rel) < p[3]:
         Ts = p[1]
         return (Ts if stick > Ts else -Ts if stick < -Ts else stick), s
