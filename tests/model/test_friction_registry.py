@@ -5,6 +5,10 @@ through config loading, the reference simulation and the friction study."""
 from __future__ import annotations
 
 import dataclasses
+import shutil
+import subprocess
+import sys
+import textwrap
 import tomllib
 import typing
 import warnings
@@ -14,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import gimbalstab
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.config.dump import scenario_to_toml
 from gimbalstab.config.schema import scenario_file_model
@@ -25,8 +30,10 @@ from gimbalstab.params import FrictionParams, Scenario
 from gimbalstab.params_library import FRICTION_LAWS
 from gimbalstab.report.study import check_laws, law_parameters, law_scenario, parse_laws
 from gimbalstab.sim import kernel, sampled_plant, simulate
-from tests.model.toy_friction import ENTRY, LinearDamper, LinearDamperParams
+from tests.model.toy_friction import LinearDamper, LinearDamperParams
 
+#: The one registry line that adds the toy law at run time (a law registered so has no compiled step).
+ENTRY = registry.FrictionLawEntry("linear_damper", LinearDamper, LinearDamperParams, None)
 TOY = ENTRY.name
 
 
@@ -148,3 +155,48 @@ def test_the_study_lists_a_registered_law(toy: int) -> None:
     s = law_scenario(load(friction={TOY: {"coefficient": 7.0}}), TOY)
     assert (s.friction.law, s.friction.relative_rate) == (TOY, "los")
     assert law_parameters(s) == {"coulomb_torque": s.friction.coulomb_torque, "coefficient": 7.0}
+
+
+BUILT_IN_RUN = """
+import warnings; warnings.simplefilter("ignore")
+import numpy as np
+from gimbalstab.config import load_scenario
+from gimbalstab.controllers import PaperLQG
+from gimbalstab.design import design_scenario
+from gimbalstab.sim import kernel, sampled_plant, simulate
+s = load_scenario(overrides={"friction": {"law": "linear_damper", "linear_damper": {"coefficient": 40.0}},
+                             "simulation": {"duration": 0.5, "discard": 0.1}})
+plant, design = sampled_plant(s), design_scenario(s)
+assert kernel.FRICTION_CODES == (0, 1, 2, 3, 4, 5, 6) and plant.friction.code == 6, kernel.FRICTION_CODES
+runs = [simulate(plant, PaperLQG(design), duration=0.5, rng=np.random.default_rng(2), engine=engine,
+                 record_substeps=True) for engine in ("compiled", "reference")]
+fast, ref = runs
+scale = np.max(np.abs(ref.los_rate))
+print(np.max(np.abs(fast.los_rate - ref.los_rate)) / scale,
+      np.max(np.abs(fast.substep_friction - 40.0 * fast.substep_relative_rate)),
+      np.max(np.abs(fast.substep_relative_rate)))
+"""
+
+
+def test_a_law_added_to_the_built_in_entries_runs_in_the_compiled_kernel(tmp_path: Path) -> None:
+    # A copy of the package with the toy law as one more module and one more registry line
+    # (its entry, with the import of its names): the kernel compiles and runs it.
+    src = tmp_path / "src"
+    shutil.copytree(Path(gimbalstab.__file__).parent, src / "gimbalstab", ignore=shutil.ignore_patterns("__pycache__"))
+    friction = src / "gimbalstab" / "model" / "friction"
+    shutil.copy(Path(__file__).with_name("toy_friction.py"), friction / "linear_damper.py")
+    registry_py = friction / "registry.py"
+    text = registry_py.read_text(encoding="utf-8")
+    last = '    FrictionLawEntry("karnopp", Karnopp, KarnoppParams, karnopp_step),\n'
+    assert last in text
+    text = text.replace(last, last + '    FrictionLawEntry("linear_damper", LinearDamper, LinearDamperParams, linear_damper_step),\n')
+    text = text.replace("from gimbalstab.errors import ConfigError\n", "from gimbalstab.errors import ConfigError\n"
+                        "from gimbalstab.model.friction.linear_damper import LinearDamper, LinearDamperParams, "
+                        "linear_damper_step\n")
+    registry_py.write_text(text, encoding="utf-8")
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(BUILT_IN_RUN)], cwd=tmp_path, capture_output=True,
+                         text=True, env={"PYTHONPATH": str(src), "PATH": "/usr/bin:/bin"}, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    los_error, torque_error, rel_peak = (float(v) for v in out.stdout.split())
+    assert los_error <= 1e-12  # the kernel equals the reference loop, relative to the LOS-rate peak
+    assert torque_error <= 1e-15 * 40.0 * rel_peak and rel_peak > 1e-3  # and its torque is b v at each substep

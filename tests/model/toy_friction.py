@@ -1,19 +1,27 @@
 """A friction law that is not part of the package: what adding a law takes, and nothing more.
 
-T_f = b v, a linear damper on the relative rate, with its ``[friction.linear_damper]`` table.
-The registry line that adds it is :data:`ENTRY` (registered by the tests that use it).
+T_f = b v, a linear damper on the relative rate, with its ``[friction.linear_damper]`` table and
+its compiled step. tests/model/test_friction_registry.py adds it with one registry line: at run
+time with ``registry.register`` (then without its compiled step, which only a built-in entry
+gets), and as one more ``BUILT_IN`` entry of a copy of the package, where the kernel runs it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+from numba.extending import register_jitable
 
-from gimbalstab.model.friction.registry import FrictionLawEntry
 from gimbalstab.params import FrictionParams
 from gimbalstab.params_library import check_finite, nonnegative
+
+
+@register_jitable
+def linear_damper_step(p: Any, rel: float, s: float, h: float, stick: float) -> tuple[float, float]:
+    """T_f = b v, ``p = [b]``; the (empty) state passes through."""
+    return p[0] * rel, s
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,7 +57,4 @@ class LinearDamper:
         return np.zeros(0)
 
     def step(self, state: np.ndarray, rel_rate: float, h: float, external_torque: float) -> tuple[float, np.ndarray]:
-        return self.coefficient * rel_rate, state
-
-
-ENTRY = FrictionLawEntry("linear_damper", LinearDamper, LinearDamperParams, None)
+        return linear_damper_step((self.coefficient,), rel_rate, 0.0, h, external_torque)[0], state
