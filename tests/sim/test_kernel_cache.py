@@ -46,3 +46,17 @@ def test_the_packages_own_cache_carries_its_stamp() -> None:
     sim = Path(kernel_cache.__file__).parent
     stamp = sim / "__pycache__" / STAMP
     assert stamp.read_text().strip() == sources_hash(sim)
+
+
+def test_editing_a_friction_law_drops_the_kernels_cache(tmp_path) -> None:
+    # The kernel compiles the laws' steps in (model/friction/*.py), so their sources count too.
+    src, cache = _tree(tmp_path)
+    law = tmp_path / "model" / "friction" / "damper.py"
+    law.parent.mkdir(parents=True)
+    law.write_text("def damper_step(p, rel, s, h, stick): return p[0] * rel, s\n")
+    refresh_stale_cache(src, cache)
+    _cached(cache)
+    assert not refresh_stale_cache(src, cache)
+    law.write_text("def damper_step(p, rel, s, h, stick): return 2 * p[0] * rel, s\n")
+    assert refresh_stale_cache(src, cache)
+    assert sorted(p.name for p in cache.iterdir()) == sorted(["loop.other.nbi", STAMP])
