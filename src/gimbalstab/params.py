@@ -119,15 +119,26 @@ class GyroParams:
 
 @dataclass(frozen=True, kw_only=True)
 class ActuatorParams:
-    """Power amplifier and torque motor: torque = K_c K_T u, with |u| <= saturation."""
+    """Power amplifier and torque motor: torque = K_c K_T u, with |u| <= saturation.
+
+    With an electrical pole w_e = 2 pi ``electrical_pole_hz`` the motor torque lags:
+    T_m' = w_e (K_c K_T u - T_m); 0 (the default) is no lag, T_m = K_c K_T u.
+    """
 
     amplifier_gain: float  # K_c, A/V
     torque_constant: float  # K_T, in-oz/A
     saturation: float  # u_max, V
+    electrical_pole_hz: float = 0.0  # Hz, amplifier/motor electrical pole; 0 for none
 
     def __post_init__(self) -> None:
         check_finite(self)
         positive(self, "amplifier_gain", "torque_constant", "saturation")
+        nonnegative(self, "electrical_pole_hz")
+
+    @property
+    def electrical_pole(self) -> float:
+        """w_e, rad/s (0 for no electrical pole)."""
+        return 2.0 * math.pi * self.electrical_pole_hz
 
     @property
     def torque_gain(self) -> float:

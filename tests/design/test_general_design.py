@@ -26,7 +26,10 @@ def test_two_mode_lqg_equals_python_control() -> None:
     assert r == [0, 1, 2, 3, 4]
     Q = np.zeros((5, 5))
     Q[0, 0] = 1.0
-    G, S, _ = control.dlqr(p.Ad[np.ix_(r, r)], p.Bd[r, None], Q, np.array([[s.regulator.control_weight]]))
+    # method="scipy": slycot's DARE (python-control's default when installed) leaves a relative residual of
+    # ~3e-8 on this plant, against ~2e-14 for ours and scipy's, more than the rtol tested here
+    G, S, _ = control.dlqr(p.Ad[np.ix_(r, r)], p.Bd[r, None], Q, np.array([[s.regulator.control_weight]]),
+                           method="scipy")
     np.testing.assert_allclose(d.G[r], np.asarray(G)[0], rtol=1e-8, atol=0.0)
     np.testing.assert_allclose(d.S, S, rtol=1e-8, atol=1e-12 * np.max(np.abs(S)))
     # eq. (16): nothing on the gyro states, the friction cancelled, the command through g1 / K_G.

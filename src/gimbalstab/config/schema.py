@@ -45,6 +45,7 @@ class Actuator(_Table):
     amplifier_gain: float
     torque_constant: float
     saturation: float
+    electrical_pole_hz: float = 0.0
 
 
 class CoulombViscous(_Table):

@@ -101,8 +101,8 @@ class LQGDesign:
     P
         Prior (predicted) error covariance of the steady-state filter, (n, n).
     G
-        Regulator row (n,) of eq. (13): the LQR's on the rigid body and modes, zero on the gyro
-        states, and -(1 + g_u)/(K_c K_T) on the friction, eq. (16).
+        Regulator row (n,) of eq. (13): the LQR's on the rigid body, modes and motor torque,
+        zero on the gyro states, and :func:`friction_gain` on the friction, eq. (16).
     previous_control_gain
         g_u: u_k = -G x_hat_k - g_u u_{k-1} + command_gain cmd_k; 0 without delay.
     command_gain
@@ -196,6 +196,20 @@ def _state_weight(sm: StateMap, *, mode_weight: float) -> Array:
     return Q_r
 
 
+def friction_gain(L: Array, sm: StateMap, *, torque_gain: float, previous_control_gain: float) -> float:
+    """The regulator's gain on the friction state, eq. (16) generalised: -(1 + g_u)/(K_c K_T) - L_m.
+
+    For a constant T_f the regulated states see the torque T_m - T_f, so in the shifted
+    variables v = u - T_f/(K_c K_T) (and v_{k-1}) and T_m - T_f they have the dynamics they have
+    without friction: the LQR's v_k = -L x~ - g_u v_{k-1} cancels T_f exactly. Without an
+    electrical pole (no motor-torque state, L_m = 0) this is the paper's -1/(K_c K_T).
+    """
+    g = -(1.0 + previous_control_gain) / torque_gain  # cancels T_f, in u_k and the regulator's u_{k-1}
+    if sm.motor_torque is not None:  # the motor torque is regulated as T_m - T_f
+        g -= float(L[list(sm.regulated).index(sm.motor_torque)])
+    return g
+
+
 def design_lqg(
     model: GimbalModel,
     *,
@@ -261,7 +275,7 @@ def design_lqg(
     g_u = float(L[-1]) if p.delayed else 0.0
     G = np.zeros(len(sm.names))
     G[r] = L[: len(r)]
-    G[sm.friction] = -(1.0 + g_u) / model.torque_gain  # cancels T_f, in u_k and the regulator's u_{k-1}, eq. (16)
+    G[sm.friction] = friction_gain(L, sm, torque_gain=model.torque_gain, previous_control_gain=g_u)
     return LQGDesign(
         plant=p,
         K=K,

@@ -9,11 +9,13 @@ mode_i_p,    the two states of flexible mode i (i = 1..N),     -
 mode_i_q     observer-canonical; -mode_i_q / w_i^2 is its rate
 gyro_rate,   the second-order gyro's rate output and its        rad/s
 gyro_rate_dot  derivative (absent for an ideal gyro)
+motor_torque the motor torque T_m behind an electrical pole     in-oz
+             (absent without one: T_m = K_c K_T u)
 friction     friction torque T_f                                in-oz
 ===========  ===============================================  =========
 
 With one mode these are the paper's x1..x6. The net torque on the gimbal is
-``K_c K_T u - T_f``; the measurement is ``z = 10 (cmd - K_G gyro_rate) + v`` (eq. 3,
+``T_m - T_f``, with ``T_m' = w_e (K_c K_T u - T_m)`` behind an electrical pole w_e; the measurement is ``z = 10 (cmd - K_G gyro_rate) + v`` (eq. 3,
 docs/model.md). Only this module knows the order: everything downstream asks the
 :class:`StateMap`.
 """
@@ -48,12 +50,16 @@ class StateMap:
     friction
         Index of the friction state (the design model only; the truth plant has one state fewer).
     regulated
-        The states the regulator weighs and feeds back: the rigid body and the modes (the
-        gyro states are downstream of the torque and have no bearing on the control gains).
+        The states the regulator weighs and feeds back: the rigid body, the modes and the
+        motor torque, if any (the gyro states are downstream of the torque and have no
+        bearing on the control gains).
     bearing
         Row over the truth states giving the rigid-body (bearing) rate: the LOS rate less
         every mode's contribution; None for a model that does not say (from an LTI system
         without a bearing-rate output).
+    motor_torque
+        Index of the motor torque T_m behind the amplifier's electrical pole (a regulated
+        state); None without an electrical pole.
     """
 
     names: tuple[str, ...]
@@ -62,6 +68,7 @@ class StateMap:
     friction: int
     regulated: tuple[int, ...]
     bearing: Array | None
+    motor_torque: int | None = None
 
     @property
     def truth_size(self) -> int:
@@ -139,8 +146,12 @@ class GimbalModel:
         Inputs ``[u (V), w (in-oz/s)]``, output ``z`` without the command and noise terms:
         the model of eqs. (2)-(7) with the friction state.
     truth
-        The design model's states less the friction; input net torque ``K_c K_T u - T_f``
+        The design model's states less the friction; input the commanded torque ``K_c K_T u``
         (in-oz), outputs ``[LOS rate, gyro rate]`` (rad/s). Friction is a nonlinear law outside it.
+    bearing_torque
+        The column (n_truth,) through which a torque at the bearing enters the truth plant, per
+        in-oz: the friction acts through it as ``-T_f``. Without an electrical pole it is
+        ``truth.B[:, 0]`` (the torque sum is then ``K_c K_T u - T_f``).
     states
         Which state is which.
     torque_gain
@@ -155,6 +166,18 @@ class GimbalModel:
     torque_gain: float
     error_gain: float
     scale_factor: float
+    bearing_torque: Array
+
+    @property
+    def has_electrical_pole(self) -> bool:
+        """Whether the motor torque lags u through an electrical pole (a motor-torque state)."""
+        return self.states.motor_torque is not None
+
+    def truth_inputs(self) -> ContinuousSS:
+        """The truth plant with inputs ``[K_c K_T u, bearing torque]`` (in-oz): the friction enters the second as -T_f."""
+        t = self.truth
+        return ContinuousSS(A=t.A, B=np.column_stack([t.B[:, 0], self.bearing_torque]), C=t.C,
+                            D=np.zeros((t.C.shape[0], 2)))
 
     @property
     def C(self) -> Array:
@@ -240,11 +263,12 @@ def assemble(
     """The gimbal model around a torque-to-LOS-rate ``body`` whose state 0 is the LOS rate.
 
     ``bearing`` is the rigid-body rate's row over the body's states (None when unknown);
-    the gyro, the amplifier and the friction state are added here, the same for every body.
+    the gyro, the amplifier (with its electrical pole, if any) and the friction state are
+    added here, the same for every body.
     """
     nb = body.A.shape[0]
     names = list(body_names)
-    kckt = actuator.torque_gain
+    kckt, w_e = actuator.torque_gain, actuator.electrical_pole
 
     # Truth plant: the body in series with the gyro (whose input is the LOS rate, the body's output).
     if gyro.model == "second_order":
@@ -258,8 +282,22 @@ def assemble(
         names += ["gyro_rate", "gyro_rate_dot"]
     else:
         n, A_t, gyro_index = nb, body.A.copy(), 0
+    bearing_torque = np.zeros(n)
+    bearing_torque[:nb] = body.B[:, 0]
+    motor = None
+    if w_e > 0.0:  # the motor torque T_m' = w_e (K_c K_T u - T_m) drives the body: net torque T_m - T_f
+        motor, n = n, n + 1
+        A_m = np.zeros((n, n))
+        A_m[:motor, :motor] = A_t
+        A_m[:motor, motor] = bearing_torque
+        A_m[motor, motor] = -w_e
+        A_t, bearing_torque = A_m, np.append(bearing_torque, 0.0)
+        names.append("motor_torque")
     B_t = np.zeros((n, 1))
-    B_t[:nb] = body.B
+    if motor is None:
+        B_t[:, 0] = bearing_torque
+    else:
+        B_t[motor, 0] = w_e
     C_t = np.zeros((2, n))
     C_t[0, 0] = 1.0
     C_t[1, gyro_index] = 1.0
@@ -269,7 +307,7 @@ def assemble(
     tau = estimator.friction_time_constant
     A_d = np.zeros((n + 1, n + 1))
     A_d[:n, :n] = A_t
-    A_d[:n, n] = -B_t[:, 0]
+    A_d[:n, n] = -bearing_torque
     A_d[n, n] = 0.0 if np.isinf(tau) else -1.0 / tau
     Bu = np.append(kckt * B_t[:, 0], 0.0)
     Dw = np.zeros(n + 1)
@@ -283,8 +321,9 @@ def assemble(
         los_rate=0,
         gyro_rate=gyro_index,
         friction=n,
-        regulated=tuple(range(nb)),
+        regulated=tuple(range(nb)) + (() if motor is None else (motor,)),
         bearing=None if bearing is None else np.append(bearing, np.zeros(n - nb)),
+        motor_torque=motor,
     )
     return GimbalModel(
         design=design,
@@ -293,4 +332,5 @@ def assemble(
         torque_gain=kckt,
         error_gain=gyro.error_gain,
         scale_factor=gyro.scale_factor,
+        bearing_torque=bearing_torque,
     )

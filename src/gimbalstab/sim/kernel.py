@@ -13,7 +13,8 @@ the gyro reads, any relative-rate row). Per sample t_k, in :func:`advance`:
 * the plant over the sample. A sample whose smoothed-Coulomb friction stays saturated at
   one sign at every substep (or that has no friction), with no delay, is one closed-form
   step: the plant is then linear over the sample, ``x <- Phi^m x + S_m Gamma d``. Any other
-  is stepped (:func:`_substeps`): ``m`` exact ZOH steps ``x <- Phi x + Gamma (K_c K_T u - T_f)``,
+  is stepped (:func:`_substeps`): ``m`` exact ZOH steps ``x <- Phi x + Gamma (K_c K_T u - T_f)``
+  (plus ``Gamma_amp K_c K_T u`` behind an amplifier's electrical pole, where u has a column of its own),
   the friction law (:mod:`gimbalstab.sim.kernel_friction`) stepped on the relative rate
   ``c . x - theta_dot_B`` and held over each substep; with a computation delay the substeps
   before t_k + delta see the previous sample's u and the substep that holds t_k + delta is
@@ -73,6 +74,7 @@ class Settings(NamedTuple):
     split: bool  # substep j_s is advanced in two pieces
     los_row: bool  # the relative rate is x1 - theta_dot_B
     sticks: bool  # the friction law reads the stick torque
+    amp: bool  # u also enters through Gamma_amp (an electrical pole)
     closed_form: bool  # saturated samples may be taken in closed form
     has_diag: bool
     record: bool
@@ -91,6 +93,7 @@ class Settings(NamedTuple):
     gyro_gain: float  # (1 + s) of an inertial gyro
     gyro_quantum: float  # rad/s, 0 for none
     c_gamma: float  # c . Gamma, for the stick torque
+    w_stick: float  # weight of u in the stick drive of an unsplit substep (1 without an electrical pole)
     w_before: float  # weights of u_{k-1}, u_k in the stick drive of a split substep
     w_after: float
     base_pcg: int  # address of the base stream's PCG64 words
@@ -118,6 +121,10 @@ class PlantArrays(NamedTuple):
     active: np.ndarray  # the states i whose row blk[i] is not all zero (int64)
     Phi_m: np.ndarray  # (n, n): Phi^m, the plant over a sample under a constant drive ...
     Gamma_m: np.ndarray  # (n,): ... and S_m Gamma
+    Gamma_a: np.ndarray  # (n,): Gamma_amp, u's own column behind an electrical pole (zeros without one)
+    Gamma_as: np.ndarray  # (2, n): the split substep's pieces' Gamma_amp
+    blk_a: np.ndarray  # (m,): c S_j Gamma_amp
+    Gamma_ma: np.ndarray  # (n,): S_m Gamma_amp
 
 
 class FormArrays(NamedTuple):
@@ -178,6 +185,13 @@ def _step(Phi: np.ndarray, Gamma: np.ndarray, x: np.ndarray, d: float, xn: np.nd
 
 
 @numba.njit(cache=True, inline="always")
+def _add(x: np.ndarray, g: np.ndarray, a: float) -> None:  # pragma: no cover - compiled
+    """x <- x + g a, in place."""
+    for i in range(x.shape[0]):
+        x[i] = x[i] + g[i] * a
+
+
+@numba.njit(cache=True, inline="always")
 def _dot(a: np.ndarray, x: np.ndarray) -> float:  # pragma: no cover - compiled
     acc = 0.0
     for i in range(x.shape[0]):
@@ -198,11 +212,11 @@ def _row_dot(M: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cover
 def _substeps(  # noqa: PLR0913
     s: Settings, Phi: np.ndarray, Gamma: np.ndarray, Phi_s: np.ndarray, Gamma_s: np.ndarray, rows: np.ndarray,
     fp: tuple[float, ...], x: np.ndarray, u: float, u_prev: float, tb: np.ndarray, fs: float, sub: np.ndarray,
-    k: int, xn: np.ndarray,
+    k: int, xn: np.ndarray, Gamma_a: np.ndarray, Gamma_as: np.ndarray,
 ) -> tuple[float, float]:  # pragma: no cover - compiled
     """The plant over one sample, substep by substep: (friction at the first substep, law state)."""
     m, js, kckt, code, cg, n = s.substeps, s.switch_substep, s.torque_gain, s.friction_code, s.c_gamma, x.shape[0]
-    split, los_row, sticks, rec_sub = s.split, s.los_row, s.sticks, s.record_substeps
+    split, los_row, sticks, rec_sub, amp = s.split, s.los_row, s.sticks, s.record_substeps, s.amp
     h = s.period / m
     rel_sub = rec_sub and sub.shape[0] > 1
     u_split = s.w_before * u_prev + s.w_after * u  # the stick drive's u over a split substep
@@ -214,7 +228,7 @@ def _substeps(  # noqa: PLR0913
             rel = (x[0] if los_row else _row_dot(rows, 0, x)) - tb[j]
             stick = 0.0
             if sticks:  # the torque that would hold the relative rate at zero over this substep
-                stick = kckt * (u_split if split and j == js else u_j) + (_row_dot(rows, 1, x) - tb[j + 1]) / cg
+                stick = kckt * (u_split if split and j == js else s.w_stick * u_j) + (_row_dot(rows, 1, x) - tb[j + 1]) / cg
             tf, fs = friction_torque(code, fp, rel, fs, h, stick)
             if rel_sub:
                 sub[1, k * m + j], sub[2, k * m + j] = rel, tf
@@ -224,13 +238,19 @@ def _substeps(  # noqa: PLR0913
             sub[0, k * m + j] = x[0]
         if split and j == js:  # u_{k-1} before t_k + delta, u_k after
             _step(Phi_s[0], Gamma_s[0], x, kckt * u_prev - tf, xn)
+            if amp:
+                _add(x, Gamma_as[0], kckt * u_prev)
             _step(Phi_s[1], Gamma_s[1], x, kckt * u - tf, xn)
+            if amp:
+                _add(x, Gamma_as[1], kckt * u)
             continue
         d = kckt * u_j - tf  # x <- Phi x + Gamma d, written out: the loop's hot spot
         for i in range(n):
             xn[i] = _row_dot(Phi, i, x) + Gamma[i] * d
         for i in range(n):
             x[i] = xn[i]
+        if amp:  # ... + Gamma_amp K_c K_T u behind an electrical pole
+            _add(x, Gamma_a, kckt * u_j)
     return tf0, fs
 
 
@@ -243,7 +263,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
     would cost reference counting at each sample.
     """
     s = run.settings
-    Phi, Gamma, Phi_s, Gamma_s, rows, blk, active, Phi_m, Gamma_m = run.plant
+    Phi, Gamma, Phi_s, Gamma_s, rows, blk, active, Phi_m, Gamma_m, Gamma_a, Gamma_as, blk_a, Gamma_ma = run.plant
     A_c, B_c, C_c, D_c, E_c, F_c, F_d = run.form
     coef, base_record, gyro_record = run.streams
     x, x_c, q, fric_s, hold, status, acc = st
@@ -260,7 +280,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
     if draw:
         fill_scaled_normal(s.noise_pcg, s.noise_sd, v)
     bmode, gmode, gi, eg, kg = s.base_mode, s.gyro_mode, s.gyro_state, s.error_gain, s.scale_factor
-    kckt, eps, coulomb = s.torque_gain, fp[1], s.friction_code == FRICTION_SMOOTHED_COULOMB
+    kckt, eps, coulomb, amp = s.torque_gain, fp[1], s.friction_code == FRICTION_SMOOTHED_COULOMB, s.amp
     nc = x_c.shape[0]
     for k in range(k0, k1):
         diverged = status[0] != 0
@@ -308,6 +328,10 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
                 d = kckt * u - tf0
                 for j in range(m):  # rel_j = (c Phi^j) x + (c S_j Gamma) d - theta_dot_B; j inner: it vectorises
                     rel[j] = blk[n, j] * d - tb[j]
+                if amp:  # ... + (c S_j Gamma_amp) K_c K_T u
+                    du = kckt * u
+                    for j in range(m):
+                        rel[j] = rel[j] + blk_a[j] * du
                 for a in range(active.shape[0]):  # the states that reach the relative rate: others add exact zeros
                     i = active[a]
                     xi = x[i]
@@ -325,8 +349,11 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
                     xn[i] = _row_dot(Phi_m, i, x) + Gamma_m[i] * d
                 for i in range(n):
                     x[i] = xn[i]
+                if amp:  # ... + S_m Gamma_amp K_c K_T u
+                    _add(x, Gamma_ma, kckt * u)
         if not taken:
-            tf0, fs = _substeps(s, Phi, Gamma, Phi_s, Gamma_s, rows, fp, x, u, u_prev, tb, fs, sub, k, xn)
+            tf0, fs = _substeps(s, Phi, Gamma, Phi_s, Gamma_s, rows, fp, x, u, u_prev, tb, fs, sub, k, xn,
+                                Gamma_a, Gamma_as)
         u_prev = u
         if s.record:
             out[0, k], out[1, k], out[2, k], out[3, k], out[4, k] = los, u, tf0, fhat, z

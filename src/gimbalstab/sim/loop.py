@@ -25,7 +25,7 @@ from gimbalstab.errors import SimulationError
 from gimbalstab.model.faults import Fault, FaultInjector
 from gimbalstab.model.friction import stick_torque
 from gimbalstab.model.noise import GyroSamples
-from gimbalstab.sim.plant import SampledPlant, split_drive_weights
+from gimbalstab.sim.plant import SampledPlant, split_drive_weights, stick_drive_weight
 from gimbalstab.sim.results import SimResult
 
 DIVERGENCE_RATE = 1e3  # rad/s: a LOS rate past this means the loop has gone unstable
@@ -164,7 +164,8 @@ def simulate(
     sub_rel = np.full(N * m if record_substeps and plant.friction is not None else 0, np.nan)
     sub_fric = np.full(len(sub_rel), np.nan)
 
-    Phi, Gamma, kckt = plant.Phi, plant.Gamma, plant.torque_gain
+    Phi, Gamma, Gamma_amp, kckt = plant.Phi, plant.Gamma, plant.Gamma_amp, plant.torque_gain
+    amp = plant.has_electrical_pole  # u also enters through Gamma_amp (an electrical pole)
     law = plant.friction
     state = law.initial_state() if law else np.zeros(0)
     c, los_row = plant.relative_rate, plant.relative_rate_is_los
@@ -172,6 +173,7 @@ def simulate(
     h = T / m
     js, split = plant.switch_substep, plant.split
     w_before, w_after = split_drive_weights(plant) if split is not None else (0.0, 1.0)
+    w_stick = stick_drive_weight(plant)
     x = np.zeros(Phi.shape[0])
     gi = plant.gyro_rate
     u_prev = 0.0  # u_{k-1}, applied until t_k + delta
@@ -180,8 +182,10 @@ def simulate(
     tick = max(1, N // 100)
     for k in range(N):
         if truth_at is not None and (now := truth_at(k)).Phi is not Phi:
-            Phi, Gamma, split = now.Phi, now.Gamma, now.split
+            Phi, Gamma, Gamma_amp, split = now.Phi, now.Gamma, now.Gamma_amp, now.split
+            amp = now.has_electrical_pole
             w_before, w_after = split_drive_weights(now) if split is not None else (0.0, 1.0)
+            w_stick = stick_drive_weight(now)
         reading = gyro.measure(x[gi], noise.rate_error[k]) if gyro else x[gi]
         z = plant.error_gain * (cmd[k] - plant.scale_factor * reading) + noise.voltage[k]
         z = inject.measurement(k, float(z)) if inject else z
@@ -199,7 +203,7 @@ def simulate(
                     if split is not None and j == split.index:
                         drive = kckt * (w_before * u_prev + w_after * u)
                     else:
-                        drive = kckt * (u if j >= js else u_prev)
+                        drive = kckt * (w_stick * (u if j >= js else u_prev))
                     stick = stick_torque(c=c, Phi=Phi, Gamma=Gamma, x=x, drive_torque=drive,
                                          next_base_rate=base[j0 + j + 1])
                 tf, state = law.step(state, rel, h, stick)
@@ -211,9 +215,16 @@ def simulate(
                 sub[j0 + j] = x[0]
             if split is not None and j == split.index:  # u_{k-1} for r s, then u_k for h - r s
                 x_mid = split.Phi_before @ x + split.Gamma_before * (kckt * u_prev - tf)
+                if amp:
+                    x_mid = x_mid + split.Gamma_amp_before * (kckt * u_prev)
                 x = split.Phi_after @ x_mid + split.Gamma_after * (kckt * u - tf)
+                if amp:
+                    x = x + split.Gamma_amp_after * (kckt * u)
             else:
-                x = Phi @ x + Gamma * (kckt * (u if j >= js else u_prev) - tf)
+                u_j = u if j >= js else u_prev
+                x = Phi @ x + Gamma * (kckt * u_j - tf)
+                if amp:  # the commanded torque's own column: x' = Phi x + Gamma (b u - T_f) + Gamma_amp b u
+                    x = x + Gamma_amp * (kckt * u_j)
         u_prev = u
         if not (np.all(np.isfinite(x)) and abs(x[0]) < DIVERGENCE_RATE):
             diverged_at = float((k + 1) * T)

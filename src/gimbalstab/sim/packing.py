@@ -22,7 +22,7 @@ from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.sim import kernel as K
 from gimbalstab.sim.kernel_base import ziggurat_rest_address
 from gimbalstab.sim.kernel_rng import pcg64_address
-from gimbalstab.sim.plant import SampledPlant, split_drive_weights
+from gimbalstab.sim.plant import SampledPlant, split_drive_weights, stick_drive_weight
 
 Array = np.ndarray
 
@@ -162,23 +162,30 @@ def pack(  # noqa: PLR0913
     settings = K.settings(
         substeps=m, friction_code=law[0], base_mode=bmode, gyro_mode=gmode, gyro_state=plant.gyro_rate,
         switch_substep=plant.switch_substep, split=plant.split is not None, los_row=plant.relative_rate_is_los,
-        sticks=sticks, closed_form=closed_form, has_diag=has_diag, record=record,
+        sticks=sticks, amp=plant.has_electrical_pole, closed_form=closed_form, has_diag=has_diag, record=record,
         record_base=record and bmode != K.BASE_NONE, record_substeps=record_substeps, period=T,
         torque_gain=plant.torque_gain, error_gain=plant.error_gain, scale_factor=plant.scale_factor,
         saturation=form.saturation, cmd_amplitude=command[0], cmd_start=command[1], discard=discard, base_sd=bsd,
-        noise_sd=nsd, gyro_gain=gparams[0], gyro_quantum=gparams[1], c_gamma=cg, w_before=wb, w_after=wa,
+        noise_sd=nsd, gyro_gain=gparams[0], gyro_quantum=gparams[1], c_gamma=cg, w_stick=stick_drive_weight(plant), w_before=wb, w_after=wa,
         base_pcg=pcg64_address(base_rng) if bmode == K.BASE_MODAL else 0,
         noise_pcg=pcg64_address(noise_rng) if nsd != 0.0 else 0, zig_rest=ziggurat_rest_address(), friction=law[1],
     )
-    Phi_s, Gamma_s = np.zeros((2, nx, nx)), np.zeros((2, nx))
+    Phi_s, Gamma_s, Gamma_as = np.zeros((2, nx, nx)), np.zeros((2, nx)), np.zeros((2, nx))
     if plant.split is not None:
         Phi_s[0], Phi_s[1] = plant.split.Phi_before, plant.split.Phi_after
         Gamma_s[0], Gamma_s[1] = plant.split.Gamma_before, plant.split.Gamma_after
+        Gamma_as[0], Gamma_as[1] = plant.split.Gamma_amp_before, plant.split.Gamma_amp_after
     Phi, Gamma = np.ascontiguousarray(plant.Phi, dtype=float), np.ascontiguousarray(plant.Gamma, dtype=float)
+    Gamma_a = np.ascontiguousarray(plant.Gamma_amp, dtype=float)
     blk, Phi_m, Gamma_m = closed_form_blocks(Phi, Gamma, c, m) if closed_form else (
         np.zeros((nx + 1, m)), np.zeros((nx, nx)), np.zeros(nx))
+    blk_a, Gamma_ma = np.zeros(m), np.zeros(nx)
+    if closed_form and plant.has_electrical_pole:  # the same blocks for u's own column
+        amp_blk, _, Gamma_ma = closed_form_blocks(Phi, Gamma_a, c, m)
+        blk_a = np.ascontiguousarray(amp_blk[nx])
     active = np.flatnonzero(np.any(blk[:nx] != 0.0, axis=1)).astype(np.int64)
-    plant_arrays = K.PlantArrays(Phi, Gamma, Phi_s, Gamma_s, np.array([c, c @ Phi]), blk, active, Phi_m, Gamma_m)
+    plant_arrays = K.PlantArrays(Phi, Gamma, Phi_s, Gamma_s, np.array([c, c @ Phi]), blk, active, Phi_m, Gamma_m,
+                                 Gamma_a, Gamma_as, blk_a, Gamma_ma)
 
     def vec(a: object, size: int) -> Array:
         return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(size))

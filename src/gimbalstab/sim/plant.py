@@ -11,7 +11,7 @@ from gimbalstab.errors import SimulationError
 from gimbalstab.model.basemotion import BaseMotionModel, base_motion_model
 from gimbalstab.model.friction import FrictionLaw, friction_law
 from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
-from gimbalstab.model.lti import ContinuousSS, zoh
+from gimbalstab.model.lti import zoh
 from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.model.plant import GimbalModel, scenario_model
 from gimbalstab.params import Scenario
@@ -28,7 +28,8 @@ class DelaySplit:
 
     Over substep ``index`` (of length h) the plant sees u_{k-1} for the first r s and u_k
     for the remaining h - r s: x' = Phi_after (Phi_before x + Gamma_before (K_c K_T u_{k-1} - T_f))
-    + Gamma_after (K_c K_T u_k - T_f), with T_f held over the whole substep.
+    + Gamma_after (K_c K_T u_k - T_f), with T_f held over the whole substep. Behind an
+    electrical pole each piece adds its ``Gamma_amp`` column times K_c K_T u (see :class:`SampledPlant`).
 
     Attributes
     ----------
@@ -48,6 +49,30 @@ class DelaySplit:
     Gamma_before: Array
     Phi_after: Array
     Gamma_after: Array
+    Gamma_amp_before: Array
+    Gamma_amp_after: Array
+
+
+@dataclass(frozen=True)
+class SubstepMap:
+    """The truth plant's exact ZOH over one interval: x' = Phi x + Gamma (K_c K_T u - T_f) + Gamma_amp K_c K_T u."""
+
+    Phi: Array
+    Gamma: Array  # per in-oz of net torque at the bearing
+    Gamma_amp: Array  # the commanded torque's column less Gamma: zero without an electrical pole
+
+
+def substep_map(model: GimbalModel, h: float) -> SubstepMap:
+    """:class:`SubstepMap` of ``model`` over ``h`` s, from :func:`gimbalstab.model.lti.zoh`.
+
+    Without an electrical pole u and the friction enter through one column, and the map is
+    the ZOH of the one-input truth plant, so ``Gamma_amp`` is exactly zero.
+    """
+    if not model.has_electrical_pole:
+        d = zoh(model.truth, h)
+        return SubstepMap(Phi=d.A.copy(), Gamma=d.B[:, 0].copy(), Gamma_amp=np.zeros(d.A.shape[0]))
+    d = zoh(model.truth_inputs(), h)  # columns: per in-oz of K_c K_T u, per in-oz at the bearing
+    return SubstepMap(Phi=d.A.copy(), Gamma=d.B[:, 1].copy(), Gamma_amp=d.B[:, 0] - d.B[:, 1])
 
 
 def delay_switch(delay: float, *, period: float, substeps: int) -> tuple[int, float]:
@@ -76,24 +101,39 @@ def delay_switch(delay: float, *, period: float, substeps: int) -> tuple[int, fl
     return j, delay - j * h
 
 
-def delay_split(truth: ContinuousSS, *, delay: float, period: float, substeps: int) -> DelaySplit | None:
+def delay_split(model: GimbalModel, *, delay: float, period: float, substeps: int) -> DelaySplit | None:
     """The split substep for a computation delay, or None when the switch is on a substep boundary.
 
-    Both pieces are exact ZOH maps from :func:`gimbalstab.model.lti.zoh`.
+    Both pieces are exact ZOH maps from :func:`substep_map`.
     """
     j, r = delay_switch(delay, period=period, substeps=substeps)
     if r == 0.0:
         return None
     h = period / substeps
-    a, b = zoh(truth, r), zoh(truth, h - r)
+    a, b = substep_map(model, r), substep_map(model, h - r)
     return DelaySplit(
         index=j,
         before=r,
-        Phi_before=a.A.copy(),
-        Gamma_before=a.B[:, 0].copy(),
-        Phi_after=b.A.copy(),
-        Gamma_after=b.B[:, 0].copy(),
+        Phi_before=a.Phi,
+        Gamma_before=a.Gamma,
+        Phi_after=b.Phi,
+        Gamma_after=b.Gamma,
+        Gamma_amp_before=a.Gamma_amp,
+        Gamma_amp_after=b.Gamma_amp,
     )
+
+
+def stick_drive_weight(plant: SampledPlant) -> float:
+    """Weight w of u in the drive a stick torque sees over an unsplit substep: 1 + c . Gamma_amp / c . Gamma.
+
+    The substep map x' = Phi x + Gamma (b u - T_f) + Gamma_amp b u makes the relative rate
+    c . x' that of x' = Phi x + Gamma (b w u - T_f), so the stick torque of
+    :func:`gimbalstab.model.friction.stick_torque` is exact for the drive torque b w u
+    (w = 1 without an electrical pole).
+    """
+    c = plant.relative_rate
+    cg = float(c @ plant.Gamma)
+    return 1.0 if cg == 0.0 else 1.0 + float(c @ plant.Gamma_amp) / cg
 
 
 def split_drive_weights(plant: SampledPlant) -> tuple[float, float]:
@@ -102,7 +142,8 @@ def split_drive_weights(plant: SampledPlant) -> tuple[float, float]:
     Over the split substep x' = Phi x + G_b (b u_{k-1} - T_f) + G_a (b u_k - T_f), with
     G_b = Phi_after Gamma_before and G_a = Gamma_after (G_b + G_a = Gamma). The stick torque
     of :func:`gimbalstab.model.friction.stick_torque` is exact for the drive torque
-    b (w_b u_{k-1} + w_a u_k), w = c . G / c . Gamma, with c the relative-rate row.
+    b (w_b u_{k-1} + w_a u_k), w = c . G / c . Gamma, with c the relative-rate row. Behind an
+    electrical pole G_b and G_a also hold the pieces' Gamma_amp columns.
     """
     sp = plant.split
     if sp is None:
@@ -111,7 +152,8 @@ def split_drive_weights(plant: SampledPlant) -> tuple[float, float]:
     cg = float(c @ plant.Gamma)
     if cg == 0.0:
         return 0.0, 1.0
-    return float(c @ (sp.Phi_after @ sp.Gamma_before)) / cg, float(c @ sp.Gamma_after) / cg
+    before, after = sp.Gamma_before + sp.Gamma_amp_before, sp.Gamma_after + sp.Gamma_amp_after
+    return float(c @ (sp.Phi_after @ before)) / cg, float(c @ after) / cg
 
 
 @dataclass(frozen=True)
@@ -121,7 +163,10 @@ class SampledPlant:
     Attributes
     ----------
     Phi, Gamma
-        ZOH of the truth plant over one substep: x' = Phi x + Gamma (K_c K_T u - T_f).
+        ZOH of the truth plant over one substep: x' = Phi x + Gamma (K_c K_T u - T_f) + Gamma_amp K_c K_T u.
+    Gamma_amp
+        Behind an electrical pole, the commanded torque's ZOH column less Gamma (the friction's
+        column at the torque sum); all zeros without one (:func:`substep_map`).
     torque_gain
         K_c K_T, in-oz/V.
     error_gain, scale_factor
@@ -167,6 +212,12 @@ class SampledPlant:
     split: DelaySplit | None = None
     relative_rate: Array = field(default_factory=lambda: np.zeros(0))
     gyro_rate: int = 0
+    Gamma_amp: Array = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def has_electrical_pole(self) -> bool:
+        """Whether u reaches the plant through a column of its own (``Gamma_amp`` not all zero)."""
+        return bool(np.any(self.Gamma_amp))
 
     @property
     def relative_rate_is_los(self) -> bool:
@@ -177,6 +228,12 @@ class SampledPlant:
     def __post_init__(self) -> None:
         if len(self.relative_rate) == 0:  # the LOS rate, state 0
             object.__setattr__(self, "relative_rate", np.eye(self.Phi.shape[0])[0])
+        if len(self.Gamma_amp) == 0:  # no electrical pole
+            object.__setattr__(self, "Gamma_amp", np.zeros(self.Phi.shape[0]))
+        if np.shape(self.Gamma_amp) != (self.Phi.shape[0],):
+            raise SimulationError(
+                f"SampledPlant.Gamma_amp must have shape ({self.Phi.shape[0]},), found {np.shape(self.Gamma_amp)}"
+            )
         if not 0 <= self.gyro_rate < self.Phi.shape[0]:
             raise SimulationError(f"SampledPlant.gyro_rate must index a state of Phi, found {self.gyro_rate}")
         if np.shape(self.relative_rate) != (self.Phi.shape[0],):
@@ -223,10 +280,11 @@ def sampled_plant(
         model = scenario_model(scenario)
     T, n, delay = scenario.sampling.period, scenario.sampling.substeps, scenario.sampling.delay
     h = T / n
-    d = zoh(model.truth, h)
+    d = substep_map(model, h)
     return SampledPlant(
-        Phi=d.A.copy(),
-        Gamma=d.B[:, 0].copy(),
+        Phi=d.Phi,
+        Gamma=d.Gamma,
+        Gamma_amp=d.Gamma_amp,
         torque_gain=model.torque_gain,
         error_gain=model.error_gain,
         scale_factor=model.scale_factor,
@@ -237,7 +295,7 @@ def sampled_plant(
         gyro_noise=gyro_noise_model(scenario.gyro_noise) if gyro_noise else None,
         delay=delay,
         switch_substep=delay_switch(delay, period=T, substeps=n)[0],
-        split=delay_split(model.truth, delay=delay, period=T, substeps=n),
+        split=delay_split(model, delay=delay, period=T, substeps=n),
         relative_rate=model.states.relative_rate(scenario.friction.relative_rate),
         gyro_rate=model.states.gyro_rate,
     )
