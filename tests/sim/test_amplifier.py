@@ -84,12 +84,11 @@ def test_two_mode_batch_with_an_electrical_pole_equals_its_single_runs() -> None
     assert plant.Phi.shape == (8, 8)  # two modes, the gyro and the motor torque
     fast, ref = both(plant, PaperLQG(design_scenario(s)), duration=0.4)
     assert_close(fast, ref, friction_slope=SLOPE)
-    b = simulate_batch([plant], [form], duration=0.4, rngs=np.random.default_rng(4).spawn(2), discard=0.1,
-                       signals=BATCH_SIGNALS, workers=2)
-    for r, g in enumerate(np.random.default_rng(4).spawn(2)):
-        one = simulate_compiled(plant, form, duration=0.4, rng=g)
-        for name in BATCH_SIGNALS:
-            np.testing.assert_array_equal(b.signals[name][r], getattr(one, name), err_msg=name)
+    rngs = np.random.default_rng(4).spawn(2)
+    b = simulate_batch([plant], [form], duration=0.4, rngs=rngs, discard=0.1, signals=BATCH_SIGNALS, workers=2)
+    ones = [simulate_compiled(plant, form, duration=0.4, rng=g) for g in np.random.default_rng(4).spawn(2)]
+    for name in BATCH_SIGNALS:
+        np.testing.assert_array_equal(b.signals[name], [getattr(one, name) for one in ones], err_msg=name)
 
 
 def test_the_stick_torque_holds_the_bearing_behind_an_electrical_pole() -> None:

@@ -111,16 +111,8 @@ def delay_split(model: GimbalModel, *, delay: float, period: float, substeps: in
         return None
     h = period / substeps
     a, b = substep_map(model, r), substep_map(model, h - r)
-    return DelaySplit(
-        index=j,
-        before=r,
-        Phi_before=a.Phi,
-        Gamma_before=a.Gamma,
-        Phi_after=b.Phi,
-        Gamma_after=b.Gamma,
-        Gamma_amp_before=a.Gamma_amp,
-        Gamma_amp_after=b.Gamma_amp,
-    )
+    return DelaySplit(index=j, before=r, Phi_before=a.Phi, Gamma_before=a.Gamma, Phi_after=b.Phi,
+                      Gamma_after=b.Gamma, Gamma_amp_before=a.Gamma_amp, Gamma_amp_after=b.Gamma_amp)
 
 
 def stick_drive_weight(plant: SampledPlant) -> float:
