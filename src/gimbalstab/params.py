@@ -97,7 +97,9 @@ class GyroParams:
 
     ``model = "second_order"`` (the brassboard): w_g^2 / (s^2 + 2 zeta_g w_g s + w_g^2) from the
     LOS rate to the gyro's rate; ``"ideal"``: the gyro reads the LOS rate itself, and
-    ``frequency_hz`` and ``damping`` are not used.
+    ``frequency_hz`` and ``damping`` are not used. ``transport_delay`` tau delays the
+    measurement: z_k reads the gyro at t_k - tau (docs/model.md: the loop runs it as tau more
+    computation delay).
     """
 
     frequency_hz: float  # w_g / (2 pi), Hz
@@ -105,10 +107,12 @@ class GyroParams:
     scale_factor: float  # K_G, V/(rad/s)
     error_gain: float  # the 10 of eq. (3), V/V
     model: str = "second_order"  # one of GYRO_MODELS
+    transport_delay: float = 0.0  # tau, s, >= 0: pure delay of the measurement
 
     def __post_init__(self) -> None:
         check_finite(self)
         positive(self, "frequency_hz", "damping", "scale_factor", "error_gain")
+        nonnegative(self, "transport_delay")
         one_of(self, "model", GYRO_MODELS)
 
     @property
@@ -356,6 +360,11 @@ class Scenario:
                     ConfigWarning,
                     stacklevel=3,
                 )
+
+    @property
+    def loop_delay(self) -> float:
+        """delta + tau, s: the computation delay and the measurement's transport delay, as one delay of u."""
+        return self.sampling.delay + self.gyro.transport_delay
 
     def run_bytes(self) -> float:
         """What one simulated run of ``simulation.duration`` keeps at most, bytes (signals and base-rate record)."""

@@ -68,10 +68,23 @@ def test_full_sample_delay_puts_all_control_on_the_previous_sample(model, scenar
     np.testing.assert_allclose(d.G[5], -(1 + d.previous_control_gain) / 3.8, rtol=1e-12)
 
 
-@pytest.mark.parametrize("delay", [-1e-6, 1.01 * T, float("nan")])
-def test_delay_outside_the_sample_is_rejected(model, scenario, delay) -> None:
-    with pytest.raises(ConfigError, match=r"delay: must lie in \[0, T\]"):
+@pytest.mark.parametrize("delay", [-1e-6, float("nan"), float("inf")])
+def test_a_negative_or_unbounded_delay_is_rejected(model, scenario, delay) -> None:
+    with pytest.raises(ConfigError, match=r"delay: must be >= 0 and finite"):
         delayed(model, scenario, delay)
+
+
+def test_a_delay_beyond_the_sample_holds_past_controls_as_states(model, scenario) -> None:
+    """1.01 T: one whole sample and 0.01 T, so u_{k-1} and u_{k-2} become states and the model is undelayed."""
+    d = delayed(model, scenario, 1.01 * T)
+    p = d.plant
+    assert p.states.names[-2:] == ("u_k-1", "u_k-2") and not p.delayed and d.previous_control_gain == 0.0
+    short = discretize_model(model, scenario.estimator, period=T, delay=0.01 * T)
+    n = short.Ad.shape[0]
+    np.testing.assert_array_equal(p.Ad[:n, :n], short.Ad)
+    np.testing.assert_allclose(p.Ad[:n, n], short.B0, rtol=1e-10)  # u_{k-1} acts as u_k does at delay 0.01 T
+    np.testing.assert_allclose(p.Ad[:n, n + 1], short.B1, rtol=1e-10)  # u_{k-2} as u_{k-1} does there
+    assert p.B0[n] == 1.0 and p.Ad[n + 1, n] == 1.0 and not np.any(p.B0[:n])
 
 
 def test_negative_ltr_weight_is_rejected(model, scenario) -> None:

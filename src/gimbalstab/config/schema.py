@@ -39,6 +39,7 @@ class Gyro(_Table):
     damping: float
     scale_factor: float
     error_gain: float
+    transport_delay: float = 0.0
 
 
 class Actuator(_Table):

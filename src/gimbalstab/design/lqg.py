@@ -21,14 +21,14 @@ on nothing), so the default design is the paper's, bit for bit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.errors import ConfigError
-from gimbalstab.model.lti import delayed_zoh, zoh
+from gimbalstab.model.lti import delay_lag, delayed_zoh, zoh
 from gimbalstab.model.plant import GimbalModel, StateMap, scenario_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
@@ -70,11 +70,13 @@ def discretize_model(
     """ZOH of the design model, the control applied ``delay`` s into each sample, and the noise covariances.
 
     The noises are held over the whole sample (docs/model.md), so Q_d = D_d (Q/T) D_d^T, plus
-    ``input_noise_psd`` ((in-oz)^2/Hz) of input torque noise for loop-transfer recovery.
+    ``input_noise_psd`` ((in-oz)^2/Hz) of input torque noise for loop-transfer recovery. A
+    delay beyond T adds its whole samples' past controls as states (:func:`_with_past_controls`).
     """
     if not (input_noise_psd >= 0.0 and np.isfinite(input_noise_psd)):
         raise ConfigError(f"must be >= 0 and finite, found {input_noise_psd!r}", key="input_noise_psd")
-    _, B_0, B_1 = delayed_zoh(model.design, period=period, delay=delay)
+    lag, rest = delay_lag(delay, period=period)  # L whole samples and the rest, as the simulator splits it
+    _, B_0, B_1 = delayed_zoh(model.design, period=period, delay=rest)
     d = zoh(model.design, period)
     Dd = d.B[:, 1].copy()
     Qd = np.outer(Dd, Dd) * (estimator.process_noise_psd / period)  # w_k ~ (0, Q/T)
@@ -82,10 +84,40 @@ def discretize_model(
         Dt = d.B[:, 0] / model.torque_gain
         Qd = Qd + np.outer(Dt, Dt) * (input_noise_psd / period)
     Rd = estimator.measurement_noise_psd / period  # v_k ~ (0, R/T)
-    return DiscretePlantModel(
+    p = DiscretePlantModel(
         Ad=d.A.copy(), B0=B_0[:, 0].copy(), B1=B_1[:, 0].copy(), Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd,
         period=period, delay=delay, states=model.states,
     )
+    return p if lag == 0 else _with_past_controls(p, lag)
+
+
+def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
+    """The model for a delay of ``lag`` whole samples more: u_{k-1} .. u_{k-M} appended as states.
+
+    The plant sees u_{k-L} (B_0) and u_{k-L-1} (B_1), both past controls now, so the model
+    is undelayed: u_k enters the first of the M = L (+1 when B_1 acts) past controls, and
+    each moves one down per sample. Their noise is zero: the filter knows them exactly.
+    """
+    n, M = p.Ad.shape[0], lag + (1 if p.delayed else 0)
+    A = np.zeros((n + M, n + M))
+    A[:n, :n] = p.Ad
+    A[:n, n + lag - 1] = p.B0  # u_{k-L}
+    if p.delayed:
+        A[:n, n + lag] = p.B1  # u_{k-L-1}
+    for i in range(1, M):
+        A[n + i, n + i - 1] = 1.0  # u_{k-i-1}' = u_{k-i}
+    Qd = np.zeros((n + M, n + M))
+    Qd[:n, :n] = p.Qd
+    sm = p.states
+    past = tuple(range(n, n + M))
+    states = replace(
+        sm, names=(*sm.names, *(f"u_k-{i + 1}" for i in range(M))), regulated=(*sm.regulated, *past),
+        bearing=None if sm.bearing is None else np.append(sm.bearing, np.zeros(n + M - len(sm.bearing))),
+        past_controls=past,
+    )
+    return DiscretePlantModel(Ad=A, B0=np.eye(n + M)[n], B1=np.zeros(n + M), Dd=np.append(p.Dd, np.zeros(M)),
+                              C=np.append(p.C, np.zeros(M)), Qd=Qd, Rd=p.Rd, period=p.period, delay=p.delay,
+                              states=states)
 
 
 @dataclass(frozen=True)
@@ -204,7 +236,8 @@ def friction_gain(L: Array, sm: StateMap, *, torque_gain: float, previous_contro
     without friction: the LQR's v_k = -L x~ - g_u v_{k-1} cancels T_f exactly. Without an
     electrical pole (no motor-torque state, L_m = 0) this is the paper's -1/(K_c K_T).
     """
-    g = -(1.0 + previous_control_gain) / torque_gain  # cancels T_f, in u_k and the regulator's u_{k-1}
+    past = sum(float(L[list(sm.regulated).index(i)]) for i in sm.past_controls)  # the past controls' share
+    g = -(1.0 + previous_control_gain + past) / torque_gain  # cancels T_f, in u_k and every past u the LQR sees
     if sm.motor_torque is not None:  # the motor torque is regulated as T_m - T_f
         g -= float(L[list(sm.regulated).index(sm.motor_torque)])
     return g
@@ -237,7 +270,8 @@ def design_lqg(
     saturation
         u_max, V.
     delay
-        The computation delay delta in [0, T] to design for, s.
+        The loop delay to design for, s (>= 0: the computation delay, plus any transport delay of
+        the measurement; beyond T the past controls become states of the model).
     input_noise_psd
         Loop-transfer recovery weight, (in-oz)^2/Hz.
 
@@ -257,7 +291,7 @@ def design_lqg(
     (418.935, 0.0)
     """
     p = discretize_model(model, estimator, period=period, delay=delay, input_noise_psd=input_noise_psd)
-    sm = model.states
+    sm = p.states  # the model's, with any past controls appended
     K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
 
     # LQR with cost x1^2 + w_m x_m^2 + R_u u^2 (eq. 14, docs/model.md; x_m the modes' rate, w_m = 0 in
@@ -291,7 +325,9 @@ def design_lqg(
 
 
 def design_scenario(scenario: Scenario, *, delay_aware: bool = False, input_noise_psd: float = 0.0) -> LQGDesign:
-    """The LQG of a scenario: the paper's, or with ``delay_aware`` one for its ``sampling.delay``.
+    """The LQG of a scenario: the paper's, or with ``delay_aware`` one for its loop delay.
+
+    The loop delay is ``sampling.delay + gyro.transport_delay`` (docs/model.md).
 
     Examples
     --------
@@ -308,6 +344,6 @@ def design_scenario(scenario: Scenario, *, delay_aware: bool = False, input_nois
         regulator=scenario.regulator,
         period=scenario.sampling.period,
         saturation=scenario.actuator.saturation,
-        delay=scenario.sampling.delay if delay_aware else 0.0,
+        delay=scenario.loop_delay if delay_aware else 0.0,
         input_noise_psd=input_noise_psd,
     )

@@ -7,6 +7,8 @@ names to python-control's.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -204,6 +206,32 @@ def zoh(sys: ContinuousSS, dt: float) -> DiscreteSS:
     M[:n, n:] = sys.B
     E = scipy.linalg.expm(M * dt)
     return DiscreteSS(A=E[:n, :n], B=E[:n, n:], C=sys.C, D=sys.D, dt=dt)
+
+
+#: A delay within this fraction of a sample of a whole number of samples is that number.
+_WHOLE = 1e-9
+
+
+def delay_lag(delay: float, *, period: float) -> tuple[int, float]:
+    """A loop delay >= 0 as (whole samples L, the rest r): delay = L T + r, r in [0, T] for L = 0, else [0, T).
+
+    Over sample k the plant sees u_{k-L-1} for the first r s and u_{k-L} after; a delay of
+    up to T is all rest (L = 0), as before whole samples existed. A delay within
+    1e-9 of a sample of a whole number of samples (> 1) is that number.
+
+    Examples
+    --------
+    >>> delay_lag(0.0025, period=0.0025)
+    (0, 0.0025)
+    >>> delay_lag(0.006, period=0.0025)[0]
+    2
+    """
+    if not (delay >= 0.0 and math.isfinite(delay)):
+        raise ConfigError(f"must be >= 0 and finite, found {delay!r} s", key="delay")
+    if delay <= period * (1.0 + _WHOLE):
+        return 0, min(delay, period)
+    lag = int(math.floor(delay / period + _WHOLE))
+    return lag, max(0.0, delay - lag * period)
 
 
 def delayed_zoh(sys: ContinuousSS, *, period: float, delay: float) -> tuple[Array, Array, Array]:

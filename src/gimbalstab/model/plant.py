@@ -60,6 +60,10 @@ class StateMap:
     motor_torque
         Index of the motor torque T_m behind the amplifier's electrical pole (a regulated
         state); None without an electrical pole.
+    past_controls
+        Indices of past controls u_{k-1}, u_{k-2}, ... held as states of a sampled design model
+        for a loop delay of whole samples (:func:`gimbalstab.design.lqg.discretize_model`);
+        empty in the continuous model.
     """
 
     names: tuple[str, ...]
@@ -69,6 +73,7 @@ class StateMap:
     regulated: tuple[int, ...]
     bearing: Array | None
     motor_torque: int | None = None
+    past_controls: tuple[int, ...] = ()
 
     @property
     def truth_size(self) -> int:

@@ -18,7 +18,8 @@ the gyro reads, any relative-rate row). Per sample t_k, in :func:`advance`:
   the friction law (:mod:`gimbalstab.sim.kernel_friction`) stepped on the relative rate
   ``c . x - theta_dot_B`` and held over each substep; with a computation delay the substeps
   before t_k + delta see the previous sample's u and the substep that holds t_k + delta is
-  advanced in two pieces;
+  advanced in two pieces; L whole samples more of delay run the controls through an
+  L-sample FIFO (``State.hold``): the plant then sees u_{k-L-1} and u_{k-L} in their place;
 * the run's statistics (the :data:`N_ACC` accumulators) and the divergence test.
 
 A run's inputs are records: :class:`Settings` (scalars), :class:`PlantArrays`,
@@ -70,6 +71,7 @@ class Settings(NamedTuple):
     base_mode: int
     gyro_mode: int
     gyro_state: int  # the truth state the gyro reads
+    lag: int  # L: whole samples of loop delay, run through the FIFO State.hold
     switch_substep: int  # substeps j < j_s see the previous sample's u
     split: bool  # substep j_s is advanced in two pieces
     los_row: bool  # the relative rate is x1 - theta_dot_B
@@ -161,7 +163,7 @@ class State(NamedTuple):
     x_c: np.ndarray
     q: np.ndarray  # (2, 2)
     fric_s: np.ndarray  # (1,)
-    hold: np.ndarray  # [u_{k-1}]
+    hold: np.ndarray  # [u_{k-1}, ..., u_{k-1-L}], L = Settings.lag
     status: np.ndarray  # [sample + 1 at which it diverged, 0 if not] (int64)
     acc: np.ndarray  # (N_ACC,)
 
@@ -281,7 +283,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         fill_scaled_normal(s.noise_pcg, s.noise_sd, v)
     bmode, gmode, gi, eg, kg = s.base_mode, s.gyro_mode, s.gyro_state, s.error_gain, s.scale_factor
     kckt, eps, coulomb, amp = s.torque_gain, fp[1], s.friction_code == FRICTION_SMOOTHED_COULOMB, s.amp
-    nc = x_c.shape[0]
+    nc, lag = x_c.shape[0], s.lag
     for k in range(k0, k1):
         diverged = status[0] != 0
         if diverged and not s.record_base:
@@ -316,6 +318,12 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         for i in range(nc):
             x_c[i] = xcn[i]
         los = x[0]
+        u_out = u  # the controller's output; the plant sees u_{k-L} (and u_{k-L-1} before the switch)
+        if lag > 0:
+            u, u_prev = hold[lag - 1], hold[lag]
+            for i in range(lag, 0, -1):
+                hold[i] = hold[i - 1]
+            hold[0] = u_out
         # the plant over the sample: in closed form while the friction torque stays constant
         # (no friction, or smoothed Coulomb saturated at one sign at every substep; see
         # closed_form_blocks), else substep by substep
@@ -354,7 +362,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         if not taken:
             tf0, fs = _substeps(s, Phi, Gamma, Phi_s, Gamma_s, rows, fp, x, u, u_prev, tb, fs, sub, k, xn,
                                 Gamma_a, Gamma_as)
-        u_prev = u
+        u, u_prev = u_out, u
         if s.record:
             out[0, k], out[1, k], out[2, k], out[3, k], out[4, k] = los, u, tf0, fhat, z
         if t >= s.discard - 1e-12:  # the run's statistics
@@ -378,7 +386,8 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         if not (finite and abs(x[0]) < DIVERGENCE_RATE):
             status[0] = k + 1
     fric_s[0] = fs
-    hold[0] = u_prev
+    if lag == 0:
+        hold[0] = u_prev
 
 
 @numba.njit(cache=True, parallel=True)

@@ -1,9 +1,11 @@
 """The sampled-data closed loop: the readable NumPy reference path (docs/model.md).
 
 At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G gyro_rate) + v_k``; the
-controller returns u_k, which reaches the plant at t_k + delta (the plant's computation
-delay, 0 by default) and is held until t_{k+1} + delta; before t_k + delta the plant
-still sees u_{k-1} (u_{-1} = 0). The plant advances by ``substeps`` exact ZOH steps,
+controller returns u_k, which reaches the plant at t_k + delta (the plant's loop delay:
+the computation delay plus the measurement's transport delay, 0 by default) and is held
+until t_{k+1} + delta; before t_k + delta the plant still sees the previous control
+(u_{k<0} = 0). A delay of L T + r, L whole samples (docs/model.md), runs the controls
+through an L-sample FIFO. The plant advances by ``substeps`` exact ZOH steps,
 with the friction law stepped at the start of each substep, on the relative rate
 ``c . x - theta_dot_B`` of that instant, and its torque held over the substep. A switch
 t_k + delta inside a substep cuts that substep into two exact ZOH pieces
@@ -176,7 +178,8 @@ def simulate(
     w_stick = stick_drive_weight(plant)
     x = np.zeros(Phi.shape[0])
     gi = plant.gyro_rate
-    u_prev = 0.0  # u_{k-1}, applied until t_k + delta
+    lag = plant.lag
+    past = [0.0] * (lag + 1)  # u_{k-1}, ..., u_{k-1-L}: the FIFO of a delay of L whole samples
     controller.reset()
     diverged_at = None
     tick = max(1, N // 100)
@@ -193,6 +196,8 @@ def simulate(
         u = inject.control(k, u) if inject else u
         los[k], ctrl[k], meas[k] = x[0], u, z
         fhat[k] = getattr(controller, "friction_estimate", np.nan)
+        u_new, u_prev = (u if lag == 0 else past[lag - 1]), past[lag]  # u_{k-L} after the switch, u_{k-L-1} before
+        past = [u, *past[:-1]]
         j0 = k * m
         for j in range(m):
             tf = 0.0
@@ -201,9 +206,9 @@ def simulate(
                 stick = 0.0
                 if sticks:  # the torque that would hold the relative rate at zero over this substep
                     if split is not None and j == split.index:
-                        drive = kckt * (w_before * u_prev + w_after * u)
+                        drive = kckt * (w_before * u_prev + w_after * u_new)
                     else:
-                        drive = kckt * (w_stick * (u if j >= js else u_prev))
+                        drive = kckt * (w_stick * (u_new if j >= js else u_prev))
                     stick = stick_torque(c=c, Phi=Phi, Gamma=Gamma, x=x, drive_torque=drive,
                                          next_base_rate=base[j0 + j + 1])
                 tf, state = law.step(state, rel, h, stick)
@@ -217,15 +222,14 @@ def simulate(
                 x_mid = split.Phi_before @ x + split.Gamma_before * (kckt * u_prev - tf)
                 if amp:
                     x_mid = x_mid + split.Gamma_amp_before * (kckt * u_prev)
-                x = split.Phi_after @ x_mid + split.Gamma_after * (kckt * u - tf)
+                x = split.Phi_after @ x_mid + split.Gamma_after * (kckt * u_new - tf)
                 if amp:
-                    x = x + split.Gamma_amp_after * (kckt * u)
+                    x = x + split.Gamma_amp_after * (kckt * u_new)
             else:
-                u_j = u if j >= js else u_prev
+                u_j = u_new if j >= js else u_prev
                 x = Phi @ x + Gamma * (kckt * u_j - tf)
                 if amp:  # the commanded torque's own column: x' = Phi x + Gamma (b u - T_f) + Gamma_amp b u
                     x = x + Gamma_amp * (kckt * u_j)
-        u_prev = u
         if not (np.all(np.isfinite(x)) and abs(x[0]) < DIVERGENCE_RATE):
             diverged_at = float((k + 1) * T)
             break

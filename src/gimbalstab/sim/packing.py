@@ -161,7 +161,7 @@ def pack(  # noqa: PLR0913
     n = form.order
     settings = K.settings(
         substeps=m, friction_code=law[0], base_mode=bmode, gyro_mode=gmode, gyro_state=plant.gyro_rate,
-        switch_substep=plant.switch_substep, split=plant.split is not None, los_row=plant.relative_rate_is_los,
+        lag=plant.lag, switch_substep=plant.switch_substep, split=plant.split is not None, los_row=plant.relative_rate_is_los,
         sticks=sticks, amp=plant.has_electrical_pole, closed_form=closed_form, has_diag=has_diag, record=record,
         record_base=record and bmode != K.BASE_NONE, record_substeps=record_substeps, period=T,
         torque_gain=plant.torque_gain, error_gain=plant.error_gain, scale_factor=plant.scale_factor,
@@ -200,7 +200,8 @@ def pack(  # noqa: PLR0913
     if plant.friction is not None and plant.friction.state_size:
         fric_s[:] = plant.friction.initial_state()
     run = K.Run(settings, plant_arrays, form_arrays, K.Streams(coef, base_record, gyro_record))
-    state = K.State(np.zeros(nx), np.zeros(n), q, fric_s, np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(K.N_ACC))
+    state = K.State(np.zeros(nx), np.zeros(n), q, fric_s, np.zeros(plant.lag + 1), np.zeros(1, dtype=np.int64),
+                    np.zeros(K.N_ACC))
     return Packed(run, state, keep=(base_rng, noise_rng))
 
 

@@ -11,7 +11,7 @@ from gimbalstab.errors import SimulationError
 from gimbalstab.model.basemotion import BaseMotionModel, base_motion_model
 from gimbalstab.model.friction import FrictionLaw, friction_law
 from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
-from gimbalstab.model.lti import zoh
+from gimbalstab.model.lti import delay_lag, zoh
 from gimbalstab.model.noise import WhiteGyroNoise
 from gimbalstab.model.plant import GimbalModel, scenario_model
 from gimbalstab.params import Scenario
@@ -175,10 +175,15 @@ class SampledPlant:
         The gyro model (:mod:`gimbalstab.model.gyro`): z_k = error_gain (cmd_k - scale_factor
         measure(gyro_rate_k, rate_error_k)) + voltage_k; None for a noiseless gyro.
     delay
-        Computation delay delta, s (0 <= delta <= T): u_k, computed at t_k, reaches the
-        plant at t_k + delta; before that u_{k-1} is still applied (u_{-1} = 0).
+        The loop's delay, s (>= 0; the computation delay plus the measurement's transport
+        delay, :attr:`gimbalstab.params.Scenario.loop_delay`): u_k, computed at t_k, reaches
+        the plant at t_k + delay; before that the previous controls are still applied
+        (u_{k<0} = 0). With delay = L T + r (:func:`delay_lag`) sample k sees u_{k-L-1}, then
+        u_{k-L} from r s into it.
+    lag
+        L of :func:`delay_lag`: whole samples of delay (0 for a delay up to T).
     switch_substep
-        j_s of :func:`delay_switch`: substeps j < j_s see u_{k-1}, substeps j >= j_s see u_k
+        j_s of :func:`delay_switch` for r: substeps j < j_s see u_{k-L-1}, substeps j >= j_s see u_{k-L}
         (except a split substep j_s, which sees both).
     split
         The split substep when t_k + delta is not on a substep boundary, else None.
@@ -205,6 +210,7 @@ class SampledPlant:
     relative_rate: Array = field(default_factory=lambda: np.zeros(0))
     gyro_rate: int = 0
     Gamma_amp: Array = field(default_factory=lambda: np.zeros(0))
+    lag: int = 0
 
     @property
     def has_electrical_pole(self) -> bool:
@@ -232,11 +238,12 @@ class SampledPlant:
             raise SimulationError(
                 f"SampledPlant.relative_rate must have shape ({self.Phi.shape[0]},), found {np.shape(self.relative_rate)}"
             )
-        j, r = delay_switch(self.delay, period=self.period, substeps=self.substeps)
-        if j != self.switch_substep or (r == 0.0) != (self.split is None):
+        lag, rest = delay_lag(self.delay, period=self.period)
+        j, r = delay_switch(rest, period=self.period, substeps=self.substeps)
+        if lag != self.lag or j != self.switch_substep or (r == 0.0) != (self.split is None):
             raise SimulationError(
                 f"SampledPlant: delay = {self.delay} s needs switch_substep = {j} and "
-                f"{'no split' if r == 0.0 else 'a split substep'}; build the plant with sampled_plant()"
+                f"{'no split' if r == 0.0 else 'a split substep'}, lag = {lag}; build the plant with sampled_plant()"
             )
         if self.split is not None and self.split.index != j:
             raise SimulationError(f"SampledPlant: the split substep must be {j}, found {self.split.index}")
@@ -258,8 +265,8 @@ def sampled_plant(
 
     It carries the configured friction law (``[friction] law``) on the configured relative
     rate (``relative_rate``), the configured base-motion model (``[base_motion] model``),
-    the configured gyro model (``[gyro_noise] model``) and the computation delay
-    ``sampling.delay`` (see :class:`SampledPlant`).
+    the configured gyro model (``[gyro_noise] model``) and the loop delay
+    ``sampling.delay + gyro.transport_delay`` (see :class:`SampledPlant`).
 
     Examples
     --------
@@ -270,7 +277,8 @@ def sampled_plant(
     """
     if model is None:
         model = scenario_model(scenario)
-    T, n, delay = scenario.sampling.period, scenario.sampling.substeps, scenario.sampling.delay
+    T, n, delay = scenario.sampling.period, scenario.sampling.substeps, scenario.loop_delay
+    lag, rest = delay_lag(delay, period=T)
     h = T / n
     d = substep_map(model, h)
     return SampledPlant(
@@ -286,8 +294,9 @@ def sampled_plant(
         base_motion=base_motion_model(scenario.base_motion, substep=h) if base_motion else None,
         gyro_noise=gyro_noise_model(scenario.gyro_noise) if gyro_noise else None,
         delay=delay,
-        switch_substep=delay_switch(delay, period=T, substeps=n)[0],
-        split=delay_split(model, delay=delay, period=T, substeps=n),
+        lag=lag,
+        switch_substep=delay_switch(rest, period=T, substeps=n)[0],
+        split=delay_split(model, delay=rest, period=T, substeps=n),
         relative_rate=model.states.relative_rate(scenario.friction.relative_rate),
         gyro_rate=model.states.gyro_rate,
     )
