@@ -318,12 +318,12 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         for i in range(nc):
             x_c[i] = xcn[i]
         los = x[0]
-        u_out = u  # the controller's output; the plant sees u_{k-L} (and u_{k-L-1} before the switch)
+        ua, ub = u, u_prev  # the plant sees u_{k-L} (and u_{k-L-1} before the switch); L = 0: u_k, u_{k-1}
         if lag > 0:
-            u, u_prev = hold[lag - 1], hold[lag]
+            ua, ub = hold[lag - 1], hold[lag]
             for i in range(lag, 0, -1):
                 hold[i] = hold[i - 1]
-            hold[0] = u_out
+            hold[0] = u
         # the plant over the sample: in closed form while the friction torque stays constant
         # (no friction, or smoothed Coulomb saturated at one sign at every substep; see
         # closed_form_blocks), else substep by substep
@@ -333,11 +333,11 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
             sgn = 1.0 if rel0 > eps else -1.0 if rel0 < -eps else 0.0
             if coulomb and sgn != 0.0:
                 tf0 = sgn * fp[0]
-                d = kckt * u - tf0
+                d = kckt * ua - tf0
                 for j in range(m):  # rel_j = (c Phi^j) x + (c S_j Gamma) d - theta_dot_B; j inner: it vectorises
                     rel[j] = blk[n, j] * d - tb[j]
                 if amp:  # ... + (c S_j Gamma_amp) K_c K_T u
-                    du = kckt * u
+                    du = kckt * ua
                     for j in range(m):
                         rel[j] = rel[j] + blk_a[j] * du
                 for a in range(active.shape[0]):  # the states that reach the relative rate: others add exact zeros
@@ -350,7 +350,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
                     bad |= int(sgn * rel[j] <= eps)
                 taken = bad == 0
             elif not coulomb:
-                d, taken = kckt * u, True
+                d, taken = kckt * ua, True
             if taken:
                 acc[ACC_CLOSED] += 1.0
                 for i in range(n):  # x <- Phi^m x + S_m Gamma d
@@ -358,11 +358,11 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
                 for i in range(n):
                     x[i] = xn[i]
                 if amp:  # ... + S_m Gamma_amp K_c K_T u
-                    _add(x, Gamma_ma, kckt * u)
+                    _add(x, Gamma_ma, kckt * ua)
         if not taken:
-            tf0, fs = _substeps(s, Phi, Gamma, Phi_s, Gamma_s, rows, fp, x, u, u_prev, tb, fs, sub, k, xn,
+            tf0, fs = _substeps(s, Phi, Gamma, Phi_s, Gamma_s, rows, fp, x, ua, ub, tb, fs, sub, k, xn,
                                 Gamma_a, Gamma_as)
-        u, u_prev = u_out, u
+        u_prev = u
         if s.record:
             out[0, k], out[1, k], out[2, k], out[3, k], out[4, k] = los, u, tf0, fhat, z
         if t >= s.discard - 1e-12:  # the run's statistics
