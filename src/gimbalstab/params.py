@@ -54,7 +54,9 @@ class GyroParams:
 
     ``model = "second_order"`` (the brassboard): w_g^2 / (s^2 + 2 zeta_g w_g s + w_g^2) from the
     LOS rate to the gyro's rate; ``"ideal"``: the gyro reads the LOS rate itself, and
-    ``frequency_hz`` and ``damping`` are not used.
+    ``frequency_hz`` and ``damping`` are not used. ``transport_delay`` tau delays the
+    measurement: z_k reads the gyro at t_k - tau (docs/model.md: the loop runs it as tau more
+    computation delay).
     """
 
     frequency_hz: float  # w_g / (2 pi), Hz
@@ -62,10 +64,12 @@ class GyroParams:
     scale_factor: float  # K_G, V/(rad/s)
     error_gain: float  # the 10 of eq. (3), V/V
     model: str = "second_order"  # one of GYRO_MODELS
+    transport_delay: float = 0.0  # tau, s, >= 0: pure delay of the measurement
 
     def __post_init__(self) -> None:
         check_finite(self)
         positive(self, "frequency_hz", "damping", "scale_factor", "error_gain")
+        nonnegative(self, "transport_delay")
         one_of(self, "model", GYRO_MODELS)
 
     @property
@@ -76,15 +80,26 @@ class GyroParams:
 
 @dataclass(frozen=True, kw_only=True)
 class ActuatorParams:
-    """Power amplifier and torque motor: torque = K_c K_T u, with |u| <= saturation."""
+    """Power amplifier and torque motor: torque = K_c K_T u, with |u| <= saturation.
+
+    With an electrical pole w_e = 2 pi ``electrical_pole_hz`` the motor torque lags:
+    T_m' = w_e (K_c K_T u - T_m); 0 (the default) is no lag, T_m = K_c K_T u.
+    """
 
     amplifier_gain: float  # K_c, A/V
     torque_constant: float  # K_T, in-oz/A
     saturation: float  # u_max, V
+    electrical_pole_hz: float = 0.0  # Hz, amplifier/motor electrical pole; 0 for none
 
     def __post_init__(self) -> None:
         check_finite(self)
         positive(self, "amplifier_gain", "torque_constant", "saturation")
+        nonnegative(self, "electrical_pole_hz")
+
+    @property
+    def electrical_pole(self) -> float:
+        """w_e, rad/s (0 for no electrical pole)."""
+        return 2.0 * math.pi * self.electrical_pole_hz
 
     @property
     def torque_gain(self) -> float:
@@ -310,6 +325,11 @@ class Scenario:
                     ConfigWarning,
                     stacklevel=3,
                 )
+
+    @property
+    def loop_delay(self) -> float:
+        """delta + tau, s: the computation delay and the measurement's transport delay, as one delay of u."""
+        return self.sampling.delay + self.gyro.transport_delay
 
     def run_bytes(self) -> float:
         """What one simulated run of ``simulation.duration`` keeps at most, bytes (signals and base-rate record)."""

@@ -58,12 +58,14 @@ class Gyro(_Table):
     damping: float
     scale_factor: float
     error_gain: float
+    transport_delay: float = 0.0
 
 
 class Actuator(_Table):
     amplifier_gain: float
     torque_constant: float
     saturation: float
+    electrical_pole_hz: float = 0.0
 
 
 class PsdTable(_Table):

@@ -1,9 +1,11 @@
 """The sampled-data closed loop: the readable NumPy reference path (docs/model.md).
 
 At each sample t_k the gyro is read, ``z_k = 10 (cmd_k - K_G gyro_rate) + v_k``; the
-controller returns u_k, which reaches the plant at t_k + delta (the plant's computation
-delay, 0 by default) and is held until t_{k+1} + delta; before t_k + delta the plant
-still sees u_{k-1} (u_{-1} = 0). The plant advances by ``substeps`` exact ZOH steps,
+controller returns u_k, which reaches the plant at t_k + delta (the plant's loop delay:
+the computation delay plus the measurement's transport delay, 0 by default) and is held
+until t_{k+1} + delta; before t_k + delta the plant still sees the previous control
+(u_{k<0} = 0). A delay of L T + r, L whole samples (docs/model.md), runs the controls
+through an L-sample FIFO. The plant advances by ``substeps`` exact ZOH steps,
 with the friction law stepped at the start of each substep, on the relative rate
 ``c . x - theta_dot_B`` of that instant, and its torque held over the substep. A switch
 t_k + delta inside a substep cuts that substep into two exact ZOH pieces
@@ -25,7 +27,7 @@ from gimbalstab.errors import SimulationError
 from gimbalstab.model.faults import Fault, FaultInjector
 from gimbalstab.model.friction import stick_torque
 from gimbalstab.model.noise import GyroSamples
-from gimbalstab.sim.plant import SampledPlant, split_drive_weights
+from gimbalstab.sim.plant import SampledPlant, split_drive_weights, stick_drive_weight
 from gimbalstab.sim.results import SimResult
 
 DIVERGENCE_RATE = 1e3  # rad/s: a LOS rate past this means the loop has gone unstable
@@ -164,7 +166,8 @@ def simulate(
     sub_rel = np.full(N * m if record_substeps and plant.friction is not None else 0, np.nan)
     sub_fric = np.full(len(sub_rel), np.nan)
 
-    Phi, Gamma, kckt = plant.Phi, plant.Gamma, plant.torque_gain
+    Phi, Gamma, Gamma_amp, kckt = plant.Phi, plant.Gamma, plant.Gamma_amp, plant.torque_gain
+    amp = plant.has_electrical_pole  # u also enters through Gamma_amp (an electrical pole)
     law = plant.friction
     state = law.initial_state() if law else np.zeros(0)
     c, los_row = plant.relative_rate, plant.relative_rate_is_los
@@ -172,16 +175,20 @@ def simulate(
     h = T / m
     js, split = plant.switch_substep, plant.split
     w_before, w_after = split_drive_weights(plant) if split is not None else (0.0, 1.0)
+    w_stick = stick_drive_weight(plant)
     x = np.zeros(Phi.shape[0])
     gi = plant.gyro_rate
-    u_prev = 0.0  # u_{k-1}, applied until t_k + delta
+    lag = plant.lag
+    past = [0.0] * (lag + 1)  # u_{k-1}, ..., u_{k-1-L}: the FIFO of a delay of L whole samples
     controller.reset()
     diverged_at = None
     tick = max(1, N // 100)
     for k in range(N):
         if truth_at is not None and (now := truth_at(k)).Phi is not Phi:
-            Phi, Gamma, split = now.Phi, now.Gamma, now.split
+            Phi, Gamma, Gamma_amp, split = now.Phi, now.Gamma, now.Gamma_amp, now.split
+            amp = now.has_electrical_pole
             w_before, w_after = split_drive_weights(now) if split is not None else (0.0, 1.0)
+            w_stick = stick_drive_weight(now)
         reading = gyro.measure(x[gi], noise.rate_error[k]) if gyro else x[gi]
         z = plant.error_gain * (cmd[k] - plant.scale_factor * reading) + noise.voltage[k]
         z = inject.measurement(k, float(z)) if inject else z
@@ -189,6 +196,8 @@ def simulate(
         u = inject.control(k, u) if inject else u
         los[k], ctrl[k], meas[k] = x[0], u, z
         fhat[k] = getattr(controller, "friction_estimate", np.nan)
+        u_new, u_prev = (u if lag == 0 else past[lag - 1]), past[lag]  # u_{k-L} after the switch, u_{k-L-1} before
+        past = [u, *past[:-1]]
         j0 = k * m
         for j in range(m):
             tf = 0.0
@@ -197,9 +206,9 @@ def simulate(
                 stick = 0.0
                 if sticks:  # the torque that would hold the relative rate at zero over this substep
                     if split is not None and j == split.index:
-                        drive = kckt * (w_before * u_prev + w_after * u)
+                        drive = kckt * (w_before * u_prev + w_after * u_new)
                     else:
-                        drive = kckt * (u if j >= js else u_prev)
+                        drive = kckt * (w_stick * (u_new if j >= js else u_prev))
                     stick = stick_torque(c=c, Phi=Phi, Gamma=Gamma, x=x, drive_torque=drive,
                                          next_base_rate=base[j0 + j + 1])
                 tf, state = law.step(state, rel, h, stick)
@@ -211,10 +220,16 @@ def simulate(
                 sub[j0 + j] = x[0]
             if split is not None and j == split.index:  # u_{k-1} for r s, then u_k for h - r s
                 x_mid = split.Phi_before @ x + split.Gamma_before * (kckt * u_prev - tf)
-                x = split.Phi_after @ x_mid + split.Gamma_after * (kckt * u - tf)
+                if amp:
+                    x_mid = x_mid + split.Gamma_amp_before * (kckt * u_prev)
+                x = split.Phi_after @ x_mid + split.Gamma_after * (kckt * u_new - tf)
+                if amp:
+                    x = x + split.Gamma_amp_after * (kckt * u_new)
             else:
-                x = Phi @ x + Gamma * (kckt * (u if j >= js else u_prev) - tf)
-        u_prev = u
+                u_j = u_new if j >= js else u_prev
+                x = Phi @ x + Gamma * (kckt * u_j - tf)
+                if amp:  # the commanded torque's own column: x' = Phi x + Gamma (b u - T_f) + Gamma_amp b u
+                    x = x + Gamma_amp * (kckt * u_j)
         if not (np.all(np.isfinite(x)) and abs(x[0]) < DIVERGENCE_RATE):
             diverged_at = float((k + 1) * T)
             break
