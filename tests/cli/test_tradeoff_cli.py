@@ -20,6 +20,12 @@ from tests._helpers import error_lines, run_cli as run
         (["--pm", "500"], r"--pm: must lie in \[0, 180\) deg"),
         (["--starts", "100"], r"--starts: must be a power of two"),
         (["--restarts", "0"], r"--restarts: must be >= 1"),
+        (["--families", "lqg,mpc"], r"--families: must be some of lqg, pi-notch, hinf, found lqg, mpc"),
+        (["--hinf-weights", "gain=3"], r"--hinf-weights: must be name=value with a name among"),
+        (["--hinf-weights", "control_weight=x"], r"--hinf-weights control_weight: must be a number"),
+        (["--hinf-weights", "sensitivity_peak=0.5"], r"--hinf-weights sensitivity_peak: must be >= 1"),
+        (["--hinf-weights", "sensitivity_bandwidth_hz=300"],
+         r"--hinf-weights sensitivity_bandwidth_hz: at delay 0 s: must lie below the Nyquist frequency 200 Hz"),
     ],
 )
 def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):
@@ -44,4 +50,13 @@ def test_weights_that_leave_the_design_unstabilisable(tmp_path, capsys, toml, ma
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1, lines
     assert re.search(match, lines[0].removeprefix("gimbalstab: error: ")), lines[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_hinf_weights_whose_synthesis_fails_name_the_weight_to_relax(tmp_path, capsys):
+    code, _, err = run(["tradeoff", "--hinf-weights", "disturbance_weight=1e6", "--out", str(tmp_path / "o")], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, lines
+    assert re.search(r"^--hinf-weights disturbance_weight: at delay 0 s: the H-infinity synthesis failed .*"
+                     r"relax this weight: 1e\+06 fails, [0-9.e+]+ succeeds$", lines[0].removeprefix("gimbalstab: error: ")), lines[0]
     assert not (tmp_path / "o").exists()

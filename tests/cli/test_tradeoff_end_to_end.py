@@ -19,6 +19,7 @@ from gimbalstab.controllers import NoControl
 from gimbalstab.design import pi_notch_fixed_gain
 from gimbalstab.sim import sampled_plant, simulate
 from gimbalstab.tuning import TuningSpec
+from gimbalstab.tuning.hinf_space import hinf_design
 from gimbalstab.tuning.lqg import design_with_weights
 from gimbalstab.tuning.search import make_spec
 from tests._helpers import error_lines, run_cli as run
@@ -38,11 +39,12 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
     assert code == 0 and error_lines(err) == []
     assert sorted(p.name for p in out.iterdir()) == [
         "designs", "tradeoff.json", "tradeoff.png", "tradeoff.svg", "tradeoff_table.txt"]
-    assert sorted(p.name for p in (out / "designs").iterdir()) == ["lqg_delay2.5ms_gm6dB.toml", "pi-notch_delay2.5ms_gm6dB.toml"]
+    assert sorted(p.name for p in (out / "designs").iterdir()) == [
+        "hinf_delay2.5ms_gm6dB.toml", "lqg_delay2.5ms_gm6dB.toml", "pi-notch_delay2.5ms_gm6dB.toml"]
     assert stdout.splitlines()[2].split()[:2] == ["2.5", "6"]  # the table's one row: delay (ms), GM (dB)
     doc = json.loads((out / "tradeoff.json").read_text(encoding="utf-8"))
     points = {p["family"]: p for p in doc["points"]}
-    assert set(points) == {"lqg", "pi-notch"} and all(p["found"] and p["delay"] == T for p in points.values())
+    assert set(points) == {"lqg", "pi-notch", "hinf"} and all(p["found"] and p["delay"] == T for p in points.values())
 
     s = quiet_scenario(sampling={"delay": T})
     lq, pi = points["lqg"]["parameters"], points["pi-notch"]["parameters"]
@@ -51,6 +53,7 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
                                    input_noise=lq["input_noise_psd"], mode_weight=lq["mode_weight"]).controller(),
         "pi-notch": pi_notch_fixed_gain(make_spec(s, TuningSpec(), kp=pi["kp"], corner_hz=pi["integral_corner_hz"],
                                                   radius=pi["notch_radius"])),
+        "hinf": hinf_design(s, points["hinf"]["parameters"]).form(),
     }
     for family, form in forms.items():  # each design file holds the form the point's parameters give
         written = load_design(out / "designs" / f"{family}_delay2.5ms_gm6dB.toml").form
@@ -60,6 +63,7 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
     for family, form in forms.items():
         assert closed_loop_radius(s, form, gain=1.0) < 1.0, family
         assert closed_loop_radius(s, form, gain=0.999 * g) < 1.0, family  # the demanded upper gain margin
+        assert closed_loop_radius(s, form, gain=1 / (0.999 * g)) < 1.0, family  # and the lower one
         assert points[family]["margins"]["phase_margin_deg"] >= 40.0
 
     # Direction and size: both hold the LOS rate under half of what no control gives on the first

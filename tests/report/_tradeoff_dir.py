@@ -13,6 +13,7 @@ from gimbalstab.errors import ConfigWarning
 from gimbalstab.report.tradeoff import write_tradeoff
 from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
 from gimbalstab.tuning import TuningSpec
+from gimbalstab.tuning.hinf_space import HinfSearchBox
 from gimbalstab.tuning.lqg import LQGTuningSpec
 from gimbalstab.tuning.lqg_space import LQGSearchBox
 from gimbalstab.tuning.tradeoff import TradeoffSpec, tradeoff
@@ -31,6 +32,8 @@ SPEC = TradeoffSpec(
                          mode_weight=(0.0, 0.0)),
     starts=8,
     restarts=2,
+    hinf_box=HinfSearchBox(sensitivity_bandwidth_hz=(3.0, 20.0), disturbance_weight=(1.0, 30.0)),
+    hinf_starts=8,
 )
 COMMAND = "gimbalstab tradeoff --gm 4,8 --delays 0,0.0025 --test-seeds 2 --test-duration 1.0 --no-refine"
 
@@ -42,7 +45,7 @@ def make_tradeoff_dir(out: Path) -> Path:
         warnings.simplefilter("ignore", ConfigWarning)  # the tuner re-validates the near-Nyquist scenario
         points = tradeoff(s, SPEC)
     write_tradeoff(points, SPEC, s, out)
-    seeds = {"lqg training": SPEC.lqg.training_seed, "pi-notch training": SPEC.pi.training_seed,
+    seeds = {"lqg and hinf training": SPEC.lqg.training_seed, "pi-notch training": SPEC.pi.training_seed,
              "test": list(SPEC.test_seeds)}
     write_tradeoff_data(out, command=COMMAND, config_toml=scenario_to_toml(s), seeds=seeds)
     write_tradeoff_report(out)

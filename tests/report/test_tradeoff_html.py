@@ -30,7 +30,8 @@ def test_page_shows_every_found_point_with_its_numbers(made):
     assert re.findall(r'<div id="(fig-[a-z_]+)" class="plotly-graph-div"', page) == ["fig-tradeoff"]
     points = json.loads((made / "tradeoff.json").read_text())["points"]
     found = [p for p in points if p["found"]]
-    assert found and len(re.findall(r"<tr><td>(lqg|pi-notch)</td>", page)) == len(found)
+    assert found and len(re.findall(r"<tr><td>(lqg|pi-notch|hinf)</td>", page)) == len(found)
+    assert {p["family"] for p in found} == {"lqg", "pi-notch", "hinf"}
     for p in found:
         assert f"{p['test_mean'] * 1e3:.3f} ± {p['test_std'] * 1e3:.3f}" in page
     assert "delay 2.5 ms (1 T)" in page  # one column per delay

@@ -8,6 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from gimbalstab.errors import ConfigError
+
 from gimbalstab.analysis import run_metrics
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design import pi_notch_fixed_gain
@@ -19,7 +21,8 @@ from gimbalstab.tuning.lqg_space import LQGSearchBox
 from gimbalstab.tuning.search import make_spec
 from gimbalstab.tuning.tradeoff import TradeoffSpec, refine, tradeoff
 from tests.conftest import quiet_scenario
-from tests.tuning.test_lqg_tuner import closed_loop_radius
+from gimbalstab.tuning.hinf_space import HinfSearchBox, hinf_design
+from tests.tuning.test_lqg_tuner import closed_loop_radius, phase_margins_by_python_control
 
 SPEC = TradeoffSpec(
     delays=(0.0,),
@@ -33,6 +36,8 @@ SPEC = TradeoffSpec(
                          mode_weight=(0.0, 0.0)),
     starts=8,
     restarts=2,
+    hinf_box=HinfSearchBox(sensitivity_bandwidth_hz=(3.0, 20.0), disturbance_weight=(1.0, 30.0)),
+    hinf_starts=8,
 )
 
 
@@ -43,7 +48,7 @@ def points():
 
 def test_one_point_per_family_and_margin(points):
     assert sorted((p.family, p.gain_margin_db) for p in points) == [
-        ("lqg", 4.0), ("lqg", 8.0), ("pi-notch", 4.0), ("pi-notch", 8.0)
+        ("hinf", 4.0), ("hinf", 8.0), ("lqg", 4.0), ("lqg", 8.0), ("pi-notch", 4.0), ("pi-notch", 8.0)
     ]
 
 
@@ -59,6 +64,8 @@ def test_each_point_meets_its_demand(points):
 def _form_of(point, scenario):
     """The design a point's parameters give, rebuilt here."""
     q = point.parameters
+    if point.family == "hinf":
+        return hinf_design(scenario, q).form()
     if point.family == "lqg":
         return design_with_weights(scenario, control_weight=q["control_weight"], process_noise=q["process_noise_psd"],
                                    input_noise=q["input_noise_psd"], mode_weight=q["mode_weight"]).controller()
@@ -81,17 +88,21 @@ def test_each_point_is_the_design_its_parameters_give(points):
         rms = run_metrics(run, discard=s.simulation.discard, saturation=s.actuator.saturation).los_rate_rms
         assert rms == pytest.approx(p.training_rms, rel=1e-9), (p.family, p.gain_margin_db)
         g = 10 ** (p.gain_margin_db / 20)
-        for gain in (1.0, 0.999 * g):
+        for gain in (1.0, 0.999 * g, 1 / (0.999 * g)):  # both ways: an H-infinity controller may be unstable
             assert closed_loop_radius(s, form, gain=gain) < 1.0, (p.family, p.gain_margin_db, gain)
+        pms = phase_margins_by_python_control(s, form)
+        assert pms and min(pms) >= SPEC.min_phase_margin_deg - 0.05, (p.family, p.gain_margin_db)
 
 
 def test_outputs(points, tmp_path):
     written = write_tradeoff(points, SPEC, quiet_scenario(), tmp_path)
     assert {p.name for p in written} == {"tradeoff.png", "tradeoff.svg", "tradeoff.json", "tradeoff_table.txt"}
     doc = json.loads((tmp_path / "tradeoff.json").read_text())
-    assert len(doc["points"]) == 4 and doc["settings"]["gain_margins_db"] == [4.0, 8.0]
+    assert len(doc["points"]) == 6 and doc["settings"]["gain_margins_db"] == [4.0, 8.0]
+    assert {p["family"] for p in doc["points"]} == {"lqg", "pi-notch", "hinf"}
+    assert doc["settings"]["hinf_box"]["disturbance_weight"] == [1.0, 30.0]
     table = tradeoff_table(points)
-    assert "PI / LQG" in table and len(table.splitlines()) == 2 + 2
+    assert "PI / LQG" in table and "H-inf / LQG" in table and len(table.splitlines()) == 2 + 2
 
 
 def test_refine_finds_the_minimum_of_a_bowl():
@@ -131,7 +142,22 @@ def test_outputs_show_the_restart_spread(points, tmp_path):
     write_tradeoff(points, SPEC, quiet_scenario(), tmp_path)
     doc = json.loads((tmp_path / "tradeoff.json").read_text())
     assert all(set(p["restarts"]) >= {"best", "median", "worst", "converged"} for p in doc["points"])
-    assert doc["settings"]["starts"] == 8 and doc["settings"]["lqg_box"]["mode_weight"] == [0.0, 0.0]
+    assert doc["settings"]["starts"] == 8 and doc["settings"]["hinf_starts"] == 8 and doc["settings"]["lqg_box"]["mode_weight"] == [0.0, 0.0]
     table = restart_table(points)
-    assert len(table.splitlines()) == 2 + 4 and ("not converged" in table or "converged" in table)
+    assert len(table.splitlines()) == 2 + 6 and ("not converged" in table or "converged" in table)
     assert "search: restarts per demand" in (tmp_path / "tradeoff_table.txt").read_text()
+
+
+def test_the_hinf_family_keeps_to_its_box(points):
+    box = SPEC.hinf_box
+    for p in points:
+        if p.family == "hinf":
+            assert all(getattr(box, n)[0] <= v <= getattr(box, n)[1] for n, v in p.parameters.items()), p.parameters
+
+
+def test_families_are_checked():
+    import dataclasses
+
+    with pytest.raises(ConfigError, match="must be some of lqg, pi-notch, hinf") as e:
+        dataclasses.replace(SPEC, families=("lqg", "mpc"))
+    assert e.value.key == "families"

@@ -1,4 +1,4 @@
-"""``gimbalstab tradeoff``: error against margin for the LQG and the PI + notch, at delta = 0 and T."""
+"""``gimbalstab tradeoff``: error against margin for the LQG, the PI + notch and the H-infinity design, at delta = 0 and T."""
 
 from __future__ import annotations
 
@@ -23,22 +23,26 @@ from gimbalstab.cli.design_files import TRADEOFF_DESIGNS, tradeoff_design_name
 from gimbalstab.config import load_scenario
 from gimbalstab.config.design_file import (
     DesignFile,
+    hinf_design_file,
     lqg_design_file,
     pi_notch_design_file,
     save_design,
     scalar_margins,
 )
 from gimbalstab.config.dump import scenario_to_toml
+from gimbalstab.design.hinf import HinfWeights
 from gimbalstab.errors import ConfigError
 from gimbalstab.report.tradeoff import restart_table, tradeoff_table, write_tradeoff
 from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_report
 from gimbalstab.params import Scenario
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
+from gimbalstab.tuning.hinf_space import hinf_design
 from gimbalstab.tuning.lqg import design_with_weights
 from gimbalstab.tuning.search import make_spec
 from gimbalstab.tuning.tradeoff import (
     DEFAULT_RESTARTS,
     DEFAULT_STARTS,
+    FAMILIES,
     GAIN_MARGINS_DB,
     TradeoffPoint,
     TradeoffSpec,
@@ -46,6 +50,40 @@ from gimbalstab.tuning.tradeoff import (
 )
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
+HINF_HELP = ("The H-infinity family's weights to start from, name=value,... (names of the mixed-sensitivity weights: "
+             + ", ".join(f.name for f in dataclasses.fields(HinfWeights)) + "; the others keep their defaults).")
+
+
+def parse_hinf_weights(text: str | None) -> HinfWeights | None:
+    """``--hinf-weights``: ``name=value,...`` over :class:`HinfWeights`' defaults; errors name the option and weight."""
+    if text is None:
+        return None
+    names = {f.name for f in dataclasses.fields(HinfWeights)}
+    given: dict[str, float] = {}
+    for item in (x.strip() for x in text.split(",") if x.strip()):
+        name, eq, value = item.partition("=")
+        name = name.strip()
+        if not eq or name not in names:
+            raise ConfigError(f"must be name=value with a name among {', '.join(sorted(names))}, found {item!r}",
+                              key="--hinf-weights")
+        try:
+            given[name] = float(value)
+        except ValueError:
+            raise ConfigError(f"must be a number, found {value.strip()!r}", key=f"--hinf-weights {name}") from None
+    try:
+        return HinfWeights(**given)
+    except ConfigError as e:
+        raise ConfigError(e.message, key=f"--hinf-weights {e.key}") from None
+
+
+def check_hinf_weights(weights: HinfWeights, scenario: Scenario, delays: tuple[float, ...]) -> None:
+    """Refuse, before the survey, weights whose synthesis fails at one of the delays, naming the weight to relax."""
+    for d in delays:
+        s = dataclasses.replace(scenario, sampling=dataclasses.replace(scenario.sampling, delay=d))
+        try:
+            hinf_design(s, dataclasses.asdict(weights), explain=True)
+        except ConfigError as e:
+            raise ConfigError(f"at delay {d:g} s: {e.message}", key=f"--hinf-weights {e.key}") from None
 
 
 def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -> DesignFile:
@@ -60,6 +98,8 @@ def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -
             "phase_margin_deg": spec.min_phase_margin_deg, **x, "training_los_rate_rms": point.training_rms,
             "test_los_rate_rms_mean": point.test_mean, "test_los_rate_rms_std": point.test_std}
     margins = scalar_margins(dict(point.margins))
+    if point.family == "hinf":
+        return hinf_design_file(hinf_design(s, x), s, made=made, margins=margins)
     if point.family == "lqg":
         d = design_with_weights(s, control_weight=x["control_weight"], process_noise=x["process_noise_psd"],
                                 input_noise=x["input_noise_psd"], mode_weight=x["mode_weight"])
@@ -91,8 +131,10 @@ def tradeoff(
     starts: int = typer.Option(DEFAULT_STARTS, "--starts", help="Sobol starts over the LQG's weights (a power of two)."),
     restarts: int = typer.Option(DEFAULT_RESTARTS, "--restarts", help="Local searches per demand from the best starts."),
     html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, config.toml and report.html."),
+    families: str = typer.Option(",".join(FAMILIES), "--families", help="The design families to survey, comma-separated."),
+    hinf_weights: str | None = typer.Option(None, "--hinf-weights", metavar="name=value,...", help=HINF_HELP),
 ) -> None:
-    """Best LOS-rate rms of the LQG and the PI + notch against the demanded gain margin, at delta = 0 and T."""
+    """Best LOS-rate rms of the LQG, the PI + notch and the H-infinity design against the demanded gain margin, at delta = 0 and T."""
     s = load_scenario(config)
     designed(s)  # an impossible plant is refused before the runs
     margins = _floats(gm, "--gm") or ()
@@ -105,8 +147,10 @@ def tradeoff(
         if not 0.0 <= d <= s.sampling.period:
             raise ConfigError(f"each must lie in [0, T] = [0, {s.sampling.period}] s, found {d!r}", key="--delays")
     check_run_length(s, test_duration, option="--test-duration")
+    start = parse_hinf_weights(hinf_weights)
+    chosen_families = tuple(f.strip() for f in families.split(",") if f.strip())
     with option_keys(gain_margins_db="--gm", min_phase_margin_deg="--pm", delays="--delays", test_duration="--test-duration",
-                     starts="--starts", restarts="--restarts"):
+                     starts="--starts", restarts="--restarts", families="--families"):
         spec = TradeoffSpec(
             delays=tuple(chosen),
             gain_margins_db=tuple(margins),
@@ -116,14 +160,18 @@ def tradeoff(
             refine=refine,
             starts=starts,
             restarts=restarts,
+            families=chosen_families,
+            hinf_start=start,
         )
+    if start is not None and "hinf" in spec.families:
+        check_hinf_weights(start, s, spec.delays)
     with staged_output(out) as stage:  # fail on a bad --out before the survey, not after
         with progress_display() as bar:
             points = run_tradeoff(s, spec, progress=bar)
         files = write_tradeoff(points, spec, s, stage)
         files += write_point_designs(points, spec, s, stage / TRADEOFF_DESIGNS)
         if html:
-            seeds = {"lqg training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
+            seeds = {"lqg and hinf training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
                      "test": list(spec.test_seeds)}
             files += write_tradeoff_data(stage, command=command_line(ctx), config_toml=scenario_to_toml(s), seeds=seeds)
             files.append(write_tradeoff_report(stage))

@@ -4,7 +4,7 @@ The file holds the controller in the fixed-gain form (docs/architecture.md), so 
 command runs exactly the controller that was designed, whatever its family::
 
     [design]
-    family = "lqg"              # or "pi-notch"
+    family = "lqg"              # or "pi-notch", "hinf"
     plant_hash = "..."          # sha256 of the config's plant: [gimbal], [gyro], [actuator], sampling.period/delay
     config_hash = "..."         # sha256 of the whole config it was made with (informative)
     version = "..."
@@ -46,11 +46,12 @@ from gimbalstab.config.dump import dumps_toml
 from gimbalstab.config.loader import read_toml, scenario_to_dict
 from gimbalstab.controllers import InnovationMonitor, lqg_innovation_monitor
 from gimbalstab.design import FixedGainForm, LQGDesign
+from gimbalstab.design.hinf import HinfDesign
 from gimbalstab.design.pi_notch import PINotchSpec, pi_notch_fixed_gain
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 
-FAMILIES = ("lqg", "pi-notch")
+FAMILIES = ("lqg", "pi-notch", "hinf")
 _TOP = {"design", "controller", "monitor", "pi_notch", "tuning"}
 _FORM = ("A_c", "B_c", "C_c", "D_c", "E_c")
 _DESIGN_KEYS = {"family", "plant_hash", "config_hash", "version", "made", "margins"}
@@ -63,7 +64,7 @@ class DesignFile:
     Attributes
     ----------
     family
-        "lqg" or "pi-notch".
+        "lqg", "pi-notch" or "hinf".
     form
         The controller in the fixed-gain form (with the T_f hat row for an LQG).
     plant_hash
@@ -141,6 +142,12 @@ def lqg_design_file(design: LQGDesign, scenario: Scenario, *, made: dict[str, An
         config_hash=config_hash(scenario_to_dict(scenario)), made=made, margins=margins,
         monitor=lqg_innovation_monitor(design, scenario.monitor),
     )
+
+
+def hinf_design_file(design: HinfDesign, scenario: Scenario, *, made: dict[str, Any], margins: dict[str, Any]) -> DesignFile:
+    """The design file of an H-infinity design made for ``scenario``."""
+    return DesignFile(family="hinf", form=design.form(), plant_hash=plant_hash(scenario),
+                      config_hash=config_hash(scenario_to_dict(scenario)), made=made, margins=margins)
 
 
 def pi_notch_design_file(spec: PINotchSpec, scenario: Scenario, *, made: dict[str, Any], margins: dict[str, Any]) -> DesignFile:

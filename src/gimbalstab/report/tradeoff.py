@@ -1,4 +1,4 @@
-"""``gimbalstab tradeoff``: the best LOS-rate rms of the LQG and the PI + notch against gain margin."""
+"""``gimbalstab tradeoff``: the best LOS-rate rms of the LQG, the PI + notch and the H-infinity design against gain margin."""
 
 from __future__ import annotations
 
@@ -17,11 +17,14 @@ from gimbalstab.report.tables import format_table
 from gimbalstab.tuning.tradeoff import FAMILIES, TradeoffPoint, TradeoffSpec
 
 MRAD = 1e3
-STYLE = {"lqg": ("#1f5aa6", "o", "LQG (delay-aware, tuned weights)"), "pi-notch": ("#c0392b", "s", "PI + notch (tuned)")}
+STYLE = {"lqg": ("#1f5aa6", "o", "LQG (delay-aware, tuned weights)"), "pi-notch": ("#c0392b", "s", "PI + notch (tuned)"),
+         "hinf": ("#2e8b57", "^", "H-infinity mixed sensitivity (tuned weights)")}
+#: The ratio panel's curves: (numerator family, its line style, its label), each over the LQG.
+RATIOS = (("pi-notch", "k-o", "PI + notch / LQG (paired seeds)"), ("hinf", "-^", "H-infinity / LQG (paired seeds)"))
 
 
 def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: float = 4.94 / 3.42) -> Figure:
-    """Best test-seed LOS-rate rms against the demanded gain margin (top), and PI/LQG (bottom).
+    """Best test-seed LOS-rate rms against the demanded gain margin (top), and PI/LQG and H-inf/LQG (bottom).
 
     One column per delay. Both families run on the same test seeds, so the seed-to-seed
     spread (error bars) is largely common to both; the ratio panel is the paired comparison.
@@ -32,7 +35,7 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
     for j, delay in enumerate(delays):
         top, bottom = axes[0, j], axes[1, j]
         found: dict[str, dict[float, TradeoffPoint]] = {}
-        for fam in FAMILIES:
+        for fam in (f for f in FAMILIES if any(p.family == f for p in points)):
             pts = {p.gain_margin_db: p for p in points if p.family == fam and p.delay == delay and p.found}
             found[fam] = pts
             gm = np.array(sorted(pts))
@@ -40,9 +43,11 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
             err = np.array([pts[g].test_std for g in gm]) * MRAD
             color, marker, label = STYLE[fam]
             top.errorbar(gm, rms, yerr=err, color=color, marker=marker, capsize=3, lw=1.2, label=label)
-        common = sorted(set(found["lqg"]) & set(found["pi-notch"]))
-        ratio = [found["pi-notch"][g].test_mean / found["lqg"][g].test_mean for g in common]
-        bottom.plot(common, ratio, "k-o", ms=4, label="PI + notch / LQG (paired seeds)")
+        for fam, line, label in RATIOS:
+            common = sorted(set(found.get("lqg", {})) & set(found.get(fam, {})))
+            ratio = [found[fam][g].test_mean / found["lqg"][g].test_mean for g in common]
+            if common:
+                bottom.plot(common, ratio, line, ms=4, label=label, **({"color": STYLE[fam][0]} if fam == "hinf" else {}))
         bottom.axhline(1.0, color="grey", lw=0.8)
         bottom.axhline(paper_ratio, color="green", ls="--", lw=0.8, label=f"paper's hardware ratio {paper_ratio:.2f}")
         top.set(title=f"delay {delay * 1e3:g} ms ({delay / period:g} T), PM >= 40 deg")
@@ -56,7 +61,8 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
     return fig
 
 
-TRADEOFF_HEADER = ("delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "PI / LQG")
+TRADEOFF_HEADER = ("delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "H-inf rms (mrad/s)",
+                   "PI / LQG", "H-inf / LQG")
 
 
 def tradeoff_table(points: Sequence[TradeoffPoint]) -> str:
@@ -70,17 +76,18 @@ def tradeoff_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
     for delay in sorted({p.delay for p in points}):
         for g in sorted({p.gain_margin_db for p in points}):
             cells = {p.family: p for p in points if p.delay == delay and p.gain_margin_db == g}
-            lqg, pi = cells.get("lqg"), cells.get("pi-notch")
+            lqg, pi, hinf = cells.get("lqg"), cells.get("pi-notch"), cells.get("hinf")
 
             def fmt(p: TradeoffPoint | None) -> str:
-                return f"{p.test_mean * MRAD:.3f} ± {p.test_std * MRAD:.3f}" if p is not None and p.found else "none"
+                if p is None:
+                    return "-"  # the family was not surveyed
+                return f"{p.test_mean * MRAD:.3f} ± {p.test_std * MRAD:.3f}" if p.found else "none"
 
-            ratio = (
-                f"{pi.test_mean / lqg.test_mean:.3f}"
-                if lqg is not None and pi is not None and lqg.found and pi.found
-                else "-"
-            )
-            rows.append([f"{delay * 1e3:g}", f"{g:g}", fmt(lqg), fmt(pi), ratio])
+            def ratio(p: TradeoffPoint | None) -> str:
+                ok = lqg is not None and p is not None and lqg.found and p.found
+                return f"{p.test_mean / lqg.test_mean:.3f}" if ok and p is not None and lqg is not None else "-"
+
+            rows.append([f"{delay * 1e3:g}", f"{g:g}", fmt(lqg), fmt(pi), fmt(hinf), ratio(pi), ratio(hinf)])
     return rows
 
 
@@ -128,6 +135,10 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "refine_budget": spec.refine_budget,
             "refine_step": spec.refine_step,
             "lqg_box": {name: list(getattr(spec.lqg_box, name)) for name in spec.lqg_box.names},
+            "families": list(spec.families),
+            "hinf_box": {name: list(getattr(spec.hinf_box, name)) for name in spec.hinf_box.names},
+            "hinf_starts": spec.hinf_starts,
+            "hinf_refine_budget": spec.hinf_refine_budget,
             "period": scenario.sampling.period,
             "version": __version__,
         },

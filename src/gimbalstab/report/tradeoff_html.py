@@ -24,9 +24,10 @@ from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, writ
 from gimbalstab.report.tradeoff import RESTART_HEADER, TRADEOFF_HEADER, restart_rows, tradeoff_rows
 from gimbalstab.tuning.tradeoff import TradeoffPoint
 
-TITLE = "gimbalstab: LOS-rate error against gain margin, LQG and PI + notch"
+TITLE = "gimbalstab: LOS-rate error against gain margin, LQG, PI + notch and H-infinity"
 FIGURE_STEMS = ("tradeoff",)
 POINT_FLOATS = ("training_rms", "test_mean", "test_std")
+HINF_COLOR = "#2e8b57"
 
 
 @dataclass(frozen=True)
@@ -84,7 +85,7 @@ def load_tradeoff_bundle(directory: Path) -> TradeoffBundle:
 
 
 def tradeoff_curve(points: Sequence[TradeoffPoint], *, period: float) -> go.Figure:
-    """Best test-seed LOS-rate rms against the demanded gain margin, and PI/LQG; one column per delay.
+    """Best test-seed LOS-rate rms against the demanded gain margin, and each family over the LQG; one column per delay.
 
     Hovering a margin demand shows, for each family, its rms, the chosen weights or gains and the
     margins they reach.
@@ -93,7 +94,8 @@ def tradeoff_curve(points: Sequence[TradeoffPoint], *, period: float) -> go.Figu
     titles = [f"delay {d * 1e3:g} ms ({d / period:g} T)" for d in delays]
     fig = make_subplots(rows=2, cols=len(delays), shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.6, 0.4],
                         subplot_titles=titles)
-    styles = {"lqg": (LQG_COLOR, "circle", "LQG"), "pi-notch": (NONE_COLOR, "square", "PI + notch")}
+    styles = {"lqg": (LQG_COLOR, "circle", "LQG"), "pi-notch": (NONE_COLOR, "square", "PI + notch"),
+              "hinf": (HINF_COLOR, "triangle-up", "H-infinity")}
     for col, delay in enumerate(delays, start=1):
         best: dict[str, dict[float, TradeoffPoint]] = {}
         for family, (color, symbol, label) in styles.items():
@@ -107,11 +109,14 @@ def tradeoff_curve(points: Sequence[TradeoffPoint], *, period: float) -> go.Figu
                 marker={"symbol": symbol, "size": 9, "color": color},
                 error_y={"type": "data", "array": [p.test_std * MRAD for p in pts], "visible": True},
                 text=text, hovertemplate="%{text}<extra></extra>"), row=1, col=col)
-        common = sorted(set(best["lqg"]) & set(best["pi-notch"]))
-        ratio = [best["pi-notch"][g].test_mean / best["lqg"][g].test_mean for g in common]
-        fig.add_trace(go.Scatter(x=common, y=ratio, mode="lines+markers", name="PI + notch / LQG", legendgroup="ratio",
-                                 showlegend=col == 1, line={"color": "black"},
-                                 hovertemplate="GM %{x:g} dB<br>PI / LQG %{y:.3f}<extra></extra>"), row=2, col=col)
+        for family, color, short in (("pi-notch", "black", "PI"), ("hinf", HINF_COLOR, "H-inf")):
+            common = sorted(set(best["lqg"]) & set(best[family]))
+            ratio = [best[family][g].test_mean / best["lqg"][g].test_mean for g in common]
+            if common:
+                fig.add_trace(go.Scatter(x=common, y=ratio, mode="lines+markers", name=f"{styles[family][2]} / LQG",
+                                         legendgroup=f"ratio {family}", showlegend=col == 1, line={"color": color},
+                                         hovertemplate=f"GM %{{x:g}} dB<br>{short} / LQG %{{y:.3f}}<extra></extra>"),
+                              row=2, col=col)
         fig.add_hline(y=1.0, line={"width": 1, "color": "grey"}, row=2, col=col)
         fig.update_xaxes(title_text="demanded gain margin, both ways (dB)", row=2, col=col)
     fig.update_yaxes(title_text="best LOS-rate rms (mrad/s)", row=1, col=1)

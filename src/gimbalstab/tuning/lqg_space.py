@@ -9,23 +9,20 @@ a free R would add no design (``tests/tuning/test_lqg_space.py`` checks it).
 from __future__ import annotations
 
 import itertools
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from typing import ClassVar
 
-from gimbalstab.analysis.margins import LoopMargins, MarginDemand, continuous_plant_model, fixed_gain_loop, loop_margins
 from gimbalstab.design.fixed_gain import FixedGainForm
-from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
-from gimbalstab.sim import sampled_plant
-from gimbalstab.tuning.evaluate import los_rate_rms
 from gimbalstab.tuning.lqg import LQGTuningSpec, design_with_weights
 from gimbalstab.tuning.multistart import Point
+from gimbalstab.tuning.objective import DesignObjective, Screened, WeightBox
 
-_LOG1P = frozenset({"input_noise_psd", "mode_weight"})  # may be 0: searched in log(1 + w)
+__all__ = ["LQGObjective", "LQGSearchBox", "Screened"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class LQGSearchBox:
+class LQGSearchBox(WeightBox):
     """The range of each LQG weight that the trade-off searches, (low, high); low == high holds it fixed.
 
     Attributes
@@ -40,30 +37,15 @@ class LQGSearchBox:
         w_m, the LQR weight on the modes' rate (0: the paper's cost).
     """
 
+    LOG1P: ClassVar[frozenset[str]] = frozenset({"input_noise_psd", "mode_weight"})  # may be 0
+
     control_weight: tuple[float, float] = (1e-8, 3e-4)  # (rad/s)^2/V^2
     process_noise_psd: tuple[float, float] = (10.0, 1000.0)  # (in-oz)^2/s
     input_noise_psd: tuple[float, float] = (0.0, 1000.0)  # (in-oz)^2/Hz
     mode_weight: tuple[float, float] = (0.0, 100.0)  # dimensionless
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            lo, hi = getattr(self, f.name)
-            least = "0" if f.name in _LOG1P else "a positive number"
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and (lo >= 0 if f.name in _LOG1P else lo > 0)):
-                raise ConfigError(f"must be (low, high) with {least} <= low <= high, found {(lo, hi)!r}", key=f.name)
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """The weights, in coordinate order."""
-        return tuple(f.name for f in fields(self))
-
-    def coordinates(self, weights: dict[str, float]) -> Point:
-        """The search coordinates of ``weights``."""
-        return tuple(math.log1p(weights[n]) if n in _LOG1P else math.log(weights[n]) for n in self.names)
-
-    def weights(self, x: Point) -> dict[str, float]:
-        """The weights at coordinates ``x``; a log(1 + w) below 0 is w = 0."""
-        return {n: (math.expm1(max(v, 0.0)) if n in _LOG1P else math.exp(v)) for n, v in zip(self.names, x)}
+        self.check_ranges()
 
     def grid_starts(self, tuning: LQGTuningSpec) -> list[Point]:
         """The points of the LQG tuner's weight grid that lie in the box, at the box's least mode weight.
@@ -78,65 +60,17 @@ class LQGSearchBox:
                 out.append(self.coordinates(w))
         return out
 
-    @property
-    def lower(self) -> Point:
-        return self.coordinates({n: getattr(self, n)[0] for n in self.names})
 
-    @property
-    def upper(self) -> Point:
-        return self.coordinates({n: getattr(self, n)[1] for n in self.names})
+def lqg_form(scenario: Scenario, w: dict[str, float]) -> FixedGainForm:
+    """The delay-aware LQG with the box's weights ``w``, in fixed-gain form."""
+    return design_with_weights(scenario, control_weight=w["control_weight"], process_noise=w["process_noise_psd"],
+                               input_noise=w["input_noise_psd"], mode_weight=w["mode_weight"]).controller()
 
 
-@dataclass(frozen=True)
-class Screened:
-    """One design: its fixed-gain form (None if it has no solution) and its margins at the scenario's delay."""
-
-    form: FixedGainForm | None
-    margins: LoopMargins | None
-
-
-class LQGObjective:
-    """Training LOS-rate rms of the LQG at a point, inf where it misses the demand.
-
-    Each point is designed and screened once and simulated at most once, whatever the
-    number of demands it is asked about; margins are resolved up to ``gain_span_db``.
-    """
+class LQGObjective(DesignObjective):
+    """Training LOS-rate rms of the LQG at a point, inf where it misses the demand (:class:`DesignObjective`)."""
 
     def __init__(self, scenario: Scenario, box: LQGSearchBox, *, training_seed: int, duration: float,
                  gain_span_db: float) -> None:
-        self.scenario, self.box = scenario, box
-        self.training_seed, self.duration, self.gain_span_db = training_seed, duration, gain_span_db
-        self.plant = sampled_plant(scenario)
-        self.continuous = continuous_plant_model(scenario)
-        self.screened: dict[tuple[float, ...], Screened] = {}
-        self.rms: dict[tuple[float, ...], float] = {}
-
-    def _key(self, x: Point) -> tuple[float, ...]:
-        return tuple(float(f"{w:.10g}") for w in self.box.weights(x).values())
-
-    def screen(self, x: Point) -> Screened:
-        key = self._key(x)
-        if key not in self.screened:
-            s = self.scenario
-            try:
-                w = self.box.weights(x)
-                form = design_with_weights(s, control_weight=w["control_weight"], process_noise=w["process_noise_psd"],
-                                           input_noise=w["input_noise_psd"], mode_weight=w["mode_weight"]).controller()
-            except DesignError:
-                self.screened[key] = Screened(None, None)
-                return self.screened[key]
-            loop = fixed_gain_loop(s, form, continuous_plant=self.continuous, delay=s.sampling.delay)
-            m = loop_margins(loop, points=3000, exact_delay=False, gain_span_db=self.gain_span_db)
-            self.screened[key] = Screened(form, m)
-        return self.screened[key]
-
-    def value(self, x: Point, demand: MarginDemand) -> float:
-        """The training rms at ``x`` (rad/s) if its loop meets ``demand``, else inf."""
-        sc = self.screen(x)
-        if sc.form is None or sc.margins is None or not demand.met_by_margins(sc.margins):
-            return math.inf
-        key = self._key(x)
-        if key not in self.rms:
-            self.rms[key] = los_rate_rms(sc.form, scenario=self.scenario, plant=self.plant, seed=self.training_seed,
-                                         duration=self.duration)
-        return self.rms[key]
+        super().__init__(scenario, box, lambda w: lqg_form(scenario, w), training_seed=training_seed,
+                         duration=duration, gain_span_db=gain_span_db)

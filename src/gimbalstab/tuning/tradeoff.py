@@ -1,9 +1,10 @@
 """The error-versus-margin trade-off: the best LOS-rate rms each family reaches at each gain margin.
 
 For each computation delay delta and each family (the delay-aware LQG of
-:mod:`gimbalstab.tuning.lqg_space`, and the PI + notch of :mod:`gimbalstab.tuning.search`),
-a pool of starts is screened once: a scrambled Sobol set over the LQG's weights together
-with the LQG tuner's weight grid, and the PI + notch's gain grid. At each demanded gain margin, the strictest first, a pattern search
+:mod:`gimbalstab.tuning.lqg_space`, the PI + notch of :mod:`gimbalstab.tuning.search`, and
+the H-infinity mixed-sensitivity design of :mod:`gimbalstab.tuning.hinf_space`), a pool of
+starts is screened once: a scrambled Sobol set over the LQG's weights together with the LQG
+tuner's weight grid, the PI + notch's gain grid, and a Sobol set over the H-infinity weights. At each demanded gain margin, the strictest first, a pattern search
 runs from the few best starts that meet it and from the next stricter demand's best; the
 spread of the values they reach says whether the search has converged. Each demand's best
 is then run on test seeds distinct from the training seed. "Best" is best found: the
@@ -25,17 +26,22 @@ from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS, evaluate_seeds, los_rate_rms
+from gimbalstab.design.hinf import HinfWeights
+from gimbalstab.threads import one_blas_thread
+from gimbalstab.tuning.hinf_space import HinfObjective, HinfSearchBox
 from gimbalstab.tuning.lqg import LQGTuningSpec
 from gimbalstab.tuning.lqg_space import LQGObjective, LQGSearchBox
 from gimbalstab.tuning.multistart import Point, RestartSpread, best_starts, multistart, space_filling
+from gimbalstab.tuning.objective import DesignObjective, WeightBox
 from gimbalstab.tuning.pattern import pattern_search
 from gimbalstab.tuning.search import Candidate, TuningSpec, CandidateEvaluator, grid_search, make_spec
 
 Progress = Callable[[str, float], None]
 
 GAIN_MARGINS_DB: tuple[float, ...] = (3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
-FAMILIES = ("lqg", "pi-notch")
+FAMILIES = ("lqg", "pi-notch", "hinf")
 DEFAULT_STARTS = 512  # Sobol points over the LQG's weights
+DEFAULT_HINF_STARTS = 64  # Sobol points over the H-infinity weights
 DEFAULT_RESTARTS = 3  # local searches per demand from the best starts
 TRAINING_DURATION = 20.0  # s: as long as a test run, so that a design is not chosen for one short run's luck
 
@@ -47,7 +53,7 @@ class TradeoffPoint:
     Attributes
     ----------
     family
-        "lqg" or "pi-notch".
+        "lqg", "pi-notch" or "hinf".
     delay
         delta, s.
     gain_margin_db
@@ -100,8 +106,16 @@ class TradeoffSpec:
     restarts: int = DEFAULT_RESTARTS  # local searches per demand from the best starts, plus the stricter demand's best
     refine_budget: int = 100  # evaluations per local search
     refine_step: float = 0.5  # first step of the local search, in log-parameters; it halves 4 times
+    families: tuple[str, ...] = FAMILIES
+    hinf_box: HinfSearchBox = HinfSearchBox()
+    hinf_starts: int = DEFAULT_HINF_STARTS  # Sobol points over the H-infinity box (a power of two)
+    hinf_refine_budget: int = 40  # evaluations per local search of the H-infinity family
+    hinf_start: HinfWeights | None = None  # the user's weights: one more start (must have a design)
 
     def __post_init__(self) -> None:
+        if not self.families or any(f not in FAMILIES for f in self.families):
+            raise ConfigError(f"must be some of {', '.join(FAMILIES)}, found {', '.join(self.families) or 'none'}",
+                              key="families")
         if not self.gain_margins_db or not all(math.isfinite(g) and g >= 0 for g in self.gain_margins_db):
             raise ConfigError(f"must be a non-empty list of numbers >= 0 dB, found {self.gain_margins_db!r}", key="gain_margins_db")
         if not self.delays:
@@ -110,11 +124,13 @@ class TradeoffSpec:
             raise ConfigError(f"must lie in [0, 180) deg, found {self.min_phase_margin_deg!r}", key="min_phase_margin_deg")
         if not (math.isfinite(self.refine_step) and self.refine_step > 0):
             raise ConfigError(f"must be > 0, found {self.refine_step!r}", key="refine_step")
-        for name in ("starts", "restarts", "refine_budget"):
+        for name in ("starts", "restarts", "refine_budget", "hinf_starts", "hinf_refine_budget"):
             if not getattr(self, name) >= 1:
                 raise ConfigError(f"must be >= 1, found {getattr(self, name)!r}", key=name)
-        if self.starts & (self.starts - 1):
-            raise ConfigError(f"must be a power of two (a Sobol sequence's balance), found {self.starts}", key="starts")
+        for name in ("starts", "hinf_starts"):
+            n = getattr(self, name)
+            if n & (n - 1):
+                raise ConfigError(f"must be a power of two (a Sobol sequence's balance), found {n}", key=name)
 
 
 Evaluate = Callable[[tuple[float, ...]], float]  # log-parameters -> training rms, inf if the margins fail
@@ -139,6 +155,8 @@ def _search_demands(
     spec: TradeoffSpec,
     pool: Sequence[Point],
     objective: Callable[[float], Evaluate],
+    *,
+    budget: int | None = None,
 ) -> dict[float, tuple[Point, float, RestartSpread]]:
     """Each demand's multi-start search, the strictest first; demands nothing meets are left out.
 
@@ -154,7 +172,8 @@ def _search_demands(
             continue
 
         def local(e: Evaluate, x0: Point) -> tuple[Point, float]:
-            return refine(e, x0, step=spec.refine_step, budget=spec.refine_budget) if spec.refine else (x0, e(x0))
+            n = spec.refine_budget if budget is None else budget
+            return refine(e, x0, step=spec.refine_step, budget=n) if spec.refine else (x0, e(x0))
 
         found[g] = multistart(f, starts, refine=local)
         winner = found[g][0]
@@ -162,16 +181,38 @@ def _search_demands(
 
 
 def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
-    pm = spec.min_phase_margin_deg
     box = spec.lqg_box
     objective = LQGObjective(s, box, training_seed=spec.lqg.training_seed, duration=spec.lqg.duration,
-                             gain_span_db=max(max(spec.gain_margins_db), 10.0) + 6.0)
+                             gain_span_db=_gain_span(spec))
     pool = space_filling(box.lower, box.upper, n=spec.starts, seed=spec.lqg.training_seed) + box.grid_starts(spec.lqg)
+    return _box_points("lqg", s, spec, objective, box, pool, progress, budget=spec.refine_budget)
+
+
+def _hinf_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
+    box = spec.hinf_box
+    with one_blas_thread():  # a synthesis is a few small Riccati equations: BLAS threads only wait for a core
+        objective = HinfObjective(s, box, training_seed=spec.lqg.training_seed, duration=spec.lqg.duration,
+                                  gain_span_db=_gain_span(spec))
+        pool = space_filling(box.lower, box.upper, n=spec.hinf_starts, seed=spec.lqg.training_seed)
+        if spec.hinf_start is not None:
+            pool.append(box.coordinates(dataclasses.asdict(spec.hinf_start)))
+        return _box_points("hinf", s, spec, objective, box, pool, progress, budget=spec.hinf_refine_budget)
+
+
+def _gain_span(spec: TradeoffSpec) -> float:
+    """How far the margin screening resolves gain margins, dB: past the strictest demand."""
+    return max(max(spec.gain_margins_db), 10.0) + 6.0
+
+
+def _box_points(family: str, s: Scenario, spec: TradeoffSpec, objective: DesignObjective, box: WeightBox,
+                pool: list[Point], progress: Progress | None, *, budget: int) -> list[TradeoffPoint]:
+    """A weight-box family's points: the pool screened once, then each demand's multi-start search."""
+    pm = spec.min_phase_margin_deg
     loosest = MarginDemand(gain_margin_db=min(spec.gain_margins_db), phase_margin_deg=pm)
     for i, x in enumerate(pool):  # screen the pool once (and simulate what meets the loosest demand)
         objective.value(x, loosest)
         if progress is not None:
-            progress("lqg starts", (i + 1) / len(pool))
+            progress(f"{family} starts", (i + 1) / len(pool))
 
     def at(g: float) -> Evaluate:
         demand = MarginDemand(gain_margin_db=g, phase_margin_deg=pm)
@@ -183,7 +224,7 @@ def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> l
             raise DesignError(f"the trade-off's point {x} has no design")
         return form, box.weights(x)
 
-    return _points("lqg", s, spec, _search_demands(spec, pool, at), design)
+    return _points(family, s, spec, _search_demands(spec, pool, at, budget=budget), design)
 
 
 def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
@@ -265,8 +306,9 @@ def tradeoff(scenario: Scenario, spec: TradeoffSpec, *, progress: Progress | Non
     for delay in spec.delays:
         s = dataclasses.replace(scenario, sampling=dataclasses.replace(scenario.sampling, delay=float(delay)))
         tag = f"delta={delay * 1e3:g}ms"
-        out += envelope(_lqg_points(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f)))
-        out += envelope(_pi_points(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f)))
+        for family in spec.families:
+            run = {"lqg": _lqg_points, "pi-notch": _pi_points, "hinf": _hinf_points}[family]
+            out += envelope(run(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f)))
     return out
 
 
