@@ -110,3 +110,19 @@ def test_a_bandwidth_above_nyquist_is_refused():
     with pytest.raises(ConfigError, match="below the Nyquist frequency 200 Hz") as e:
         design_hinf(sampled_design_plant(quiet_scenario()), HinfWeights(sensitivity_bandwidth_hz=250.0), saturation=10.0)
     assert e.value.key == "sensitivity_bandwidth_hz"
+
+
+def test_a_design_file_holds_the_hinf_controller_and_simulate_runs_it(tmp_path, capsys):
+    from gimbalstab.config.design_file import hinf_design_file, load_design, save_design
+    from tests._helpers import error_lines, run_cli
+
+    s = quiet_scenario()
+    d = design_hinf(sampled_design_plant(s), WEIGHTS, saturation=s.actuator.saturation)
+    path = save_design(tmp_path / "hinf.toml", hinf_design_file(d, s, made={"source": "test"}, margins={}))
+    back = load_design(path)
+    assert back.family == "hinf"
+    for name in ("A_c", "B_c", "C_c", "D_c", "E_c"):
+        np.testing.assert_allclose(getattr(back.form, name), getattr(d.form(), name), rtol=1e-15, atol=0)
+    code, out, err = run_cli(["simulate", "--design", str(path), "--duration", "1", "--out", str(tmp_path / "run")], capsys)
+    assert code == 0 and error_lines(err) == [], err
+    assert "hinf" in out

@@ -92,7 +92,7 @@ class HinfDesign:
     weights
         The weights it was made with.
     gamma
-        The H-infinity norm of the closed loop from [n, d] to [z_1, z_2, z_3] that the
+        The H-infinity norm of the closed loop from [n, d] to [z_1, z_2] that the
         controller reaches (within :data:`GAMMA_TOLERANCE` of the least that sb10ad admits).
     controller
         K, from y = z (V) to u (V), discrete, same period as the plant.
