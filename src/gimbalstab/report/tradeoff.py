@@ -18,7 +18,7 @@ from gimbalstab.tuning.tradeoff import FAMILIES, TradeoffPoint, TradeoffSpec
 
 MRAD = 1e3
 STYLE = {"lqg": ("#1f5aa6", "o", "LQG (delay-aware, tuned weights)"), "pi-notch": ("#c0392b", "s", "PI + notch (tuned)"),
-         "hinf": ("#2e8b57", "^", "H-infinity mixed sensitivity (tuned weights)")}
+         "hinf": ("#7b3fa0", "^", "H-infinity mixed sensitivity (tuned weights)")}
 #: The ratio panel's curves: (numerator family, its line style, its label), each over the LQG.
 RATIOS = (("pi-notch", "k-o", "PI + notch / LQG (paired seeds)"), ("hinf", "-^", "H-infinity / LQG (paired seeds)"))
 

@@ -27,7 +27,7 @@ from gimbalstab.tuning.tradeoff import TradeoffPoint
 TITLE = "gimbalstab: LOS-rate error against gain margin, LQG, PI + notch and H-infinity"
 FIGURE_STEMS = ("tradeoff",)
 POINT_FLOATS = ("training_rms", "test_mean", "test_std")
-HINF_COLOR = "#2e8b57"
+HINF_COLOR = "#7b3fa0"
 
 
 @dataclass(frozen=True)
