@@ -60,8 +60,8 @@ def test_one_sample_of_delay_destabilises_the_paper_design(setup):
     )
 
 
-@pytest.mark.parametrize("delay", [-1e-6, 1.5 * T])
-def test_delay_outside_the_sample_is_rejected(setup, delay):
-    s, core = setup
-    with pytest.raises(ConfigError, match=r"delay: must lie in \[0, T\]"):
+@pytest.mark.parametrize("delay", [-1e-6, float("inf"), float("nan")])
+def test_a_negative_or_infinite_delay_is_rejected(setup, delay):
+    s, core = setup  # a delay beyond the sample is a loop too (tests/analysis/test_long_delay.py)
+    with pytest.raises(ConfigError, match=r"delay: must be >= 0 and finite"):
         fixed_gain_loop(s, core, delay=delay)

@@ -39,4 +39,4 @@ def test_the_warning_names_the_controller_the_radius_and_the_delay() -> None:
     assert check.linear_loop_spectral_radius > 1.0
     text = check.warning("LQG", delay=0.00125)
     assert text.startswith("the LQG design's linear loop is unstable on this plant (closed-loop spectral radius 1.02")
-    assert "sampling.delay = 0.00125 s" in text
+    assert "at a loop delay of 0.00125 s" in text

@@ -16,7 +16,7 @@ import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import GimbalstabError
-from gimbalstab.model.lti import ContinuousSS, DiscreteSS, delayed_zoh, zoh
+from gimbalstab.model.lti import ContinuousSS, DiscreteSS, delay_lag, delayed_zoh, with_past_controls, zoh
 from gimbalstab.model.plant import GimbalModel, scenario_model
 from gimbalstab.params import Scenario
 
@@ -37,8 +37,8 @@ class Loop:
         The continuous plant that ``plant`` samples with a ZOH, if known: it makes the delay
         margin exact (a delay inside the sample changes the sampled plant, not only its phase).
     delay
-        The computation delay already inside ``plant``, s (0 <= delay <= T); the delay margin
-        is the delay a loop tolerates on top of it.
+        The loop delay already inside ``plant``, s (>= 0); the delay margin is the delay a
+        loop tolerates on top of it.
     """
 
     plant: DiscreteSS
@@ -152,21 +152,21 @@ def controller_loop_model(form: FixedGainForm) -> DiscreteSS:
 
 
 def delayed_plant_model(cp: ContinuousSS, *, period: float, delay: float) -> DiscreteSS:
-    """The sampled plant with u_k applied at t_k + delay: states [x, u_{k-1}] when delay > 0.
+    """The sampled plant with u_k applied at t_k + delay, any delay >= 0: states [x, u_{k-1}, ..., u_{k-L-1}].
 
-    x' = Phi x + B_0 u_k + B_1 u_{k-1}, with B_0 = Gamma(T - delay) and
-    B_1 = e^{A (T - delay)} Gamma(delay); at delay = 0 this is the plain ZOH model.
+    With delay = L T + r (:func:`~gimbalstab.model.lti.delay_lag`), x' = Phi x + B_0 u_{k-L} +
+    B_1 u_{k-L-1}, with B_0 = Gamma(T - r) and B_1 = e^{A (T - r)} Gamma(r); the past controls
+    shift down one place per sample. At delay = 0 this is the plain ZOH model; up to one sample
+    (L = 0) it has the one extra state u_{k-1}.
     """
     if delay == 0.0:
         return zoh(cp, period)
-    Phi_T, B_0, B_1 = delayed_zoh(cp, period=period, delay=delay)
-    n = Phi_T.shape[0]
-    A = np.zeros((n + 1, n + 1))
-    A[:n, :n] = Phi_T
-    A[:n, n] = B_1[:, 0]
-    B = np.append(B_0[:, 0], 1.0)[:, None]
-    C = np.append(cp.C[0], 0.0)[None, :]
-    return DiscreteSS(A=A, B=B, C=C, D=np.zeros((1, 1)), dt=period)
+    lag, rest = delay_lag(delay, period=period)
+    Phi_T, B_0, B_1 = delayed_zoh(cp, period=period, delay=rest)
+    A, b = with_past_controls(Phi_T, B_0[:, 0], B_1[:, 0], lag=lag, delayed=rest > 0.0)
+    C = np.zeros((1, A.shape[0]))
+    C[0, : Phi_T.shape[0]] = cp.C[0]
+    return DiscreteSS(A=A, B=b[:, None], C=C, D=np.zeros((1, 1)), dt=period)
 
 
 def fixed_gain_loop(
@@ -175,8 +175,9 @@ def fixed_gain_loop(
     """The loop of ``form`` on the scenario's plant, broken at the plant input.
 
     ``continuous_plant`` may pass in :func:`continuous_plant_model` of the scenario, computed
-    once, when many controllers are analysed on the same plant. ``delay`` (s, in [0, T]) is
-    the computation delay between the sample and the control reaching the plant.
+    once, when many controllers are analysed on the same plant. ``delay`` (s, >= 0) is the
+    loop delay between the sample and the control reaching the plant (``Scenario.loop_delay``:
+    the computation delay plus the measurement's transport delay).
     """
     if abs(form.period - scenario.sampling.period) > 1e-12 * scenario.sampling.period:
         raise GimbalstabError(

@@ -144,7 +144,7 @@ class LinearLoopCheck:
         """The one-line warning that an unstable loop gets, naming ``controller``."""
         return (
             f"the {controller} design's linear loop is unstable on this plant (closed-loop spectral radius "
-            f"{self.linear_loop_spectral_radius:.4f} at sampling.delay = {delay:g} s): its run shows the "
+            f"{self.linear_loop_spectral_radius:.4f} at a loop delay of {delay:g} s): its run shows the "
             "saturation or a runaway, not the design"
         )
 
@@ -161,7 +161,7 @@ def linear_loop_check(scenario: Scenario, form: FixedGainForm) -> LinearLoopChec
     >>> linear_loop_check(s, design_scenario(s).controller()).linear_loop_stable
     False
     """
-    radius = fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
+    radius = fixed_gain_loop(scenario, form, delay=scenario.loop_delay).spectral_radius()
     return LinearLoopCheck(linear_loop_spectral_radius=radius, linear_loop_stable=bool(radius < 1.0))
 
 

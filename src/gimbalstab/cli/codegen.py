@@ -74,7 +74,7 @@ def controller_form(
 def _interface(scenario: Scenario, form: FixedGainForm, chosen: DesignFile | None, *, family: str,
                design: str | None = None) -> Interface:
     """The header's account of the signals, the timing and the design (``design``: its line, if not a file's)."""
-    delay = scenario.sampling.delay
+    delay = scenario.loop_delay
     m = loop_margins(fixed_gain_loop(scenario, form, delay=delay))
     a = scenario.actuator
     return Interface(
@@ -178,7 +178,7 @@ def _fixed_gain_sources(config: Path | None, *, controller: CodegenController | 
     check = linear_loop_check(scenario, form)
     if not check.linear_loop_stable:
         warnings.warn(
-            check.warning(family, delay=scenario.sampling.delay) + "; the generated controller will not "
+            check.warning(family, delay=scenario.loop_delay) + "; the generated controller will not "
             "stabilise the gimbal",
             ConfigWarning,
             stacklevel=1,

@@ -133,7 +133,7 @@ def design(
 ) -> None:
     """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16), with its margins."""
     s = _scenario(config)
-    delay = s.sampling.delay
+    delay = s.loop_delay
     if from_tradeoff is None:
         for option, value in (("--gm", gm), ("--delay", delay_point)):
             if value is not None:
@@ -192,7 +192,7 @@ def design(
 
 def _design_report(margins: LoopMargins, d: DesignFile, s: Scenario, *, delay_aware: bool, out: Path | None) -> None:
     """The margins, the controller's own pole, the advice, and the design file written to ``out``."""
-    period, delay = s.sampling.period, s.sampling.delay
+    period, delay = s.sampling.period, s.loop_delay
     for line in margin_lines(margins, delay=delay, period=period):
         typer.echo(line)
     for line in advice_lines(margins, period=period, delay=delay, delay_aware=delay_aware,
@@ -228,7 +228,7 @@ def simulate(
         ctrl, name, form = NoControl(period=plant.period), "none", None
     loop = linear_loop_check(s, form) if form is not None else None
     if loop is not None and not loop.linear_loop_stable:  # said before the run, whose result it explains
-        warnings.warn(loop.warning(name, delay=s.sampling.delay), ConfigWarning, stacklevel=1)
+        warnings.warn(loop.warning(name, delay=s.loop_delay), ConfigWarning, stacklevel=1)
     with ExitStack() as stack:
         # The directory is made before the run (so a bad --out fails first); the files
         # appear in it only once all of them are complete.

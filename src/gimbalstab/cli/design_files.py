@@ -96,7 +96,7 @@ def advice_lines(
         steps = ["'gimbalstab design --config ... --delay-aware' (designs for sampling.delay)"] if delay > 0.0 and not delay_aware else []
         steps.append(
             f"'gimbalstab tradeoff --config ... --out tradeoff' then 'gimbalstab design --config ... --from-tradeoff tradeoff "
-            f"--gm {ADVICE_DEMAND.gain_margin_db:g} --delay {delay:g} --out design.toml'"
+            f"--gm {ADVICE_DEMAND.gain_margin_db:g} --out design.toml'"  # --delay defaults to the config's sampling.delay
         )
     lines.append(f"advice: {' and '.join(short)}; next run " + ", or ".join(steps))
     return lines
@@ -145,7 +145,7 @@ def write_design_page(d: DesignFile, scenario: Scenario, out: Path, *, command: 
     The margins are measured on ``scenario``'s plant at its delay; the file's own are shown beside
     them where they differ (a design tested on another plant on purpose).
     """
-    delay = scenario.sampling.delay
+    delay = scenario.loop_delay
     loop = fixed_gain_loop(scenario, d.form, delay=delay)
     summary = {"family": d.family, "order": d.form.order, "period": d.form.period, "delay": delay, "made": d.made,
                "plant_matches": not d.plant_hash or d.plant_hash == plant_hash(scenario),

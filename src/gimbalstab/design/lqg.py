@@ -28,7 +28,7 @@ import numpy as np
 
 from gimbalstab.design.riccati import solve_dare
 from gimbalstab.errors import ConfigError
-from gimbalstab.model.lti import delay_lag, delayed_zoh, zoh
+from gimbalstab.model.lti import delay_lag, delayed_zoh, with_past_controls, zoh
 from gimbalstab.model.plant import GimbalModel, StateMap, scenario_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
@@ -98,14 +98,8 @@ def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
     is undelayed: u_k enters the first of the M = L (+1 when B_1 acts) past controls, and
     each moves one down per sample. Their noise is zero: the filter knows them exactly.
     """
-    n, M = p.Ad.shape[0], lag + (1 if p.delayed else 0)
-    A = np.zeros((n + M, n + M))
-    A[:n, :n] = p.Ad
-    A[:n, n + lag - 1] = p.B0  # u_{k-L}
-    if p.delayed:
-        A[:n, n + lag] = p.B1  # u_{k-L-1}
-    for i in range(1, M):
-        A[n + i, n + i - 1] = 1.0  # u_{k-i-1}' = u_{k-i}
+    A, b = with_past_controls(p.Ad, p.B0, p.B1, lag=lag, delayed=p.delayed)
+    n, M = p.Ad.shape[0], A.shape[0] - p.Ad.shape[0]
     Qd = np.zeros((n + M, n + M))
     Qd[:n, :n] = p.Qd
     sm = p.states
@@ -115,7 +109,7 @@ def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
         bearing=None if sm.bearing is None else np.append(sm.bearing, np.zeros(n + M - len(sm.bearing))),
         past_controls=past,
     )
-    return DiscretePlantModel(Ad=A, B0=np.eye(n + M)[n], B1=np.zeros(n + M), Dd=np.append(p.Dd, np.zeros(M)),
+    return DiscretePlantModel(Ad=A, B0=b, B1=np.zeros(n + M), Dd=np.append(p.Dd, np.zeros(M)),
                               C=np.append(p.C, np.zeros(M)), Qd=Qd, Rd=p.Rd, period=p.period, delay=p.delay,
                               states=states)
 

@@ -267,3 +267,33 @@ def delayed_zoh(sys: ContinuousSS, *, period: float, delay: float) -> tuple[Arra
         return full.A, np.zeros_like(full.B), full.B
     late, early = zoh(sys, period - delay), zoh(sys, delay)
     return full.A, late.B, late.A @ early.B
+
+
+def with_past_controls(Phi: Array, B_0: Array, B_1: Array, *, lag: int, delayed: bool) -> tuple[Array, Array]:
+    """(A, b) of x' = Phi x + B_0 u_{k-L} + B_1 u_{k-L-1} with the past controls as states, for the input u_k.
+
+    The states are [x, u_{k-1}, ..., u_{k-M}], M = L (+ 1 when ``delayed``: B_1 acts), and each
+    past control moves one place down per sample. With L = 0 and no B_1 this is (Phi, B_0).
+    The design and the loop analysis both build a delay beyond the sample this way.
+
+    Examples
+    --------
+    >>> A, b = with_past_controls(np.eye(1), np.ones(1), np.zeros(1), lag=2, delayed=False)
+    >>> A.tolist(), b.tolist()
+    ([[1.0, 0.0, 1.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [0.0, 1.0, 0.0])
+    """
+    n, M = Phi.shape[0], lag + (1 if delayed else 0)
+    A = np.zeros((n + M, n + M))
+    A[:n, :n] = Phi
+    b = np.zeros(n + M)
+    if lag == 0:
+        b[:n] = B_0
+    else:
+        A[:n, n + lag - 1] = B_0  # u_{k-L}
+    if delayed:
+        A[:n, n + lag] = B_1  # u_{k-L-1}
+    if M:
+        b[n] = 1.0  # u_{k-1} <- u_k
+    for i in range(1, M):
+        A[n + i, n + i - 1] = 1.0  # u_{k-i-1} <- u_{k-i}
+    return A, b

@@ -76,7 +76,7 @@ def write_reproduction_data(rep: Reproduction, out: Path, *, command: str, confi
         result.save(out / "runs" / name)
         written += sorted((out / "runs" / name).iterdir())
     s = rep.scenario
-    loop = fixed_gain_loop(s, lqg_fixed_gain(rep.design), delay=s.sampling.delay)
+    loop = fixed_gain_loop(s, lqg_fixed_gain(rep.design), delay=s.loop_delay)
     written.append(write_loop_response(loop_response(loop), out / "loop_response.csv"))
     seed = s.simulation.seed
     return written + write_provenance(out, command=command, seeds={n: seed for n in RUNS}, config_toml=config_toml)

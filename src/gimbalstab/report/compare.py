@@ -102,7 +102,7 @@ def compare(
     # The loops first: an unstable one is said before the runs, whose result it explains.
     loops = {}
     for n, f in forms.items():
-        loop = fixed_gain_loop(scenario, f, delay=scenario.sampling.delay)
+        loop = fixed_gain_loop(scenario, f, delay=scenario.loop_delay)
         loops[n] = (loop, loop_margins(loop))
         if not loops[n][1].stable:
             radius = float(max(abs(loops[n][1].closed_loop_poles)))

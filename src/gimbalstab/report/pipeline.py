@@ -102,7 +102,7 @@ def reproduce(scenario: Scenario, *, progress: Progress | None = None) -> Reprod
     )
     summary = _summary(scenario, lqg=lqg, none=none, step=step, command=command)
     # Not a claim of the paper, but what a user deploying its design must know.
-    loop = fixed_gain_loop(scenario, lqg_fixed_gain(design), delay=scenario.sampling.delay)
+    loop = fixed_gain_loop(scenario, lqg_fixed_gain(design), delay=scenario.loop_delay)
     summary["margins"] = loop_margins(loop).to_dict()
     return Reproduction(scenario=scenario, design=design, lqg=lqg, no_control=none, step=step, summary=summary)
 

@@ -261,7 +261,7 @@ def friction_study(
     loops = _loops(scenario, design, pi_spec, lqg_form)
     for key, check in loops.items():
         if not check.linear_loop_stable:
-            warnings.warn(check.warning(CONTROLLERS[key], delay=scenario.sampling.delay), ConfigWarning, stacklevel=2)
+            warnings.warn(check.warning(CONTROLLERS[key], delay=scenario.loop_delay), ConfigWarning, stacklevel=2)
     results = []
     for law in laws:
         s = law_scenario(scenario, law)

@@ -93,4 +93,4 @@ def closed_loop_radius(scenario: Scenario, form: FixedGainForm) -> float:
     1.218
     """
     with np.errstate(all="ignore"):
-        return fixed_gain_loop(scenario, form, delay=scenario.sampling.delay).spectral_radius()
+        return fixed_gain_loop(scenario, form, delay=scenario.loop_delay).spectral_radius()

@@ -50,7 +50,7 @@ class HinfSearchBox(WeightBox):
 def sampled_design_plant(scenario: Scenario) -> DiscreteSS:
     """The sampled plant from u (V) to z (V) at the scenario's delay, as the margins see it."""
     s = scenario
-    return delayed_plant_model(continuous_plant_model(s), period=s.sampling.period, delay=s.sampling.delay)
+    return delayed_plant_model(continuous_plant_model(s), period=s.sampling.period, delay=s.loop_delay)
 
 
 def hinf_design(scenario: Scenario, weights: dict[str, float], *, explain: bool = False,

@@ -104,7 +104,7 @@ def design_with_weights(
         estimator=est,
         regulator=reg,
         period=scenario.sampling.period,
-        delay=scenario.sampling.delay,
+        delay=scenario.loop_delay,
         saturation=scenario.actuator.saturation,
         input_noise_psd=input_noise,
     )
@@ -124,7 +124,7 @@ def survey_lqg(
     """
     cp = continuous_plant_model(scenario)
     plant = sampled_plant(scenario)
-    delay = scenario.sampling.delay
+    delay = scenario.loop_delay
     span = max(tuning.min_gain_margin_db, 10.0) + 6.0
     wanted = simulate_if or (
         lambda c: c.meets(tuning.demand)
@@ -188,14 +188,14 @@ def tune_lqg(
     if best is None:
         raise DesignError(
             f"no LQG on the weight grid meets GM >= {tuning.min_gain_margin_db:g} dB and PM >= "
-            f"{tuning.min_phase_margin_deg:g} deg at delay {scenario.sampling.delay:g} s"
+            f"{tuning.min_phase_margin_deg:g} deg at delay {scenario.loop_delay:g} s"
         )
     design = design_with_weights(
         scenario, control_weight=best.control_weight, process_noise=best.process_noise, input_noise=best.input_noise,
         mode_weight=scenario.regulator.mode_weight,
     )
     form = design.controller()
-    margins = loop_margins(fixed_gain_loop(scenario, form, delay=scenario.sampling.delay))
+    margins = loop_margins(fixed_gain_loop(scenario, form, delay=scenario.loop_delay))
     return LQGTuningResult(
         design=design, form=form, margins=margins, candidate=best, tuning=tuning, candidates=tuple(cands)
     )

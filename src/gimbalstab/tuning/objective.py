@@ -99,7 +99,7 @@ class DesignObjective:
             except DesignError:
                 self.screened[key] = Screened(None, None)
                 return self.screened[key]
-            loop = fixed_gain_loop(s, form, continuous_plant=self.continuous, delay=s.sampling.delay)
+            loop = fixed_gain_loop(s, form, continuous_plant=self.continuous, delay=s.loop_delay)
             m = loop_margins(loop, points=3000, exact_delay=False, gain_span_db=self.gain_span_db)
             self.screened[key] = Screened(form, m)
         return self.screened[key]

@@ -181,7 +181,7 @@ class CandidateEvaluator:
     def screen(self, kp: float, fi: float, r: float) -> tuple[bool, LoopMargins, float]:
         t = self.tuning
         form = pi_notch_fixed_gain(make_spec(self.scenario, t, kp=kp, corner_hz=fi, radius=r))
-        loop = fixed_gain_loop(self.scenario, form, continuous_plant=self.continuous, delay=self.scenario.sampling.delay)
+        loop = fixed_gain_loop(self.scenario, form, continuous_plant=self.continuous, delay=self.scenario.loop_delay)
         m = loop_margins(loop, points=4000, exact_delay=False, gain_span_db=t.min_gain_margin_db + 6.0)
         bands = t.mode_bands(self.scenario)
         peak = max((float(np.max(np.abs(loop.response(np.linspace(lo, hi, 400))))) for lo, hi in bands), default=0.0)
@@ -316,5 +316,5 @@ def tune_pi_notch(scenario: Scenario, tuning: TuningSpec = TuningSpec(), *, prog
     )
     best = seen.get(x, best) if x != x0 else best
     spec = make_spec(scenario, tuning, kp=best.kp, corner_hz=best.corner_hz, radius=best.radius)
-    margins = loop_margins(fixed_gain_loop(scenario, pi_notch_fixed_gain(spec), delay=scenario.sampling.delay))
+    margins = loop_margins(fixed_gain_loop(scenario, pi_notch_fixed_gain(spec), delay=scenario.loop_delay))
     return TuningResult(spec=spec, margins=margins, training_rms=best.rms, tuning=tuning, candidates=tuple(search.cache.values()))

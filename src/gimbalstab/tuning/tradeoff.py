@@ -285,7 +285,7 @@ def _point(family: str, s: Scenario, spec: TradeoffSpec, g: float, form: FixedGa
            params: dict[str, float], spread: RestartSpread) -> TradeoffPoint:
     ev = evaluate_seeds(form, scenario=s, seeds=spec.test_seeds, duration=spec.test_duration,
                         training_seed=spec.lqg.training_seed)
-    margins = loop_margins(fixed_gain_loop(s, form, delay=s.sampling.delay))
+    margins = loop_margins(fixed_gain_loop(s, form, delay=s.loop_delay))
     return TradeoffPoint(family, s.sampling.delay, g, True, training, ev.mean, ev.std, params, margins.to_dict(),
                          spread.to_dict())
 
