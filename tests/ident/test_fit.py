@@ -95,3 +95,20 @@ def test_more_parameters_than_lines_is_an_error() -> None:
                       sigma=frf.sigma[:2], coherence=frf.coherence[:2], averages=29, period=frf.period)
     with pytest.raises(ConfigError, match="1 modes need more than 2 lines"):
         identify(few, scenario=s, modes=1)
+
+
+def test_the_fit_model_puts_the_friction_damper_at_the_bearing_behind_an_electrical_pole() -> None:
+    """With an amplifier pole, the damper b acts on the torque sum, not on the motor's lag."""
+    from gimbalstab.analysis.loop import plant_loop_model
+
+    f = np.array([1.0, 10.0, 60.0, 150.0, 180.0])
+    plain, lagged = load(), load({"actuator": {"electrical_pole_hz": 50_000.0}})
+    st_plain = PlantStructure(scenario=plain, modes=1, friction_damping=True)
+    st_lagged = PlantStructure(scenario=lagged, modes=1, friction_damping=True)
+    theta = st_plain.theta_of(plain.gimbal, friction_damping=20.0)
+    without = PlantStructure(scenario=lagged, modes=1, friction_damping=False)
+    loop = plant_loop_model(lagged).frequency_response(f)[:, 0, 0]
+    np.testing.assert_allclose(without.response(theta[:-1], f), loop, rtol=1e-9)  # b = 0: the sampled loop itself
+    # A 50 kHz pole is all but instant: the damped responses agree to the pole's lag, about f / 50 kHz.
+    np.testing.assert_allclose(st_lagged.response(theta, f), st_plain.response(theta, f), rtol=2e-2)
+    assert np.max(np.abs(st_lagged.response(theta, f) / st_plain.response(theta, f) - 1)) > 1e-6

@@ -122,7 +122,7 @@ class PlantStructure:
         model = build_model(gimbal=self.gimbal(theta), gyro=s.gyro, actuator=s.actuator, estimator=s.estimator)
         t = model.truth
         c = model.states.relative_rate(s.friction.relative_rate)
-        A = t.A - self.damping_of(theta) * np.outer(t.B[:, 0], c)  # torque = K_c K_T u - b c.x
+        A = t.A - self.damping_of(theta) * np.outer(model.bearing_torque, c)  # bearing torque -b c.x
         plant = ContinuousSS(A=A, B=t.B * model.torque_gain, C=t.C, D=t.D)
         _, _, delay = self.split(theta)
         Phi, B0, B1 = delayed_zoh(plant, period=s.sampling.period, delay=min(max(delay, 0.0), s.sampling.period))
