@@ -98,17 +98,22 @@ def test_more_parameters_than_lines_is_an_error() -> None:
 
 
 def test_the_fit_model_puts_the_friction_damper_at_the_bearing_behind_an_electrical_pole() -> None:
-    """With an amplifier pole, the damper b acts on the torque sum, not on the motor's lag."""
-    from gimbalstab.analysis.loop import plant_loop_model
+    """With an amplifier pole, the damper b acts on the torque sum after the motor's lag, not inside it."""
+    import control
+
+    from tests._helpers import model_of
 
     f = np.array([1.0, 10.0, 60.0, 150.0, 180.0])
-    plain, lagged = load(), load({"actuator": {"electrical_pole_hz": 50_000.0}})
-    st_plain = PlantStructure(scenario=plain, modes=1, friction_damping=True)
-    st_lagged = PlantStructure(scenario=lagged, modes=1, friction_damping=True)
-    theta = st_plain.theta_of(plain.gimbal, friction_damping=20.0)
-    without = PlantStructure(scenario=lagged, modes=1, friction_damping=False)
-    loop = plant_loop_model(lagged).frequency_response(f)[:, 0, 0]
-    np.testing.assert_allclose(without.response(theta[:-1], f), loop, rtol=1e-9)  # b = 0: the sampled loop itself
-    # A 50 kHz pole is all but instant: the damped responses agree to the pole's lag, about f / 50 kHz.
-    np.testing.assert_allclose(st_lagged.response(theta, f), st_plain.response(theta, f), rtol=2e-2)
-    assert np.max(np.abs(st_lagged.response(theta, f) / st_plain.response(theta, f) - 1)) > 1e-6
+    pole_hz, b = 80.0, 20.0
+    lagged = load({"actuator": {"electrical_pole_hz": pole_hz}})
+    st = PlantStructure(scenario=lagged, modes=1, friction_damping=True)
+    theta = st.theta_of(lagged.gimbal, friction_damping=b)
+    # The oracle, from python-control blocks: the lag K w_e / (s + w_e) in series with the damped body.
+    m = model_of(load())  # the same gimbal without the pole: its torque input is the bearing's
+    t = m.truth
+    damped = control.ss(t.A - b * np.outer(t.B[:, 0], np.eye(t.A.shape[0])[0]), t.B, t.C[1:2], [[0.0]])
+    w_e = 2 * np.pi * pole_hz
+    lag = control.tf([m.torque_gain * w_e], [1.0, w_e])
+    sampled = control.sample_system(control.series(lag, damped), lagged.sampling.period, method="zoh")
+    z = np.squeeze(control.frequency_response(sampled, 2 * np.pi * f).complex) * (-m.error_gain * m.scale_factor)
+    np.testing.assert_allclose(st.response(theta, f), z, rtol=1e-8)
