@@ -56,7 +56,8 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
         "hinf": hinf_design(s, points["hinf"]["parameters"]).form(),
     }
     for family, form in forms.items():  # each design file holds the form the point's parameters give
-        written = load_design(out / "designs" / f"{family}_delay2.5ms_gm6dB.toml").form
+        assert points[family]["design_file"] == f"designs/{family}_delay2.5ms_gm6dB.toml"  # tradeoff.json names it
+        written = load_design(out / points[family]["design_file"]).form
         for name in ("A_c", "B_c", "C_c", "D_c", "E_c"):
             np.testing.assert_allclose(getattr(written, name), getattr(form, name), rtol=1e-12, atol=1e-14)
     g = 10 ** (gm / 20)

@@ -16,11 +16,11 @@ from gimbalstab.controllers import FixedGainController
 from gimbalstab.design.pi_notch import PINotchSpec
 from gimbalstab.errors import ConfigError
 from gimbalstab.params import Scenario
+from gimbalstab.tuning.tradeoff import TRADEOFF_DESIGNS, design_file_name
 from gimbalstab.report.design_html import write_design_data, write_design_report
 
 BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: both designed for --config; the PI + notch is the shipped one for the brassboard's plant, else tuned now)."
 DESIGN_HELP = "Design file (design.toml from `gimbalstab design --out`, `tune` or `tradeoff`), LQG or PI + notch."
-TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per point
 ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
 
 
@@ -39,11 +39,6 @@ def design_runtime(d: DesignFile) -> FixedGainController:
     return FixedGainController(d.form, faults=None)
 
 
-def tradeoff_design_name(family: str, *, delay: float, gain_margin_db: float) -> str:
-    """The file name of one trade-off point, e.g. ``lqg_delay1ms_gm6dB.toml``."""
-    return f"{family}_delay{delay * 1e3:g}ms_gm{gain_margin_db:g}dB.toml"
-
-
 def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margin_db: float) -> Path:
     """The design file ``gimbalstab tradeoff`` wrote for one family, delay and margin demand.
 
@@ -56,7 +51,7 @@ def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margi
     folder = Path(directory) / TRADEOFF_DESIGNS
     if not folder.is_dir():
         raise ConfigError(f"{folder} not found: pass a directory written by 'gimbalstab tradeoff --out'", key="--from-tradeoff")
-    path = folder / tradeoff_design_name(family, delay=delay, gain_margin_db=gain_margin_db)
+    path = folder / design_file_name(family, delay=delay, gain_margin_db=gain_margin_db)
     if not path.is_file():
         there = ", ".join(sorted(p.stem for p in folder.glob("*.toml"))) or "none"
         raise ConfigError(

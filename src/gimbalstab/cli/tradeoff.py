@@ -19,7 +19,6 @@ from gimbalstab.cli.app import (
     staged_output,
 )
 from gimbalstab.cli.compare import _floats
-from gimbalstab.cli.design_files import TRADEOFF_DESIGNS, tradeoff_design_name
 from gimbalstab.config import load_scenario
 from gimbalstab.config.design_file import (
     DesignFile,
@@ -44,6 +43,7 @@ from gimbalstab.tuning.tradeoff import (
     DEFAULT_STARTS,
     FAMILIES,
     GAIN_MARGINS_DB,
+    TRADEOFF_DESIGNS,
     TradeoffPoint,
     TradeoffSpec,
     tradeoff as run_tradeoff,
@@ -109,10 +109,9 @@ def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -
 
 
 def write_point_designs(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Scenario, folder: Path) -> list[Path]:
-    """One design file per found point, named by :func:`tradeoff_design_name`; a point no design met has none."""
+    """One design file per found point, at its :attr:`TradeoffPoint.design_file`; a point no design met has none."""
     return [
-        save_design(folder / tradeoff_design_name(p.family, delay=p.delay, gain_margin_db=p.gain_margin_db),
-                    point_design(p, spec, scenario))
+        save_design(folder / Path(str(p.design_file)).name, point_design(p, spec, scenario))
         for p in points if p.found
     ]
 

@@ -120,7 +120,7 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
     out.mkdir(parents=True, exist_ok=True)
     written = save_figure(tradeoff_figure(points, period=scenario.sampling.period), out / "tradeoff")
     doc = {
-        "points": [p.to_dict() for p in points],
+        "points": [{**p.to_dict(), "design_file": p.design_file} for p in points],
         "settings": {
             "delays": list(spec.delays),
             "gain_margins_db": list(spec.gain_margins_db),

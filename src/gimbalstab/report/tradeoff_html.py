@@ -52,7 +52,8 @@ def write_tradeoff_data(out: Path, *, command: str, config_toml: str, seeds: Map
 def _point(d: Any, path: Path, i: int) -> TradeoffPoint:
     if not isinstance(d, dict):
         raise ReportError(f"{path}: points[{i}] is not an object")
-    fields: dict[str, Any] = {k: (math.nan if k in POINT_FLOATS and v is None else v) for k, v in d.items()}
+    fields: dict[str, Any] = {k: (math.nan if k in POINT_FLOATS and v is None else v) for k, v in d.items()
+                              if k != "design_file"}  # derived from the others (TradeoffPoint.design_file)
     try:
         return TradeoffPoint(**fields)
     except TypeError as exc:
@@ -149,6 +150,7 @@ def chosen_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
             f"[{_fmt(m.get('gain_margin_lower_db'), '+.2f')}, {_fmt(m.get('gain_margin_upper_db'), '+.2f')}]",
             _fmt(m.get("phase_margin_deg"), ".1f"),
             f"{p.test_mean * MRAD:.3f} ± {p.test_std * MRAD:.3f}",
+            str(p.design_file),
         ])
     return rows
 
@@ -160,7 +162,8 @@ def tradeoff_page(bundle: TradeoffBundle) -> Page:
                   rows=tradeoff_rows(bundle.points)),
         PageTable(id="chosen", title="The chosen designs and the margins they reach",
                   header=("family", "delay (ms)", "GM demand (dB)", "parameters", "GM reached (dB)", "PM (deg)",
-                          "test rms (mrad/s)"), rows=chosen_rows(bundle.points)),
+                          "test rms (mrad/s)", "design file"), rows=chosen_rows(bundle.points),
+                  note="Each design file is in the directory; 'gimbalstab design --from-tradeoff DIR --gm G' picks one."),
         PageTable(id="restarts", title="How close to best: the training rms each restart of the search reached",
                   header=RESTART_HEADER, rows=restart_rows(bundle.points)),
     ]

@@ -44,6 +44,12 @@ DEFAULT_STARTS = 512  # Sobol points over the LQG's weights
 DEFAULT_HINF_STARTS = 64  # Sobol points over the H-infinity weights
 DEFAULT_RESTARTS = 3  # local searches per demand from the best starts
 TRAINING_DURATION = 20.0  # s: as long as a test run, so that a design is not chosen for one short run's luck
+TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per found point
+
+
+def design_file_name(family: str, *, delay: float, gain_margin_db: float) -> str:
+    """The file name of one trade-off point's design, e.g. ``lqg_delay1ms_gm6dB.toml``."""
+    return f"{family}_delay{delay * 1e3:g}ms_gm{gain_margin_db:g}dB.toml"
 
 
 @dataclass(frozen=True)
@@ -83,6 +89,13 @@ class TradeoffPoint:
     parameters: dict[str, float] = dataclasses.field(default_factory=dict)
     margins: dict[str, object] = dataclasses.field(default_factory=dict)
     restarts: dict[str, object] = dataclasses.field(default_factory=dict)
+
+    @property
+    def design_file(self) -> str | None:
+        """Where ``gimbalstab tradeoff`` writes this point's design, relative to its directory (None if not found)."""
+        if not self.found:
+            return None
+        return f"{TRADEOFF_DESIGNS}/{design_file_name(self.family, delay=self.delay, gain_margin_db=self.gain_margin_db)}"
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
