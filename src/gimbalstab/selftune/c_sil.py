@@ -13,11 +13,14 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from gimbalstab.codegen import Provenance
 from gimbalstab.codegen.sil import compile_and_load
 from gimbalstab.controllers.fixed_gain import FaultPolicy
 from gimbalstab.selftune.build import SelfTuneDesign
 from gimbalstab.selftune.c_emit import generate_selftune_c
+from gimbalstab.sim.packing import ExternalStep
 
 #: The fields the shim reads, as (name, C type of ctypes).
 FIELDS: tuple[tuple[str, type[ctypes._SimpleCData[Any]]], ...] = (
@@ -35,6 +38,9 @@ def _shim(name: str) -> str:
              f"void sil_init(void) {{ {name}_init(&s); }}", f"void sil_reset(void) {{ {name}_reset(&s); }}",
              f"double sil_step(double z, double cmd) {{ return {name}_step(&s, z, cmd); }}"]
     lines += [f"{_C_TYPES[t]} sil_{f}(void) {{ return s.{f}; }}" for f, t in FIELDS]
+    lines += [f"unsigned long sil_state_size(void) {{ return (unsigned long)sizeof({name}_state); }}",  # a state per run
+              f"void sil_init_at(void *p) {{ {name}_init(({name}_state *)p); }}",
+              f"double sil_step_at(void *p, double z, double cmd) {{ return {name}_step(({name}_state *)p, z, cmd); }}"]
     return "\n".join(lines) + "\n"
 
 
@@ -49,6 +55,8 @@ class CompiledSelfTune:
         self.lib.sil_step.argtypes = [ctypes.c_double, ctypes.c_double]
         for f, t in FIELDS:
             getattr(self.lib, f"sil_{f}").restype = t
+        self.lib.sil_state_size.restype = ctypes.c_ulong
+        self.lib.sil_init_at.argtypes = [ctypes.c_void_p]
         self.lib.sil_init()
 
     def reset(self) -> None:
@@ -64,6 +72,16 @@ class CompiledSelfTune:
     @property
     def friction_estimate(self) -> float:
         return math.nan  # the state's T_f hat is not read back
+
+    def external_step(self, *, saturation: float) -> ExternalStep:
+        """A fresh, initialised state of its own and the C step, for the compiled loop (:mod:`gimbalstab.sim.batch`).
+
+        ``saturation`` is u_max, V, that the loop clips to and counts (the C clips to its own).
+        """
+        state = np.zeros(-(-int(self.lib.sil_state_size()) // 8))  # float64 words: aligned for any field
+        self.lib.sil_init_at(ctypes.c_void_p(state.ctypes.data))
+        address = ctypes.cast(self.lib.sil_step_at, ctypes.c_void_p).value
+        return ExternalStep(address=int(address or 0), state=state, saturation=float(saturation), period=self.period)
 
 
 def compiled_selftune(design: SelfTuneDesign, *, name: str = "gs_selftune_sil",

@@ -19,7 +19,7 @@ import numpy as np
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import SimulationError
 from gimbalstab.sim import kernel as K
-from gimbalstab.sim.packing import friction_arrays, pack, supported  # noqa: F401 - part of this API
+from gimbalstab.sim.packing import ExternalStep, friction_arrays, pack, supported  # noqa: F401 - part of this API
 from gimbalstab.sim.plant import SampledPlant
 from gimbalstab.sim.results import SimResult
 
@@ -29,7 +29,7 @@ Array = np.ndarray
 BATCH_SIGNALS = ("los_rate", "control", "friction", "friction_estimate", "measurement", "base_rate")
 
 
-def _check_period(plant: SampledPlant, form: FixedGainForm) -> None:
+def _check_period(plant: SampledPlant, form: FixedGainForm | ExternalStep) -> None:
     if abs(form.period - plant.period) > 1e-12 * plant.period:
         raise SimulationError(
             f"controller period {form.period} s differs from the plant's sample period {plant.period} s"
@@ -44,7 +44,7 @@ def _samples(duration: float, period: float) -> int:
 
 def simulate_compiled(
     plant: SampledPlant,
-    form: FixedGainForm,
+    form: FixedGainForm | ExternalStep,
     *,
     duration: float,
     rng: np.random.Generator,
@@ -58,7 +58,7 @@ def simulate_compiled(
     Parameters
     ----------
     plant, form
-        The truth plant and the controller in fixed-gain form.
+        The truth plant and the controller in fixed-gain form, or its C step.
     duration
         Simulated time, s.
     rng
@@ -171,7 +171,7 @@ def _broadcast(name: str, items: Sequence[object], runs: int) -> list[object]:
 
 def simulate_batch(
     plants: Sequence[SampledPlant],
-    forms: Sequence[FixedGainForm],
+    forms: Sequence[FixedGainForm | ExternalStep],
     *,
     duration: float,
     rngs: Sequence[np.random.Generator],
@@ -191,7 +191,8 @@ def simulate_batch(
     ----------
     plants, forms
         Truth plants (same period and substeps) and controllers in fixed-gain form,
-        one per run or one for all.
+        one per run or one for all; or C steps (:class:`~gimbalstab.sim.packing.ExternalStep`),
+        one per run, each with its own state.
     duration
         Simulated time, s.
     rngs
@@ -230,7 +231,10 @@ def simulate_batch(
     if unknown:
         raise SimulationError(f"unknown signals {unknown}; expected a subset of {list(BATCH_SIGNALS)}")
     plant_list: list[SampledPlant] = _broadcast("plants", plants, runs)  # type: ignore[assignment]
-    form_list: list[FixedGainForm] = _broadcast("forms", forms, runs)  # type: ignore[assignment]
+    form_list: list[FixedGainForm | ExternalStep] = _broadcast("forms", forms, runs)  # type: ignore[assignment]
+    own = [id(f.state) for f in form_list if isinstance(f, ExternalStep)]
+    if len(set(own)) != len(own):
+        raise SimulationError("each run's C step (ExternalStep) needs a state of its own")
     p0 = plant_list[0]
     for p, f in zip(plant_list, form_list):
         _check_period(p, f)

@@ -8,8 +8,8 @@ the gyro reads, any relative-rate row). Per sample t_k, in :func:`advance`:
 * the sample's base rates at its ``m`` substep boundaries (and the next sample's first),
   from :mod:`gimbalstab.sim.kernel_base` for eq. (17) or from a record drawn by the model;
 * ``z = error_gain (cmd - K_G reading) + v_k``;
-* the controller: ``u_lin = C_c x_c + D_c [z, cmd]``, ``u = clip(u_lin)``, the diagnostic
-  ``F_c x_c + F_d [z, cmd]``, then ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)``;
+* the controller: ``u_lin = C_c x_c + D_c [z, cmd]``, ``u = clip(u_lin)``, the diagnostic ``F_c x_c + F_d [z, cmd]``,
+  ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)``; or ``u = clip(step(z, cmd))``, a C step (:mod:`.kernel_extern`);
 * the plant over the sample. A sample whose smoothed-Coulomb friction stays saturated at
   one sign at every substep (or that has no friction), with no delay, is one closed-form
   step: the plant is then linear over the sample, ``x <- Phi^m x + S_m Gamma d``. Any other
@@ -26,9 +26,7 @@ A run's inputs are records: :class:`Settings` (scalars), :class:`PlantArrays`,
 :class:`FormArrays` and :class:`Streams`, together a :class:`Run`; its state is a
 :class:`State`, so a long run can be advanced in chunks with results identical to one
 call. A batch (:func:`advance_batch`) runs the same function on each run, in parallel.
-Inside :func:`advance` each array is taken out of its record once: an array passed into an
-inlined helper, or read from a record, at every sample would cost reference counting
-there, which is why the per-sample steps are written out in its loop.
+The per-sample steps are written out in :func:`advance`'s loop (see there why).
 
 Adding a friction law: its entry in :mod:`gimbalstab.model.friction.registry` gives it a code
 and a compiled step (docs/architecture.md); the packing reads ``law.code`` and ``law.params``.
@@ -42,6 +40,7 @@ import numba
 import numpy as np
 
 from gimbalstab.sim.kernel_base import base_block_pcg64
+from gimbalstab.sim.kernel_extern import call_step
 from gimbalstab.sim.kernel_friction import (  # noqa: F401 - the codes are part of this module's interface
     FRICTION_CODES,
     FRICTION_NONE,
@@ -101,6 +100,8 @@ class Settings(NamedTuple):
     base_pcg: int  # address of the base stream's PCG64 words
     noise_pcg: int  # ... and of the gyro noise's
     zig_rest: int  # :func:`gimbalstab.sim.kernel_base.ziggurat_rest_address`
+    step_fn: int  # 0: the fixed-gain form; else a C step's address (:mod:`gimbalstab.sim.kernel_extern`) ...
+    step_ctx: int  # ... and its state's
     friction: np.ndarray  # the law's FRICTION_NPARAM parameters
 
 
@@ -261,8 +262,8 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
     """Advance one run over samples ``k0 <= k < k1``, updating ``st`` and ``rec`` in place.
 
     After divergence only the base-rate record goes on (when recorded), as in the reference.
-    Every array is taken out of its record once, here: a record's field read in the loop
-    would cost reference counting at each sample.
+    Every array is taken out of its record once, here: a record's field read in the loop, or
+    an array passed into an inlined helper, would cost reference counting at each sample.
     """
     s = run.settings
     Phi, Gamma, Phi_s, Gamma_s, rows, blk, active, Phi_m, Gamma_m, Gamma_a, Gamma_as, blk_a, Gamma_ma = run.plant
@@ -272,8 +273,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
     out, sub = rec
     fr = s.friction
     fp = (fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7])
-    m, T, n, umax, has_diag = s.substeps, s.period, x.shape[0], s.saturation, s.has_diag
-    fs, u_prev = fric_s[0], hold[0]
+    m, T, n, umax, has_diag, fs, u_prev = s.substeps, s.period, x.shape[0], s.saturation, s.has_diag, fric_s[0], hold[0]
     closed = (s.closed_form and not s.sticks and s.switch_substep == 0 and not s.split and not s.record_substeps
               and (s.friction_code == FRICTION_NONE or s.friction_code == FRICTION_SMOOTHED_COULOMB))
     tb, xn, xcn, rel = np.zeros(m + 1), np.empty(n), np.empty(x_c.shape[0]), np.empty(m)
@@ -309,14 +309,16 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
             z = eg * (cmd - kg * reading) + gyro_record[0, k]
         else:
             z = eg * (cmd - kg * x[gi]) + (v[k - k0] if draw else 0.0)
-        # the controller: u_lin = C_c x_c + D_c e; u = clip; x_c <- A_c x_c + B_c e + E_c (u - u_lin)
-        u_lin = _dot(C_c, x_c) + (D_c[0] * z + D_c[1] * cmd)
-        u = min(max(u_lin, -umax), umax)
-        fhat = _dot(F_c, x_c) + (F_d[0] * z + F_d[1] * cmd) if has_diag else np.nan
-        for i in range(nc):
-            xcn[i] = _row_dot(A_c, i, x_c) + (B_c[i, 0] * z + B_c[i, 1] * cmd) + E_c[i] * (u - u_lin)
-        for i in range(nc):
-            x_c[i] = xcn[i]
+        if s.step_fn != 0:  # a controller's own C step
+            u, fhat = min(max(call_step(s.step_fn, s.step_ctx, z, cmd), -umax), umax), np.nan
+        else:  # the form: u_lin = C_c x_c + D_c e; u = clip; x_c <- A_c x_c + B_c e + E_c (u - u_lin)
+            u_lin = _dot(C_c, x_c) + (D_c[0] * z + D_c[1] * cmd)
+            u = min(max(u_lin, -umax), umax)
+            fhat = _dot(F_c, x_c) + (F_d[0] * z + F_d[1] * cmd) if has_diag else np.nan
+            for i in range(nc):
+                xcn[i] = _row_dot(A_c, i, x_c) + (B_c[i, 0] * z + B_c[i, 1] * cmd) + E_c[i] * (u - u_lin)
+            for i in range(nc):
+                x_c[i] = xcn[i]
         los = x[0]
         ua, ub = u, u_prev  # the plant sees u_{k-L} (and u_{k-L-1} before the switch); L = 0: u_k, u_{k-1}
         if lag > 0:

@@ -98,7 +98,29 @@ class Packed:
 
     run: K.Run
     state: K.State
-    keep: tuple[np.random.Generator, ...]
+    keep: tuple[object, ...]  # what the kernel reads through addresses: the generators, an external state
+
+
+@dataclass(frozen=True)
+class ExternalStep:
+    """A controller that the kernel calls through its C step (:mod:`gimbalstab.sim.kernel_extern`).
+
+    Attributes
+    ----------
+    address
+        Of its ``double step(void *state, double z, double cmd)``.
+    state
+        Its state, initialised, in a buffer of this run's own (its address is passed; updated in place).
+    saturation
+        u_max, V: the kernel clips u to it and counts the samples at it.
+    period
+        Its sample period, s.
+    """
+
+    address: int
+    state: Array
+    saturation: float
+    period: float
 
 
 def _base_streams(plant: SampledPlant, N: int, base_rng: np.random.Generator) -> tuple[int, float, Array, Array, Array]:
@@ -117,7 +139,7 @@ def _base_streams(plant: SampledPlant, N: int, base_rng: np.random.Generator) ->
 
 def pack(  # noqa: PLR0913
     plant: SampledPlant,
-    form: FixedGainForm,
+    form: FixedGainForm | ExternalStep,
     *,
     N: int,
     rng: np.random.Generator,
@@ -128,6 +150,8 @@ def pack(  # noqa: PLR0913
     closed_form: bool = True,
 ) -> Packed:
     """The kernel's inputs for ``N`` samples of ``plant`` under ``form``, with the reference's streams.
+
+    An :class:`ExternalStep` runs in the kernel through its C step, with an empty form.
 
     ``closed_form`` lets a sample whose friction torque stays constant be stepped in one
     piece (:func:`~gimbalstab.sim.kernel._closed_sample`); without it every substep is stepped.
@@ -157,8 +181,9 @@ def pack(  # noqa: PLR0913
             "substep, so no friction torque can stick it; use relative_rate = 'bearing'"
         )
     wb, wa = split_drive_weights(plant) if plant.split is not None else (0.0, 1.0)
-    has_diag = form.F_c is not None and form.F_d is not None
-    n = form.order
+    external = isinstance(form, ExternalStep)
+    has_diag = not external and form.F_c is not None and form.F_d is not None
+    n = 0 if external else form.order
     settings = K.settings(
         substeps=m, friction_code=law[0], base_mode=bmode, gyro_mode=gmode, gyro_state=plant.gyro_rate,
         lag=plant.lag, switch_substep=plant.switch_substep, split=plant.split is not None, los_row=plant.relative_rate_is_los,
@@ -169,6 +194,7 @@ def pack(  # noqa: PLR0913
         noise_sd=nsd, gyro_gain=gparams[0], gyro_quantum=gparams[1], c_gamma=cg, w_stick=stick_drive_weight(plant), w_before=wb, w_after=wa,
         base_pcg=pcg64_address(base_rng) if bmode == K.BASE_MODAL else 0,
         noise_pcg=pcg64_address(noise_rng) if nsd != 0.0 else 0, zig_rest=ziggurat_rest_address(), friction=law[1],
+        step_fn=form.address if external else 0, step_ctx=form.state.ctypes.data if external else 0,
     )
     Phi_s, Gamma_s, Gamma_as = np.zeros((2, nx, nx)), np.zeros((2, nx)), np.zeros((2, nx))
     if plant.split is not None:
@@ -190,19 +216,22 @@ def pack(  # noqa: PLR0913
     def vec(a: object, size: int) -> Array:
         return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(size))
 
-    form_arrays = K.FormArrays(
-        np.ascontiguousarray(np.asarray(form.A_c, dtype=float).reshape(n, n)),
-        np.ascontiguousarray(np.asarray(form.B_c, dtype=float).reshape(n, 2)),
-        vec(form.C_c, n), vec(form.D_c, 2), vec(form.E_c, n),
-        vec(form.F_c, n) if has_diag else np.zeros(n), vec(form.F_d, 2) if has_diag else np.zeros(2),
-    )
+    if isinstance(form, ExternalStep):
+        form_arrays = K.FormArrays(np.zeros((0, 0)), np.zeros((0, 2)), *(np.zeros(k) for k in (0, 2, 0, 0, 2)))
+    else:
+        form_arrays = K.FormArrays(
+            np.ascontiguousarray(np.asarray(form.A_c, dtype=float).reshape(n, n)),
+            np.ascontiguousarray(np.asarray(form.B_c, dtype=float).reshape(n, 2)),
+            vec(form.C_c, n), vec(form.D_c, 2), vec(form.E_c, n),
+            vec(form.F_c, n) if has_diag else np.zeros(n), vec(form.F_d, 2) if has_diag else np.zeros(2),
+        )
     fric_s = np.zeros(1)
     if plant.friction is not None and plant.friction.state_size:
         fric_s[:] = plant.friction.initial_state()
     run = K.Run(settings, plant_arrays, form_arrays, K.Streams(coef, base_record, gyro_record))
     state = K.State(np.zeros(nx), np.zeros(n), q, fric_s, np.zeros(plant.lag + 1), np.zeros(1, dtype=np.int64),
                     np.zeros(K.N_ACC))
-    return Packed(run, state, keep=(base_rng, noise_rng))
+    return Packed(run, state, keep=(base_rng, noise_rng, *((form.state,) if external else ())))
 
 
 def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | None:
