@@ -13,6 +13,8 @@ from __future__ import annotations
 from typing import Any
 
 import numba
+
+from gimbalstab.sim import kernel_cache  # noqa: F401 - first: drops a cache built from other kernel sources
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic

@@ -181,9 +181,9 @@ def pack(  # noqa: PLR0913
             "substep, so no friction torque can stick it; use relative_rate = 'bearing'"
         )
     wb, wa = split_drive_weights(plant) if plant.split is not None else (0.0, 1.0)
-    external = isinstance(form, ExternalStep)
-    has_diag = not external and form.F_c is not None and form.F_d is not None
-    n = 0 if external else form.order
+    ext = form if isinstance(form, ExternalStep) else None
+    has_diag = isinstance(form, FixedGainForm) and form.F_c is not None and form.F_d is not None
+    n = form.order if isinstance(form, FixedGainForm) else 0
     settings = K.settings(
         substeps=m, friction_code=law[0], base_mode=bmode, gyro_mode=gmode, gyro_state=plant.gyro_rate,
         lag=plant.lag, switch_substep=plant.switch_substep, split=plant.split is not None, los_row=plant.relative_rate_is_los,
@@ -194,7 +194,7 @@ def pack(  # noqa: PLR0913
         noise_sd=nsd, gyro_gain=gparams[0], gyro_quantum=gparams[1], c_gamma=cg, w_stick=stick_drive_weight(plant), w_before=wb, w_after=wa,
         base_pcg=pcg64_address(base_rng) if bmode == K.BASE_MODAL else 0,
         noise_pcg=pcg64_address(noise_rng) if nsd != 0.0 else 0, zig_rest=ziggurat_rest_address(), friction=law[1],
-        step_fn=form.address if external else 0, step_ctx=form.state.ctypes.data if external else 0,
+        step_fn=ext.address if ext else 0, step_ctx=ext.state.ctypes.data if ext else 0,
     )
     Phi_s, Gamma_s, Gamma_as = np.zeros((2, nx, nx)), np.zeros((2, nx)), np.zeros((2, nx))
     if plant.split is not None:
@@ -231,7 +231,7 @@ def pack(  # noqa: PLR0913
     run = K.Run(settings, plant_arrays, form_arrays, K.Streams(coef, base_record, gyro_record))
     state = K.State(np.zeros(nx), np.zeros(n), q, fric_s, np.zeros(plant.lag + 1), np.zeros(1, dtype=np.int64),
                     np.zeros(K.N_ACC))
-    return Packed(run, state, keep=(base_rng, noise_rng, *((form.state,) if external else ())))
+    return Packed(run, state, keep=(base_rng, noise_rng, *((ext.state,) if ext else ())))
 
 
 def _modal(bm: ShapedBaseMotion) -> tuple[Array, Array, Array, Array, Array] | None:

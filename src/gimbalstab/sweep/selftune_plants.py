@@ -17,7 +17,6 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -131,16 +130,21 @@ class PlantSweep:
         return ~self.diverged[controller] & (self.saturation_fraction[controller] <= SATURATED_FRACTION)
 
     def summary(self, *, worst: int = 5) -> dict[str, object]:
-        """Per controller: fraction stable, rms quantiles (stable runs; all, unstable as inf), worst runs."""
+        """Per controller: fraction stable, rms quantiles (stable runs; all, unstable as inf), the worst
+        stable runs, the first unstable ones and the range of each drawn value over the unstable runs."""
         out: dict[str, object] = {}
         for c in CONTROLLERS:
             ok = self.stable(c)
             rms_all = np.where(ok, self.rms[c], np.inf)
-            order = np.argsort(rms_all, kind="stable")[::-1][:worst]
+            kept, lost = np.flatnonzero(ok), np.flatnonzero(~ok)
+            order = kept[np.argsort(self.rms[c][kept], kind="stable")[::-1][:worst]]
             out[c] = {
-                "stable_fraction": float(np.mean(ok)), "unstable_runs": int(np.sum(~ok)),
+                "stable_fraction": float(np.mean(ok)), "unstable_runs": int(lost.size),
                 "los_rate_rms_stable": _quantiles(self.rms[c][ok]), "los_rate_rms_all": _quantiles(rms_all),
-                "worst": [self.run_record(int(i), c) for i in order],
+                "worst_stable": [self.run_record(int(i), c) for i in order],
+                "first_unstable": [self.run_record(int(i), c) for i in lost[:worst]],
+                "unstable_range": {k: [float(v[lost].min()), float(v[lost].max())] if lost.size else None
+                                   for k, v in self.values.items()},
             }
         return out
 
