@@ -6,7 +6,10 @@ fixed LQGs, on the truth and seed the sweep drew; plus the draws' own ranges.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
 from gimbalstab.analysis.metrics import run_metrics
@@ -98,3 +101,15 @@ def test_bad_options_are_refused_in_one_line(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
     with pytest.raises(ConfigError, match="duration"):
         PlantSweepSpec(duration=float("nan"))
+
+
+def test_the_command_writes_the_sweep_it_ran(sweep, tmp_path, capsys):
+    out = tmp_path / "o"
+    code, text, _ = run_cli(["selftune", "--sweep", str(RUNS), "--duration", str(DURATION), "--seed", str(SEED),
+                             "--out", str(out)], capsys)
+    assert code == 0 and "selftune" in text
+    table = pq.read_table(out / "selftune_sweep.parquet").to_pydict()
+    for name, column in sweep.columns().items():
+        np.testing.assert_array_equal(np.asarray(table[name]), column)
+    record = json.loads((out / "selftune_sweep.json").read_text(encoding="utf-8"))
+    assert record["runs"] == RUNS and record["controllers"]["fixed"]["los_rate_rms_all"]["p99"] == "inf"
