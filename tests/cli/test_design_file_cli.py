@@ -208,3 +208,22 @@ def test_other_plant_runs_a_mismatched_design_with_a_warning(delayed: Path, tmp_
     period.write_text("[sampling]\nperiod = 0.002\ndelay = 0.002\n", encoding="utf-8")
     code, _, err = run(["simulate", "--config", str(period), "--design", str(design), "--other-plant"], capsys)
     assert code == 2 and "--design: the design's period 0.0025 s differs" in err  # a period mismatch is never a test
+
+
+def test_design_from_tradeoff_picks_an_h_infinity_point(delayed: Path, tmp_path: Path, capsys) -> None:
+    import dataclasses
+
+    from gimbalstab.design.hinf import HinfWeights
+    from gimbalstab.tuning.hinf_space import hinf_design
+
+    s = load({"sampling": {"delay": 0.0025}})
+    weights = dataclasses.asdict(HinfWeights())
+    point = TradeoffPoint("hinf", 0.0025, 6.0, True, 1e-3, 1e-3, 0.0, weights, {})
+    save_design(tmp_path / "to" / "designs" / "hinf_delay2.5ms_gm6dB.toml", point_design(point, TradeoffSpec(delays=(0.0025,)), s))
+    out_file = tmp_path / "chosen.toml"
+    code, out, err = run(["design", "--config", str(delayed), "--from-tradeoff", str(tmp_path / "to"), "--gm", "6",
+                          "--family", "hinf", "--out", str(out_file)], capsys)
+    assert code == 0, err
+    chosen, expected = load_design(out_file), hinf_design(s, weights).form()
+    assert chosen.family == "hinf" and chosen.form.order == expected.order
+    np.testing.assert_allclose(chosen.form.A_c, expected.A_c, rtol=1e-12, atol=1e-15)

@@ -49,6 +49,7 @@ CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 class DesignFamily(str, Enum):
     lqg = "lqg"
     pi_notch = "pi-notch"
+    hinf = "hinf"
 
 
 class ControllerName(str, Enum):
