@@ -34,7 +34,7 @@ from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, writ
 from gimbalstab.report.tables import margins_rows
 
 SUMMARY_KEYS = ("family", "order", "period", "delay", "made", "plant_matches", "margins", "margins_in_file")
-FAMILY_NAMES = {"lqg": "LQG", "pi-notch": "PI + notch"}
+FAMILY_NAMES = {"lqg": "LQG", "pi-notch": "PI + notch", "hinf": "H-infinity"}
 RUNS_NOTE = "The design file is design.toml beside this page; the loop response is loop_response.csv."
 
 
