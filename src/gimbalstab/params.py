@@ -216,11 +216,13 @@ class RegulatorParams:
 
     control_weight: float  # R_u, (rad/s)^2/V^2
     mode_weight: float = 0.0  # w_m, dimensionless: adds w_m (LOS rate - bearing rate)^2; 0 is the paper's
+    control_lowpass_hz: float = 0.0  # f_u, Hz: the cost weighs the input of a low-pass whose output is u; 0: off
 
     def __post_init__(self) -> None:
         check_finite(self)
         positive(self, "control_weight")
         nonnegative(self, "mode_weight")
+        nonnegative(self, "control_lowpass_hz")
 
 
 @dataclass(frozen=True, kw_only=True)

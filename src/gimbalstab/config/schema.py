@@ -120,6 +120,7 @@ class Estimator(_Table):
 class Regulator(_Table):
     control_weight: float
     mode_weight: float = 0.0
+    control_lowpass_hz: float = 0.0
 
 
 class Sampling(_Table):

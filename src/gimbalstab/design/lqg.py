@@ -13,7 +13,12 @@ three options the paper leaves out, all off by default:
 * loop-transfer recovery at the plant input: ``input_noise_psd``, a fictitious white
   torque noise where the motor torque enters;
 * a weight on the bending modes in the LQR cost: ``regulator.mode_weight`` w_m adds
-  w_m (LOS rate - bearing rate)^2, the modes' share of the LOS rate, to the paper's x1^2.
+  w_m (LOS rate - bearing rate)^2, the modes' share of the LOS rate, to the paper's x1^2;
+* a low-pass on the control in the LQR cost: ``regulator.control_lowpass_hz`` f_u makes u the
+  output of u_k = a u_{k-1} + (1 - a) v_k, a = exp(-2 pi f_u T) (the ZOH pole of
+  u_f' = w_f (u - u_f)), and weighs its input v_k = (u_k - a u_{k-1}) / (1 - a) instead of u_k:
+  R_u |1 - a z^-1|^2 / (1 - a)^2, R_u at DC and rising with frequency. Its state u_{k-1} joins
+  the design model (known exactly to the filter), so the controller keeps the fixed-gain form.
 
 With delta = 0 the regulator is the paper's LQR on the regulated states (u_{k-1} then acts
 on nothing), so the default design is the paper's, bit for bit.
@@ -112,6 +117,28 @@ def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
     return DiscretePlantModel(Ad=A, B0=b, B1=np.zeros(n + M), Dd=np.append(p.Dd, np.zeros(M)),
                               C=np.append(p.C, np.zeros(M)), Qd=Qd, Rd=p.Rd, period=p.period, delay=p.delay,
                               states=states)
+
+
+def _with_previous_control(p: DiscretePlantModel) -> DiscretePlantModel:
+    """The undelayed model with u_{k-1} appended as a state that acts on nothing (for the cost's low-pass)."""
+    n = p.Ad.shape[0]
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = p.Ad
+    Qd = np.zeros((n + 1, n + 1))
+    Qd[:n, :n] = p.Qd
+    sm = p.states
+    states = replace(
+        sm, names=(*sm.names, "u_k-1"), regulated=(*sm.regulated, n), past_controls=(n,),
+        bearing=None if sm.bearing is None else np.append(sm.bearing, np.zeros(n + 1 - len(sm.bearing))),
+    )
+    return DiscretePlantModel(Ad=A, B0=np.append(p.B0, 1.0), B1=np.zeros(n + 1), Dd=np.append(p.Dd, 0.0),
+                              C=np.append(p.C, 0.0), Qd=Qd, Rd=p.Rd, period=p.period, delay=p.delay, states=states)
+
+
+def _previous_control_index(p: DiscretePlantModel) -> int:
+    """Where u_{k-1} sits in the regulator's states (:func:`_regulated`)."""
+    r = list(p.states.regulated)
+    return len(r) if p.delayed else r.index(p.states.past_controls[0])
 
 
 @dataclass(frozen=True)
@@ -257,8 +284,9 @@ def design_lqg(
     estimator
         Q, R and tau of the Kalman filter's model.
     regulator
-        R_u of eq. (14), and the weight w_m on the modes' rate (the LOS rate less the bearing
-        rate) that a frequency-shaped cost adds to x1^2 (0: the paper's cost).
+        R_u of eq. (14), the weight w_m on the modes' rate (the LOS rate less the bearing
+        rate) that a frequency-shaped cost adds to x1^2 (0: the paper's cost), and the corner
+        f_u of the cost's low-pass on u (0: none).
     period
         Sample period T, s.
     saturation
@@ -285,6 +313,9 @@ def design_lqg(
     (418.935, 0.0)
     """
     p = discretize_model(model, estimator, period=period, delay=delay, input_noise_psd=input_noise_psd)
+    f_u = regulator.control_lowpass_hz
+    if f_u > 0.0 and not (p.delayed or p.states.past_controls):
+        p = _with_previous_control(p)
     sm = p.states  # the model's, with any past controls appended
     K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
 
@@ -295,10 +326,17 @@ def design_lqg(
     Q_r = np.zeros(A_r.shape)
     Q_r[: len(r), : len(r)] = _state_weight(sm, mode_weight=regulator.mode_weight)
     Ru = np.array([[regulator.control_weight]])
+    e = np.zeros(len(B_r))  # v_k = u_k - a u_{k-1} (scaled): u_k = v_k + a e'z, so the LQR of v has A_r + a B_r e'
+    a = 0.0
+    if f_u > 0.0:
+        a = float(np.exp(-2.0 * np.pi * f_u * period))
+        e[_previous_control_index(p)] = 1.0
+        Ru = Ru / (1.0 - a) ** 2
+    A_v = A_r + a * np.outer(B_r, e)
     names = [sm.names[i] for i in r] + (["previous_control"] if p.delayed else [])
     what = "LQR on the rigid body and modes" + (" and u_k-1" if p.delayed else "")
-    S = solve_dare(A_r, B_r[:, None], Q_r, Ru, what=what, state_names=names)
-    L = np.linalg.solve(B_r[None, :] @ S @ B_r[:, None] + Ru, B_r[None, :] @ S @ A_r)[0]  # eq. (13)
+    S = solve_dare(A_v, B_r[:, None], Q_r, Ru, what=what, state_names=names)
+    L = np.linalg.solve(B_r[None, :] @ S @ B_r[:, None] + Ru, B_r[None, :] @ S @ A_v)[0] - a * e  # eq. (13)
 
     g_u = float(L[-1]) if p.delayed else 0.0
     G = np.zeros(len(sm.names))
