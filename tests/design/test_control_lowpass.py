@@ -51,3 +51,21 @@ def test_zero_lowpass_is_the_papers_design(scenario: Scenario) -> None:
 def test_negative_lowpass_names_its_key() -> None:
     with pytest.raises(ConfigError, match=r"regulator\.control_lowpass_hz"):
         load({"regulator": {"control_lowpass_hz": -1.0}})
+
+
+def test_lowpass_with_delay_weighs_the_delayed_models_previous_control(scenario: Scenario) -> None:
+    # With a delay u_{k-1} is already a regulator state (acting through B_1): the cost's filter uses it.
+    f_u, T = 50.0, scenario.sampling.period
+    d = design_scenario(load({"sampling": {"delay": T / 2}, "regulator": {"control_lowpass_hz": f_u}}), delay_aware=True)
+    p = d.plant
+    a = np.exp(-2 * np.pi * f_u * T)
+    A = np.zeros((4, 4))
+    A[:3, :3], A[:3, 3] = p.Ad[:3, :3], p.B1[:3]
+    B = np.append(p.B0[:3], 1.0)[:, None]
+    r = scenario.regulator.control_weight / (1 - a) ** 2
+    e = np.array([0.0, 0.0, 0.0, 1.0])
+    L, _, _ = control.dlqr(A, B, np.diag([1.0, 0.0, 0.0, 0.0]) + r * a**2 * np.outer(e, e), np.array([[r]]),
+                           -r * a * e[:, None])
+    np.testing.assert_allclose(d.regulator_gain, np.asarray(L)[0], rtol=1e-7, atol=0.0)
+    assert d.previous_control_gain == pytest.approx(float(np.asarray(L)[0, 3]), rel=1e-7)
+    assert p.Ad.shape == (6, 6)  # no extra state: the delayed model has u_{k-1} already
