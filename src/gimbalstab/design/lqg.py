@@ -101,10 +101,27 @@ def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
 
     The plant sees u_{k-L} (B_0) and u_{k-L-1} (B_1), both past controls now, so the model
     is undelayed: u_k enters the first of the M = L (+1 when B_1 acts) past controls, and
-    each moves one down per sample. Their noise is zero: the filter knows them exactly.
+    each moves one down per sample.
     """
     A, b = with_past_controls(p.Ad, p.B0, p.B1, lag=lag, delayed=p.delayed)
-    n, M = p.Ad.shape[0], A.shape[0] - p.Ad.shape[0]
+    return _with_control_states(p, A, b)
+
+
+def _with_previous_control(p: DiscretePlantModel) -> DiscretePlantModel:
+    """The undelayed model with u_{k-1} appended as a state that acts on nothing (for the cost's low-pass)."""
+    n = p.Ad.shape[0]
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = p.Ad
+    return _with_control_states(p, A, np.append(p.B0, 1.0))
+
+
+def _with_control_states(p: DiscretePlantModel, A: Array, b: Array) -> DiscretePlantModel:
+    """``p`` with past controls u_{k-1} .. u_{k-M} appended as states (A, b over them all), regulated.
+
+    Their noise is zero and the measurement does not see them: the filter knows them exactly.
+    """
+    n = p.Ad.shape[0]
+    M = A.shape[0] - n
     Qd = np.zeros((n + M, n + M))
     Qd[:n, :n] = p.Qd
     sm = p.states
@@ -117,22 +134,6 @@ def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
     return DiscretePlantModel(Ad=A, B0=b, B1=np.zeros(n + M), Dd=np.append(p.Dd, np.zeros(M)),
                               C=np.append(p.C, np.zeros(M)), Qd=Qd, Rd=p.Rd, period=p.period, delay=p.delay,
                               states=states)
-
-
-def _with_previous_control(p: DiscretePlantModel) -> DiscretePlantModel:
-    """The undelayed model with u_{k-1} appended as a state that acts on nothing (for the cost's low-pass)."""
-    n = p.Ad.shape[0]
-    A = np.zeros((n + 1, n + 1))
-    A[:n, :n] = p.Ad
-    Qd = np.zeros((n + 1, n + 1))
-    Qd[:n, :n] = p.Qd
-    sm = p.states
-    states = replace(
-        sm, names=(*sm.names, "u_k-1"), regulated=(*sm.regulated, n), past_controls=(n,),
-        bearing=None if sm.bearing is None else np.append(sm.bearing, np.zeros(n + 1 - len(sm.bearing))),
-    )
-    return DiscretePlantModel(Ad=A, B0=np.append(p.B0, 1.0), B1=np.zeros(n + 1), Dd=np.append(p.Dd, 0.0),
-                              C=np.append(p.C, 0.0), Qd=Qd, Rd=p.Rd, period=p.period, delay=p.delay, states=states)
 
 
 def _previous_control_index(p: DiscretePlantModel) -> int:
