@@ -71,7 +71,8 @@ def test_one_design_file_through_every_command(tmp_path: Path, capsys) -> None:
     s = load_scenario(config)
     w = chosen.made
     lqg = design_with_weights(s, control_weight=w["control_weight"], process_noise=w["process_noise_psd"],
-                              input_noise=w["input_noise_psd"], mode_weight=w["mode_weight"])
+                              input_noise=w["input_noise_psd"], mode_weight=w["mode_weight"],
+                              friction_rate=w["friction_rate"])
     expected = metrics_only_summary(sampled_plant(s), PaperLQG(lqg), s)
     np.testing.assert_allclose(simulated["los_rate_rms"], expected["los_rate_rms"], rtol=1e-12, atol=0)
 

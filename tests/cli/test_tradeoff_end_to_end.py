@@ -50,7 +50,9 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
     lq, pi = points["lqg"]["parameters"], points["pi-notch"]["parameters"]
     forms = {
         "lqg": design_with_weights(s, control_weight=lq["control_weight"], process_noise=lq["process_noise_psd"],
-                                   input_noise=lq["input_noise_psd"], mode_weight=lq["mode_weight"]).controller(),
+                                   input_noise=lq["input_noise_psd"], mode_weight=lq["mode_weight"],
+                                   friction_rate=lq["friction_rate"],
+                                   ).controller(),
         "pi-notch": pi_notch_fixed_gain(make_spec(s, TuningSpec(), kp=pi["kp"], corner_hz=pi["integral_corner_hz"],
                                                   radius=pi["notch_radius"])),
         "hinf": hinf_design(s, points["hinf"]["parameters"]).form(),

@@ -38,11 +38,12 @@ def test_scaling_every_noise_together_leaves_the_controller(c):
 
 def test_coordinates_round_trip_and_zero_is_reachable():
     box = LQGSearchBox()
-    w = {"control_weight": 1e-5, "process_noise_psd": 250.0, "input_noise_psd": 0.0, "mode_weight": 3.0}
+    w = {"control_weight": 1e-5, "process_noise_psd": 250.0, "input_noise_psd": 0.0, "mode_weight": 3.0,
+         "friction_rate": 5.0}
     back = box.weights(box.coordinates(w))
     assert all(math.isclose(back[k], v, rel_tol=1e-12, abs_tol=1e-15) for k, v in w.items())
-    assert box.weights((0.0, 0.0, -0.3, -1.0))["input_noise_psd"] == 0.0  # below log(1 + 0): off
-    assert box.lower == (math.log(1e-8), math.log(10.0), 0.0, 0.0)
+    assert box.weights((0.0, 0.0, -0.3, -1.0, -2.0))["input_noise_psd"] == 0.0  # below log(1 + 0): off
+    assert box.lower == (math.log(1e-8), math.log(10.0), 0.0, 0.0, 0.0)
 
 
 @pytest.mark.parametrize(("field", "value", "match"), [

@@ -68,7 +68,9 @@ def _form_of(point, scenario):
         return hinf_design(scenario, q).form()
     if point.family == "lqg":
         return design_with_weights(scenario, control_weight=q["control_weight"], process_noise=q["process_noise_psd"],
-                                   input_noise=q["input_noise_psd"], mode_weight=q["mode_weight"]).controller()
+                                   input_noise=q["input_noise_psd"], mode_weight=q["mode_weight"],
+                                   friction_rate=q["friction_rate"],
+                                   ).controller()
     return pi_notch_fixed_gain(make_spec(scenario, SPEC.pi, kp=q["kp"], corner_hz=q["integral_corner_hz"],
                                          radius=q["notch_radius"]))
 

@@ -120,7 +120,8 @@ def design_summary(d: DesignFile | None, *, family: str) -> str:
     if d is None:
         return ("lqg, the paper's zero-delay design from the config's [estimator] and [regulator]" if family == "lqg"
                 else "pi-notch, designed for this config: the shipped one for the brassboard's plant, else tuned now")
-    keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "mode_weight", "gain_margin_db",
+    keys = ("source", "delay_aware", "input_noise_psd", "control_weight", "process_noise_psd", "mode_weight", "friction_rate",
+            "gain_margin_db",
             "kp", "integral_corner_hz", "notch_radius")
     shown = [f"{k} = {d.made[k]:g}" if isinstance(d.made[k], float) else f"{k} = {d.made[k]}" for k in keys if k in d.made]
     return ", ".join([d.family, *shown])

@@ -36,7 +36,7 @@ from gimbalstab.report.tradeoff_html import write_tradeoff_data, write_tradeoff_
 from gimbalstab.params import Scenario
 from gimbalstab.tuning.evaluate import DEFAULT_TEST_SEEDS
 from gimbalstab.tuning.hinf_space import hinf_design
-from gimbalstab.tuning.lqg import design_with_weights
+from gimbalstab.tuning.lqg_space import lqg_design
 from gimbalstab.tuning.search import make_spec
 from gimbalstab.tuning.tradeoff import (
     DEFAULT_RESTARTS,
@@ -101,9 +101,7 @@ def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -
     if point.family == "hinf":
         return hinf_design_file(hinf_design(s, x), s, made=made, margins=margins)
     if point.family == "lqg":
-        d = design_with_weights(s, control_weight=x["control_weight"], process_noise=x["process_noise_psd"],
-                                input_noise=x["input_noise_psd"], mode_weight=x["mode_weight"])
-        return lqg_design_file(d, s, made=made, margins=margins)
+        return lqg_design_file(lqg_design(s, x), s, made=made, margins=margins)
     pi = make_spec(s, spec.pi, kp=x["kp"], corner_hz=x["integral_corner_hz"], radius=x["notch_radius"])
     return pi_notch_design_file(pi, s, made=made, margins=margins)
 

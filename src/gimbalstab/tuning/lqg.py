@@ -93,10 +93,17 @@ class LQGTuningResult:
 
 
 def design_with_weights(
-    scenario: Scenario, *, control_weight: float, process_noise: float, input_noise: float, mode_weight: float
+    scenario: Scenario, *, control_weight: float, process_noise: float, input_noise: float, mode_weight: float,
+    friction_rate: float | None = None,
 ) -> LQGDesign:
-    """The delay-aware LQG of ``scenario`` (at its sampling.delay) with the given weights."""
+    """The delay-aware LQG of ``scenario`` (at its sampling.delay) with the given weights.
+
+    ``friction_rate`` r_f (1/s) replaces the estimator's friction model by dT_f/dt = -r_f T_f + w
+    (estimator.friction_time_constant = 1 / r_f; 0: the paper's random walk); None keeps the scenario's.
+    """
     est = dataclasses.replace(scenario.estimator, process_noise_psd=process_noise)
+    if friction_rate is not None:
+        est = dataclasses.replace(est, friction_time_constant=1.0 / friction_rate if friction_rate > 0 else math.inf)
     reg = dataclasses.replace(scenario.regulator, control_weight=control_weight, mode_weight=mode_weight)
     model = build_model(gimbal=scenario.gimbal, gyro=scenario.gyro, actuator=scenario.actuator, estimator=est)
     return design_lqg(

@@ -34,6 +34,7 @@ from gimbalstab.tuning.lqg_space import LQGObjective, LQGSearchBox
 from gimbalstab.tuning.multistart import Point, RestartSpread, best_starts, multistart, space_filling
 from gimbalstab.tuning.objective import DesignObjective, WeightBox
 from gimbalstab.tuning.pattern import pattern_search
+from gimbalstab.tuning.tight import TightObjective, tight_multistart
 from gimbalstab.tuning.search import Candidate, TuningSpec, CandidateEvaluator, grid_search, make_spec
 
 Progress = Callable[[str, float], None]
@@ -44,6 +45,9 @@ DEFAULT_STARTS = 512  # Sobol points over the LQG's weights
 DEFAULT_HINF_STARTS = 64  # Sobol points over the H-infinity weights
 DEFAULT_RESTARTS = 3  # local searches per demand from the best starts
 TRAINING_DURATION = 20.0  # s: as long as a test run, so that a design is not chosen for one short run's luck
+POLISH_STEP = 0.25  # the polish of each demand's best starts at this fraction of the restarts' first step ...
+POLISH_HALVINGS = 3  # ... and halves it this often
+TIGHT_REACH = math.log(100.0)  # how far outside the box's R_u range the margin boundary is looked for
 TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per found point
 
 
@@ -117,7 +121,9 @@ class TradeoffSpec:
     lqg_box: LQGSearchBox = LQGSearchBox()
     starts: int = DEFAULT_STARTS  # Sobol points over the LQG's box (a power of two)
     restarts: int = DEFAULT_RESTARTS  # local searches per demand from the best starts, plus the stricter demand's best
-    refine_budget: int = 100  # evaluations per local search
+    refine_budget: int = 100  # evaluations per local search (the PI + notch's)
+    lqg_refine_budget: int = 40  # evaluations per margin-tight local search of the LQG (each a few margin screenings)
+    polish_budget: int = 60  # evaluations of the polish of each demand's best LQG design
     refine_step: float = 0.5  # first step of the local search, in log-parameters; it halves 4 times
     families: tuple[str, ...] = FAMILIES
     hinf_box: HinfSearchBox = HinfSearchBox()
@@ -137,7 +143,8 @@ class TradeoffSpec:
             raise ConfigError(f"must lie in [0, 180) deg, found {self.min_phase_margin_deg!r}", key="min_phase_margin_deg")
         if not (math.isfinite(self.refine_step) and self.refine_step > 0):
             raise ConfigError(f"must be > 0, found {self.refine_step!r}", key="refine_step")
-        for name in ("starts", "restarts", "refine_budget", "hinf_starts", "hinf_refine_budget"):
+        for name in ("starts", "restarts", "refine_budget", "lqg_refine_budget", "polish_budget", "hinf_starts",
+                     "hinf_refine_budget"):
             if not getattr(self, name) >= 1:
                 raise ConfigError(f"must be >= 1, found {getattr(self, name)!r}", key=name)
         for name in ("starts", "hinf_starts"):
@@ -170,11 +177,14 @@ def _search_demands(
     objective: Callable[[float], Evaluate],
     *,
     budget: int | None = None,
+    tight: Callable[[float], TightObjective] | None = None,
 ) -> dict[float, tuple[Point, float, RestartSpread]]:
     """Each demand's multi-start search, the strictest first; demands nothing meets are left out.
 
     The restarts at a demand are the ``spec.restarts`` pool points of least training rms that
-    meet it, and the best design of the next stricter demand (which meets this one too).
+    meet it, and the best design of the next stricter demand (which meets this one too). With
+    ``tight`` (the demand's margin-tight objective), the restarts run in margin-tight
+    coordinates and the best is polished with a shorter step (:func:`tight_multistart`).
     """
     found: dict[float, tuple[Point, float, RestartSpread]] = {}
     winner: Point | None = None
@@ -184,21 +194,35 @@ def _search_demands(
         if not starts:
             continue
 
+        n = spec.refine_budget if budget is None else budget
+
         def local(e: Evaluate, x0: Point) -> tuple[Point, float]:
-            n = spec.refine_budget if budget is None else budget
             return refine(e, x0, step=spec.refine_step, budget=n) if spec.refine else (x0, e(x0))
 
-        found[g] = multistart(f, starts, refine=local)
+        def polish(e: Evaluate, x0: Point) -> tuple[Point, float]:  # a shorter step from the restarts' best
+            return refine(e, x0, step=spec.refine_step * POLISH_STEP, halvings=POLISH_HALVINGS, budget=spec.polish_budget)
+
+        if tight is None:
+            found[g] = multistart(f, starts, refine=local)
+        else:
+            found[g] = tight_multistart(tight(g), starts, refine=local, polish=polish if spec.refine else None)
         winner = found[g][0]
     return found
 
 
 def _lqg_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
     box = spec.lqg_box
-    objective = LQGObjective(s, box, training_seed=spec.lqg.training_seed, duration=spec.lqg.duration,
-                             gain_span_db=_gain_span(spec))
-    pool = space_filling(box.lower, box.upper, n=spec.starts, seed=spec.lqg.training_seed) + box.grid_starts(spec.lqg)
-    return _box_points("lqg", s, spec, objective, box, pool, progress, budget=spec.refine_budget)
+    with one_blas_thread():  # small designs and eigenvalue problems: BLAS threads only wait for a core
+        objective = LQGObjective(s, box, training_seed=spec.lqg.training_seed, duration=spec.lqg.duration,
+                                 gain_span_db=_gain_span(spec))
+        pool = space_filling(box.lower, box.upper, n=spec.starts, seed=spec.lqg.training_seed) + box.grid_starts(spec.lqg)
+        i = box.names.index("control_weight")  # R_u buys margin as it rises: the search runs on the boundary
+
+        def tight(g: float) -> TightObjective:
+            demand = MarginDemand(gain_margin_db=g, phase_margin_deg=spec.min_phase_margin_deg)
+            return TightObjective(objective, demand, index=i, lo=box.lower[i] - TIGHT_REACH, hi=box.upper[i] + TIGHT_REACH)
+
+        return _box_points("lqg", s, spec, objective, box, pool, progress, budget=spec.lqg_refine_budget, tight=tight)
 
 
 def _hinf_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
@@ -218,7 +242,8 @@ def _gain_span(spec: TradeoffSpec) -> float:
 
 
 def _box_points(family: str, s: Scenario, spec: TradeoffSpec, objective: DesignObjective, box: WeightBox,
-                pool: list[Point], progress: Progress | None, *, budget: int) -> list[TradeoffPoint]:
+                pool: list[Point], progress: Progress | None, *, budget: int,
+                tight: Callable[[float], TightObjective] | None = None) -> list[TradeoffPoint]:
     """A weight-box family's points: the pool screened once, then each demand's multi-start search."""
     pm = spec.min_phase_margin_deg
     loosest = MarginDemand(gain_margin_db=min(spec.gain_margins_db), phase_margin_deg=pm)
@@ -237,7 +262,7 @@ def _box_points(family: str, s: Scenario, spec: TradeoffSpec, objective: DesignO
             raise DesignError(f"the trade-off's point {x} has no design")
         return form, box.weights(x)
 
-    return _points(family, s, spec, _search_demands(spec, pool, at, budget=budget), design)
+    return _points(family, s, spec, _search_demands(spec, pool, at, budget=budget, tight=tight), design)
 
 
 def _pi_points(s: Scenario, spec: TradeoffSpec, progress: Progress | None) -> list[TradeoffPoint]:
