@@ -61,7 +61,7 @@ def test_objective_is_the_rms_where_the_margins_hold_and_inf_where_not():
     box = LQGSearchBox()
     obj = LQGObjective(s, box, training_seed=1, duration=1.0, gain_span_db=16.0)
     x = box.coordinates({"control_weight": 1e-5, "process_noise_psd": 250.0, "input_noise_psd": 100.0,
-                         "mode_weight": 0.0})
+                         "mode_weight": 0.0, "friction_rate": 0.0})
     m = obj.screen(x).margins
     assert m is not None and m.stable
     loose = MarginDemand(gain_margin_db=1.0, phase_margin_deg=10.0)
@@ -82,3 +82,24 @@ def test_grid_starts_are_the_tuners_grid_inside_the_box():
     assert all(w["control_weight"] == pytest.approx(1e-6, rel=1e-12) and w["mode_weight"] == pytest.approx(2.0, rel=1e-12)
                for w in starts)
     assert {round(w["input_noise_psd"], 9) for w in starts} == {0.0, 10.0}
+
+
+@pytest.mark.parametrize("rate", [0.0, 5.0])
+def test_the_friction_rate_is_the_estimators_friction_time_constant(rate):
+    # r_f = 1 / tau through the config's own key; r_f = 0 is the paper's random walk (tau = inf).
+    from gimbalstab.tuning.lqg_space import lqg_design
+
+    w = {"control_weight": 2e-5, "process_noise_psd": 80.0, "input_noise_psd": 0.0, "mode_weight": 2.0,
+         "friction_rate": rate}
+    tau = math.inf if rate == 0 else 1.0 / rate
+    s = quiet_scenario(estimator={"friction_time_constant": tau}, regulator={"control_weight": 2e-5, "mode_weight": 2.0})
+    est = dataclasses.replace(s.estimator, process_noise_psd=80.0)
+    m = build_model(gimbal=s.gimbal, gyro=s.gyro, actuator=s.actuator, estimator=est)
+    ref = design_lqg(m, estimator=est, regulator=s.regulator, period=s.sampling.period,
+                     saturation=s.actuator.saturation, input_noise_psd=0.0)
+    got = lqg_design(quiet_scenario(), w)
+    np.testing.assert_allclose(got.K, ref.K, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(got.controller().A_c, ref.controller().A_c, rtol=1e-12, atol=1e-15)
+    if rate > 0:  # and it is a different filter from the random walk's
+        walk = lqg_design(quiet_scenario(), {**w, "friction_rate": 0.0})
+        assert np.max(np.abs(walk.K - got.K)) > 1e-6 * np.max(np.abs(got.K))

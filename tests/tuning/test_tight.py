@@ -39,16 +39,19 @@ def test_least_feasible_lands_inside_the_tolerance_on_the_feasible_side(slope):
         return slope * math.sinh(u - 0.7) if u > -1.0 else -math.inf
 
     for u0 in (-3.0, 0.0, 0.69, 5.0):
-        calls.clear()
-        u = least_feasible(slack, u0, lo=-8.0, hi=8.0)
-        assert u is not None and 0.0 <= slack(u) < SLACK_TOLERANCE
-        assert len(calls) < 40
+        for guess in (None, slope, 100 * slope, slope / 100):  # a slope guess, good or bad, only changes the cost
+            calls.clear()
+            u, k = least_feasible(slack, u0, lo=-8.0, hi=8.0, slope=guess)
+            assert u is not None and 0.0 <= slack(u) < SLACK_TOLERANCE
+            assert len(calls) < 40
+            assert k is not None and k > 0
 
 
 def test_least_feasible_at_the_ends():
-    assert least_feasible(lambda u: 1.0, 0.0, lo=-2.0, hi=2.0) == -2.0  # every u meets it: the least allowed
-    assert least_feasible(lambda u: -1.0, 0.0, lo=-2.0, hi=2.0) is None  # none does
-    assert least_feasible(lambda u: -math.inf if u < 1.5 else 0.5, 0.0, lo=-2.0, hi=2.0) == pytest.approx(1.5, abs=1e-8)
+    assert least_feasible(lambda u: 1.0, 0.0, lo=-2.0, hi=2.0)[0] == -2.0  # every u meets it: the least allowed
+    assert least_feasible(lambda u: -1.0, 0.0, lo=-2.0, hi=2.0)[0] is None  # none does
+    u, _ = least_feasible(lambda u: -math.inf if u < 1.5 else 0.5, 0.0, lo=-2.0, hi=2.0)
+    assert u == pytest.approx(1.5, abs=1e-8)
 
 
 @pytest.mark.parametrize("delay", [0.0, T])

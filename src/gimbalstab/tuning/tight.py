@@ -36,28 +36,34 @@ def margin_slack(m: LoopMargins | None, demand: MarginDemand) -> float:
 
 
 def least_feasible(slack: Callable[[float], float], u0: float, *, lo: float, hi: float, step: float = 0.25,
-                   tol: float = SLACK_TOLERANCE, iterations: int = 60) -> float | None:
-    """The least u in [lo, hi] with slack(u) >= 0, for a slack that does not fall as u rises; None if slack(hi) < 0.
+                   slope: float | None = None, tol: float = SLACK_TOLERANCE,
+                   iterations: int = 60) -> tuple[float | None, float | None]:
+    """The least u in [lo, hi] with slack(u) >= 0, for a slack that does not fall as u rises, and the slack's slope there.
 
-    Brackets the root from ``u0`` with steps that double, then closes the bracket by regula
-    falsi with the Illinois modification (bisection where the infeasible end's slack is
-    -inf). The answer's slack lies in [0, ``tol``), or the answer is ``lo`` (every u meets the
-    demand) or the bracket is narrower than 1e-9.
+    Brackets the root from ``u0``: the first step is ``step``, or with ``slope`` (a guess of
+    d slack / du) a quarter past where that slope puts the root; the steps double until the
+    bracket holds the root. It is closed by regula falsi with the Illinois modification
+    (bisection where the infeasible end's slack is -inf). The answer's slack lies in [0,
+    ``tol``), or the answer is ``lo`` (every u meets the demand) or the bracket is narrower
+    than 1e-9. The answer is None where slack(hi) < 0; the slope is the final bracket's (None
+    where it is not known), a guess for the next call nearby.
 
     Examples
     --------
-    >>> u = least_feasible(lambda u: 2.0 * u - 1.0, 3.0, lo=-10.0, hi=10.0)
-    >>> 0.0 <= 2.0 * u - 1.0 < 1e-3
-    True
+    >>> u, k = least_feasible(lambda u: 2.0 * u - 1.0, 3.0, lo=-10.0, hi=10.0)
+    >>> 0.0 <= 2.0 * u - 1.0 < 1e-3, round(k, 6)
+    (True, 2.0)
     """
     u0 = min(max(u0, lo), hi)
     s0 = slack(u0)
     d = step
+    if slope is not None and slope > 0 and math.isfinite(s0):
+        d = 1.25 * abs(s0) / slope + 1e-4
     if s0 >= 0:  # walk down to an infeasible point
         b, fb = u0, s0
         while True:
             if b <= lo:
-                return lo
+                return lo, slope
             a = max(b - d, lo)
             fa = slack(a)
             if fa < 0:
@@ -67,13 +73,14 @@ def least_feasible(slack: Callable[[float], float], u0: float, *, lo: float, hi:
         a, fa = u0, s0
         while True:
             if a >= hi:
-                return None
+                return None, slope
             b = min(a + d, hi)
             fb = slack(b)
             if fb >= 0:
                 break
             a, fa, d = b, fb, 2 * d
     side = 0
+    fa0, fb0 = fa, fb  # the Illinois halvings change the ends' values, not the slope
     for _ in range(iterations):
         if fb < tol or b - a < 1e-9:
             break
@@ -84,16 +91,17 @@ def least_feasible(slack: Callable[[float], float], u0: float, *, lo: float, hi:
             u = 0.5 * (a + b)
         fu = slack(u)
         if fu >= 0:
-            b, fb = u, fu
+            b, fb, fb0 = u, fu, fu
             if side == 1 and math.isfinite(fa):
                 fa *= 0.5  # Illinois: the end that stayed twice has its value halved
             side = 1
         else:
-            a, fa = u, fu
+            a, fa, fa0 = u, fu, fu
             if side == -1:
                 fb *= 0.5
             side = -1
-    return b
+    k = (fb0 - fa0) / (b - a) if math.isfinite(fa0) and b > a else slope
+    return b, k
 
 
 class TightObjective:
@@ -107,7 +115,8 @@ class TightObjective:
     def __init__(self, objective: DesignObjective, demand: MarginDemand, *, index: int, lo: float, hi: float) -> None:
         self.objective, self.demand, self.index, self.lo, self.hi = objective, demand, index, lo, hi
         self.least: dict[Point, float | None] = {}
-        self.hint: float | None = None
+        self.hint: float | None = None  # the last boundary found ...
+        self.slope: float | None = None  # ... and the margin slack's slope there
 
     def _rest(self, y: Point) -> Point:
         return tuple(v for i, v in enumerate(y) if i != self.index)
@@ -122,11 +131,12 @@ class TightObjective:
         key = tuple(round(v, 12) for v in rest)
         if key not in self.least:
             u0 = hint if hint is not None else self.hint if self.hint is not None else 0.5 * (self.lo + self.hi)
-            found = least_feasible(lambda u: margin_slack(self.objective.screen(self._with(rest, u)).margins, self.demand),
-                                   u0, lo=self.lo, hi=self.hi)
+            found, slope = least_feasible(
+                lambda u: margin_slack(self.objective.screen(self._with(rest, u)).margins, self.demand),
+                u0, lo=self.lo, hi=self.hi, slope=self.slope)
             self.least[key] = found
             if found is not None:
-                self.hint = found
+                self.hint, self.slope = found, slope
         return self.least[key]
 
     def point(self, y: Point) -> Point | None:
