@@ -70,7 +70,7 @@ def test_tradeoff_at_one_sample_of_delay_runs_end_to_end(tmp_path: Path, capsys)
         assert points[family]["margins"]["phase_margin_deg"] >= 40.0
 
     # Direction and size: both hold the LOS rate under half of what no control gives on the first
-    # test run, and at delta = T the LQG beats the PI + notch (README: PI / LQG = 2.18 at full size).
+    # test run, and at delta = T the LQG beats the PI + notch (README: PI / LQG = 2.24 at full size).
     plant = sampled_plant(s)
     none = simulate(plant, NoControl(period=plant.period), duration=doc["settings"]["test_duration"],
                     rng=np.random.default_rng(101))

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 from gimbalstab.analysis.margins import MarginDemand
+from gimbalstab.errors import ConfigWarning
 from gimbalstab.tuning.lqg_space import LQGObjective, LQGSearchBox
 from gimbalstab.tuning.tight import SLACK_TOLERANCE, TightObjective, least_feasible, margin_slack, tight_multistart
 from gimbalstab.tuning.tradeoff import refine
@@ -103,3 +104,29 @@ def test_a_tight_search_ends_on_or_inside_the_demand_and_no_worse_than_its_start
     assert v <= spread.best <= v0 and v == obj.value(x, demand)
     m = obj.screen(x).margins
     assert m is not None and demand.met_by_margins(m)
+
+
+def test_the_tradeoffs_lqg_search_ends_on_the_demand_and_passes_the_independent_check():
+    # The trade-off's LQG path (margin-tight restarts and the polish) at a small budget: each
+    # point is the design its parameters give, holds its demand by the split-ZOH loop, and no
+    # restart's value is below the polished training rms.
+    from gimbalstab.tuning.lqg import LQGTuningSpec, design_with_weights
+    from gimbalstab.tuning.tradeoff import TradeoffSpec, tradeoff
+
+    spec = TradeoffSpec(delays=(0.0,), gain_margins_db=(6.0,), families=("lqg",), starts=8, restarts=2,
+                        lqg=LQGTuningSpec(control_weight_grid=(3e-5,), process_noise_grid=(50.0,),
+                                          input_noise_grid=(0.0,), duration=1.0),
+                        test_seeds=(101,), test_duration=1.0, lqg_refine_budget=8, polish_budget=6)
+    s = quiet_scenario()
+    with warnings.catch_warnings():  # the scenario rebuilt at each delay warns of the mode near Nyquist again
+        warnings.simplefilter("ignore", ConfigWarning)
+        (p,) = tradeoff(s, spec)
+    assert p.found and p.training_rms <= p.restarts["best"]
+    q = p.parameters
+    form = design_with_weights(s, control_weight=q["control_weight"], process_noise=q["process_noise_psd"],
+                               input_noise=q["input_noise_psd"], mode_weight=q["mode_weight"],
+                               friction_rate=q["friction_rate"]).controller()
+    g = 10 ** (6.0 / 20)
+    for gain in (1.0, 0.999 * g):
+        assert closed_loop_radius(s, form, gain=gain) < 1.0
+    assert p.margins["phase_margin_deg"] >= 40.0
