@@ -5,7 +5,8 @@ For each computation delay delta and each family (the delay-aware LQG of
 the H-infinity mixed-sensitivity design of :mod:`gimbalstab.tuning.hinf_space`), a pool of
 starts is screened once: a scrambled Sobol set over the LQG's weights together with the LQG
 tuner's weight grid, the PI + notch's gain grid, and a Sobol set over the H-infinity weights. At each demanded gain margin, the strictest first, a pattern search
-runs from the few best starts that meet it and from the next stricter demand's best; the
+runs from the few best starts that meet it and from the next stricter demand's best (the
+LQG's on its margin boundary, :mod:`gimbalstab.tuning.tight`, and its best polished); the
 spread of the values they reach says whether the search has converged. Each demand's best
 is then run on test seeds distinct from the training seed. "Best" is best found: the
 figures are upper bounds on what each family can do at that margin.
