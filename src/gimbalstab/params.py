@@ -16,6 +16,7 @@ from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params_gimbal import GimbalParams, LtiBodyParams, ModeParams  # noqa: F401  (re-exported)
 from gimbalstab.params_library import (
     BASE_MOTION_MODELS,
+    BaseGyroParams,
     DahlParams,
     FRICTION_LAWS,
     GYRO_NOISE_MODELS,
@@ -295,6 +296,7 @@ class Scenario:
     sampling: SamplingParams
     simulation: SimulationParams = field()
     monitor: MonitorParams = field(default_factory=MonitorParams)  # the LQG's innovation monitor
+    base_gyro: BaseGyroParams = field(default_factory=BaseGyroParams)  # off by default (docs/base-sensor.md)
 
     def __post_init__(self) -> None:
         self._check_run_size()

@@ -297,3 +297,44 @@ class MonitorParams:
         margin = self.variance_margin
         if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 1.0):
             raise ConfigError(f"must be a finite number >= 1, found {margin!r}", key="variance_margin")
+
+
+@dataclass(frozen=True, kw_only=True)
+class BaseGyroParams:
+    """A rate gyro on the base and the friction feed-forward it drives (docs/base-sensor.md).
+
+    The reading is z_b,k = theta_dot_B(t_k) + n_k, rad/s, with n_k ~ N(0, psd / T) / K_G: white
+    noise of the LOS gyro's form, in volts through the LOS gyro's scale factor K_G. The
+    feed-forward is the smoothed Coulomb (+ viscous) law at the predicted relative rate
+    cmd / K_G - z_b, divided by K_c K_T. None in ``coulomb_torque`` or ``smoothing_rate`` (NaN
+    in TOML, which has no null) stands for ``friction.coulomb_torque`` or ``friction.smoothing_rate``.
+    """
+
+    enabled: bool = False  # off: the loop is the LOS gyro's alone, bit for bit
+    psd: float = 5e-7  # V^2/Hz at K_G: n_k ~ N(0, psd / T) / K_G rad/s (the preset LOS gyro's R)
+    coulomb_torque: float | None = None  # T_o of the feed-forward, in-oz; None (TOML nan): friction.coulomb_torque
+    smoothing_rate: float | None = None  # eps of the feed-forward, rad/s; None (TOML nan): friction.smoothing_rate
+    viscous_coefficient: float = 0.0  # b of the feed-forward, in-oz s/rad
+    lead_time: float = 0.0  # s: the base rate extrapolated this far ahead (for a delayed loop)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"must be true or false, found {self.enabled!r}", key="enabled")
+        for name in ("psd", "viscous_coefficient", "lead_time"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"must be a finite number >= 0, found {value!r}", key=name)
+        for name in ("coulomb_torque", "smoothing_rate"):
+            value = getattr(self, name)
+            if value is None or math.isnan(value):  # TOML's nan: the [friction] value
+                object.__setattr__(self, name, None)
+                continue
+            if not (math.isfinite(value) and (value > 0 if name == "smoothing_rate" else value >= 0)):
+                bound = "> 0" if name == "smoothing_rate" else ">= 0"
+                raise ConfigError(f"must be a finite number {bound} (or nan for the [friction] value), found {value!r}",
+                                  key=name)
+
+    def levels(self, *, coulomb_torque: float, smoothing_rate: float) -> tuple[float, float]:
+        """(T_o in-oz, eps rad/s) of the feed-forward, a None replaced by the given [friction] value."""
+        return (coulomb_torque if self.coulomb_torque is None else self.coulomb_torque,
+                smoothing_rate if self.smoothing_rate is None else self.smoothing_rate)

@@ -145,6 +145,15 @@ class Monitor(_Table):
     reset_after: int
 
 
+class BaseGyro(_Table):
+    enabled: bool
+    psd: float
+    coulomb_torque: float
+    smoothing_rate: float
+    viscous_coefficient: float
+    lead_time: float
+
+
 class ScenarioFile(_Table):
     gimbal: Gimbal
     gyro: Gyro
@@ -157,6 +166,7 @@ class ScenarioFile(_Table):
     sampling: Sampling
     simulation: Simulation
     monitor: Monitor
+    base_gyro: BaseGyro
     faults: list[FaultTable] = []
     selftune: dict[str, Any] = {}  # read and checked by `gimbalstab selftune` (config.selftune); others ignore it
 
@@ -218,6 +228,7 @@ _TARGETS: dict[str, type] = {
     "sampling": params.SamplingParams,
     "simulation": params.SimulationParams,
     "monitor": params.MonitorParams,
+    "base_gyro": params.BaseGyroParams,
 }
 
 

@@ -6,7 +6,8 @@ One step of the form (:mod:`gimbalstab.design.fixed_gain`), with e = [z, cmd]::
     u     = clip(u_lin, -u_max, u_max)
     x_c  <- A_c x_c + B_c e + E_c (u - u_lin)
 
-around which the controller applies a :class:`FaultPolicy`: a sample whose z or cmd is
+(with a base gyro's friction feed-forward u_ff in the residual form of docs/base-sensor.md:
+u = clip(u_lin + u_ff), x_c <- ... + E_c (u - u_ff - u_lin)), around which the controller applies a :class:`FaultPolicy`: a sample whose z or cmd is
 not finite or lies outside its span is rejected (input fault: the state is left as it
 was and the last output is held), a run of ``input_fault_limit`` rejected samples in a row
 (an input outage) sets the output to the safe value and restarts the state from zero at
@@ -173,8 +174,13 @@ class FixedGainController:
         """The form's diagnostic output at the last step (T_f hat for the LQG, in-oz); NaN if none."""
         return self.diagnostic
 
-    def step(self, z: float, cmd: float) -> float:
-        """One sample: the form's step, or the held / safe output on a fault (see the module)."""
+    def step(self, z: float, cmd: float, feedforward: float = 0.0) -> float:
+        """One sample: the form's step, or the held / safe output on a fault (see the module).
+
+        ``feedforward`` (u_ff, V) is added in the residual form: u = clip(u_lin + u_ff) and
+        x_c <- A_c x_c + B_c e + E_c (u - u_ff - u_lin), so the state sees only its own u_lin
+        (docs/base-sensor.md); 0 is the plain form.
+        """
         f, policy = self.form, self.faults
         if policy is not None:
             if not policy.accepts(z, cmd):
@@ -201,13 +207,13 @@ class FixedGainController:
                 self.n_faults += 1
                 self.u_last = policy.safe_output
                 return self.u_last
-            u = min(max(u_lin, -f.saturation), f.saturation)
+            u = min(max(u_lin + feedforward, -f.saturation), f.saturation)
             if f.F_c is not None and f.F_d is not None:
                 self.diagnostic = float(f.F_c @ self.x_c + f.F_d @ e)
             watch = self.monitor_state
             if watch is not None and watch.observe(float(watch.monitor.H_c @ self.x_c + watch.monitor.H_d @ e)):
                 self.fault |= FAULT_INNOVATION
-            self.x_c = f.A_c @ self.x_c + f.B_c @ e + f.E_c * (u - u_lin)
+            self.x_c = f.A_c @ self.x_c + f.B_c @ e + f.E_c * (u - feedforward - u_lin)
             if watch is not None and watch.reinit_due():
                 self.x_c[: watch.monitor.estimator_order] = 0.0  # re-initialise the estimator
         self.u_last = u

@@ -8,8 +8,9 @@ the gyro reads, any relative-rate row). Per sample t_k, in :func:`advance`:
 * the sample's base rates at its ``m`` substep boundaries (and the next sample's first),
   from :mod:`gimbalstab.sim.kernel_base` for eq. (17) or from a record drawn by the model;
 * ``z = error_gain (cmd - K_G reading) + v_k``;
-* the controller: ``u_lin = C_c x_c + D_c [z, cmd]``, ``u = clip(u_lin)``, the diagnostic ``F_c x_c + F_d [z, cmd]``,
-  ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_lin)``; or ``u = clip(step(z, cmd))``, a C step (:mod:`.kernel_extern`);
+* the controller: ``u_lin = C_c x_c + D_c [z, cmd]``, ``u = clip(u_lin + u_ff)`` (u_ff: a base gyro's
+  friction feed-forward, :mod:`gimbalstab.model.basegyro`, 0 without one), the diagnostic ``F_c x_c + F_d [z, cmd]``,
+  ``x_c <- A_c x_c + B_c [z, cmd] + E_c (u - u_ff - u_lin)``; or ``u = clip(step(z, cmd))``, a C step (:mod:`.kernel_extern`);
 * the plant over the sample. A sample whose smoothed-Coulomb friction stays saturated at
   one sign at every substep (or that has no friction), with no delay, is one closed-form
   step: the plant is then linear over the sample, ``x <- Phi^m x + S_m Gamma d``. Any other
@@ -39,6 +40,7 @@ from typing import Any, NamedTuple
 import numba
 import numpy as np
 
+from gimbalstab.model.basegyro import feedforward_torque
 from gimbalstab.sim.kernel_base import base_block_pcg64
 from gimbalstab.sim.kernel_extern import call_step
 from gimbalstab.sim.kernel_friction import (  # noqa: F401 - the codes are part of this module's interface
@@ -48,6 +50,7 @@ from gimbalstab.sim.kernel_friction import (  # noqa: F401 - the codes are part 
     FRICTION_SMOOTHED_COULOMB,
     friction_torque,
 )
+from gimbalstab.sim.kernel_ops import _add, _dot, _row_dot, _step
 from gimbalstab.sim.kernel_rng import fill_scaled_normal
 
 DIVERGENCE_RATE = 1e3  # rad/s, as in the reference loop
@@ -103,6 +106,8 @@ class Settings(NamedTuple):
     step_fn: int  # 0: the fixed-gain form; else a C step's address (:mod:`gimbalstab.sim.kernel_extern`) ...
     step_ctx: int  # ... and its state's
     friction: np.ndarray  # the law's FRICTION_NPARAM parameters
+    feedforward: bool  # a base gyro's friction feed-forward (docs/base-sensor.md)
+    ff_params: np.ndarray  # its FF_NPARAM constants (gimbalstab.model.basegyro)
 
 
 def settings(**values: object) -> Settings:
@@ -148,6 +153,7 @@ class Streams(NamedTuple):
     coef: np.ndarray  # (16,): :func:`gimbalstab.sim.packing.modal_coefficients`
     base_record: np.ndarray  # theta_dot_B at every substep boundary (N m + 1), for BASE_RECORD
     gyro_record: np.ndarray  # (2, N): voltage (V) and rate error (rad/s), for GYRO_RECORD
+    ff_noise: np.ndarray  # (N,): the base gyro's noise n_k, rad/s, with a feed-forward; else (0,)
 
 
 class Run(NamedTuple):
@@ -167,48 +173,12 @@ class State(NamedTuple):
     hold: np.ndarray  # [u_{k-1}, ..., u_{k-1-L}], L = Settings.lag
     status: np.ndarray  # [sample + 1 at which it diverged, 0 if not] (int64)
     acc: np.ndarray  # (N_ACC,)
+    reading: np.ndarray  # (1,): the base gyro's last reading, rad/s (NaN before the first)
 
 
 class Record(NamedTuple):
     out: np.ndarray  # (6, N) los_rate, control, friction, friction estimate, z, base rate; or (6, 0)
     sub: np.ndarray  # (1 or 3, N m): x1, and the relative rate and friction if 3 rows; or (., 0)
-
-
-@numba.njit(cache=True)
-def _step(Phi: np.ndarray, Gamma: np.ndarray, x: np.ndarray, d: float, xn: np.ndarray) -> None:  # pragma: no cover
-    """x <- Phi x + Gamma d, in place."""
-    n = x.shape[0]
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += Phi[i, j] * x[j]
-        xn[i] = acc + Gamma[i] * d
-    for i in range(n):
-        x[i] = xn[i]
-
-
-@numba.njit(cache=True, inline="always")
-def _add(x: np.ndarray, g: np.ndarray, a: float) -> None:  # pragma: no cover - compiled
-    """x <- x + g a, in place."""
-    for i in range(x.shape[0]):
-        x[i] = x[i] + g[i] * a
-
-
-@numba.njit(cache=True, inline="always")
-def _dot(a: np.ndarray, x: np.ndarray) -> float:  # pragma: no cover - compiled
-    acc = 0.0
-    for i in range(x.shape[0]):
-        acc += a[i] * x[i]
-    return acc
-
-
-@numba.njit(cache=True, inline="always")
-def _row_dot(M: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cover - compiled
-    """Row i of M times x (indexing M itself: a row view would cost reference counting)."""
-    acc = 0.0
-    for j in range(x.shape[0]):
-        acc += M[i, j] * x[j]
-    return acc
 
 
 @numba.njit(cache=True)
@@ -268,8 +238,8 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
     s = run.settings
     Phi, Gamma, Phi_s, Gamma_s, rows, blk, active, Phi_m, Gamma_m, Gamma_a, Gamma_as, blk_a, Gamma_ma = run.plant
     A_c, B_c, C_c, D_c, E_c, F_c, F_d = run.form
-    coef, base_record, gyro_record = run.streams
-    x, x_c, q, fric_s, hold, status, acc = st
+    coef, base_record, gyro_record, ff_noise = run.streams
+    x, x_c, q, fric_s, hold, status, acc, reading_b = st
     out, sub = rec
     fr = s.friction
     fp = (fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7])
@@ -283,7 +253,8 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         fill_scaled_normal(s.noise_pcg, s.noise_sd, v)
     bmode, gmode, gi, eg, kg = s.base_mode, s.gyro_mode, s.gyro_state, s.error_gain, s.scale_factor
     kckt, eps, coulomb, amp = s.torque_gain, fp[1], s.friction_code == FRICTION_SMOOTHED_COULOMB, s.amp
-    nc, lag = x_c.shape[0], s.lag
+    nc, lag, has_ff, fq, zb_prev = x_c.shape[0], s.lag, s.feedforward, s.ff_params, reading_b[0]
+    ffp = (fq[0], fq[1], fq[2], fq[3], fq[4]) if has_ff else (0.0, 1.0, 0.0, 0.0, 0.0)
     for k in range(k0, k1):
         diverged = status[0] != 0
         if diverged and not s.record_base:
@@ -309,14 +280,19 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
             z = eg * (cmd - kg * reading) + gyro_record[0, k]
         else:
             z = eg * (cmd - kg * x[gi]) + (v[k - k0] if draw else 0.0)
+        u_ff, t_ff = 0.0, 0.0
+        if has_ff:  # the base gyro's friction feed-forward, added in the residual form (docs/base-sensor.md)
+            zb = tb[0] + ff_noise[k]
+            t_ff = feedforward_torque(ffp, cmd, zb, zb_prev)
+            u_ff, zb_prev = t_ff / kckt, zb
         if s.step_fn != 0:  # a controller's own C step
             u, fhat = min(max(call_step(s.step_fn, s.step_ctx, z, cmd), -umax), umax), np.nan
-        else:  # the form: u_lin = C_c x_c + D_c e; u = clip; x_c <- A_c x_c + B_c e + E_c (u - u_lin)
+        else:  # the form: u_lin = C_c x_c + D_c e; u = clip(u_lin + u_ff); x_c <- A_c x_c + B_c e + E_c (u - u_ff - u_lin)
             u_lin = _dot(C_c, x_c) + (D_c[0] * z + D_c[1] * cmd)
-            u = min(max(u_lin, -umax), umax)
-            fhat = _dot(F_c, x_c) + (F_d[0] * z + F_d[1] * cmd) if has_diag else np.nan
+            u = min(max(u_lin + u_ff, -umax), umax)
+            fhat = (_dot(F_c, x_c) + (F_d[0] * z + F_d[1] * cmd) if has_diag else np.nan) + t_ff  # total: + T_ff
             for i in range(nc):
-                xcn[i] = _row_dot(A_c, i, x_c) + (B_c[i, 0] * z + B_c[i, 1] * cmd) + E_c[i] * (u - u_lin)
+                xcn[i] = _row_dot(A_c, i, x_c) + (B_c[i, 0] * z + B_c[i, 1] * cmd) + E_c[i] * (u - u_ff - u_lin)
             for i in range(nc):
                 x_c[i] = xcn[i]
         los = x[0]
@@ -387,7 +363,7 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
             finite = finite and np.isfinite(x[i])
         if not (finite and abs(x[0]) < DIVERGENCE_RATE):
             status[0] = k + 1
-    fric_s[0] = fs
+    fric_s[0], reading_b[0] = fs, zb_prev
     if lag == 0:
         hold[0] = u_prev
 

@@ -4,7 +4,7 @@ numba keys each cached function on its own source file's time stamp and size onl
 kernel's functions inline helpers from the other ``kernel_*`` modules, so after an edit (or a
 partial upgrade) of one of those, numba would load a cache that still holds the old helper.
 On first import of a kernel module, :func:`refresh_stale_cache` hashes every kernel module's
-source, and the friction laws' (whose steps the kernel compiles in), together with the numba
+source, and the friction laws' and the feed-forward's (whose steps the kernel compiles in), with the numba
 version; when the hash differs from the one the cache was built with, it deletes the kernel's
 cache files, so numba compiles afresh. ``make clean`` deletes them too.
 """
@@ -22,10 +22,12 @@ STAMP = "kernel-sources.sha256"
 def sources_hash(source_dir: Path) -> str:
     """sha256 of the numba version and of every ``kernel*.py`` file in ``source_dir``, in name order.
 
-    The friction laws' sources (``../model/friction/*.py``, whose steps the kernel compiles in) count too.
+    The friction laws' sources (``../model/friction/*.py``, whose steps the kernel compiles in) count too,
+    and the base gyro's feed-forward (``../model/basegyro.py``).
     """
     h = hashlib.sha256(numba.__version__.encode())
-    friction = sorted((source_dir.parent / "model" / "friction").glob("*.py"))
+    model = source_dir.parent / "model"
+    friction = sorted((model / "friction").glob("*.py")) + sorted(model.glob("basegyro.py"))
     for path in sorted(source_dir.glob("kernel*.py")) + friction:
         h.update(path.name.encode())
         h.update(path.read_bytes())

@@ -10,6 +10,8 @@ with the friction law stepped at the start of each substep, on the relative rate
 ``c . x - theta_dot_B`` of that instant, and its torque held over the substep. A switch
 t_k + delta inside a substep cuts that substep into two exact ZOH pieces
 (:class:`gimbalstab.sim.plant.DelaySplit`), with the friction still held over both.
+A base gyro (``plant.base_gyro``) reads theta_dot_B(t_k) plus its own noise, and its friction
+feed-forward u_ff enters the controller's step in the residual form (docs/base-sensor.md).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import Literal
 import numpy as np
 
 from gimbalstab.controllers.base import Controller, NoControl
-from gimbalstab.controllers.fixed_gain import fixed_gain_form_of
+from gimbalstab.controllers.fixed_gain import FixedGainController, fixed_gain_form_of
 from gimbalstab.errors import SimulationError
 from gimbalstab.model.faults import Fault, FaultInjector
 from gimbalstab.model.friction import stick_torque
@@ -55,6 +57,18 @@ class Command:
 
     def sample(self, time: np.ndarray) -> np.ndarray:
         return np.where(time >= self.start, self.amplitude, 0.0)
+
+
+def _feedforward_controller(controller: Controller) -> FixedGainController:
+    """The controller as one that takes u_ff: itself, or its fixed-gain form's bare runtime."""
+    if isinstance(controller, FixedGainController):
+        return controller
+    form = fixed_gain_form_of(controller)
+    if form is None:
+        raise SimulationError(f"a base gyro's feed-forward runs with a fixed-gain controller, found {type(controller).__name__}")
+    ctl = FixedGainController(form, faults=None)
+    ctl.reset()
+    return ctl
 
 
 def simulate(
@@ -149,13 +163,17 @@ def simulate(
             )
     T, m = plant.period, plant.substeps
     N = int(round(duration / T))
-    base_rng, noise_rng = rng.spawn(2)
+    ff = plant.base_gyro  # a base gyro's friction feed-forward (docs/base-sensor.md), on its own third stream
+    base_rng, noise_rng, *ff_rng = rng.spawn(2 if ff is None else 3)
     # the base rate at every substep boundary, the run's end included (a stick torque needs the next one)
     base = plant.base_motion.generate(N * m + 1, base_rng) if plant.base_motion else np.zeros(N * m + 1)
     gyro = plant.gyro_noise
     noise = gyro.sample(N, T, noise_rng) if gyro else GyroSamples(voltage=np.zeros(N), rate_error=np.zeros(N))
     time = np.arange(N) * T
     cmd = command.sample(time)
+    ff_noise = ff.noise(N, ff_rng[0]) if ff is not None else np.zeros(0)
+    ff_controller = _feedforward_controller(controller) if ff is not None else None
+    reading_prev = math.nan
 
     los = np.full(N, np.nan)
     ctrl = np.full(N, np.nan)
@@ -192,10 +210,17 @@ def simulate(
         reading = gyro.measure(x[gi], noise.rate_error[k]) if gyro else x[gi]
         z = plant.error_gain * (cmd[k] - plant.scale_factor * reading) + noise.voltage[k]
         z = inject.measurement(k, float(z)) if inject else z
-        u = controller.step(float(z), float(cmd[k]))
+        if ff_controller is not None and ff is not None:  # u = clip(u_lin + u_ff), the residual form
+            reading = base[k * m] + ff_noise[k]
+            t_ff = ff.torque(cmd=float(cmd[k]), reading=reading, previous=reading_prev)
+            reading_prev = reading
+            u = ff_controller.step(float(z), float(cmd[k]), t_ff / ff.torque_gain)
+            fhat[k] = ff_controller.friction_estimate + t_ff  # the residual's estimate plus T_ff: the total
+        else:
+            u = controller.step(float(z), float(cmd[k]))
+            fhat[k] = getattr(controller, "friction_estimate", np.nan)
         u = inject.control(k, u) if inject else u
         los[k], ctrl[k], meas[k] = x[0], u, z
-        fhat[k] = getattr(controller, "friction_estimate", np.nan)
         u_new, u_prev = (u if lag == 0 else past[lag - 1]), past[lag]  # u_{k-L} after the switch, u_{k-L-1} before
         past = [u, *past[:-1]]
         j0 = k * m

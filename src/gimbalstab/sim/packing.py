@@ -16,6 +16,7 @@ import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.errors import SimulationError
+from gimbalstab.model.basegyro import FF_NPARAM
 from gimbalstab.model.basemotion import ShapedBaseMotion, draw_stationary
 from gimbalstab.model.gyro import InertialGyro
 from gimbalstab.model.noise import WhiteGyroNoise
@@ -157,7 +158,8 @@ def pack(  # noqa: PLR0913
     piece (:func:`~gimbalstab.sim.kernel._closed_sample`); without it every substep is stepped.
     """
     T, m, nx = plant.period, plant.substeps, plant.Phi.shape[0]
-    base_rng, noise_rng = rng.spawn(2)  # the reference's stream layout
+    ff = plant.base_gyro  # a base gyro's feed-forward draws from a third child, as in the reference
+    base_rng, noise_rng, *ff_rng = rng.spawn(2 if ff is None else 3)  # the reference's stream layout
     bmode, bsd, coef, q, base_record = _base_streams(plant, N, base_rng)
     gyro, gmode, nsd, gyro_record, gparams = plant.gyro_noise, K.GYRO_DRAW, 0.0, np.zeros((2, 0)), (1.0, 0.0)
     if gyro is not None and not isinstance(gyro, (InertialGyro, WhiteGyroNoise)):
@@ -182,6 +184,9 @@ def pack(  # noqa: PLR0913
         )
     wb, wa = split_drive_weights(plant) if plant.split is not None else (0.0, 1.0)
     ext = form if isinstance(form, ExternalStep) else None
+    if ff is not None and ext is not None:
+        raise SimulationError("a base gyro's feed-forward runs with a fixed-gain form, not a controller's C step")
+    ff_noise = ff.noise(N, ff_rng[0]) if ff is not None else np.zeros(0)
     has_diag = isinstance(form, FixedGainForm) and form.F_c is not None and form.F_d is not None
     n = form.order if isinstance(form, FixedGainForm) else 0
     settings = K.settings(
@@ -195,6 +200,7 @@ def pack(  # noqa: PLR0913
         base_pcg=pcg64_address(base_rng) if bmode == K.BASE_MODAL else 0,
         noise_pcg=pcg64_address(noise_rng) if nsd != 0.0 else 0, zig_rest=ziggurat_rest_address(), friction=law[1],
         step_fn=ext.address if ext else 0, step_ctx=ext.state.ctypes.data if ext else 0,
+        feedforward=ff is not None, ff_params=ff.params if ff is not None else np.zeros(FF_NPARAM),
     )
     Phi_s, Gamma_s, Gamma_as = np.zeros((2, nx, nx)), np.zeros((2, nx)), np.zeros((2, nx))
     if plant.split is not None:
@@ -228,9 +234,9 @@ def pack(  # noqa: PLR0913
     fric_s = np.zeros(1)
     if plant.friction is not None and plant.friction.state_size:
         fric_s[:] = plant.friction.initial_state()
-    run = K.Run(settings, plant_arrays, form_arrays, K.Streams(coef, base_record, gyro_record))
+    run = K.Run(settings, plant_arrays, form_arrays, K.Streams(coef, base_record, gyro_record, ff_noise))
     state = K.State(np.zeros(nx), np.zeros(n), q, fric_s, np.zeros(plant.lag + 1), np.zeros(1, dtype=np.int64),
-                    np.zeros(K.N_ACC))
+                    np.zeros(K.N_ACC), np.full(1, np.nan))
     return Packed(run, state, keep=(base_rng, noise_rng, *((ext.state,) if ext else ())))
 
 

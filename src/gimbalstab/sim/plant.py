@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbalstab.errors import SimulationError
+from gimbalstab.model.basegyro import BaseGyroFeedforward
 from gimbalstab.model.basemotion import BaseMotionModel, base_motion_model
 from gimbalstab.model.friction import FrictionLaw, friction_law
 from gimbalstab.model.gyro import InertialGyro, gyro_noise_model
@@ -192,6 +193,8 @@ class SampledPlant:
         :meth:`gimbalstab.model.plant.StateMap.relative_rate`.
     gyro_rate
         Index of the truth state the gyro reads (its rate output); the LOS rate is state 0.
+    base_gyro
+        The base-rate gyro and its friction feed-forward (docs/base-sensor.md), or None (off).
     """
 
     Phi: Array
@@ -211,6 +214,7 @@ class SampledPlant:
     gyro_rate: int = 0
     Gamma_amp: Array = field(default_factory=lambda: np.zeros(0))
     lag: int = 0
+    base_gyro: BaseGyroFeedforward | None = None
 
     @property
     def has_electrical_pole(self) -> bool:
@@ -256,6 +260,7 @@ def sampled_plant(
     base_motion: bool = True,
     gyro_noise: bool = True,
     model: GimbalModel | None = None,
+    base_gyro: bool = True,
 ) -> SampledPlant:
     """The scenario's truth plant at its substep length, with the chosen disturbances on.
 
@@ -265,8 +270,9 @@ def sampled_plant(
 
     It carries the configured friction law (``[friction] law``) on the configured relative
     rate (``relative_rate``), the configured base-motion model (``[base_motion] model``),
-    the configured gyro model (``[gyro_noise] model``) and the loop delay
-    ``sampling.delay + gyro.transport_delay`` (see :class:`SampledPlant`).
+    the configured gyro model (``[gyro_noise] model``), the loop delay
+    ``sampling.delay + gyro.transport_delay`` (see :class:`SampledPlant`) and, when
+    ``base_gyro.enabled`` (and ``base_gyro``), the base gyro's feed-forward.
 
     Examples
     --------
@@ -299,4 +305,7 @@ def sampled_plant(
         split=delay_split(model, delay=rest, period=T, substeps=n),
         relative_rate=model.states.relative_rate(scenario.friction.relative_rate),
         gyro_rate=model.states.gyro_rate,
+        base_gyro=(BaseGyroFeedforward.from_scenario(scenario, scale_factor=model.scale_factor,
+                                                     torque_gain=model.torque_gain)
+                   if base_gyro and scenario.base_gyro.enabled else None),
     )
