@@ -159,6 +159,9 @@ def _fixed_gain_sources(config: Path | None, *, controller: CodegenController | 
                         real: RealType, name: str | None, faults: FaultPolicy) -> tuple[CSources, str]:
     """The C of a fixed-gain controller: the design file's, or the one designed for the config."""
     scenario = load_scenario(config)
+    if scenario.base_gyro.enabled:  # the C is the form's step alone: it has no base-gyro input
+        raise ConfigError("the base gyro's friction feed-forward is not emitted as C yet; set it to false to generate "
+                          "the controller without it", key="base_gyro.enabled")
     with option_keys(safe_output="--safe-output"):
         faults.check_output(scenario.actuator.saturation)  # before the design work
         form, monitor, chosen = controller_form(controller, scenario, design=design)

@@ -43,15 +43,31 @@ from gimbalstab.tuning.tradeoff import (
     DEFAULT_STARTS,
     FAMILIES,
     GAIN_MARGINS_DB,
+    SENSORS,
     TRADEOFF_DESIGNS,
     TradeoffPoint,
     TradeoffSpec,
     tradeoff as run_tradeoff,
+    with_sensors,
 )
 
 CONFIG_HELP = "TOML file overriding any subset of the brassboard preset."
 HINF_HELP = ("The H-infinity family's weights to start from, name=value,... (names of the mixed-sensitivity weights: "
              + ", ".join(f.name for f in dataclasses.fields(HinfWeights)) + "; the others keep their defaults).")
+
+
+SENSORS_HELP = ("The sensor sets, comma-separated: gyro (the LOS gyro alone), gyro+base (with a base gyro and its "
+                "friction feed-forward, [base_gyro]; docs/base-sensor.md); every family gets the same set.")
+
+
+def parse_sensors(text: str) -> tuple[str, ...]:
+    """``--sensors``: names from :data:`SENSORS`, comma-separated, each once; errors name the option and the choices."""
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in names if x not in SENSORS]
+    if not names or bad or len(set(names)) != len(names):
+        found = ", ".join(bad) if bad else (text or "none")
+        raise ConfigError(f"must be some of {', '.join(SENSORS)} (each once), found {found!r}", key="--sensors")
+    return names
 
 
 def parse_hinf_weights(text: str | None) -> HinfWeights | None:
@@ -92,7 +108,8 @@ def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -
     The LQG is the delay-aware design with the point's weights, the PI + notch the tuned
     one with its gains: the controllers the trade-off evaluated.
     """
-    s = dataclasses.replace(scenario, sampling=dataclasses.replace(scenario.sampling, delay=point.delay))
+    s = dataclasses.replace(with_sensors(scenario, point.sensors),
+                            sampling=dataclasses.replace(scenario.sampling, delay=point.delay))
     x = point.parameters
     made = {"source": "gimbalstab tradeoff", "delay_aware": point.family == "lqg", "gain_margin_db": point.gain_margin_db,
             "phase_margin_deg": spec.min_phase_margin_deg, **x, "training_los_rate_rms": point.training_rms,
@@ -132,8 +149,10 @@ def tradeoff(
     html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, config.toml and report.html."),
     families: str = typer.Option(",".join(FAMILIES), "--families", help="The design families to survey, comma-separated."),
     hinf_weights: str | None = typer.Option(None, "--hinf-weights", metavar="name=value,...", help=HINF_HELP),
+    sensors: str = typer.Option("gyro", "--sensors", help=SENSORS_HELP),
 ) -> None:
     """Best LOS-rate rms of the LQG, the PI + notch and the H-infinity design against the demanded gain margin, at delta = 0 and T."""
+    chosen_sensors = parse_sensors(sensors)
     s = load_scenario(config)
     designed(s)  # an impossible plant is refused before the runs
     margins = _floats(gm, "--gm") or ()
@@ -161,6 +180,7 @@ def tradeoff(
             restarts=restarts,
             families=chosen_families,
             hinf_start=start,
+            sensors=chosen_sensors,
         )
     if start is not None and "hinf" in spec.families:
         check_hinf_weights(start, s, spec.delays)

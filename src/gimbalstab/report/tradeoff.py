@@ -14,7 +14,7 @@ from gimbalstab.params import Scenario
 from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
-from gimbalstab.tuning.tradeoff import FAMILIES, TradeoffPoint, TradeoffSpec
+from gimbalstab.tuning.tradeoff import FAMILIES, SENSORS, TradeoffPoint, TradeoffSpec
 
 MRAD = 1e3
 STYLE = {"lqg": ("#1f5aa6", "o", "LQG (delay-aware, tuned weights)"), "pi-notch": ("#c0392b", "s", "PI + notch (tuned)"),
@@ -34,20 +34,24 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
     axes = fig.subplots(2, len(delays), squeeze=False, sharex=True, height_ratios=[3, 2])
     for j, delay in enumerate(delays):
         top, bottom = axes[0, j], axes[1, j]
-        found: dict[str, dict[float, TradeoffPoint]] = {}
-        for fam in (f for f in FAMILIES if any(p.family == f for p in points)):
-            pts = {p.gain_margin_db: p for p in points if p.family == fam and p.delay == delay and p.found}
-            found[fam] = pts
-            gm = np.array(sorted(pts))
-            rms = np.array([pts[g].test_mean for g in gm]) * MRAD
-            err = np.array([pts[g].test_std for g in gm]) * MRAD
-            color, marker, label = STYLE[fam]
-            top.errorbar(gm, rms, yerr=err, color=color, marker=marker, capsize=3, lw=1.2, label=label)
-        for fam, line, label in RATIOS:
-            common = sorted(set(found.get("lqg", {})) & set(found.get(fam, {})))
-            ratio = [found[fam][g].test_mean / found["lqg"][g].test_mean for g in common]
-            if common:
-                bottom.plot(common, ratio, line, ms=4, label=label, **({"color": STYLE[fam][0]} if fam == "hinf" else {}))
+        for sensors in sensor_sets(points):  # the base gyro's curves dashed, with their label's suffix
+            ls, tag = ("-", "") if sensors == "gyro" else ("--", SENSOR_TAG)
+            found: dict[str, dict[float, TradeoffPoint]] = {}
+            for fam in (f for f in FAMILIES if any(p.family == f for p in points)):
+                pts = {p.gain_margin_db: p for p in points
+                       if p.family == fam and p.delay == delay and p.found and p.sensors == sensors}
+                found[fam] = pts
+                gm = np.array(sorted(pts))
+                rms = np.array([pts[g].test_mean for g in gm]) * MRAD
+                err = np.array([pts[g].test_std for g in gm]) * MRAD
+                color, marker, label = STYLE[fam]
+                top.errorbar(gm, rms, yerr=err, color=color, marker=marker, capsize=3, lw=1.2, ls=ls, label=label + tag)
+            for fam, line, label in RATIOS:
+                common = sorted(set(found.get("lqg", {})) & set(found.get(fam, {})))
+                ratio = [found[fam][g].test_mean / found["lqg"][g].test_mean for g in common]
+                if common:
+                    bottom.plot(common, ratio, line.replace("-", ""), ms=4, ls=ls, label=label + tag,
+                                **({"color": STYLE[fam][0]} if fam == "hinf" else {}))
         bottom.axhline(1.0, color="grey", lw=0.8)
         bottom.axhline(paper_ratio, color="green", ls="--", lw=0.8, label=f"paper's hardware ratio {paper_ratio:.2f}")
         top.set(title=f"delay {delay * 1e3:g} ms ({delay / period:g} T), PM >= 40 deg")
@@ -61,21 +65,30 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
     return fig
 
 
+#: What a curve or row of the base gyro's sensor set adds to its label.
+SENSOR_TAG = ", + base gyro"
+
+
+def sensor_sets(points: Sequence[TradeoffPoint]) -> list[str]:
+    """The sensor sets the points hold, in :data:`~gimbalstab.tuning.tradeoff.SENSORS` order."""
+    return [x for x in SENSORS if any(p.sensors == x for p in points)]
+
+
 TRADEOFF_HEADER = ("delay (ms)", "GM (dB)", "LQG rms (mrad/s)", "PI + notch rms (mrad/s)", "H-inf rms (mrad/s)",
                    "PI / LQG", "H-inf / LQG")
 
 
 def tradeoff_table(points: Sequence[TradeoffPoint]) -> str:
-    """One row per delay and margin demand: each family's best rms and the PI/LQG ratio."""
+    """One row per delay and margin demand (and sensor set): each family's best rms and the PI/LQG ratio."""
     return format_table(TRADEOFF_HEADER, tradeoff_rows(points))
 
 
 def tradeoff_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
     """The rows of :func:`tradeoff_table`: :data:`TRADEOFF_HEADER`'s columns."""
     rows = []
-    for delay in sorted({p.delay for p in points}):
+    for sensors, delay in ((x, d) for x in sensor_sets(points) for d in sorted({p.delay for p in points})):
         for g in sorted({p.gain_margin_db for p in points}):
-            cells = {p.family: p for p in points if p.delay == delay and p.gain_margin_db == g}
+            cells = {p.family: p for p in points if p.delay == delay and p.gain_margin_db == g and p.sensors == sensors}
             lqg, pi, hinf = cells.get("lqg"), cells.get("pi-notch"), cells.get("hinf")
 
             def fmt(p: TradeoffPoint | None) -> str:
@@ -87,7 +100,8 @@ def tradeoff_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
                 ok = lqg is not None and p is not None and lqg.found and p.found
                 return f"{p.test_mean / lqg.test_mean:.3f}" if ok and p is not None and lqg is not None else "-"
 
-            rows.append([f"{delay * 1e3:g}", f"{g:g}", fmt(lqg), fmt(pi), fmt(hinf), ratio(pi), ratio(hinf)])
+            where = f"{delay * 1e3:g}" + ("" if sensors == "gyro" else SENSOR_TAG)
+            rows.append([where, f"{g:g}", fmt(lqg), fmt(pi), fmt(hinf), ratio(pi), ratio(hinf)])
     return rows
 
 
@@ -102,10 +116,12 @@ def restart_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
     that a longer search may lower.
     """
     rows = []
-    for p in sorted((p for p in points if p.found and p.restarts), key=lambda p: (p.delay, p.gain_margin_db, p.family)):
+    for p in sorted((p for p in points if p.found and p.restarts),
+                    key=lambda p: (p.sensors, p.delay, p.gain_margin_db, p.family)):
         r: dict[str, Any] = p.restarts
         values = f"{float(r['best']) * MRAD:.3f} / {float(r['median']) * MRAD:.3f} / {float(r['worst']) * MRAD:.3f}"
-        rows.append([f"{p.delay * 1e3:g}", f"{p.gain_margin_db:g}", p.family, str(r["restarts"]), values,
+        where = f"{p.delay * 1e3:g}" + ("" if p.sensors == "gyro" else SENSOR_TAG)
+        rows.append([where, f"{p.gain_margin_db:g}", p.family, str(r["restarts"]), values,
                      f"{float(r['spread']) * 100:.1f} %", "converged" if r["converged"] else "not converged"])
     return rows
 
@@ -136,6 +152,7 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "refine_step": spec.refine_step,
             "lqg_box": {name: list(getattr(spec.lqg_box, name)) for name in spec.lqg_box.names},
             "families": list(spec.families),
+            "sensors": list(spec.sensors),
             "hinf_box": {name: list(getattr(spec.hinf_box, name)) for name in spec.hinf_box.names},
             "hinf_starts": spec.hinf_starts,
             "hinf_refine_budget": spec.hinf_refine_budget,

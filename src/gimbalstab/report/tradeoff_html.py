@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from itertools import product
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,14 @@ from gimbalstab.errors import ReportError
 from gimbalstab.report.files import read_json, read_png, read_provenance, write_provenance
 from gimbalstab.report.interactive import LQG_COLOR, MRAD, NONE_COLOR, finish_layout
 from gimbalstab.report.page import Page, PageFigure, PageTable, figure_div, write_page
-from gimbalstab.report.tradeoff import RESTART_HEADER, TRADEOFF_HEADER, restart_rows, tradeoff_rows
+from gimbalstab.report.tradeoff import (
+    RESTART_HEADER,
+    SENSOR_TAG,
+    TRADEOFF_HEADER,
+    restart_rows,
+    sensor_sets,
+    tradeoff_rows,
+)
 from gimbalstab.tuning.tradeoff import TradeoffPoint
 
 TITLE = "gimbalstab: LOS-rate error against gain margin, LQG, PI + notch and H-infinity"
@@ -97,16 +105,17 @@ def tradeoff_curve(points: Sequence[TradeoffPoint], *, period: float) -> go.Figu
                         subplot_titles=titles)
     styles = {"lqg": (LQG_COLOR, "circle", "LQG"), "pi-notch": (NONE_COLOR, "square", "PI + notch"),
               "hinf": (HINF_COLOR, "triangle-up", "H-infinity")}
-    for col, delay in enumerate(delays, start=1):
+    for (col, delay), sensors in product(enumerate(delays, start=1), sensor_sets(points)):
+        dash, tag = ("solid", "") if sensors == "gyro" else ("dash", SENSOR_TAG)
         best: dict[str, dict[float, TradeoffPoint]] = {}
         for family, (color, symbol, label) in styles.items():
-            pts = sorted((p for p in points if p.family == family and p.delay == delay and p.found),
+            pts = sorted((p for p in points if p.family == family and p.delay == delay and p.found and p.sensors == sensors),
                          key=lambda p: p.gain_margin_db)
             best[family] = {p.gain_margin_db: p for p in pts}
             text = [_tradeoff_text(label, p) for p in pts]
             fig.add_trace(go.Scatter(
                 x=[p.gain_margin_db for p in pts], y=[p.test_mean * MRAD for p in pts], mode="lines+markers",
-                name=label, legendgroup=family, showlegend=col == 1, line={"color": color},
+                name=label + tag, legendgroup=family + tag, showlegend=col == 1, line={"color": color, "dash": dash},
                 marker={"symbol": symbol, "size": 9, "color": color},
                 error_y={"type": "data", "array": [p.test_std * MRAD for p in pts], "visible": True},
                 text=text, hovertemplate="%{text}<extra></extra>"), row=1, col=col)
@@ -114,8 +123,9 @@ def tradeoff_curve(points: Sequence[TradeoffPoint], *, period: float) -> go.Figu
             common = sorted(set(best["lqg"]) & set(best[family]))
             ratio = [best[family][g].test_mean / best["lqg"][g].test_mean for g in common]
             if common:
-                fig.add_trace(go.Scatter(x=common, y=ratio, mode="lines+markers", name=f"{styles[family][2]} / LQG",
-                                         legendgroup=f"ratio {family}", showlegend=col == 1, line={"color": color},
+                fig.add_trace(go.Scatter(x=common, y=ratio, mode="lines+markers", name=f"{styles[family][2]} / LQG{tag}",
+                                         legendgroup=f"ratio {family}{tag}", showlegend=col == 1,
+                                         line={"color": color, "dash": dash},
                                          hovertemplate=f"GM %{{x:g}} dB<br>{short} / LQG %{{y:.3f}}<extra></extra>"),
                               row=2, col=col)
         fig.add_hline(y=1.0, line={"width": 1, "color": "grey"}, row=2, col=col)
@@ -142,10 +152,10 @@ def _fmt(value: object, spec: str) -> str:
 def chosen_rows(points: Sequence[TradeoffPoint]) -> list[list[str]]:
     """One row per found point: its family, delay, demand, parameters and the margins reached."""
     rows = []
-    for p in sorted((p for p in points if p.found), key=lambda p: (p.delay, p.family, p.gain_margin_db)):
+    for p in sorted((p for p in points if p.found), key=lambda p: (p.sensors, p.delay, p.family, p.gain_margin_db)):
         m = p.margins
         rows.append([
-            p.family, f"{p.delay * 1e3:g}", f"{p.gain_margin_db:g}",
+            p.family + ("" if p.sensors == "gyro" else SENSOR_TAG), f"{p.delay * 1e3:g}", f"{p.gain_margin_db:g}",
             ", ".join(f"{k} = {v:.4g}" for k, v in p.parameters.items()),
             f"[{_fmt(m.get('gain_margin_lower_db'), '+.2f')}, {_fmt(m.get('gain_margin_upper_db'), '+.2f')}]",
             _fmt(m.get("phase_margin_deg"), ".1f"),

@@ -40,6 +40,9 @@ Progress = Callable[[str, float], None]
 
 GAIN_MARGINS_DB: tuple[float, ...] = (3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
 FAMILIES = ("lqg", "pi-notch", "hinf")
+#: The sensor sets: the LOS gyro alone (the paper's), or with a base gyro and its friction feed-forward
+#: (docs/base-sensor.md). Every family of a run gets the same set.
+SENSORS = ("gyro", "gyro+base")
 DEFAULT_STARTS = 512  # Sobol points over the LQG's weights
 DEFAULT_HINF_STARTS = 64  # Sobol points over the H-infinity weights
 DEFAULT_RESTARTS = 3  # local searches per demand from the best starts
@@ -47,9 +50,17 @@ TRAINING_DURATION = 20.0  # s: as long as a test run, so that a design is not ch
 TRADEOFF_DESIGNS = "designs"  # the folder of a tradeoff directory that holds one design file per found point
 
 
-def design_file_name(family: str, *, delay: float, gain_margin_db: float) -> str:
-    """The file name of one trade-off point's design, e.g. ``lqg_delay1ms_gm6dB.toml``."""
-    return f"{family}_delay{delay * 1e3:g}ms_gm{gain_margin_db:g}dB.toml"
+def design_file_name(family: str, *, delay: float, gain_margin_db: float, sensors: str = "gyro") -> str:
+    """The file name of one trade-off point's design, e.g. ``lqg_delay1ms_gm6dB.toml`` (``lqg_base_...`` with a base gyro)."""
+    tag = "" if sensors == "gyro" else "_base"
+    return f"{family}{tag}_delay{delay * 1e3:g}ms_gm{gain_margin_db:g}dB.toml"
+
+
+def with_sensors(scenario: Scenario, sensors: str) -> Scenario:
+    """The scenario with the base gyro and its feed-forward on (``"gyro+base"``) or off (``"gyro"``)."""
+    if sensors not in SENSORS:
+        raise ConfigError(f"must be one of {', '.join(SENSORS)}, found {sensors!r}", key="sensors")
+    return dataclasses.replace(scenario, base_gyro=dataclasses.replace(scenario.base_gyro, enabled=sensors != "gyro"))
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,8 @@ class TradeoffPoint:
     restarts
         The training rms reached from each start (:meth:`RestartSpread.to_dict`): best,
         median, worst, and whether they agree to 3 %.
+    sensors
+        The sensor set (:data:`SENSORS`) every run of the point had.
     """
 
     family: str
@@ -89,13 +102,15 @@ class TradeoffPoint:
     parameters: dict[str, float] = dataclasses.field(default_factory=dict)
     margins: dict[str, object] = dataclasses.field(default_factory=dict)
     restarts: dict[str, object] = dataclasses.field(default_factory=dict)
+    sensors: str = "gyro"
 
     @property
     def design_file(self) -> str | None:
         """Where ``gimbalstab tradeoff`` writes this point's design, relative to its directory (None if not found)."""
         if not self.found:
             return None
-        return f"{TRADEOFF_DESIGNS}/{design_file_name(self.family, delay=self.delay, gain_margin_db=self.gain_margin_db)}"
+        name = design_file_name(self.family, delay=self.delay, gain_margin_db=self.gain_margin_db, sensors=self.sensors)
+        return f"{TRADEOFF_DESIGNS}/{name}"
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -124,11 +139,15 @@ class TradeoffSpec:
     hinf_starts: int = DEFAULT_HINF_STARTS  # Sobol points over the H-infinity box (a power of two)
     hinf_refine_budget: int = 40  # evaluations per local search of the H-infinity family
     hinf_start: HinfWeights | None = None  # the user's weights: one more start (must have a design)
+    sensors: tuple[str, ...] = ("gyro",)  # the sensor sets (SENSORS) to survey, each for every family
 
     def __post_init__(self) -> None:
         if not self.families or any(f not in FAMILIES for f in self.families):
             raise ConfigError(f"must be some of {', '.join(FAMILIES)}, found {', '.join(self.families) or 'none'}",
                               key="families")
+        if not self.sensors or any(x not in SENSORS for x in self.sensors) or len(set(self.sensors)) != len(self.sensors):
+            raise ConfigError(f"must be some of {', '.join(SENSORS)}, found {', '.join(self.sensors) or 'none'}",
+                              key="sensors")
         if not self.gain_margins_db or not all(math.isfinite(g) and g >= 0 for g in self.gain_margins_db):
             raise ConfigError(f"must be a non-empty list of numbers >= 0 dB, found {self.gain_margins_db!r}", key="gain_margins_db")
         if not self.delays:
@@ -316,12 +335,15 @@ def tradeoff(scenario: Scenario, spec: TradeoffSpec, *, progress: Progress | Non
         Called as ``progress(stage, fraction)``.
     """
     out: list[TradeoffPoint] = []
-    for delay in spec.delays:
-        s = dataclasses.replace(scenario, sampling=dataclasses.replace(scenario.sampling, delay=float(delay)))
-        tag = f"delta={delay * 1e3:g}ms"
-        for family in spec.families:
-            run = {"lqg": _lqg_points, "pi-notch": _pi_points, "hinf": _hinf_points}[family]
-            out += envelope(run(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f)))
+    for sensors in spec.sensors:  # the same families, delays and demands with each sensor set
+        for delay in spec.delays:
+            s = dataclasses.replace(with_sensors(scenario, sensors),
+                                    sampling=dataclasses.replace(scenario.sampling, delay=float(delay)))
+            tag = f"delta={delay * 1e3:g}ms" + ("" if sensors == "gyro" else f" {sensors}")
+            for family in spec.families:
+                run = {"lqg": _lqg_points, "pi-notch": _pi_points, "hinf": _hinf_points}[family]
+                found = run(s, spec, None if progress is None else lambda st, f: progress(f"{tag} {st}", f))
+                out += [dataclasses.replace(p, sensors=sensors) for p in envelope(found)]
     return out
 
 
@@ -342,9 +364,10 @@ def envelope(points: Sequence[TradeoffPoint]) -> list[TradeoffPoint]:
     return out
 
 
-def best_by(points: Sequence[TradeoffPoint], *, family: str, delay: float, gain_margin_db: float) -> TradeoffPoint:
-    """The point of one family, delay and margin demand."""
+def best_by(points: Sequence[TradeoffPoint], *, family: str, delay: float, gain_margin_db: float,
+            sensors: str = "gyro") -> TradeoffPoint:
+    """The point of one family, delay, margin demand and sensor set."""
     for p in points:
-        if p.family == family and p.delay == delay and p.gain_margin_db == gain_margin_db:
+        if p.family == family and p.delay == delay and p.gain_margin_db == gain_margin_db and p.sensors == sensors:
             return p
     raise ConfigError(f"no trade-off point for {family} at delay {delay} s and GM {gain_margin_db} dB")
