@@ -30,8 +30,12 @@ WITHOUT = {"control_weight": 2.65e-5, "process_noise": 82.4, "input_noise": 0.0,
 @pytest.fixture(scope="module")
 def rms() -> dict[str, np.ndarray]:
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the brassboard's near-Nyquist mode
-        base = load_scenario()
+        warnings.simplefilter("ignore")  # the brassboard's near-Nyquist mode, at each scenario built
+        return _measure()
+
+
+def _measure() -> dict[str, np.ndarray]:
+    base = load_scenario()
     t_o, psd = base.friction.coulomb_torque, base.base_gyro.psd
 
     def sensor(**keys: object) -> Scenario:
