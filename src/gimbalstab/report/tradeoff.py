@@ -35,7 +35,7 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
     for j, delay in enumerate(delays):
         top, bottom = axes[0, j], axes[1, j]
         for sensors in sensor_sets(points):  # the base gyro's curves dashed, with their label's suffix
-            ls, tag = ("-", "") if sensors == "gyro" else ("--", SENSOR_TAG)
+            ls, tag, hollow = ("-", "", False) if sensors == "gyro" else ("--", SENSOR_TAG, True)
             found: dict[str, dict[float, TradeoffPoint]] = {}
             for fam in (f for f in FAMILIES if any(p.family == f for p in points)):
                 pts = {p.gain_margin_db: p for p in points
@@ -45,13 +45,14 @@ def tradeoff_figure(points: list[TradeoffPoint], *, period: float, paper_ratio: 
                 rms = np.array([pts[g].test_mean for g in gm]) * MRAD
                 err = np.array([pts[g].test_std for g in gm]) * MRAD
                 color, marker, label = STYLE[fam]
-                top.errorbar(gm, rms, yerr=err, color=color, marker=marker, capsize=3, lw=1.2, ls=ls, label=label + tag)
+                top.errorbar(gm, rms, yerr=err, color=color, marker=marker, capsize=3, lw=1.2, ls=ls, label=label + tag,
+                             **({"mfc": "white"} if hollow else {}))
             for fam, line, label in RATIOS:
                 common = sorted(set(found.get("lqg", {})) & set(found.get(fam, {})))
                 ratio = [found[fam][g].test_mean / found["lqg"][g].test_mean for g in common]
                 if common:
                     bottom.plot(common, ratio, line.replace("-", ""), ms=4, ls=ls, label=label + tag,
-                                **({"color": STYLE[fam][0]} if fam == "hinf" else {}))
+                                **({"color": STYLE[fam][0]} if fam == "hinf" else {}), **({"mfc": "white"} if hollow else {}))
         bottom.axhline(1.0, color="grey", lw=0.8)
         bottom.axhline(paper_ratio, color="green", ls="--", lw=0.8, label=f"paper's hardware ratio {paper_ratio:.2f}")
         top.set(title=f"delay {delay * 1e3:g} ms ({delay / period:g} T), PM >= 40 deg")
