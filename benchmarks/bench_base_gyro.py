@@ -19,20 +19,22 @@ import gimbalstab
 from gimbalstab.config import load_scenario
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design import design_scenario, lqg_fixed_gain
+from gimbalstab.design.fixed_gain import FixedGainForm
+from gimbalstab.params import Scenario
 from gimbalstab.sim import sampled_plant, simulate
 
 ROUNDS, SEEDS, DURATION = 5, 4, 20.0
 
 
-def ms_per_simulated_second(scenario: object, form: object) -> tuple[float, float]:
+def ms_per_simulated_second(scenario: Scenario, form: FixedGainForm) -> tuple[float, float]:
     """(min, median) over rounds of CPU ms per simulated second, 4 seeds x 20 s per round."""
-    plant = sampled_plant(scenario)  # type: ignore[arg-type]
-    simulate(plant, FixedGainController(form, faults=None), duration=1.0, rng=np.random.default_rng(0))  # type: ignore[arg-type]
+    plant = sampled_plant(scenario)
+    simulate(plant, FixedGainController(form, faults=None), duration=1.0, rng=np.random.default_rng(0))
     times = []
     for _ in range(ROUNDS):
         t0 = time.thread_time()
         for seed in range(SEEDS):
-            simulate(plant, FixedGainController(form, faults=None), duration=DURATION,  # type: ignore[arg-type]
+            simulate(plant, FixedGainController(form, faults=None), duration=DURATION,
                      rng=np.random.default_rng(seed))
         times.append((time.thread_time() - t0) / (SEEDS * DURATION) * 1e3)
     return min(times), float(np.median(times))
