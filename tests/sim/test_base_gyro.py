@@ -213,3 +213,24 @@ def test_the_margins_do_not_see_the_sensor() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert dataclasses.replace(on, base_gyro=off.base_gyro) == off
+
+
+def test_the_tradeoffs_screening_is_the_same_with_the_sensor() -> None:
+    # The LQG family's objective at a few points: the same forms and margins, a different (training) rms.
+    from gimbalstab.tuning.lqg_space import LQGObjective, LQGSearchBox
+    from gimbalstab.tuning.multistart import space_filling
+
+    box = LQGSearchBox()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        off, on = (LQGObjective(_scenario(enabled=e), box, training_seed=1, duration=1.0, gain_span_db=16.0)
+                   for e in (False, True))
+    designed = 0
+    for x in space_filling(box.lower, box.upper, n=4, seed=1):
+        a, b = off.screen(x), on.screen(x)
+        assert (a.form is None) == (b.form is None)
+        if a.form is not None and b.form is not None:
+            designed += 1
+            np.testing.assert_array_equal(a.form.C_c, b.form.C_c)
+            assert repr(a.margins) == repr(b.margins)
+    assert designed > 0
