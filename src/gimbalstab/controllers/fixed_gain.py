@@ -10,9 +10,10 @@ One step of the form (:mod:`gimbalstab.design.fixed_gain`), with e = [z, cmd]::
 u = clip(u_lin + u_ff), x_c <- ... + E_c (u - u_ff - u_lin)), around which the controller
 applies a :class:`FaultPolicy`: a sample whose z or cmd is not finite or lies outside its
 span is rejected (input fault: the state is left as it was and the last output is held), a
-run of ``input_fault_limit`` rejected samples in a row (an input outage) sets the output to the safe value and restarts the state from zero at
-the next trusted sample, and a state that has overflowed (u_lin not finite) sets the
-output to the policy's safe value until :meth:`FixedGainController.reset`.
+run of ``input_fault_limit`` rejected samples in a row (an input outage) sets the output to
+the safe value and restarts the state from zero at the next trusted sample, and a state that
+has overflowed (u_lin not finite) sets the output to the policy's safe value until
+:meth:`FixedGainController.reset`.
 An :class:`~gimbalstab.controllers.monitor.InnovationMonitor`, when given, watches the
 estimator's innovation of every accepted sample and re-initialises the estimator when it
 stays implausible (:mod:`gimbalstab.controllers.monitor`).
