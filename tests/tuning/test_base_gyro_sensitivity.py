@@ -1,10 +1,11 @@
 """The base gyro's feed-forward off its nominal: a wrong T_o and a noisier base gyro (docs/base-sensor.md).
 
 The designs are the 6 dB, no-delay LQGs that ``gimbalstab tradeoff --sensors gyro,gyro+base``
-found (their weights, rounded, are this test's inputs). Only the orderings that the measurement
-shows by more than 5 standard errors of the paired (same-seed) difference are asserted; T_o off
-by 30 % is not asserted better than no sensor: at 0.7x it is by 4.7 standard errors, at 1.3x not
-at all (docs/base-sensor.md gives the figures).
+found (their weights, rounded, are this test's inputs; measured with the margin-tight search of
+docs/tradeoff.md). Only the orderings that the measurement shows by more than 5 standard errors of
+the paired (same-seed) difference are asserted; T_o off by 30 % is not asserted better than no
+sensor: at 0.7x it is by 3.4 standard errors, at 1.3x not at all (docs/base-sensor.md gives the
+figures).
 """
 
 from __future__ import annotations
@@ -23,8 +24,10 @@ from gimbalstab.tuning.evaluate import evaluate_seeds
 from gimbalstab.tuning.lqg import design_with_weights
 
 SEEDS = tuple(range(201, 207))  # neither the training seed (1) nor the trade-off's test seeds (101-108)
-WITH_BASE = {"control_weight": 1.82e-7, "process_noise": 2.75e-4, "input_noise": 3.64e7, "mode_weight": 0.0}
-WITHOUT = {"control_weight": 2.65e-5, "process_noise": 82.4, "input_noise": 0.0, "mode_weight": 3.77}
+WITH_BASE = {"control_weight": 1.75e-7, "process_noise": 1.35, "input_noise": 5.47e4, "mode_weight": 0.0,
+             "friction_rate": 53.6}
+WITHOUT = {"control_weight": 2.03e-5, "process_noise": 75.1, "input_noise": 0.0, "mode_weight": 1.99,
+           "friction_rate": 4.94}
 
 
 @pytest.fixture(scope="module")
