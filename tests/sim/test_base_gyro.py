@@ -158,12 +158,39 @@ def test_the_residual_form_beats_an_estimator_that_sees_the_total_control() -> N
     assert max(residual) < 0.7 * min(naive)
 
 
-def test_the_friction_estimate_is_the_total_and_tracks_the_true_friction() -> None:
-    s = _scenario()
-    p, form = sampled_plant(s), _form(s)
-    r = simulate(p, FixedGainController(form, faults=None), duration=3.0, rng=np.random.default_rng(3))
+class _Recording(FixedGainController):
+    """Keeps the feed-forward u_ff,k each step is given."""
+
+    def reset(self) -> None:
+        super().reset()
+        self.u_ff: list[float] = []
+
+    def step(self, z: float, cmd: float, feedforward: float = 0.0) -> float:
+        self.u_ff.append(feedforward)
+        return super().step(z, cmd, feedforward)
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.0025, 0.0015])  # none, one sample, a split (0.6 T)
+def test_the_friction_estimate_is_the_total_and_tracks_the_true_friction(delay: float) -> None:
+    s = _scenario(sampling={"delay": delay})
+    p = sampled_plant(s)
+    assert p.base_gyro is not None
+    form = _form(s) if delay == 0.0 else delay_aware_form(s, model_of(s), p.delay, friction_estimate=True)
+    ctl = _Recording(form, faults=None)
+    r = simulate(p, ctl, duration=3.0, rng=np.random.default_rng(3), engine="reference")
+    fast = simulate(p, FixedGainController(form, faults=None), duration=3.0, rng=np.random.default_rng(3),
+                    engine="compiled")
+    assert r.diverged_at is None
+    assert_close(fast, r, friction_slope=s.friction.coulomb_torque / s.friction.smoothing_rate)  # estimate included
     err, level = _rms(r.friction_estimate - r.friction), _rms(r.friction)
     assert err < 0.5 * level  # the residual's estimate alone would miss T_ff: an error near the friction's rms
+    if delay > 0.0:
+        # At t_k this plant still holds u_{k-1} and its T_ff,k-1, but the residual's estimate plus
+        # T_ff,k (the freshest prediction of T_f(t_k)) tracks T_f better than plus the held T_ff,k-1:
+        # measured 1.08 against 1.67 in-oz at delay T, 0.97 against 1.64 at 0.6 T.
+        t_ff = np.asarray(ctl.u_ff) * p.base_gyro.torque_gain
+        held = r.friction_estimate - t_ff + np.concatenate([[0.0], t_ff[:-1]])
+        assert err < 0.8 * _rms(held - r.friction)
 
 
 class _Disturbed(FixedGainController):

@@ -49,12 +49,13 @@ class OneSampleLate:
         return u
 
 
-def delay_aware_form(scenario: Scenario, model: GimbalModel, delay: float):  # type: ignore[no-untyped-def]
+def delay_aware_form(scenario: Scenario, model: GimbalModel, delay: float,  # type: ignore[no-untyped-def]
+                     *, friction_estimate: bool = False):
     d = design_lqg(
         model, estimator=scenario.estimator, regulator=RegulatorParams(control_weight=1e-5),
         period=scenario.sampling.period, delay=delay, saturation=scenario.actuator.saturation, input_noise_psd=100.0,
     )
-    return lqg_fixed_gain(d)
+    return lqg_fixed_gain(d, friction_estimate=friction_estimate)
 
 
 # `simulate` at delta = 0 on the brassboard, 0.5 s, seed 21, a 0.05 rad/s step at 0.1 s:

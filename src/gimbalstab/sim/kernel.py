@@ -290,7 +290,8 @@ def advance(k0: int, k1: int, run: Run, st: State, rec: Record) -> None:  # prag
         else:  # the form: u_lin = C_c x_c + D_c e; u = clip(u_lin + u_ff); x_c <- A_c x_c + B_c e + E_c (u - u_ff - u_lin)
             u_lin = _dot(C_c, x_c) + (D_c[0] * z + D_c[1] * cmd)
             u = min(max(u_lin + u_ff, -umax), umax)
-            fhat = (_dot(F_c, x_c) + (F_d[0] * z + F_d[1] * cmd) if has_diag else np.nan) + t_ff  # total: + T_ff
+            # the total: + T_ff,k, not a delayed plant's held T_ff (the reference loop says why)
+            fhat = (_dot(F_c, x_c) + (F_d[0] * z + F_d[1] * cmd) if has_diag else np.nan) + t_ff
             for i in range(nc):
                 xcn[i] = _row_dot(A_c, i, x_c) + (B_c[i, 0] * z + B_c[i, 1] * cmd) + E_c[i] * (u - u_ff - u_lin)
             for i in range(nc):

@@ -215,7 +215,9 @@ def simulate(
             t_ff = ff.torque(cmd=float(cmd[k]), reading=reading, previous=reading_prev)
             reading_prev = reading
             u = ff_controller.step(float(z), float(cmd[k]), t_ff / ff.torque_gain)
-            fhat[k] = ff_controller.friction_estimate + t_ff  # the residual's estimate plus T_ff: the total
+            # the residual's estimate plus T_ff,k: the total. T_ff,k even when a delayed plant still holds an
+            # earlier T_ff: it is the freshest prediction of T_f(t_k), and tracks it better (test_base_gyro.py)
+            fhat[k] = ff_controller.friction_estimate + t_ff
         else:
             u = controller.step(float(z), float(cmd[k]))
             fhat[k] = getattr(controller, "friction_estimate", np.nan)
