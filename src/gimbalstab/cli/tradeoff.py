@@ -111,7 +111,8 @@ def point_design(point: TradeoffPoint, spec: TradeoffSpec, scenario: Scenario) -
     s = dataclasses.replace(with_sensors(scenario, point.sensors),
                             sampling=dataclasses.replace(scenario.sampling, delay=point.delay))
     x = point.parameters
-    made = {"source": "gimbalstab tradeoff", "delay_aware": point.family == "lqg", "gain_margin_db": point.gain_margin_db,
+    made = {"source": "gimbalstab tradeoff", "sensors": point.sensors, "delay_aware": point.family == "lqg",
+            "gain_margin_db": point.gain_margin_db,
             "phase_margin_deg": spec.min_phase_margin_deg, **x, "training_los_rate_rms": point.training_rms,
             "test_los_rate_rms_mean": point.test_mean, "test_los_rate_rms_std": point.test_std}
     margins = scalar_margins(dict(point.margins))
@@ -129,6 +130,22 @@ def write_point_designs(points: list[TradeoffPoint], spec: TradeoffSpec, scenari
         save_design(folder / Path(str(p.design_file)).name, point_design(p, spec, scenario))
         for p in points if p.found
     ]
+
+
+def provenance_configs(scenario: Scenario, sensors: tuple[str, ...]) -> tuple[str, dict[str, str]]:
+    """The text of ``config.toml``, the config of the first sensor set's runs, and the other sets' files.
+
+    Each is the scenario as the runs used it (:func:`with_sensors`: only ``base_gyro.enabled``
+    differs), headed by a comment saying which runs used it. A two-sensor run's gyro+base runs
+    have theirs in ``config_base.toml`` beside it, so ``simulate --config`` of either runs its designs.
+    """
+    names = {x: "config.toml" if i == 0 else "config_base.toml" for i, x in enumerate(sensors)}
+    texts = {}
+    for x, name in names.items():
+        others = "; ".join(f"the {y} runs': {names[y]}" for y in sensors if y != x)
+        head = f"# the config of the --sensors {x} runs (base_gyro.enabled = {str(x != 'gyro').lower()})"
+        texts[name] = head + (f"; {others}" if others else "") + "\n" + scenario_to_toml(with_sensors(scenario, x))
+    return texts.pop("config.toml"), texts
 
 
 @app.command()
@@ -190,7 +207,11 @@ def tradeoff(
         if html:
             seeds = {"lqg and hinf training": spec.lqg.training_seed, "pi-notch training": spec.pi.training_seed,
                      "test": list(spec.test_seeds)}
-            files += write_tradeoff_data(stage, command=command_line(ctx), config_toml=scenario_to_toml(s), seeds=seeds)
+            config_toml, others = provenance_configs(s, spec.sensors)
+            files += write_tradeoff_data(stage, command=command_line(ctx), config_toml=config_toml, seeds=seeds)
+            for name, text in others.items():
+                (stage / name).write_text(text, encoding="utf-8")
+                files.append(stage / name)
             files.append(write_tradeoff_report(stage))
         written = published(files, stage=stage, out=out)
     typer.echo(tradeoff_table(points))

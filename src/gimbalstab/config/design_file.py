@@ -10,6 +10,8 @@ command runs exactly the controller that was designed, whatever its family::
     version = "..."
 
     [design.made]               # how it was made: delay_aware, input_noise_psd (LTR), weights, ...
+                                # and sensors = "gyro+base" for a design made with the base gyro's
+                                # feed-forward (docs/base-sensor.md; no key: "gyro")
     [design.margins]            # its loop margins at the config's delay (scalars only)
 
     [controller]                # u_lin = C_c x_c + D_c [z, cmd]; x_c' = A_c x_c + B_c [z, cmd] + E_c (u - u_lin)
@@ -95,11 +97,20 @@ class DesignFile:
         if self.family not in FAMILIES:
             raise ConfigError(f"must be one of {', '.join(FAMILIES)}, found {self.family!r}", key="design.family")
 
+    @property
+    def sensors(self) -> str:
+        """The sensors the design was made for, ``made.sensors``: "gyro+base" or "gyro" (a file without the key)."""
+        return str(self.made.get("sensors", "gyro"))
+
     def check(self, scenario: Scenario, *, option: str = "--design", other_plant: bool = False) -> None:
-        """Refuse a design made for another sample period or plant than ``scenario``'s.
+        """Refuse a design made for another sample period, plant or sensor set than ``scenario``'s.
 
         With ``other_plant``, a design made for another plant (same period) is a test on
         purpose: it is warned about (:class:`~gimbalstab.errors.ConfigWarning`), not refused.
+        A design made with the base gyro's feed-forward (``made.sensors = "gyro+base"``) is
+        refused where ``base_gyro.enabled`` is false: it counts on the feed-forward for the
+        friction. A gyro design where the base gyro is on runs with the feed-forward added, as
+        the config's own controller does, with a warning.
 
         Raises
         ------
@@ -112,6 +123,7 @@ class DesignFile:
             raise ConfigError(
                 f"the design's period {self.form.period:g} s differs from sampling.period = {period:g} s; {how}", key=option
             )
+        self._check_sensors(scenario, option=option)
         if self.plant_hash and self.plant_hash != plant_hash(scenario):
             if other_plant:
                 warnings.warn(f"{option}: the design was made for another plant than this config's; it is tested on "
@@ -122,6 +134,21 @@ class DesignFile:
                 f"differ from this config's); {how}",
                 key=option,
             )
+
+
+    def _check_sensors(self, scenario: Scenario, *, option: str) -> None:
+        """Refuse a base-gyro design without the base gyro; warn of a gyro design with it (see :meth:`check`)."""
+        on = scenario.base_gyro.enabled
+        if self.sensors == "gyro+base" and not on:
+            raise ConfigError(
+                'the design was made with the base gyro\'s friction feed-forward (design.made.sensors = "gyro+base") '
+                "and is not run without it, but base_gyro.enabled = false here; set [base_gyro] enabled = true "
+                "(a trade-off's config_base.toml) or take the gyro design (design --from-tradeoff ... --sensors gyro)",
+                key=option,
+            )
+        if self.sensors == "gyro" and on:
+            warnings.warn(f"{option}: the design was made without the base gyro (design.made.sensors = \"gyro\"); it "
+                          "runs with base_gyro.enabled's feed-forward added", ConfigWarning, stacklevel=3)
 
 
 def plant_hash(scenario: Scenario) -> str:
@@ -275,11 +302,16 @@ def design_from_dict(data: dict[str, Any]) -> DesignFile:
         raise ConfigError("unknown key", key=f"design.{sorted(unknown)[0]}")
     if meta.get("family") == "pi-notch" and pi is None:
         raise ConfigError("a pi-notch design file needs its [pi_notch] table", key="pi_notch")
+    made = meta.get("made", {})
+    if not isinstance(made, dict):
+        raise ConfigError("must be a table", key="design.made")
+    if made.get("sensors", "gyro") not in ("gyro", "gyro+base"):
+        raise ConfigError(f"must be gyro or gyro+base, found {made['sensors']!r}", key="design.made.sensors")
     form = _form(data["controller"])
     monitor = _monitor(data["monitor"], order=form.order) if "monitor" in data else None
     return DesignFile(
         family=str(meta.get("family", "")), form=form, plant_hash=str(meta.get("plant_hash", "")),
-        config_hash=str(meta.get("config_hash", "")), made=dict(meta.get("made", {})),
+        config_hash=str(meta.get("config_hash", "")), made=dict(made),
         margins=dict(meta.get("margins", {})), monitor=monitor, pi_spec=pi,
     )
 
