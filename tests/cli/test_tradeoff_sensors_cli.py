@@ -5,6 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gimbalstab.cli.tradeoff import point_design, provenance_configs
@@ -79,3 +80,45 @@ def test_a_design_file_with_an_unknown_sensor_set_names_its_key(tmp_path: Path, 
     design.write_text(text, encoding="utf-8")
     code, _, err = run(["simulate", "--design", str(design), "--duration", "1"], capsys)
     assert "design.made.sensors: must be gyro or gyro+base, found 'lidar'" in _one_error(code, err)
+
+
+SMALL = ["--families", "lqg", "--gm", "6", "--delays", "0", "--starts", "4", "--no-refine", "--restarts", "1",
+         "--test-seeds", "1", "--test-duration", "1"]
+
+
+@pytest.mark.slow
+def test_design_from_tradeoff_picks_the_base_gyro_design_of_a_real_run(tmp_path: Path, capsys) -> None:
+    to = tmp_path / "to"
+    code, _, err = run(["tradeoff", *SMALL, "--sensors", "gyro,gyro+base", "--out", str(to)], capsys)
+    assert code == 0, err
+    assert "--sensors gyro+base" in (to / "report.html").read_text(encoding="utf-8")  # the page's note names it
+    written = {x: load_design(to / "designs" / f"lqg{tag}_delay0ms_gm6dB.toml") for x, tag in (("gyro", ""), ("gyro+base", "_base"))}
+    picked = {}
+    for sensors in ("gyro", "gyro+base"):
+        path = tmp_path / f"{sensors}.toml"
+        code, out, err = run(["design", "--from-tradeoff", str(to), "--gm", "6", "--delay", "0", "--sensors", sensors,
+                              "--out", str(path)], capsys)
+        assert code == 0, err
+        assert ("[base_gyro] enabled = true" in out) is (sensors == "gyro+base")
+        picked[sensors] = load_design(path)
+    for sensors, d in picked.items():  # each is the file the trade-off wrote for its sensor set, number for number
+        assert d.made == written[sensors].made and d.made["sensors"] == sensors
+        np.testing.assert_array_equal(d.form.A_c, written[sensors].form.A_c)
+        np.testing.assert_array_equal(d.form.B_c, written[sensors].form.B_c)
+    config = to / "config.toml"  # the gyro runs'
+    code, _, err = run(["simulate", "--config", str(config), "--design", str(tmp_path / "gyro+base.toml"), "--duration", "1"],
+                       capsys)
+    assert "--design: the design was made with the base gyro's friction feed-forward" in _one_error(code, err)
+    code, out, err = run(["simulate", "--config", str(to / "config_base.toml"), "--design", str(tmp_path / "gyro+base.toml"),
+                          "--duration", "1"], capsys)
+    assert code == 0 and error_lines(err) == [] and "los_rate_rms" in out, err
+
+
+def test_design_refuses_a_bad_sensor_set_naming_the_option(tmp_path: Path, capsys) -> None:
+    (tmp_path / "to" / "designs").mkdir(parents=True)
+    code, _, err = run(["design", "--from-tradeoff", str(tmp_path / "to"), "--gm", "6", "--sensors", "lidar"], capsys)
+    assert _one_error(code, err).endswith("--sensors: must be one of gyro, gyro+base, found 'lidar'")
+    code, _, err = run(["design", "--sensors", "gyro+base"], capsys)
+    assert "--sensors: picks a trade-off point: use it with --from-tradeoff DIR" in _one_error(code, err)
+    code, _, err = run(["design", "--from-tradeoff", str(tmp_path / "to"), "--gm", "6", "--sensors", "gyro+base"], capsys)
+    assert "--gm, --delay: no lqg gyro+base design at delay 0 ms and GM 6 dB" in _one_error(code, err)

@@ -19,8 +19,8 @@ from gimbalstab.cli.design_files import (
     advice_lines,
     controller_pole_radius,
     design_runtime,
-    pick_from_tradeoff,
     read_design,
+    read_from_tradeoff,
     write_design_page,
 )
 from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
@@ -131,12 +131,15 @@ def design(
         None, "--delay", help="With --from-tradeoff: the delay of the point, s (default the config's sampling.delay)."
     ),
     family: DesignFamily = typer.Option(DesignFamily.lqg, "--family", help="With --from-tradeoff: which family's point."),
+    sensors: str | None = typer.Option(
+        None, "--sensors", help="With --from-tradeoff: the point's sensor set, gyro or gyro+base (default gyro)."
+    ),
 ) -> None:
     """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16), with its margins."""
     s = _scenario(config)
     delay = s.loop_delay
     if from_tradeoff is None:
-        for option, value in (("--gm", gm), ("--delay", delay_point)):
+        for option, value in (("--gm", gm), ("--delay", delay_point), ("--sensors", sensors)):
             if value is not None:
                 raise ConfigError("picks a trade-off point: use it with --from-tradeoff DIR", key=option)
     if from_tradeoff is not None:
@@ -145,12 +148,14 @@ def design(
                               key="--from-tradeoff")
         if gm is None:
             raise ConfigError("required with --from-tradeoff: the demanded gain margin of the point, dB", key="--gm")
-        path = pick_from_tradeoff(from_tradeoff, family=family.value, delay=delay if delay_point is None else delay_point,
-                                  gain_margin_db=gm)
-        chosen = read_design(path, s, option="--from-tradeoff")
+        path, chosen = read_from_tradeoff(from_tradeoff, s, family=family.value, gain_margin_db=gm, sensors=sensors or "gyro",
+                                          delay=delay if delay_point is None else delay_point)
         margins = loop_margins(fixed_gain_loop(s, chosen.form, delay=delay))
         typer.echo(f"{chosen.family} design from {path}: order {chosen.form.order}, "
                    + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in chosen.made.items()))
+        if chosen.sensors == "gyro+base":
+            typer.echo("it runs with the base gyro's feed-forward: give each run a config with [base_gyro] enabled = true "
+                       "(the trade-off's config.toml or config_base.toml)")
         _design_report(margins, chosen, s, delay_aware=bool(chosen.made.get("delay_aware", False)), out=out)
         return
     if ltr != 0.0 and not delay_aware:

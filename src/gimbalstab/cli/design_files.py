@@ -6,17 +6,19 @@ refused the same way everywhere when it was made for another period or plant.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from gimbalstab.cli.app import option_keys
 from gimbalstab.analysis.margins import LoopMargins, MarginDemand, fixed_gain_loop, loop_margins
 from gimbalstab.config.design_file import DesignFile, default_pi_design, dumps_design, load_design, plant_hash
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design.pi_notch import PINotchSpec
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
-from gimbalstab.tuning.tradeoff import TRADEOFF_DESIGNS, design_file_name
+from gimbalstab.tuning.tradeoff import TRADEOFF_DESIGNS, design_file_name, with_sensors
 from gimbalstab.report.design_html import write_design_data, write_design_report
 
 BOTH_HELP = "Design file of either family, LQG or PI + notch; give it twice for one of each (default: both designed for --config; the PI + notch is the shipped one for the brassboard's plant, else tuned now)."
@@ -39,8 +41,8 @@ def design_runtime(d: DesignFile) -> FixedGainController:
     return FixedGainController(d.form, faults=None)
 
 
-def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margin_db: float) -> Path:
-    """The design file ``gimbalstab tradeoff`` wrote for one family, delay and margin demand.
+def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margin_db: float, sensors: str = "gyro") -> Path:
+    """The design file ``gimbalstab tradeoff`` wrote for one family, delay, margin demand and sensor set.
 
     Raises
     ------
@@ -51,15 +53,35 @@ def pick_from_tradeoff(directory: Path, *, family: str, delay: float, gain_margi
     folder = Path(directory) / TRADEOFF_DESIGNS
     if not folder.is_dir():
         raise ConfigError(f"{folder} not found: pass a directory written by 'gimbalstab tradeoff --out'", key="--from-tradeoff")
-    path = folder / design_file_name(family, delay=delay, gain_margin_db=gain_margin_db)
+    path = folder / design_file_name(family, delay=delay, gain_margin_db=gain_margin_db, sensors=sensors)
     if not path.is_file():
         there = ", ".join(sorted(p.stem for p in folder.glob("*.toml"))) or "none"
         raise ConfigError(
-            f"no {family} design at delay {delay * 1e3:g} ms and GM {gain_margin_db:g} dB in {folder} "
+            f"no {family}{'' if sensors == 'gyro' else ' ' + sensors} design at delay {delay * 1e3:g} ms and "
+            f"GM {gain_margin_db:g} dB in {folder} "
             f"(a demand no design met is not written); found: {there}",
             key="--gm, --delay",
         )
     return path
+
+
+def read_from_tradeoff(directory: Path, scenario: Scenario, *, family: str, delay: float, gain_margin_db: float,
+                       sensors: str) -> tuple[Path, DesignFile]:
+    """``design --from-tradeoff``: the picked point's file, read against ``scenario`` with the point's sensors.
+
+    The margins do not read ``[base_gyro]`` (docs/base-sensor.md), so a gyro+base design is
+    picked under any config; its file records the sensors, and a run refuses it without them.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``--sensors`` for a name not in :data:`SENSORS`, else as :func:`pick_from_tradeoff`.
+    """
+    with option_keys(sensors="--sensors"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)  # the scenario's own warnings were shown as it was loaded
+        run_as = with_sensors(scenario, sensors)
+    path = pick_from_tradeoff(directory, family=family, delay=delay, gain_margin_db=gain_margin_db, sensors=sensors)
+    return path, read_design(path, run_as, option="--from-tradeoff")
 
 
 def controller_pole_radius(d: DesignFile) -> float:

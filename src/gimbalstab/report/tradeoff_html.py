@@ -173,7 +173,8 @@ def tradeoff_page(bundle: TradeoffBundle) -> Page:
         PageTable(id="chosen", title="The chosen designs and the margins they reach",
                   header=("family", "delay (ms)", "GM demand (dB)", "parameters", "GM reached (dB)", "PM (deg)",
                           "test rms (mrad/s)", "design file"), rows=chosen_rows(bundle.points),
-                  note="Each design file is in the directory; 'gimbalstab design --from-tradeoff DIR --gm G' picks one."),
+                  note=("Each design file is in the directory; 'gimbalstab design --from-tradeoff DIR --gm G [--delay T] "
+                        "[--family F] [--sensors gyro+base]' picks one (a base-gyro row's with --sensors gyro+base).")),
         PageTable(id="restarts", title="How close to best: the training rms each restart of the search reached",
                   header=RESTART_HEADER, rows=restart_rows(bundle.points)),
     ]
