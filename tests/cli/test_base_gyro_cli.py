@@ -1,7 +1,8 @@
-"""The base gyro on the command line: ``tradeoff --sensors`` and ``codegen``'s refusal, one line and exit 2."""
+"""The base gyro on the command line: `tradeoff --sensors`, the refusals of `codegen` and `selftune`, and identification without it."""
 
 from __future__ import annotations
 
+import json
 import re
 
 import pytest
@@ -36,3 +37,35 @@ def test_a_bad_base_gyro_value_names_its_key(tmp_path, capsys):
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1, lines
     assert re.search(r"base_gyro\.psd: must be a finite number >= 0, found -1\.0", lines[0]), lines[0]
+
+
+@pytest.mark.parametrize("argv", [["--sweep", "2", "--duration", "1"], ["--drift"], ["--duration", "1"]])
+def test_selftune_refuses_the_feedforward_before_any_work(tmp_path, capsys, argv):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[base_gyro]\nenabled = true\n", encoding="utf-8")
+    code, _, err = run(["selftune", "--config", str(cfg), *argv, "--out", str(tmp_path / "s")], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, lines
+    assert lines[0].endswith("base_gyro.enabled: the self-tuning LQG does not run the base gyro's friction feed-forward "
+                             "yet; set it to false to compare the controllers without it"), lines[0]
+    assert not (tmp_path / "s").exists()
+
+
+def test_identification_runs_with_the_feedforward_left_off(tmp_path, capsys):
+    """The experiment's log, and the validation of a log, are those of the same config with the base gyro off."""
+    configs = {"on": tmp_path / "on.toml", "off": tmp_path / "off.toml"}
+    configs["on"].write_text("[base_gyro]\nenabled = true\n", encoding="utf-8")
+    configs["off"].write_text("[base_gyro]\nenabled = false\n", encoding="utf-8")
+    logs, reports = {}, {}
+    for name, cfg in configs.items():
+        out = tmp_path / f"ex_{name}"
+        code, _, err = run(["experiment", "--config", str(cfg), "--duration", "3", "--period", "0.25", "--out", str(out)],
+                           capsys)
+        assert code == 0 and error_lines(err) == [], err
+        logs[name] = (out / "experiment.csv").read_text(encoding="utf-8")
+        code, _, err = run(["validate", str(cfg), str(tmp_path / "ex_on" / "experiment.csv"), "--out",
+                            str(tmp_path / f"val_{name}.json")], capsys)
+        assert code == 0 and error_lines(err) == [], err
+        reports[name] = json.loads((tmp_path / f"val_{name}.json").read_text(encoding="utf-8"))
+    assert logs["on"] == logs["off"]
+    assert reports["on"] == reports["off"]

@@ -23,6 +23,7 @@ from gimbalstab.sweep.selftune_plants import (
     PlantSweep,
     PlantSweepSpec,
     check_sweep_length,
+    refuse_base_gyro,
     sweep_plants,
     sweep_record,
     write_runs,
@@ -52,6 +53,7 @@ def selftune(
         if drift:
             raise ConfigError("runs the plant sweep; --drift runs the drift scenarios, one at a time", key="--sweep")
         scenario, spec, _ = load_selftune_config(config)
+        refuse_base_gyro(scenario)
         plants = PlantSweepSpec(runs=sweep, seed=seed, duration=20.0 if duration is None else duration)
         check_sweep_length(scenario, plants)
         design = design_selftune(scenario, spec)
@@ -65,11 +67,13 @@ def selftune(
         if duration is not None:
             raise ConfigError("sets the static offsets' runs; a drift profile has its own run_time", key="--duration")
         scenario, spec, drifts = load_drift_config(config)
+        refuse_base_gyro(scenario)
         design = design_selftune(scenario, spec)
         _publish(ctx, out, lambda bar: drift_scenarios(scenario, design, drifts, progress=bar),
                  lambda table, stage, command: write_drift(table, design, stage, command=command), drift_table)
         return
     scenario, spec, offsets = load_selftune_config(config)
+    refuse_base_gyro(scenario)
     if duration is not None:
         with option_keys(duration="--duration", **{"selftune.static_offsets.duration": "--duration"}):
             offsets = dataclasses.replace(offsets, duration=duration)

@@ -168,6 +168,10 @@ def run_experiment(
 ) -> ExperimentLog:
     """Run the experiment on the simulator: friction, base motion and gyro noise as configured.
 
+    A base gyro's friction feed-forward (``[base_gyro]``, docs/base-sensor.md) is left off,
+    whatever ``base_gyro.enabled`` says: it is a torque at the plant input that the log's u
+    would not hold, and an injection experiment measures the plant from u alone.
+
     Parameters
     ----------
     scenario
@@ -223,7 +227,7 @@ def run_experiment(
     bias = RateBias(rate=float(rate), ramp_s=RATE_RAMP_S if rate else 0.0,
                     lead_in_s=RATE_RAMP_S + loop_settle_s(scenario, kp=kp, integral_corner_hz=integral_corner_hz)
                     if rate else 0.0)
-    res = injected_loop(scenario, sampled_plant(scenario), excitation.r, rng=rng, kp=kp,
+    res = injected_loop(scenario, sampled_plant(scenario, base_gyro=False), excitation.r, rng=rng, kp=kp,
                         integral_corner_hz=integral_corner_hz, rate_bias=bias, record_substeps=True,
                         progress=progress)
     n = len(res.time)

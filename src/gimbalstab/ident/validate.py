@@ -151,6 +151,9 @@ def validate(
     progress
         Called with the fraction of the simulations done.
 
+    The simulations leave a base gyro's feed-forward (``[base_gyro]``) off, as
+    :func:`~gimbalstab.ident.experiment.run_experiment` does: the log holds none.
+
     Raises
     ------
     ConfigError
@@ -221,7 +224,7 @@ def validate(
             if progress is not None:
                 progress((i + f) / len(runs))
 
-        plant = sampled_plant(s, friction=b > 0, base_motion=False, gyro_noise=False)
+        plant = sampled_plant(s, friction=b > 0, base_motion=False, gyro_noise=False, base_gyro=False)  # as logged
         res = injected_loop(s, plant, log.r, rng=np.random.default_rng(0), kp=kp, integral_corner_hz=corner,
                             rate_bias=bias, progress=part)
         simulated = periods_of(res.measurement)

@@ -178,6 +178,19 @@ def check_sweep_length(scenario: Scenario, spec: PlantSweepSpec) -> None:
                           f"found {spec.duration!r}", key="--duration")
 
 
+def refuse_base_gyro(scenario: Scenario) -> None:
+    """Refuse ``[base_gyro] enabled = true``: the self-tuning LQG (its Python and its C step) has no feed-forward input.
+
+    Raises
+    ------
+    ConfigError
+        Keyed ``base_gyro.enabled``, before any design or run.
+    """
+    if scenario.base_gyro.enabled:
+        raise ConfigError("the self-tuning LQG does not run the base gyro's friction feed-forward yet; set it to false "
+                          "to compare the controllers without it", key="base_gyro.enabled")
+
+
 def sweep_plants(scenario: Scenario, design: SelfTuneDesign, spec: PlantSweepSpec, *,
                  progress: Callable[[str, float], None] | None = None) -> PlantSweep:
     """Run the three controllers on ``spec.runs`` sampled plants, one thread (see the module).
@@ -185,10 +198,12 @@ def sweep_plants(scenario: Scenario, design: SelfTuneDesign, spec: PlantSweepSpe
     Raises
     ------
     ConfigError
-        Naming ``--duration`` when the runs are no longer than ``simulation.discard``.
+        Naming ``--duration`` when the runs are no longer than ``simulation.discard``, or
+        ``base_gyro.enabled`` (:func:`refuse_base_gyro`).
     gimbalstab.codegen.sil.SILError
         When the self-tuning LQG's C cannot be compiled.
     """
+    refuse_base_gyro(scenario)
     check_sweep_length(scenario, spec)
     discard, umax = scenario.simulation.discard, scenario.actuator.saturation
     mode = design.schedule.mode
