@@ -55,6 +55,24 @@ def test_least_feasible_at_the_ends():
     assert u == pytest.approx(1.5, abs=1e-8)
 
 
+@pytest.mark.parametrize("edge", [0.3, 0.41, 0.77])
+def test_least_feasible_stops_on_the_true_slack_not_a_halved_one(edge):
+    """A slack that jumps from -inf to just over the tolerance: no u has a slack in [0, tol), so the answer is the edge.
+
+    The bisection halves the feasible end's value when two steps in a row land infeasible; a stop
+    on that halved value would answer a u well above the edge with its true slack >= tol.
+    """
+    height = 1.5 * SLACK_TOLERANCE
+
+    def slack(u: float) -> float:
+        return -math.inf if u < edge else height + 1e-6 * (u - edge)
+
+    for u0 in (0.9, 1.0, 0.5):
+        u, _ = least_feasible(slack, u0, lo=0.0, hi=1.0)
+        assert u is not None and slack(u) >= 0.0
+        assert u - edge < 1e-8, (u0, u)
+
+
 @pytest.mark.parametrize("delay", [0.0, T])
 @pytest.mark.parametrize("i", range(len(WEIGHTS)))
 def test_a_larger_control_weight_never_loses_the_demand(delay, i):

@@ -80,9 +80,9 @@ def least_feasible(slack: Callable[[float], float], u0: float, *, lo: float, hi:
                 break
             a, fa, d = b, fb, 2 * d
     side = 0
-    fa0, fb0 = fa, fb  # the Illinois halvings change the ends' values, not the slope
+    fa0, fb0 = fa, fb  # the ends' true slacks: the Illinois halvings change fa, fb, not these
     for _ in range(iterations):
-        if fb < tol or b - a < 1e-9:
+        if fb0 < tol or b - a < 1e-9:  # the true slack at b, not its halved value
             break
         if math.isfinite(fa):
             u = b - fb * (b - a) / (fb - fa)
