@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import tomllib
 from pathlib import Path
 
@@ -92,6 +94,12 @@ def test_design_from_tradeoff_picks_the_base_gyro_design_of_a_real_run(tmp_path:
     code, _, err = run(["tradeoff", *SMALL, "--sensors", "gyro,gyro+base", "--out", str(to)], capsys)
     assert code == 0, err
     assert "--sensors gyro+base" in (to / "report.html").read_text(encoding="utf-8")  # the page's note names it
+    settings = json.loads((to / "tradeoff.json").read_text(encoding="utf-8"))["settings"]
+    spec = TradeoffSpec(delays=(0.0,), starts=4, restarts=1)  # as SMALL sets them
+    budgets = [f.name for f in dataclasses.fields(TradeoffSpec) if type(getattr(spec, f.name)) is int]
+    assert {"starts", "lqg_refine_budget", "polish_budget", "hinf_refine_budget"} <= set(budgets)
+    assert {k: settings[k] for k in budgets} == {k: getattr(spec, k) for k in budgets}  # reproducible from the json
+    assert settings["hinf_start"] is None
     written = {x: load_design(to / "designs" / f"lqg{tag}_delay0ms_gm6dB.toml") for x, tag in (("gyro", ""), ("gyro+base", "_base"))}
     picked = {}
     for sensors in ("gyro", "gyro+base"):

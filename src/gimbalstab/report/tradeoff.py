@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -150,6 +152,8 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "starts": spec.starts,
             "restarts": spec.restarts,
             "refine_budget": spec.refine_budget,
+            "lqg_refine_budget": spec.lqg_refine_budget,
+            "polish_budget": spec.polish_budget,
             "refine_step": spec.refine_step,
             "lqg_box": {name: list(getattr(spec.lqg_box, name)) for name in spec.lqg_box.names},
             "families": list(spec.families),
@@ -157,6 +161,7 @@ def write_tradeoff(points: list[TradeoffPoint], spec: TradeoffSpec, scenario: Sc
             "hinf_box": {name: list(getattr(spec.hinf_box, name)) for name in spec.hinf_box.names},
             "hinf_starts": spec.hinf_starts,
             "hinf_refine_budget": spec.hinf_refine_budget,
+            "hinf_start": None if spec.hinf_start is None else dataclasses.asdict(spec.hinf_start),
             "period": scenario.sampling.period,
             "version": __version__,
         },
