@@ -19,17 +19,6 @@ def test_an_unknown_sensor_set_is_refused_before_any_work(tmp_path, capsys, valu
     assert not (tmp_path / "o").exists()
 
 
-def test_codegen_refuses_the_feedforward_naming_its_key(tmp_path, capsys):
-    cfg = tmp_path / "c.toml"
-    cfg.write_text("[base_gyro]\nenabled = true\n", encoding="utf-8")
-    code, _, err = run(["codegen", "--config", str(cfg), "--out", str(tmp_path / "c")], capsys)
-    lines = error_lines(err)
-    assert code == 2 and len(lines) == 1, lines
-    assert lines[0].endswith("base_gyro.enabled: the base gyro's friction feed-forward is not emitted as C yet; "
-                             "set it to false to generate the controller without it"), lines[0]
-    assert not (tmp_path / "c").exists()
-
-
 def test_a_bad_base_gyro_value_names_its_key(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[base_gyro]\nenabled = true\npsd = -1.0\n", encoding="utf-8")
@@ -39,16 +28,26 @@ def test_a_bad_base_gyro_value_names_its_key(tmp_path, capsys):
     assert re.search(r"base_gyro\.psd: must be a finite number >= 0, found -1\.0", lines[0]), lines[0]
 
 
-@pytest.mark.parametrize("argv", [["--sweep", "2", "--duration", "1"], ["--drift"], ["--duration", "1"]])
-def test_selftune_refuses_the_feedforward_before_any_work(tmp_path, capsys, argv):
+CODEGEN = ("base_gyro.enabled: the base gyro's friction feed-forward is not emitted as C yet; set it to false to "
+           "generate the controller without it")
+SELFTUNE = ("base_gyro.enabled: the self-tuning LQG does not run the base gyro's friction feed-forward yet; set it to "
+            "false to compare the controllers without it")
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["codegen"], CODEGEN),
+    (["selftune", "--sweep", "2", "--duration", "1"], SELFTUNE),
+    (["selftune", "--drift"], SELFTUNE),
+    (["selftune", "--duration", "1"], SELFTUNE),
+])
+def test_a_command_without_the_feedforward_refuses_it_naming_its_key(tmp_path, capsys, argv, message):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[base_gyro]\nenabled = true\n", encoding="utf-8")
-    code, _, err = run(["selftune", "--config", str(cfg), *argv, "--out", str(tmp_path / "s")], capsys)
+    code, _, err = run([*argv, "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1, lines
-    assert lines[0].endswith("base_gyro.enabled: the self-tuning LQG does not run the base gyro's friction feed-forward "
-                             "yet; set it to false to compare the controllers without it"), lines[0]
-    assert not (tmp_path / "s").exists()
+    assert lines[0].endswith(message), lines[0]
+    assert not (tmp_path / "o").exists()
 
 
 def test_identification_runs_with_the_feedforward_left_off(tmp_path, capsys):
