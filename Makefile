@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= results
 
-.PHONY: run test bench clean
+.PHONY: run test bench clean system-deps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,7 +21,11 @@ $(VENV)/.installed-test: $(BIN)/python pyproject.toml
 run: $(VENV)/.installed
 	$(BIN)/gimbalstab reproduce --out $(OUT)
 
-test: $(VENV)/.installed-test
+# The C compiler and Chromium the tests need, installed with apt-get as root, or one line saying how.
+system-deps:
+	@.ci/system-deps
+
+test: system-deps $(VENV)/.installed-test
 	$(BIN)/lint-imports
 	$(BIN)/mypy
 	$(BIN)/python -m pytest
