@@ -31,9 +31,9 @@ def test_codegen_writes_compilable_c_with_provenance(tmp_path: Path, capsys, rea
     code, out, errors = run(["codegen", "--real", real, "--out", str(tmp_path)], capsys)
     assert code == 0 and errors == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gs_lqg.c", "gs_lqg.h", "main_example.c"]
-    # 98 for the controller; the preset's innovation monitor adds 5 multiplications (three terms
+    # 90 for the controller (test_emit.py); the preset's innovation monitor adds 5 multiplications (three terms
     # of nu, nu * nu * WEIGHT) and 2 + 20 additions (nu, the 20-sample window).
-    assert f"{98 + 5 + 22} flops" in out and "wrote" in out
+    assert f"{90 + 5 + 22} flops" in out and "wrote" in out
     header = (tmp_path / "gs_lqg.h").read_text()
     assert "#define GS_LQG_WINDOW 20u" in header and "innovation monitor: window 20" in header
     assert f"typedef {real} gs_lqg_real;" in header
@@ -206,3 +206,32 @@ def test_the_monitor_keys_reach_the_lqg_and_the_pi_notch_has_no_monitor(tmp_path
     code, _, errors = run(["codegen", "--controller", "pi-notch", "--out", str(tmp_path / "pi")], capsys)
     assert code == 0 and errors == []
     assert "_WINDOW" not in (tmp_path / "pi" / "gs_pi_notch.h").read_text()
+
+
+@pytest.mark.parametrize("source", ["config", "design file"])
+def test_the_same_input_gives_the_same_c_under_another_instruction_selection(tmp_path: Path, capsys, source: str) -> None:
+    """The C and its count from this process, and from one with numba's generic CPU and one BLAS thread.
+
+    Which gains are zero is decided from the design (gimbalstab.design.fixed_gain.without_roundoff),
+    so the count cannot follow a CPU's rounding. Across BLAS kernels a config's gains still differ in
+    their last digits (docs/testing.md); a design file fixes them, and gives the same bytes anywhere.
+    """
+    import os
+    import subprocess
+    import sys
+
+    args = ["codegen"]
+    if source == "design file":
+        design = tmp_path / "design.toml"
+        assert run(["design", "--out", str(design)], capsys)[0] == 0
+        args += ["--design", str(design)]
+    code, here, _ = run([*args, "--out", str(tmp_path / "here")], capsys)
+    assert code == 0
+    env = {**os.environ, "NUMBA_CPU_NAME": "generic", "OPENBLAS_NUM_THREADS": "1"}
+    there = subprocess.run([sys.executable, "-m", "gimbalstab", *args, "--out", str(tmp_path / "there")],
+                           env=env, capture_output=True, text=True, timeout=120)
+    assert there.returncode == 0, there.stderr
+    count = re.search(r"\d+ flops \(.*?\)", here)
+    assert count is not None and count.group(0) in there.stdout
+    for name in ("gs_lqg.c", "gs_lqg.h", "main_example.c"):
+        assert (tmp_path / "here" / name).read_bytes() == (tmp_path / "there" / name).read_bytes(), name

@@ -54,7 +54,7 @@ def test_provenance_in_both_files(lqg_form: FixedGainForm) -> None:
         assert "period T   : 0.0025000000000000001 s" in text
         assert "u_max      : 10 V" in text
         assert "real       : float" in text
-        assert "98 flops" in text
+        assert "90 flops" in text
     assert "typedef float gs_lqg_real;" in src.header
 
 
@@ -85,7 +85,13 @@ def test_operation_count_of_a_dense_form() -> None:
 def test_operation_count_follows_the_sparsity(lqg_form: FixedGainForm) -> None:
     nnz = sum(int(np.count_nonzero(getattr(lqg_form, k))) for k in ("A_c", "B_c", "C_c", "D_c", "E_c"))
     cost = step_cost(lqg_form)
-    assert cost.multiplications == nnz == 52
+    # The brassboard LQG's zeros are its structure. A_c (6 x 6): the friction column cancels outside the
+    # friction row (eq. 16: u cancels T_f where both enter, so 5 zeros), the gyro's second state reaches
+    # neither the gimbal nor the friction (4), the friction row sees only x4 and itself (3): 24 terms.
+    # B_c is full (12), C_c lacks g5 = 0 (5), D_c (2), E_c: u does not drive the friction (5).
+    assert cost.multiplications == nnz == 24 + 12 + 5 + 2 + 5
+    A = lqg_form.A_c != 0
+    assert not A[:5, 5].any() and A[5, 5] and not A[[0, 1, 2, 5], 4].any() and A[5].tolist() == [0, 0, 0, 1, 0, 1]
     src = generate(lqg_form).source
     step = src[src.index("_step(gs_lqg_state"):]
     assert step.count(" * ") == cost.multiplications

@@ -72,6 +72,26 @@ class FixedGainForm:
         return self.linear().to_control(inputs=["z", "cmd"], outputs=["u"])
 
 
+#: An entry of a controller matrix that is below this fraction of the sum of its terms' magnitudes is
+#: zero: the gains it is made of (K, G from Riccati solutions) are accurate only to about 1e-14 of
+#: themselves on any machine, so such an entry is a cancellation (the friction cancellation of
+#: eq. 16 gives three) whose computed value is rounding, 1e-17 on one CPU and 0 on another.
+ROUNDOFF_ZERO = 1e-12
+
+
+def without_roundoff(value: Array, magnitude: Array) -> Array:
+    """``value`` with each entry at most :data:`ROUNDOFF_ZERO` times ``magnitude`` (the sum of the |terms|
+    that made it) set to exactly 0, so that the sparsity, the generated C and its operation count
+    are the same on every machine.
+
+    Examples
+    --------
+    >>> without_roundoff(np.array([1e-17, 0.5]), np.array([82.8, 1.0])).tolist()
+    [0.0, 0.5]
+    """
+    return np.where(np.abs(value) <= ROUNDOFF_ZERO * magnitude, 0.0, value)
+
+
 def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> FixedGainForm:
     """The LQG of eqs. (10), (11), (16) in fixed-gain form, with x_c the prior x_bar_k (and u_{k-1} when delayed).
 
@@ -79,26 +99,36 @@ def lqg_fixed_gain(design: LQGDesign, *, friction_estimate: bool = False) -> Fix
     x_bar' = A_d x_hat + B_0 u_k + B_1 u_{k-1} and u_{k-1}' = u_k, with u_k the applied
     (saturated) control. Without delay u_{k-1} acts on nothing and is left out, so x_c = x_bar.
     With ``friction_estimate``, the diagnostic row (F_c, F_d) gives T_f hat (in-oz), the
-    friction state of x_hat.
+    friction state of x_hat. Entries that cancel to rounding are exactly 0 (:func:`without_roundoff`);
+    each ``m_`` array is the sum of the |terms| of its namesake.
     """
     p = design.plant
     n = p.Ad.shape[0]
     K, G, C = design.K, design.G, p.C
     I_KC = np.eye(n) - np.outer(K, C)
+    m_I_KC = np.eye(n) + np.abs(np.outer(K, C))
     Hz = K  # x_hat's gain on z
     Hc = -design.error_gain * K  # x_hat's gain on cmd
-    C_c = np.append(-G @ I_KC, -design.previous_control_gain)
-    D_c = np.array([-G @ Hz, -G @ Hc + design.command_gain])
+    g_u, g_c = design.previous_control_gain, design.command_gain
+    C_c = np.append(-G @ I_KC, -g_u)
+    m_C_c = np.append(np.abs(G) @ m_I_KC, abs(g_u))
+    D_c = np.array([-G @ Hz, -G @ Hc + g_c])
+    m_D_c = np.array([np.abs(G) @ np.abs(Hz), np.abs(G) @ np.abs(Hc) + abs(g_c)])
     E_c = np.append(p.B0, 1.0)
-    A_c = np.zeros((n + 1, n + 1))
-    A_c[:n, :n] = p.Ad @ I_KC
-    A_c[:n, n] = p.B1
+    A_c, m_A_c = np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1))
+    A_c[:n, :n], m_A_c[:n, :n] = p.Ad @ I_KC, np.abs(p.Ad) @ m_I_KC
+    A_c[:n, n], m_A_c[:n, n] = p.B1, np.abs(p.B1)
     A_c += np.outer(E_c, C_c)  # x_c' gets E_c u = E_c (u_lin + (u - u_lin))
-    B_c = np.zeros((n + 1, 2))
+    m_A_c += np.outer(np.abs(E_c), m_C_c)
+    B_c, m_B_c = np.zeros((n + 1, 2)), np.zeros((n + 1, 2))
     B_c[:n] = np.column_stack([p.Ad @ Hz, p.Ad @ Hc])
+    m_B_c[:n] = np.column_stack([np.abs(p.Ad) @ np.abs(Hz), np.abs(p.Ad) @ np.abs(Hc)])
     B_c += np.outer(E_c, D_c)
+    m_B_c += np.outer(np.abs(E_c), m_D_c)
+    A_c, B_c = without_roundoff(A_c, m_A_c), without_roundoff(B_c, m_B_c)
+    C_c, D_c = without_roundoff(C_c, m_C_c), without_roundoff(D_c, m_D_c)
     f = p.states.friction
-    F_c = np.append(I_KC[f], 0.0)  # T_f hat = x_hat[friction]
+    F_c = np.append(without_roundoff(I_KC[f], m_I_KC[f]), 0.0)  # T_f hat = x_hat[friction]
     F_d = np.array([Hz[f], Hc[f]])
     m = n + 1 if p.delayed else n
     return FixedGainForm(
