@@ -64,7 +64,12 @@ def test_the_closed_loop_norm_is_gamma(delay, bandwidth_hz):
     assert np.max(np.abs(cl.poles())) < 1.0
     norm = float(control.norm(cl, p="inf"))
     # The controller reaches gamma (its norm is at most gamma), and gamma is the least one to the bisection's tolerance.
-    assert norm <= d.gamma * (1 + 1e-6)
+    # "At most" holds to the synthesis's accuracy: the controller comes from Riccati solutions with a
+    # reciprocal condition number of about 1e-12 here, so it and the norm it reaches are accurate to
+    # about eps / rcond ~ 1e-4, relative (measured: up to 2.6e-6 over gamma on one CPU, -1.9e-6 on
+    # another). python-control's norm is a frequency-response value, so at most the true norm.
+    assert 0.0 < d.riccati_rcond < 1.0
+    assert norm <= d.gamma * (1 + np.finfo(float).eps / d.riccati_rcond)
     assert norm >= d.gamma / (1 + GAMMA_TOLERANCE) ** 2
     # More demanded of S (a higher bandwidth) can only cost gamma.
     harder = design_hinf(sampled_design_plant(s), HinfWeights(**{**w.__dict__, "sensitivity_bandwidth_hz": 2 * bandwidth_hz}),

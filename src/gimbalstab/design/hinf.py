@@ -98,12 +98,18 @@ class HinfDesign:
         K, from y = z (V) to u (V), discrete, same period as the plant.
     saturation
         u_max, V.
+    riccati_rcond
+        The smaller of sb10ad's estimates of the reciprocal condition numbers of its X and Y
+        Riccati equations at ``gamma``. The controller's matrices, and so the closed loop's norm,
+        are accurate to about eps / riccati_rcond relative: near the optimal gamma the Riccati
+        solutions are ill-conditioned (about 1e-12 on the brassboard's weights, so 1e-4).
     """
 
     weights: HinfWeights
     gamma: float
     controller: DiscreteSS
     saturation: float
+    riccati_rcond: float
 
     def form(self) -> FixedGainForm:
         """The controller in the fixed-gain form: input z (the rate error; cmd does not enter), no anti-windup."""
@@ -161,8 +167,9 @@ def generalized_plant(plant: ContinuousSS, w: HinfWeights, *, period: float) -> 
     return ContinuousSS(A=Ag, B=Bg, C=np.array(rows_C), D=np.array(rows_D)), D22
 
 
-def _synthesise(P: ContinuousSS) -> tuple[float, Array, Array, Array, Array]:
-    """The least admissible gamma, to :data:`GAMMA_TOLERANCE`, and its controller: (gamma, A_k, B_k, C_k, D_k).
+def _synthesise(P: ContinuousSS) -> tuple[float, float, Array, Array, Array, Array]:
+    """The least admissible gamma, to :data:`GAMMA_TOLERANCE`, the smaller rcond of its two Riccati
+    equations, and its controller: (gamma, rcond, A_k, B_k, C_k, D_k).
 
     sb10ad's suboptimal synthesis (``job=4``, about a millisecond) at gamma = GAMMA_START / 4^k
     down to :data:`GAMMA_LEAST`, then a bisection in log gamma below the least that succeeded.
@@ -176,13 +183,13 @@ def _synthesise(P: ContinuousSS) -> tuple[float, Array, Array, Array, Array]:
     n, m = P.B.shape
     p = P.C.shape[0]
 
-    def attempt(gamma: float) -> tuple[Array, Array, Array, Array] | None:
+    def attempt(gamma: float) -> tuple[float, Array, Array, Array, Array] | None:
         try:
             out = slycot.sb10ad(n, m, p, 1, 1, gamma, P.A, P.B, P.C, P.D, job=4)
         except SlycotError as e:
             errors.append(e)
             return None
-        return out[1], out[2], out[3], out[4]
+        return float(min(out[9][2], out[9][3])), out[1], out[2], out[3], out[4]  # rcond of X and Y
 
     errors: list[Exception] = []
     scan = GAMMA_START * 0.25 ** np.arange(int(math.log(GAMMA_START / GAMMA_LEAST, 4)) + 1)
@@ -228,7 +235,7 @@ def design_hinf(plant: DiscreteSS, weights: HinfWeights, *, saturation: float) -
         raise DesignError("the plant has a pole at z = -1, which the bilinear map cannot take")
     P, D22 = generalized_plant(inverse_tustin(plant), weights, period=T)
     with one_blas_thread():  # a few states: BLAS threads only wait for a core
-        gamma, Ak, Bk, Ck, Dk = _synthesise(P)
+        gamma, rcond, Ak, Bk, Ck, Dk = _synthesise(P)
     f = 1.0 / (1.0 + D22 * float(Dk[0, 0]))  # K = K_0 (1 + D_22 K_0)^-1
     K_c = ContinuousSS(A=Ak - D22 * f * np.outer(Bk[:, 0], Ck[0]), B=f * Bk, C=f * Ck, D=f * Dk)
     try:
@@ -239,7 +246,7 @@ def design_hinf(plant: DiscreteSS, weights: HinfWeights, *, saturation: float) -
     if not radius < 1.0:  # the Riccati solutions were too ill-conditioned for the maps back
         raise DesignError(f"the H-infinity controller does not stabilise the sampled plant (closed-loop pole radius "
                           f"{radius:.6g}): the synthesis is numerically unreliable at these weights")
-    return HinfDesign(weights=weights, gamma=gamma, controller=K, saturation=saturation)
+    return HinfDesign(weights=weights, gamma=gamma, controller=K, saturation=saturation, riccati_rcond=rcond)
 
 
 def _closed_loop(P: DiscreteSS, K: DiscreteSS) -> Array:
