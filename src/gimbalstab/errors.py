@@ -49,6 +49,14 @@ class DesignError(GimbalstabError, RuntimeError):
     """A design problem has no solution (e.g. a Riccati equation with no stabilising solution)."""
 
 
+class WeightRangeError(ConfigError, DesignError):
+    """A design weight outside its valid range for the plant (``gimbalstab.design.riccati.WEIGHT_RATIO_RANGE``).
+
+    It names its key like any :class:`ConfigError`, and a search that treats a failed design as
+    infeasible (it catches :class:`DesignError`) treats such a weight the same way.
+    """
+
+
 class SimulationError(GimbalstabError, RuntimeError):
     """A simulation could not be run or diverged."""
 

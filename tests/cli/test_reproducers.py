@@ -145,7 +145,7 @@ OPTION_ERRORS = [
     (["tune", "--kp-grid", "x"], "--kp-grid", "must be comma-separated numbers"),
     (["tune", "--train-seed", "101"], "--train-seed", "is among the test seeds"),
     (["design", "--delay-aware", "--ltr", "-1"], "--ltr", "must be >= 0 and finite, found -1.0"),
-    (["design", "--delay-aware", "--ltr", "1e30"], "--ltr", "use a smaller --ltr"),
+    (["design", "--delay-aware", "--ltr", "1e30"], "--ltr", "must lie in [0, 9.13e+11] (in-oz)^2/Hz for this plant"),
     (["design", "--ltr", "1"], "--ltr", "loop-transfer recovery needs --delay-aware"),
 ]
 
@@ -163,6 +163,27 @@ def test_option_errors_name_the_option_before_the_work_starts(tmp_path, capsys, 
     assert message in line
     assert not out.exists()  # nothing made, nothing run
     assert time.monotonic() - started < 10.0
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["design", "--delay-aware", "--ltr", "1e30"],
+     "--ltr: must lie in [0, 9.13e+11] (in-oz)^2/Hz for this plant with estimator.measurement_noise_psd = 5e-07 V^2/Hz, "
+     "found 1e+30: "),
+    (["design", "--config", "{regulator}"], "regulator.control_weight: must lie in [9.5e-22, 287] (rad/s)^2/V^2 for this plant"),
+])
+def test_an_absurd_weight_is_refused_by_its_range_before_any_riccati_solve(tmp_path, capsys, monkeypatch, argv, message):
+    # On the development machine --ltr 1e30 once failed in the solver (exit 2) and designed on another
+    # CPU (exit 0); the range is checked first, on every machine.
+    import scipy.linalg
+
+    def no_solver(*args, **kwargs):
+        raise AssertionError("the Riccati solver ran")
+
+    monkeypatch.setattr(scipy.linalg, "solve_discrete_are", no_solver)
+    argv = [a.replace("{regulator}", toml(tmp_path, "[regulator]\ncontrol_weight = 1e20\n")) for a in argv]
+    code, _, err = run(argv, capsys)
+    assert code == 2
+    assert one_error(err).startswith(f"gimbalstab: error: {message}"), err
 
 
 @pytest.mark.parametrize(

@@ -34,22 +34,6 @@ _CAUSES: dict[str, tuple[tuple[str, ...], str]] = {
         "(the brassboard's is 0.01)",
     ),
 }
-# A Riccati equation that has a solution for the plant (every marginal state reachable and
-# seen) but none that stabilises with these weights: the weights, not the plant, are at fault.
-_WEIGHTS: dict[str, tuple[tuple[str, ...], str]] = {
-    "LQR": (
-        (r"regulator\.",),
-        "the LQR's weights leave the rigid body unseen against the control cost, so it is not stabilised; "
-        "lower regulator.control_weight (the preset's is 1e-07)",
-    ),
-    "Kalman filter": (
-        (r"estimator\.",),
-        "the noise weights leave the friction unreachable (its random walk is too slow against the "
-        "measurement noise for the filter to follow it); raise estimator.process_noise_psd or lower "
-        "estimator.measurement_noise_psd",
-    ),
-}
-_NOT_STABILISED = "does not stabilise the loop"
 _GENERIC = "the plant lies outside what the paper's LQG can be designed for; move the keys back towards the preset"
 _STATE = re.compile(r"mostly in state '([a-z_0-9]+)'")
 
@@ -112,11 +96,11 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
     >>> str(explain_design_error(s, exc)).split(":")[0]
     'gimbal.inertia'
     """
+    if isinstance(exc, ConfigError):  # a weight out of its valid range (WeightRangeError) names its key
+        return _weight_out_of_range(scenario, exc)
     match = _STATE.search(str(exc))
     state = match.group(1) if match else ""
     involved, advice = _CAUSES.get("mode" if state.startswith("mode") else state, ((), _GENERIC))
-    if _NOT_STABILISED in str(exc):
-        involved, advice = next((v for k, v in _WEIGHTS.items() if str(exc).startswith(k)), (involved, advice))
     changed = changed_keys(scenario)
     named = [k for k in changed if any(re.match(pattern, k) for pattern in involved)] or list(changed)
     values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in named if k in changed)
@@ -127,6 +111,19 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
         + f": {advice}",
         key=", ".join(named) or None,
     )
+
+
+def _weight_out_of_range(scenario: Scenario, exc: ConfigError) -> ConfigError:
+    """A design weight outside its valid range: as it is when the user set the weight; when the weight is
+    the preset's, the plant keys that moved its range are named, with the weight's message."""
+    changed = changed_keys(scenario)
+    weights = [k.strip() for k in (exc.key or "").split(",")]
+    plant = [k for k in changed if not k.startswith(("estimator.", "regulator."))]
+    if any(k in changed for k in weights) or not plant:
+        return exc
+    values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in plant)
+    return ConfigError(f"with {values}, the preset's design weights leave their valid range for this plant: "
+                       f"{exc.key}: {exc.message}; set them for this plant", key=", ".join(plant))
 
 
 @contextmanager

@@ -160,14 +160,18 @@ def design(
         return
     if ltr != 0.0 and not delay_aware:
         raise ConfigError("loop-transfer recovery needs --delay-aware", key="--ltr")
-    d = designed(s)  # a plant no LQG can be designed for is explained in the plant's keys
-    if delay_aware:
+    if not delay_aware:
+        d = designed(s)  # a plant no LQG can be designed for is explained in the plant's keys
+    else:
         with option_keys(input_noise_psd="--ltr"):
             try:
                 d = design_scenario(s, delay_aware=True, input_noise_psd=ltr)
+            except ConfigError:  # a weight out of its valid range says so itself, naming --ltr
+                raise
             except DesignError as exc:
                 if ltr == 0.0:
                     raise explain_design_error(s, exc) from None
+                designed(s)  # a plant no LQG can be designed for is explained in the plant's keys
                 raise ConfigError(
                     f"no stabilising delay-aware design with this loop-transfer recovery, found {ltr:g}; "
                     "use a smaller --ltr (0 recovers nothing)",

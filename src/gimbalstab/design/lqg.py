@@ -31,8 +31,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gimbalstab.design.riccati import solve_dare
-from gimbalstab.errors import ConfigError
+from gimbalstab.design.riccati import WEIGHT_RATIO_RANGE, solve_dare, weight_ratio
+from gimbalstab.errors import ConfigError, WeightRangeError
 from gimbalstab.model.lti import delay_lag, delayed_zoh, with_past_controls, zoh
 from gimbalstab.model.plant import GimbalModel, StateMap, scenario_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
@@ -89,11 +89,75 @@ def discretize_model(
         Dt = d.B[:, 0] / model.torque_gain
         Qd = Qd + np.outer(Dt, Dt) * (input_noise_psd / period)
     Rd = estimator.measurement_noise_psd / period  # v_k ~ (0, R/T)
+    _check_noise_weights(d.A, model.C, Dd=Dd, Dt=d.B[:, 0] / model.torque_gain, estimator=estimator,
+                         input_noise_psd=input_noise_psd)
     p = DiscretePlantModel(
         Ad=d.A.copy(), B0=B_0[:, 0].copy(), B1=B_1[:, 0].copy(), Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd,
         period=period, delay=delay, states=model.states,
     )
     return p if lag == 0 else _with_past_controls(p, lag)
+
+
+def _range_text(low: float, high: float, unit: str) -> str:
+    return f"[{low:.3g}, {high:.3g}] {unit}"
+
+
+_WHY = (f"outside it the ratio of the Riccati problem's weights in the plant's own units leaves "
+        f"[{WEIGHT_RATIO_RANGE[0]:.2g}, {WEIGHT_RATIO_RANGE[1]:.2g}], where the solution is decided by rounding "
+        "(docs/model.md, valid weights)")
+
+
+def _check_noise_weights(Ad: Array, C: Array, *, Dd: Array, Dt: Array, estimator: EstimatorParams,
+                         input_noise_psd: float) -> None:
+    """Refuse, before the Kalman filter's Riccati equation, a Q / R or an LTR weight outside its valid range.
+
+    The filter depends on Q and R only through Q / R, and on the LTR weight through q / R: each
+    times what one sample of its noise shows at the gyro (:func:`weight_ratio`) must lie in
+    :data:`~gimbalstab.design.riccati.WEIGHT_RATIO_RANGE`.
+
+    Raises
+    ------
+    WeightRangeError
+        Naming ``estimator.process_noise_psd, estimator.measurement_noise_psd`` or ``input_noise_psd``.
+    """
+    lo, hi = WEIGHT_RATIO_RANGE
+    Q, R = estimator.process_noise_psd, estimator.measurement_noise_psd
+    per_ratio = weight_ratio(Ad, Dd, np.outer(C, C))  # what Q / R = 1 would give
+    if not lo <= per_ratio * Q / R <= hi:
+        raise WeightRangeError(
+            f"Q / R must lie in {_range_text(lo / per_ratio, hi / per_ratio, '(in-oz)^2/s per V^2/Hz')} for this "
+            f"plant, found {Q:g} / {R:g} = {Q / R:.3g}: {_WHY}",
+            key="estimator.process_noise_psd, estimator.measurement_noise_psd",
+        )
+    per_ltr = weight_ratio(Ad, Dt, np.outer(C, C)) / R  # what q = 1 (in-oz)^2/Hz would give
+    if input_noise_psd > hi / per_ltr:  # a weight below the range adds nothing: only its top is checked
+        raise WeightRangeError(
+            f"must lie in {_range_text(0.0, hi / per_ltr, '(in-oz)^2/Hz')} for this plant with "
+            f"estimator.measurement_noise_psd = {R:g} V^2/Hz, found {input_noise_psd:g}: {_WHY}",
+            key="input_noise_psd",
+        )
+
+
+def _check_control_weight(A_v: Array, B_r: Array, Q_r: Array, Ru: float, *, control_weight: float) -> None:
+    """Refuse, before the LQR's Riccati equation, an R_u outside its valid range for the plant.
+
+    ``Ru`` is the weight the LQR sees (R_u, scaled when the cost low-passes u); the ratio of the cost
+    that one sample of u shows to Ru (:func:`weight_ratio`) must lie in
+    :data:`~gimbalstab.design.riccati.WEIGHT_RATIO_RANGE`.
+
+    Raises
+    ------
+    WeightRangeError
+        Naming ``regulator.control_weight``.
+    """
+    lo, hi = WEIGHT_RATIO_RANGE
+    per_weight = weight_ratio(A_v, B_r, Q_r) * control_weight / Ru  # the ratio at R_u = 1
+    if not lo <= per_weight / control_weight <= hi:
+        raise WeightRangeError(
+            f"must lie in {_range_text(per_weight / hi, per_weight / lo, '(rad/s)^2/V^2')} for this plant, "
+            f"found {control_weight:g}: {_WHY}",
+            key="regulator.control_weight",
+        )
 
 
 def _with_past_controls(p: DiscretePlantModel, lag: int) -> DiscretePlantModel:
@@ -318,7 +382,6 @@ def design_lqg(
     if f_u > 0.0 and not (p.delayed or p.states.past_controls):
         p = _with_previous_control(p)
     sm = p.states  # the model's, with any past controls appended
-    K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
 
     # LQR with cost x1^2 + w_m x_m^2 + R_u u^2 (eq. 14, docs/model.md; x_m the modes' rate, w_m = 0 in
     # the paper), on the regulated states (and u_{k-1}).
@@ -336,6 +399,8 @@ def design_lqg(
     A_v = A_r + a * np.outer(B_r, e)
     names = [sm.names[i] for i in r] + (["previous_control"] if p.delayed else [])
     what = "LQR on the rigid body and modes" + (" and u_k-1" if p.delayed else "")
+    _check_control_weight(A_v, B_r, Q_r, float(Ru[0, 0]), control_weight=regulator.control_weight)  # before either solver
+    K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
     S = solve_dare(A_v, B_r[:, None], Q_r, Ru, what=what, state_names=names)
     L = np.linalg.solve(B_r[None, :] @ S @ B_r[:, None] + Ru, B_r[None, :] @ S @ A_v)[0] - a * e  # eq. (13)
 

@@ -11,6 +11,36 @@ from gimbalstab.errors import DesignError
 
 Array = np.ndarray
 
+#: The range of :func:`weight_ratio` over which a design's weights are valid: sqrt(eps) to 1 / eps
+#: (1.5e-8 to 4.5e15). Below it, a marginal pole (the rigid body's, the random-walk friction's, both
+#: at 1) is moved by about sqrt(ratio) < 1.2e-4: within four digits of the sqrt(eps) to which a
+#: repeated eigenvalue at 1 is computed. Above it, the problem's other weight is smaller than the
+#: rounding of this one and is lost. Where the Riccati solver fails out there depends on the CPU
+#: (on the brassboard, from ratios of 1e-17 and 1e23); inside the range it does not (docs/model.md).
+WEIGHT_RATIO_RANGE = (float(np.sqrt(np.finfo(float).eps)), float(1.0 / np.finfo(float).eps))
+
+
+def weight_ratio(A: Array, b: Array, M: Array) -> float:
+    """max over k = 1..n of (A^(k-1) b)' M (A^(k-1) b), n = A's order.
+
+    What one sample of a unit input b shows in the weighted output x' M x over the next n samples,
+    at its largest: divided by the weight on the input (the LQR's R_u), or with b a noise input and
+    M = C'C divided by the measurement noise's variance (the Kalman filter's R_d), it is the
+    dimensionless ratio of a Riccati problem's two weights in the plant's own units, which alone
+    (not the weights' sizes) decides the solution's numerics.
+
+    Examples
+    --------
+    >>> round(weight_ratio(np.array([[1.0]]), np.array([0.5]), np.eye(1)), 6)  # an integrator: 0.5^2
+    0.25
+    """
+    v = np.asarray(b, float).copy()
+    best = 0.0
+    for _ in range(A.shape[0]):
+        best = max(best, float(v @ M @ v))
+        v = A @ v
+    return best
+
 
 def _unit_circle_defects(A: Array, B: Array, *, tol: float = 1e-9) -> list[tuple[complex, Array]]:
     """Eigenvalues with |lambda| >= 1 that B cannot move (PBH test).
