@@ -50,7 +50,15 @@ def genuine(L: Loop, freqs_rad_s: np.ndarray, values: np.ndarray, *, phase: bool
     """python-control's crossings at which L really is real-negative (phase) or of unit modulus (gain)."""
     f = np.asarray(freqs_rad_s) / (2 * np.pi)
     r = L.response(f)
-    ok = (np.abs(r.imag) < 1e-4 * np.abs(r)) & (r.real < 0) if phase else np.abs(np.abs(r) - 1) < 1e-4
+    if phase:
+        # A crossing of the negative real axis: Im L changes sign across it. Near DC the LQG's loop is a
+        # double integrator (the rigid body, the friction estimate), whose phase tends to -180 deg from
+        # above without crossing (-179.994 deg at 3 mHz); python-control's root finding there can report
+        # a crossing that is not one.
+        below, above = L.response(f * (1 - 1e-3)), L.response(f * (1 + 1e-3))
+        ok = (np.abs(r.imag) < 1e-4 * np.abs(r)) & (r.real < 0) & (np.sign(below.imag) != np.sign(above.imag))
+    else:
+        ok = np.abs(np.abs(r) - 1) < 1e-4
     ok &= f > 1e-3  # our grid starts at 1 mHz
     return f[ok], np.asarray(values)[ok]
 

@@ -72,9 +72,6 @@ def test_the_fig8_row_follows_step_rate(tmp_path, capsys):
     [
         ("[gimbal]\nmode_damping = 0.0\n", "gimbal.modes[0].damping", "give the mode its measured damping ratio"),
         ("[gimbal]\ninertia = 1e12\n", "gimbal.inertia", "use a smaller gimbal.inertia"),
-        # a run short enough to fit in memory at this period (a 20 s one is refused before the design)
-        ("[sampling]\nperiod = 1e-9\n[simulation]\nduration = 1e-3\ndiscard = 1e-4\nstep_duration = 1e-5\n",
-         "sampling.period", "or a longer sampling.period"),
     ],
 )
 @pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
@@ -88,6 +85,24 @@ def test_a_plant_the_lqg_cannot_be_designed_for_names_its_keys(tmp_path, capsys,
     assert line.startswith(f"gimbalstab: error: {key}: the paper's LQG cannot be designed for this plant")
     assert advice in line
     assert "Riccati" not in line and "eq. (16)" not in line  # no advice meant for a developer
+
+
+@pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
+def test_a_plant_that_moves_the_preset_weights_out_of_their_range_names_its_keys(tmp_path, capsys, command):
+    # At a period of 1 ns one sample of friction noise shows nothing at the gyro: the preset's Q / R
+    # falls out of its valid range for this plant. A run short enough to fit in memory at this period
+    # (a 20 s one is refused before the design); the simulation keys are not the plant's.
+    text = "[sampling]\nperiod = 1e-9\n[simulation]\nduration = 1e-3\ndiscard = 1e-4\nstep_duration = 1e-5\n"
+    argv = [*command, "--config", toml(tmp_path, text)]
+    if command == ["codegen"]:
+        argv += ["--out", str(tmp_path / "c")]
+    code, _, err = run(argv, capsys)
+    assert code == 2
+    line = one_error(err)
+    assert line.startswith("gimbalstab: error: sampling.period: with sampling.period = 1e-09 (preset 0.0025), the "
+                           "preset's design weights leave their valid range for this plant: "
+                           "estimator.process_noise_psd, estimator.measurement_noise_psd: Q / R must lie in [4.45e+48, "), line
+    assert "Riccati" not in line and "simulation." not in line
 
 
 def test_only_the_involved_keys_are_named_when_others_changed_too(tmp_path, capsys):

@@ -113,12 +113,15 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
     )
 
 
+_PLANT_KEYS = ("gimbal.", "gyro.", "actuator.", "sampling.period", "sampling.delay")  # what the plant hash covers
+
+
 def _weight_out_of_range(scenario: Scenario, exc: ConfigError) -> ConfigError:
     """A design weight outside its valid range: as it is when the user set the weight; when the weight is
     the preset's, the plant keys that moved its range are named, with the weight's message."""
     changed = changed_keys(scenario)
     weights = [k.strip() for k in (exc.key or "").split(",")]
-    plant = [k for k in changed if not k.startswith(("estimator.", "regulator."))]
+    plant = [k for k in changed if k.startswith(_PLANT_KEYS)]
     if any(k in changed for k in weights) or not plant:
         return exc
     values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in plant)

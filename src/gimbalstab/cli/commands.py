@@ -31,7 +31,7 @@ from gimbalstab.controllers import Controller, NoControl, PaperLQG
 from gimbalstab.analysis import linear_loop_check
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, design_scenario
-from gimbalstab.errors import ConfigError, ConfigWarning, DesignError
+from gimbalstab.errors import ConfigError, ConfigWarning, DesignError, WeightRangeError
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
@@ -166,8 +166,10 @@ def design(
         with option_keys(input_noise_psd="--ltr"):
             try:
                 d = design_scenario(s, delay_aware=True, input_noise_psd=ltr)
-            except ConfigError:  # a weight out of its valid range says so itself, naming --ltr
-                raise
+            except WeightRangeError as exc:  # out of its valid range: --ltr by option_keys, a config's weight explained
+                if exc.key == "input_noise_psd":
+                    raise
+                raise explain_design_error(s, exc) from None
             except DesignError as exc:
                 if ltr == 0.0:
                     raise explain_design_error(s, exc) from None

@@ -102,8 +102,8 @@ def _range_text(low: float, high: float, unit: str) -> str:
     return f"[{low:.3g}, {high:.3g}] {unit}"
 
 
-_WHY = (f"outside it the ratio of the Riccati problem's weights in the plant's own units leaves "
-        f"[{WEIGHT_RATIO_RANGE[0]:.2g}, {WEIGHT_RATIO_RANGE[1]:.2g}], where the solution is decided by rounding "
+_WHY = (f"outside it the weights' ratio in the plant's own units leaves "
+        f"[{WEIGHT_RATIO_RANGE[0]:.2g}, {WEIGHT_RATIO_RANGE[1]:.2g}], where the design is decided by rounding "
         "(docs/model.md, valid weights)")
 
 
