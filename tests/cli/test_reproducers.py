@@ -67,42 +67,35 @@ def test_the_fig8_row_follows_step_rate(tmp_path, capsys):
     assert "holds" in row  # a measured response: the LQG follows a small negative step too
 
 
+CANNOT = "the paper's LQG cannot be designed for this plant"
+
+
 @pytest.mark.parametrize(
-    ("text", "key", "advice"),
+    ("text", "start", "advice"),
     [
-        ("[gimbal]\nmode_damping = 0.0\n", "gimbal.modes[0].damping", "give the mode its measured damping ratio"),
-        ("[gimbal]\ninertia = 1e12\n", "gimbal.inertia", "use a smaller gimbal.inertia"),
+        ("[gimbal]\nmode_damping = 0.0\n", f"gimbal.modes[0].damping: {CANNOT}", "give the mode its measured damping ratio"),
+        ("[gimbal]\ninertia = 1e12\n", f"gimbal.inertia: {CANNOT}", "use a smaller gimbal.inertia"),
+        # At a period of 1 ns one sample of friction noise shows nothing at the gyro: the preset's Q / R
+        # leaves its valid range for this plant. A run short enough to fit in memory at this period (a
+        # 20 s one is refused before the design); the simulation keys are not the plant's.
+        ("[sampling]\nperiod = 1e-9\n[simulation]\nduration = 1e-3\ndiscard = 1e-4\nstep_duration = 1e-5\n",
+         "sampling.period: with sampling.period = 1e-09 (preset 0.0025), the preset's design weights leave their "
+         "valid range for this plant: estimator.process_noise_psd, estimator.measurement_noise_psd: Q / R must lie "
+         "in [4.45e+48, ", "set them for this plant"),
     ],
 )
 @pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
-def test_a_plant_the_lqg_cannot_be_designed_for_names_its_keys(tmp_path, capsys, text, key, advice, command):
+def test_a_plant_the_lqg_cannot_be_designed_for_names_its_keys(tmp_path, capsys, text, start, advice, command):
     argv = [*command, "--config", toml(tmp_path, text)]
     if command == ["codegen"]:
         argv += ["--out", str(tmp_path / "c")]
     code, _, err = run(argv, capsys)
     assert code == 2
     line = one_error(err)
-    assert line.startswith(f"gimbalstab: error: {key}: the paper's LQG cannot be designed for this plant")
+    assert line.startswith(f"gimbalstab: error: {start}"), line
     assert advice in line
     assert "Riccati" not in line and "eq. (16)" not in line  # no advice meant for a developer
-
-
-@pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
-def test_a_plant_that_moves_the_preset_weights_out_of_their_range_names_its_keys(tmp_path, capsys, command):
-    # At a period of 1 ns one sample of friction noise shows nothing at the gyro: the preset's Q / R
-    # falls out of its valid range for this plant. A run short enough to fit in memory at this period
-    # (a 20 s one is refused before the design); the simulation keys are not the plant's.
-    text = "[sampling]\nperiod = 1e-9\n[simulation]\nduration = 1e-3\ndiscard = 1e-4\nstep_duration = 1e-5\n"
-    argv = [*command, "--config", toml(tmp_path, text)]
-    if command == ["codegen"]:
-        argv += ["--out", str(tmp_path / "c")]
-    code, _, err = run(argv, capsys)
-    assert code == 2
-    line = one_error(err)
-    assert line.startswith("gimbalstab: error: sampling.period: with sampling.period = 1e-09 (preset 0.0025), the "
-                           "preset's design weights leave their valid range for this plant: "
-                           "estimator.process_noise_psd, estimator.measurement_noise_psd: Q / R must lie in [4.45e+48, "), line
-    assert "Riccati" not in line and "simulation." not in line
+    assert "simulation." not in line
 
 
 def test_only_the_involved_keys_are_named_when_others_changed_too(tmp_path, capsys):
