@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -117,3 +118,36 @@ def test_the_fit_model_puts_the_friction_damper_at_the_bearing_behind_an_electri
     sampled = control.sample_system(control.series(lag, damped), lagged.sampling.period, method="zoh")
     z = np.squeeze(control.frequency_response(sampled, 2 * np.pi * f).complex) * (-m.error_gain * m.scale_factor)
     np.testing.assert_allclose(st.response(theta, f), z, rtol=1e-8)
+
+
+def test_a_linear_fit_reports_the_inverse_fisher_information() -> None:
+    """With no modes and no damper the model is b_0 g(f), linear in b_0: its variance is 1 / F exactly.
+
+    The FRF's noise is complex with E |n|^2 = sigma^2, so each of its parts has variance sigma^2 / 2 and
+    the Fisher information of b_0 is F = sum 2 |g|^2 / sigma^2. On noise-free data chi^2 = 0 and the
+    fit's scale is 1, so its standard error must be F^(-1/2); on noisy data the spread of b_0 over
+    draws must be too, within the spread of a standard deviation estimated from 400 draws (1 / sqrt(800)).
+    """
+    s = load()
+    st = PlantStructure(scenario=s, modes=0, friction_damping=False)
+    b0 = s.actuator.torque_gain / s.gimbal.inertia
+    clean = synthetic(st, np.array([b0]), rel_noise=0.0)
+    sigma = 0.02 * np.abs(clean.response)  # 2 % of |G| at every line
+    clean = dataclasses.replace(clean, sigma=sigma)
+    g = st.response(np.array([1.0]), clean.frequency_hz)
+    fisher_se = 1.0 / np.sqrt(np.sum(2.0 * np.abs(g) ** 2 / sigma**2))
+    fit = identify(clean, scenario=s, modes=0, friction_damping=False).fit
+    assert fit.theta[0] == pytest.approx(b0, rel=1e-9)
+    assert fit.standard_errors[0] == pytest.approx(fisher_se, rel=1e-6)
+    rng = np.random.default_rng(11)
+    draws, errors = 400, []
+    for _ in range(draws):
+        noise = sigma / np.sqrt(2.0) * (rng.standard_normal(len(g)) + 1j * rng.standard_normal(len(g)))
+        f = identify(dataclasses.replace(clean, response=clean.response + noise), scenario=s, modes=0,
+                     friction_damping=False).fit
+        errors.append((f.theta[0] - b0, f.standard_errors[0]))
+    e, se = np.array(errors).T
+    assert np.std(e) / fisher_se == pytest.approx(1.0, abs=4.0 / np.sqrt(2 * draws))
+    # The scale is max(1, chi^2 / dof): never below 1 / F, to the finite-difference Jacobian's accuracy.
+    assert np.all(se >= fisher_se * (1 - 1e-6))
+    assert np.mean((e / se) ** 2) == pytest.approx(1.0, abs=4.0 * np.sqrt(2.0 / draws))

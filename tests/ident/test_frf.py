@@ -79,3 +79,28 @@ def test_an_excitation_lost_in_noise_is_an_error() -> None:
     with pytest.raises(ConfigError, match="coherence of z with the excitation is below 0.5") as info:
         estimate_frf(r=r, u=u, z=z, period=T, samples_per_period=200, band_hz=(5.0, 400.0))
     assert info.value.key == "coherence"
+
+
+def test_sigma_is_calibrated_with_few_averages() -> None:
+    """E |G_hat - G|^2 / sigma^2 = 1 exactly, for any number of averages n_d (here 5).
+
+    The error is complex Gaussian of variance s^2 (chi^2_2 / 2 of it), and S_ee is s^2 n_d times a
+    chi^2 of 2 (n_d - 1) degrees of freedom over 2 n_d, independent of it; with n_d - 2 in sigma,
+    the ratio is F-distributed with mean 2 (n_d - 2) / (2 (n_d - 1) - 2) = 1 and variance
+    E[X^2] E[(2 (n_d - 2) / chi^2)^2] - 1 = 2 * 36 / 24 - 1 = 2 at n_d = 5. Over 20 seeds of 80
+    lines the mean is 1 to within 4 standard errors, 4 sqrt(2 / 1600) = 0.14: n_d - 1 in sigma
+    (mean 0.75) or n_d (0.6) is far outside.
+
+    This holds where the noise in u is small against the excitation (coherence 0.99 here). Under
+    feedback u carries the noise too, and the indirect estimate's error then grows with |U_bar / U_0|^2:
+    at this loop's noise of 0.5 (coherence 0.22) and 5 averages the mean is 1.36, at 0.2 (0.39) 1.08.
+    """
+    ratios = []
+    for seed in range(20):
+        r, u, z = closed_loop(periods=13, noise=0.01, seed=100 + seed)  # 8 periods of transient, 5 averaged
+        est = estimate_frf(r=r, u=u, z=z, period=T, samples_per_period=200, band_hz=(5.0, 400.0), check_coherence=False)
+        assert est.averages == 5
+        ratios.append(np.abs(est.response - true_response(est.frequency_hz)) ** 2 / est.sigma**2)
+    ratio = np.concatenate(ratios)
+    assert len(ratio) == 1600
+    assert abs(ratio.mean() - 1.0) < 4.0 * np.sqrt(2.0 / len(ratio)), ratio.mean()
