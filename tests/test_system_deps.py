@@ -76,13 +76,13 @@ def test_as_root_it_installs_what_is_missing_and_only_that(tmp_path: Path) -> No
     bin_ = fake_path(tmp_path, have={"make"}, uid=0)
     r = run(bin_, tmp_path)
     assert r.returncode == 0, r.stderr
-    assert apt_calls(tmp_path) == ["update -qq", "install -y -qq gcc chromium"]
+    assert apt_calls(tmp_path) == ["update -qq", "install -y -qq gcc libc6-dev chromium"]
     assert (bin_ / "cc").exists() and (bin_ / "chromium").exists()
     assert r.stderr.splitlines() == [
-        "system-deps: installing gcc for the codegen tests, which compile the generated C, "
+        "system-deps: installing gcc and libc6-dev for the codegen tests, which compile the generated C, "
         "chromium for the report's browser tests with apt-get"]
     again = run(bin_, tmp_path)  # now all there: a second run does nothing
-    assert again.returncode == 0 and apt_calls(tmp_path) == ["update -qq", "install -y -qq gcc chromium"]
+    assert again.returncode == 0 and apt_calls(tmp_path) == ["update -qq", "install -y -qq gcc libc6-dev chromium"]
 
 
 def test_without_root_it_stops_with_one_line_saying_how(tmp_path: Path) -> None:
@@ -100,8 +100,8 @@ def test_root_without_apt_get_is_told_the_packages(tmp_path: Path) -> None:
     r = run(bin_, tmp_path)
     assert r.returncode == 1
     (line,) = r.stderr.splitlines()
-    assert line.startswith("system-deps: error: make test needs gcc for the codegen tests")
-    assert "this system's package manager (on Debian: apt-get update && apt-get install -y gcc)" in line
+    assert line.startswith("system-deps: error: make test needs gcc and libc6-dev for the codegen tests")
+    assert "this system's package manager (on Debian: apt-get update && apt-get install -y gcc libc6-dev)" in line
 
 
 @pytest.mark.parametrize(("env", "says"), [({"FAKE_APT_FAILS": "1"}, "apt-get could not install chromium"),
@@ -114,12 +114,18 @@ def test_a_failed_install_is_one_line_and_exit_1(tmp_path: Path, env: dict[str, 
     assert says in line
 
 
-def test_the_browser_the_tests_are_pointed_at_counts(tmp_path: Path) -> None:
-    bin_ = fake_path(tmp_path, have={"make", "cc"}, uid=1000)
+def test_the_browser_and_compiler_the_tests_are_pointed_at_count(tmp_path: Path) -> None:
+    bin_ = fake_path(tmp_path, have={"make", "cc", "my-browser"}, uid=1000)
     browser = tmp_path / "my-chromium"
     _executable(browser, "#!/bin/false\n")
     assert run(bin_, tmp_path, GIMBALSTAB_CHROMIUM=str(browser)).returncode == 0
+    assert run(bin_, tmp_path, GIMBALSTAB_CHROMIUM="my-browser").returncode == 0  # a command, as the tests take it
     assert run(bin_, tmp_path, GIMBALSTAB_CHROMIUM=str(tmp_path / "absent")).returncode == 1
+    assert run(bin_, tmp_path, GIMBALSTAB_CHROMIUM=str(tmp_path)).returncode == 1  # a directory is no browser
+    (tmp_path / "x").mkdir()
+    without_cc = fake_path(tmp_path / "x", have={"make", "chromium", "clang"}, uid=1000)
+    assert run(without_cc, tmp_path, CC="clang -std=c99").returncode == 0  # $CC, as the tests compile with it
+    assert run(without_cc, tmp_path).returncode == 1
 
 
 def test_make_test_and_ci_run_go_through_the_script_first() -> None:

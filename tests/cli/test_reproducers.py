@@ -75,13 +75,13 @@ CANNOT = "the paper's LQG cannot be designed for this plant"
     [
         ("[gimbal]\nmode_damping = 0.0\n", f"gimbal.modes[0].damping: {CANNOT}", "give the mode its measured damping ratio"),
         ("[gimbal]\ninertia = 1e12\n", f"gimbal.inertia: {CANNOT}", "use a smaller gimbal.inertia"),
-        # At a period of 1 ns one sample of friction noise shows nothing at the gyro: the preset's Q / R
-        # leaves its valid range for this plant. A run short enough to fit in memory at this period (a
-        # 20 s one is refused before the design); the simulation keys are not the plant's.
+        # At a period of 1 ns one sample of u barely moves the LOS rate: the preset's R_u leaves its valid
+        # range for this plant. A run short enough to fit in memory at this period (a 20 s one is
+        # refused before the design); the simulation keys are not the plant's.
         ("[sampling]\nperiod = 1e-9\n[simulation]\nduration = 1e-3\ndiscard = 1e-4\nstep_duration = 1e-5\n",
          "sampling.period: with sampling.period = 1e-09 (preset 0.0025), the preset's design weights leave their "
-         "valid range for this plant: estimator.process_noise_psd, estimator.measurement_noise_psd: Q / R must lie "
-         "in [4.45e+48, ", "set them for this plant"),
+         "valid range for this plant: regulator.control_weight: must lie in [1.81e-32, 3.67e-09] (rad/s)^2/V^2",
+         "set them for this plant"),
     ],
 )
 @pytest.mark.parametrize("command", [["design"], ["design", "--delay-aware"], ["simulate"], ["codegen"]])
@@ -153,7 +153,7 @@ OPTION_ERRORS = [
     (["tune", "--kp-grid", "x"], "--kp-grid", "must be comma-separated numbers"),
     (["tune", "--train-seed", "101"], "--train-seed", "is among the test seeds"),
     (["design", "--delay-aware", "--ltr", "-1"], "--ltr", "must be >= 0 and finite, found -1.0"),
-    (["design", "--delay-aware", "--ltr", "1e30"], "--ltr", "must lie in [0, 9.13e+11] (in-oz)^2/Hz for this plant"),
+    (["design", "--delay-aware", "--ltr", "1e30"], "--ltr", "must lie in [0, 9.13e+07] (in-oz)^2/Hz for this plant"),
     (["design", "--ltr", "1"], "--ltr", "loop-transfer recovery needs --delay-aware"),
 ]
 
@@ -175,9 +175,9 @@ def test_option_errors_name_the_option_before_the_work_starts(tmp_path, capsys, 
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["design", "--delay-aware", "--ltr", "1e30"],
-     "--ltr: must lie in [0, 9.13e+11] (in-oz)^2/Hz for this plant with estimator.measurement_noise_psd = 5e-07 V^2/Hz, "
-     "found 1e+30: "),
-    (["design", "--config", "{regulator}"], "regulator.control_weight: must lie in [9.5e-22, 287] (rad/s)^2/V^2 for this plant"),
+     "--ltr: must lie in [0, 9.13e+07] (in-oz)^2/Hz for this plant with estimator.process_noise_psd = 250 (in-oz)^2/s "
+     "and measurement_noise_psd = 5e-07 V^2/Hz, found 1e+30: "),
+    (["design", "--config", "{regulator}"], "regulator.control_weight: must lie in [1.15e-17, 2.33e+06] (rad/s)^2/V^2 for this plant"),
 ])
 def test_an_absurd_weight_is_refused_by_its_range_before_any_riccati_solve(tmp_path, capsys, monkeypatch, argv, message):
     # On the development machine --ltr 1e30 once failed in the solver (exit 2) and designed on another

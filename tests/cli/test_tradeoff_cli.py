@@ -40,9 +40,9 @@ def test_bad_tradeoff_arguments(tmp_path, capsys, argv, match):
     ("toml", "match"),
     [
         ("[regulator]\ncontrol_weight = 1e20\n",
-         r"^regulator\.control_weight: must lie in \[9\.5e-22, 287\] \(rad/s\)\^2/V\^2 for this plant, found 1e\+20: "),
+         r"^regulator\.control_weight: must lie in \[1\.15e-17, 2\.33e\+06\] \(rad/s\)\^2/V\^2 for this plant, found 1e\+20: "),
         ("[estimator]\nprocess_noise_psd = 1e-50\n",
-         r"^estimator\.process_noise_psd, estimator\.measurement_noise_psd: Q / R must lie in \[0\.105, 3\.17e\+22\] "),
+         r"^estimator\.process_noise_psd, estimator\.measurement_noise_psd: Q / R must lie in \[1\.56e-05, 3\.17e\+18\] "),
     ],
 )
 def test_weights_outside_their_valid_range_are_refused(tmp_path, capsys, toml, match):

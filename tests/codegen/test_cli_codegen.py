@@ -212,9 +212,10 @@ def test_the_monitor_keys_reach_the_lqg_and_the_pi_notch_has_no_monitor(tmp_path
 def test_the_same_input_gives_the_same_c_under_another_instruction_selection(tmp_path: Path, capsys, source: str) -> None:
     """The C and its count from this process, and from one with numba's generic CPU and one BLAS thread.
 
-    Which gains are zero is decided from the design (gimbalstab.design.fixed_gain.without_roundoff),
-    so the count cannot follow a CPU's rounding. Across BLAS kernels a config's gains still differ in
-    their last digits (docs/testing.md); a design file fixes them, and gives the same bytes anywhere.
+    The C depends on neither, nor on the process (hash seeds, the order of work). This does not change
+    the BLAS kernel: that the zeros, and so the count, do not follow a kernel's rounding is tested by
+    jittering the design (tests/design/test_fixed_gain.py). Across BLAS kernels a config's gains still
+    differ in their last digits (docs/testing.md); a design file fixes them.
     """
     import os
     import subprocess

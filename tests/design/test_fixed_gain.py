@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
 
+from gimbalstab.codegen import step_cost
+from gimbalstab.config import load_scenario
 from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.fixed_gain import ROUNDOFF_ZERO, without_roundoff
+from gimbalstab.errors import ConfigWarning
+from gimbalstab.params import Scenario
 from tests._helpers import load
+from tests._plants import TWO_MODE, two_mode
+
+LTI_EXAMPLE = TWO_MODE.parent / "lti_plant.toml"
 
 #: How far another CPU's BLAS moves the design's gains, relative: measured between OpenBLAS's Haswell,
 #: SkylakeX, Sandybridge and Prescott kernels on the brassboard, K and G differed by up to 1.7e-14.
@@ -18,14 +26,24 @@ MATRICES = ("A_c", "B_c", "C_c", "D_c", "E_c", "F_c", "F_d")
 
 
 def designs() -> dict[str, LQGDesign]:
+    """Designs whose forms hold cancellations: the friction column of each (eq. 16)."""
     return {
         "brassboard": design_scenario(load()),
-        "delay T, LTR 100": design_scenario(load({"sampling": {"delay": 0.0025}}), delay_aware=True, input_noise_psd=100.0),
-        "two modes, friction decay 5/s": design_scenario(load({"gimbal": {"modes": [
-            {"frequency_hz": 140.0, "damping": 0.01, "modal_gain": -0.02},
-            {"frequency_hz": 330.0, "damping": 0.02, "modal_gain": 0.01}]}, "sampling": {"period": 0.001},
-            "estimator": {"friction_time_constant": 0.2}})),
+        "two modes at 1 kHz": design_scenario(two_mode()),
+        "LTI plant": design_scenario(_lti_example()),
     }
+
+
+def _lti_example() -> Scenario:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)  # its mode near Nyquist, as the brassboard's
+        return load_scenario(config=LTI_EXAMPLE)
+
+
+def raw_A_c(d: LQGDesign) -> np.ndarray:
+    """A_c of an undelayed design as computed, before the rounding is told from the zeros."""
+    p, I_KC = d.plant, np.eye(len(d.K)) - np.outer(d.K, d.plant.C)
+    return p.Ad @ I_KC + np.outer(p.B0, -d.G @ I_KC)
 
 
 def jittered(d: LQGDesign, rng: np.random.Generator) -> LQGDesign:
@@ -43,9 +61,14 @@ def test_the_zero_pattern_is_the_same_on_another_cpu(name: str) -> None:
     form = lqg_fixed_gain(d, friction_estimate=True)
     rng = np.random.default_rng(7)
     for _ in range(5):
-        other = lqg_fixed_gain(jittered(d, rng), friction_estimate=True)
+        jd = jittered(d, rng)
+        other = lqg_fixed_gain(jd, friction_estimate=True)
+        # The jitter breaks the cancellations as another CPU's rounding does: some entries computed
+        # nonzero are zeros of the form.
+        assert np.any((raw_A_c(jd) != 0) & (other.A_c == 0)), name
         for m in MATRICES:
             np.testing.assert_array_equal(getattr(other, m) == 0, getattr(form, m) == 0, err_msg=f"{name}: {m}")
+        assert step_cost(other) == step_cost(form)
 
 
 def test_the_friction_cancellation_is_exact_in_the_form() -> None:
@@ -56,9 +79,8 @@ def test_the_friction_cancellation_is_exact_in_the_form() -> None:
     A = lqg_fixed_gain(d).A_c
     f = d.plant.states.friction
     assert np.flatnonzero(A[:, f]).tolist() == [f] and A[f, f] == 1.0
-    p, I_KC = d.plant, np.eye(len(d.K)) - np.outer(d.K, d.plant.C)
-    raw = (p.Ad @ I_KC + np.outer(p.B0, -d.G @ I_KC))[:, f]
-    assert np.max(np.abs(np.delete(raw, f))) < 1e3 * np.finfo(float).eps * np.max(np.abs(p.Ad))  # rounding, not a gain
+    raw = raw_A_c(d)[:, f]
+    assert np.max(np.abs(np.delete(raw, f))) < 1e3 * np.finfo(float).eps * np.max(np.abs(d.plant.Ad))  # rounding
 
 
 def test_an_entry_is_zero_below_the_threshold_and_kept_above_it() -> None:

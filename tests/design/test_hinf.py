@@ -68,7 +68,7 @@ def test_the_closed_loop_norm_is_gamma(delay, bandwidth_hz):
     # reciprocal condition number of about 1e-12 here, so it and the norm it reaches are accurate to
     # about eps / rcond ~ 1e-4, relative (measured: up to 2.6e-6 over gamma on one CPU, -1.9e-6 on
     # another). python-control's norm is a frequency-response value, so at most the true norm.
-    assert 0.0 < d.riccati_rcond < 1.0
+    assert d.riccati_rcond > 1e-13  # 1.3e-12 to 5.7e-12 here: the bound below is at most 2e-3
     assert norm <= d.gamma * (1 + np.finfo(float).eps / d.riccati_rcond)
     assert norm >= d.gamma / (1 + GAMMA_TOLERANCE) ** 2
     # More demanded of S (a higher bandwidth) can only cost gamma.

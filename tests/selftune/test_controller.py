@@ -77,3 +77,13 @@ def test_a_fallback_that_is_not_robust_is_refused(brassboard):
                         fallback=FallbackSpec(control_weight=1e-7, input_noise_psd=0.0))  # the paper's weights
     with pytest.raises(ConfigError, match=r"selftune\.fallback: the fallback LQG .* not robust over the range"):
         fallback_design(brassboard, spec)
+
+
+@pytest.mark.parametrize(("fallback", "key"), [
+    (FallbackSpec(control_weight=1e20, input_noise_psd=0.0), "selftune.fallback.control_weight"),
+    (FallbackSpec(control_weight=1e-5, input_noise_psd=1e30), "selftune.fallback.input_noise_psd"),
+])
+def test_a_fallback_weight_out_of_its_range_names_the_fallbacks_key(brassboard, fallback, key):
+    spec = SelfTuneSpec(frequency_range_hz=(108.0, 180.0), grid_points=4, fallback=fallback)
+    with pytest.raises(ConfigError, match=rf"^{key.replace('.', '[.]')}: must lie in \["):
+        fallback_design(brassboard, spec)

@@ -15,7 +15,7 @@ from gimbalstab.sim.batch import BATCH_SIGNALS, simulate_batch, simulate_compile
 from gimbalstab.sim.plant import split_drive_weights, stick_drive_weight
 from tests._helpers import load
 from tests._plants import two_mode
-from tests.sim.test_kernel import SIGNALS, SLOPE, assert_close, both
+from tests.sim.test_kernel import SIGNALS, SLOPE, assert_close, both, friction_slope
 
 POLE = {"electrical_pole_hz": 300.0}  # Hz: 0.53 ms, a fifth of the brassboard's sample period
 
@@ -65,7 +65,7 @@ def test_kernel_equals_the_reference_behind_an_electrical_pole(overrides: dict) 
     s = load({"actuator": actuator, **overrides})
     plant, d = sampled_plant(s), design_scenario(s, delay_aware=True)
     fast, ref = both(plant, PaperLQG(d), duration=0.6, record_substeps=bool(overrides))
-    assert_close(fast, ref, friction_slope=SLOPE)
+    assert_close(fast, ref, friction_slope=friction_slope(plant))
     assert ref.diverged_at is None and np.std(ref.los_rate[ref.time > 0.5]) < 5e-3
 
 

@@ -27,23 +27,31 @@ def assert_close(
     """Each signal equal to :data:`REL` of its peak.
 
     ``friction_slope`` (in-oz per rad/s) is how much the friction moves per rad/s of its relative
-    rate: T_o / eps inside a smoothing band, and 1 / (c . Gamma) inside Karnopp's stick band, where
-    the friction is the torque that stops the bearing, T_stick = T_m + (c . Phi x - base') / (c . Gamma),
-    so that the two engines' rounding of the predicted rate c . Phi x (their sums run in other
-    orders) reaches it times 1 / (c . Gamma). The rate is held to REL of its peak, so the friction
-    (per sample and per substep) is held to REL times the slope times that peak: the relative rate
-    when substeps are recorded, else the LOS rate.
+    rate: T_o / eps inside a smoothing band (:data:`SLOPE`), and 1 / (c . Gamma) inside Karnopp's stick
+    band (:func:`friction_slope`), where the friction is the torque that stops the bearing,
+    T_stick = T_m + (c . Phi x - base') / (c . Gamma): the two engines' rounding of the predicted
+    rate c . Phi x (their sums run in other orders) reaches it times 1 / (c . Gamma). The LOS rate is
+    held to REL of its peak, so the friction, per sample and per substep, to REL times the slope
+    times that peak.
     """
-    rate = ref.substep_relative_rate if ref.substep_relative_rate.size else ref.los_rate
     for name in names:
         a, b = getattr(fast, name), getattr(ref, name)
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
         scale = max(float(np.nanmax(np.abs(b))), 1e-300)
         if name in ("friction", "substep_friction"):
-            scale = max(scale, friction_slope * float(np.nanmax(np.abs(rate))))
+            scale = max(scale, friction_slope * float(np.nanmax(np.abs(ref.los_rate))))
         np.testing.assert_allclose(a, b, rtol=0.0, atol=REL * scale, equal_nan=True, err_msg=name)
     assert fast.diverged_at == ref.diverged_at
     assert fast.meta == ref.meta
+
+
+def friction_slope(plant) -> float:
+    """The slope :func:`assert_close` takes for ``plant``: 1 / (c . Gamma) for Karnopp's stick band, else :data:`SLOPE`."""
+    from gimbalstab.model.friction.karnopp import Karnopp
+
+    if isinstance(plant.friction, Karnopp):
+        return 1.0 / float(plant.relative_rate @ plant.Gamma)
+    return SLOPE
 
 
 def both(plant, controller, **kw) -> tuple[SimResult, SimResult]:

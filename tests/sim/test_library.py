@@ -19,7 +19,7 @@ from gimbalstab.params_library import FRICTION_LAWS, PsdTableParams, RecordedPar
 from gimbalstab.sim import SampledPlant, SimResult, sampled_plant, simulate
 from gimbalstab.sim import kernel
 from gimbalstab.sim.batch import simulate_batch
-from tests.sim.test_kernel import SIGNALS, assert_close
+from tests.sim.test_kernel import SIGNALS, assert_close, friction_slope
 
 SUBSTEP_SIGNALS = ("substep_los_rate", "substep_relative_rate", "substep_friction")
 
@@ -43,25 +43,13 @@ def both(plant: SampledPlant, design: LQGDesign, **kw: Any) -> tuple[SimResult, 
     return fast, ref
 
 
-def stick_slope(plant: SampledPlant) -> float:
-    """in-oz per rad/s: how much a friction torque can move per rad/s of rounding in the state.
-
-    The smoothed laws' slope T_o / eps, or the stick torque's 1 / (c . Gamma) for Karnopp.
-    """
-    eps = 1e-3
-    return max(4.47 / eps, 1.0 / float(plant.relative_rate @ plant.Gamma))
-
-
 @pytest.mark.parametrize("law", FRICTION_LAWS)
 def test_each_law_kernel_equals_reference(scenario: Scenario, design: LQGDesign, law: str) -> None:
     plant = sampled_plant(law_scenario(scenario, law))
     assert plant.friction is not None and plant.friction.code == FRICTION_LAWS.index(law)
     assert kernel.FRICTION_CODES[FRICTION_LAWS.index(law)] == plant.friction.code
     fast, ref = both(plant, design, duration=1.0, record_substeps=True)
-    assert_close(fast, ref, names=SIGNALS + SUBSTEP_SIGNALS, friction_slope=stick_slope(plant))
-    for name in ("substep_relative_rate", "substep_friction"):  # substep friction, to the same slope
-        scale = max(np.max(np.abs(getattr(ref, name))), stick_slope(plant) * np.max(np.abs(ref.los_rate)))
-        np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), rtol=0.0, atol=1e-12 * scale)
+    assert_close(fast, ref, names=SIGNALS + SUBSTEP_SIGNALS, friction_slope=friction_slope(plant))
     assert ref.diverged_at is None and np.std(ref.los_rate) > 1e-4
 
 
@@ -72,7 +60,7 @@ def test_laws_on_the_bearing_rate_with_a_split_delay(scenario: Scenario, design:
     w = scenario.gimbal.modes[0].frequency
     np.testing.assert_array_equal(plant.relative_rate, [1.0, 0.0, 1.0 / w**2, 0.0, 0.0])
     fast, ref = both(plant, design, duration=1.0, record_substeps=True)
-    assert_close(fast, ref, friction_slope=stick_slope(plant))
+    assert_close(fast, ref, friction_slope=friction_slope(plant))
 
 
 @pytest.mark.parametrize("law", FRICTION_LAWS)
@@ -130,7 +118,7 @@ def test_base_motion_models_in_the_loop(scenario: Scenario, design: LQGDesign, m
     kind = {"psd_table": PsdTableBaseMotion, "sinusoids": SinusoidalBaseMotion, "recorded": RecordedBaseMotion}[model]
     assert isinstance(plant.base_motion, kind)
     fast, ref = both(plant, design, duration=1.0)
-    assert_close(fast, ref, friction_slope=stick_slope(plant))
+    assert_close(fast, ref, friction_slope=friction_slope(plant))
     # the base rate is the model's record on the base stream, at the sample instants
     N, m = 400, plant.substeps
     expected = plant.base_motion.generate(N * m + 1, np.random.default_rng(5).spawn(2)[0])[: N * m : m]
@@ -157,7 +145,7 @@ def test_inertial_gyro_reading(scenario: Scenario, design: LQGDesign) -> None:
     np.testing.assert_allclose(fast.los_rate, ref.los_rate, rtol=0.0, atol=1e-9 * np.max(np.abs(ref.los_rate)))
     unquantised = replace(s, gyro_noise={"inertial": dataclasses.replace(s.gyro_noise.inertial, rate_quantum=0.0)})
     fast, ref = both(sampled_plant(unquantised), design, duration=1.0)
-    assert_close(fast, ref, friction_slope=stick_slope(plant))
+    assert_close(fast, ref, friction_slope=friction_slope(plant))
 
 
 def test_default_plant_carries_the_papers_models(scenario: Scenario) -> None:

@@ -113,20 +113,23 @@ def explain_design_error(scenario: Scenario, exc: DesignError) -> ConfigError:
     )
 
 
-_PLANT_KEYS = ("gimbal.", "gyro.", "actuator.", "sampling.period", "sampling.delay")  # what the plant hash covers
+#: The keys that move a design weight's valid range: the design model's and the other weights
+#: (not actuator.saturation, which the design does not see, nor disturbances or run settings).
+_RANGE_KEYS = ("gimbal.", "gyro.", "actuator.amplifier_gain", "actuator.torque_constant", "actuator.electrical_pole_hz",
+               "sampling.period", "sampling.delay", "estimator.", "regulator.")
 
 
 def _weight_out_of_range(scenario: Scenario, exc: ConfigError) -> ConfigError:
     """A design weight outside its valid range: as it is when the user set the weight; when the weight is
-    the preset's, the plant keys that moved its range are named, with the weight's message."""
+    the preset's, the keys that moved its range are named, with the weight's message."""
     changed = changed_keys(scenario)
     weights = [k.strip() for k in (exc.key or "").split(",")]
-    plant = [k for k in changed if k.startswith(_PLANT_KEYS)]
-    if any(k in changed for k in weights) or not plant:
+    movers = [k for k in changed if k.startswith(_RANGE_KEYS) and k not in weights]
+    if any(k in changed for k in weights) or not movers:
         return exc
-    values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in plant)
+    values = ", ".join(f"{k} = {_show(changed[k][0])} (preset {_show(changed[k][1])})" for k in movers)
     return ConfigError(f"with {values}, the preset's design weights leave their valid range for this plant: "
-                       f"{exc.key}: {exc.message}; set them for this plant", key=", ".join(plant))
+                       f"{exc.key}: {exc.message}; set them for this plant", key=", ".join(movers))
 
 
 @contextmanager

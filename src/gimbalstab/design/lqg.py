@@ -26,14 +26,15 @@ on nothing), so the default design is the paper's, bit for bit.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gimbalstab.design.riccati import WEIGHT_RATIO_RANGE, solve_dare, weight_ratio
+from gimbalstab.design.riccati import WEIGHT_RATIO_RANGE, response_horizon, solve_dare, weight_ratio
 from gimbalstab.errors import ConfigError, WeightRangeError
-from gimbalstab.model.lti import delay_lag, delayed_zoh, with_past_controls, zoh
+from gimbalstab.model.lti import DiscreteSS, delay_lag, delayed_zoh, with_past_controls, zoh
 from gimbalstab.model.plant import GimbalModel, StateMap, scenario_model
 from gimbalstab.params import EstimatorParams, RegulatorParams, Scenario
 
@@ -86,11 +87,9 @@ def discretize_model(
     Dd = d.B[:, 1].copy()
     Qd = np.outer(Dd, Dd) * (estimator.process_noise_psd / period)  # w_k ~ (0, Q/T)
     if input_noise_psd > 0.0:  # a white torque w_u where the motor torque enters, held like u
-        Dt = d.B[:, 0] / model.torque_gain
+        Dt = _torque_noise_input(d, model)
         Qd = Qd + np.outer(Dt, Dt) * (input_noise_psd / period)
     Rd = estimator.measurement_noise_psd / period  # v_k ~ (0, R/T)
-    _check_noise_weights(d.A, model.C, Dd=Dd, Dt=d.B[:, 0] / model.torque_gain, estimator=estimator,
-                         input_noise_psd=input_noise_psd)
     p = DiscretePlantModel(
         Ad=d.A.copy(), B0=B_0[:, 0].copy(), B1=B_1[:, 0].copy(), Dd=Dd, C=model.C.copy(), Qd=Qd, Rd=Rd,
         period=period, delay=delay, states=model.states,
@@ -98,22 +97,28 @@ def discretize_model(
     return p if lag == 0 else _with_past_controls(p, lag)
 
 
+def _torque_noise_input(d: DiscreteSS, model: GimbalModel) -> Array:
+    """The ZOH column of a torque (per in-oz) where the motor torque enters: the LTR noise's input."""
+    return np.asarray(d.B[:, 0] / model.torque_gain)
+
+
 def _range_text(low: float, high: float, unit: str) -> str:
     return f"[{low:.3g}, {high:.3g}] {unit}"
 
 
-_WHY = (f"outside it the weights' ratio in the plant's own units leaves "
-        f"[{WEIGHT_RATIO_RANGE[0]:.2g}, {WEIGHT_RATIO_RANGE[1]:.2g}], where the design is decided by rounding "
-        "(docs/model.md, valid weights)")
+_WHY = (f"outside it the weights' ratio in the plant's own units leaves [{WEIGHT_RATIO_RANGE[0]:.2g}, "
+        f"{WEIGHT_RATIO_RANGE[1]:.2g}], four digits short of double precision, where the design is decided by "
+        "rounding (docs/model.md, valid weights)")
 
 
-def _check_noise_weights(Ad: Array, C: Array, *, Dd: Array, Dt: Array, estimator: EstimatorParams,
-                         input_noise_psd: float) -> None:
+def _check_noise_weights(model: GimbalModel, estimator: EstimatorParams, *, period: float, input_noise_psd: float) -> None:
     """Refuse, before the Kalman filter's Riccati equation, a Q / R or an LTR weight outside its valid range.
 
-    The filter depends on Q and R only through Q / R, and on the LTR weight through q / R: each
-    times what one sample of its noise shows at the gyro (:func:`weight_ratio`) must lie in
-    :data:`~gimbalstab.design.riccati.WEIGHT_RATIO_RANGE`.
+    The filter depends on Q and R only through Q / R, and on the LTR weight q through q / R: each
+    times what one sample of its noise shows at the gyro over the plant's response horizon
+    (:func:`~gimbalstab.design.riccati.weight_ratio`) must lie in
+    :data:`~gimbalstab.design.riccati.WEIGHT_RATIO_RANGE`, and q's must not bury Q's (their ratio at
+    most 1 / (1e4 eps)).
 
     Raises
     ------
@@ -121,28 +126,37 @@ def _check_noise_weights(Ad: Array, C: Array, *, Dd: Array, Dt: Array, estimator
         Naming ``estimator.process_noise_psd, estimator.measurement_noise_psd`` or ``input_noise_psd``.
     """
     lo, hi = WEIGHT_RATIO_RANGE
+    d = zoh(model.design, period)
+    H, CC = response_horizon(model.design.A, period), np.outer(model.C, model.C)
     Q, R = estimator.process_noise_psd, estimator.measurement_noise_psd
-    per_ratio = weight_ratio(Ad, Dd, np.outer(C, C))  # what Q / R = 1 would give
+    per_ratio = weight_ratio(d.A, d.B[:, 1], CC, horizon=H)  # what Q / R = 1 would give
     if not lo <= per_ratio * Q / R <= hi:
+        low, high = (lo / per_ratio, hi / per_ratio) if per_ratio > 0 else (math.inf, math.inf)
         raise WeightRangeError(
-            f"Q / R must lie in {_range_text(lo / per_ratio, hi / per_ratio, '(in-oz)^2/s per V^2/Hz')} for this "
+            f"Q / R must lie in {_range_text(low, high, '(in-oz)^2/s per V^2/Hz')} for this "
             f"plant, found {Q:g} / {R:g} = {Q / R:.3g}: {_WHY}",
             key="estimator.process_noise_psd, estimator.measurement_noise_psd",
         )
-    per_ltr = weight_ratio(Ad, Dt, np.outer(C, C)) / R  # what q = 1 (in-oz)^2/Hz would give
-    if input_noise_psd > hi / per_ltr:  # a weight below the range adds nothing: only its top is checked
+    if input_noise_psd == 0.0:
+        return
+    per_ltr = weight_ratio(d.A, _torque_noise_input(d, model), CC, horizon=H) / R  # what q = 1 (in-oz)^2/Hz gives
+    if per_ltr == 0.0:  # the torque noise never reaches the gyro: it changes nothing, at any weight
+        return
+    top = min(hi, per_ratio * Q / R / lo) / per_ltr  # a weight below the range adds nothing: only its top is checked
+    if input_noise_psd > top:
         raise WeightRangeError(
-            f"must lie in {_range_text(0.0, hi / per_ltr, '(in-oz)^2/Hz')} for this plant with "
-            f"estimator.measurement_noise_psd = {R:g} V^2/Hz, found {input_noise_psd:g}: {_WHY}",
+            f"must lie in {_range_text(0.0, top, '(in-oz)^2/Hz')} for this plant with estimator.process_noise_psd = "
+            f"{Q:g} (in-oz)^2/s and measurement_noise_psd = {R:g} V^2/Hz, found {input_noise_psd:g}: {_WHY}",
             key="input_noise_psd",
         )
 
 
-def _check_control_weight(A_v: Array, B_r: Array, Q_r: Array, Ru: float, *, control_weight: float) -> None:
-    """Refuse, before the LQR's Riccati equation, an R_u outside its valid range for the plant.
+def _check_control_weight(A_v: Array, B_r: Array, Q_r: Array, Ru: float, *, control_weight: float, horizon: int) -> None:
+    """Refuse, before either Riccati equation, an R_u outside its valid range for the plant.
 
     ``Ru`` is the weight the LQR sees (R_u, scaled when the cost low-passes u); the ratio of the cost
-    that one sample of u shows to Ru (:func:`weight_ratio`) must lie in
+    that one sample of u shows over the response horizon to Ru
+    (:func:`~gimbalstab.design.riccati.weight_ratio`) must lie in
     :data:`~gimbalstab.design.riccati.WEIGHT_RATIO_RANGE`.
 
     Raises
@@ -151,7 +165,7 @@ def _check_control_weight(A_v: Array, B_r: Array, Q_r: Array, Ru: float, *, cont
         Naming ``regulator.control_weight``.
     """
     lo, hi = WEIGHT_RATIO_RANGE
-    per_weight = weight_ratio(A_v, B_r, Q_r) * control_weight / Ru  # the ratio at R_u = 1
+    per_weight = weight_ratio(A_v, B_r, Q_r, horizon=horizon) * control_weight / Ru  # the ratio at R_u = 1
     if not lo <= per_weight / control_weight <= hi:
         raise WeightRangeError(
             f"must lie in {_range_text(per_weight / hi, per_weight / lo, '(rad/s)^2/V^2')} for this plant, "
@@ -399,7 +413,9 @@ def design_lqg(
     A_v = A_r + a * np.outer(B_r, e)
     names = [sm.names[i] for i in r] + (["previous_control"] if p.delayed else [])
     what = "LQR on the rigid body and modes" + (" and u_k-1" if p.delayed else "")
-    _check_control_weight(A_v, B_r, Q_r, float(Ru[0, 0]), control_weight=regulator.control_weight)  # before either solver
+    _check_control_weight(A_v, B_r, Q_r, float(Ru[0, 0]), control_weight=regulator.control_weight,
+                          horizon=response_horizon(model.design.A, period))  # before either solver
+    _check_noise_weights(model, estimator, period=period, input_noise_psd=input_noise_psd)
     K, P = steady_state_kalman(p.Ad, p.C, p.Qd, p.Rd, state_names=sm.names)  # eq. (10); delta leaves it as is
     S = solve_dare(A_v, B_r[:, None], Q_r, Ru, what=what, state_names=names)
     L = np.linalg.solve(B_r[None, :] @ S @ B_r[:, None] + Ru, B_r[None, :] @ S @ A_v)[0] - a * e  # eq. (13)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -11,19 +12,40 @@ from gimbalstab.errors import DesignError
 
 Array = np.ndarray
 
-#: The range of :func:`weight_ratio` over which a design's weights are valid: sqrt(eps) to 1 / eps
-#: (1.5e-8 to 4.5e15). Below it, a marginal pole (the rigid body's, the random-walk friction's, both
-#: at 1) is moved by about sqrt(ratio) < 1.2e-4: within four digits of the sqrt(eps) to which a
-#: repeated eigenvalue at 1 is computed. Above it, the problem's other weight is smaller than the
-#: rounding of this one and is lost. Where the Riccati solver fails out there depends on the CPU
-#: (on the brassboard, from ratios of 1e-17 and 1e23); inside the range it does not (docs/model.md).
-WEIGHT_RATIO_RANGE = (float(np.sqrt(np.finfo(float).eps)), float(1.0 / np.finfo(float).eps))
+#: Four digits short of double precision, either way: the range of :func:`weight_ratio` over which a
+#: design's weights are valid, [1e4 eps, 1 / (1e4 eps)] = [2.2e-12, 4.5e11]. Below it, the weights
+#: barely move a marginal pole (the rigid body's and the random-walk friction's, both at 1): through r
+#: integrators from the weighted input to the weighted output the pole moves by about
+#: ratio^(1 / 2r), while rounding moves a repeated eigenvalue at 1 by about eps^(1 / 2r), so at
+#: 1e4 eps the move is 10^(2 / r) times the rounding (100 for the LQR's one integrator, 10 for the
+#: friction's two). Above it, the problem's other weight keeps fewer than four digits beside this
+#: one's rounding. Where the Riccati solver fails out there depends on the CPU; inside it does not
+#: (docs/model.md, valid weights).
+WEIGHT_RATIO_MARGIN = 1e4
+WEIGHT_RATIO_RANGE = (float(WEIGHT_RATIO_MARGIN * np.finfo(float).eps), float(1.0 / (WEIGHT_RATIO_MARGIN * np.finfo(float).eps)))
 
 
-def weight_ratio(A: Array, b: Array, M: Array) -> float:
-    """max over k = 1..n of (A^(k-1) b)' M (A^(k-1) b), n = A's order.
+def response_horizon(A: Array, period: float) -> int:
+    """Samples for every state of the continuous ``A`` to respond: at least its order, and one period of its
+    slowest non-marginal pole (1 / (f_min T), f_min = min |s| / 2 pi over the poles off s = 0), at most 1e5.
 
-    What one sample of a unit input b shows in the weighted output x' M x over the next n samples,
+    Examples
+    --------
+    >>> response_horizon(np.array([[0.0, 1.0], [0.0, -2 * np.pi * 100.0]]), 1e-4)  # an integrator and a 100 Hz lag
+    100
+    """
+    s = np.abs(np.linalg.eigvals(A))
+    moving = s[s > 1e-9 * max(float(np.max(s, initial=0.0)), 1.0)]
+    n = A.shape[0]
+    if moving.size == 0:
+        return n
+    return int(min(max(n, math.ceil(2.0 * math.pi / (float(np.min(moving)) * period) - 1e-9)), 100_000))
+
+
+def weight_ratio(A: Array, b: Array, M: Array, *, horizon: int | None = None) -> float:
+    """max over k = 1..H of (A^(k-1) b)' M (A^(k-1) b), H = ``horizon`` (default: A's order).
+
+    What one sample of a unit input b shows in the weighted output x' M x over the next H samples,
     at its largest: divided by the weight on the input (the LQR's R_u), or with b a noise input and
     M = C'C divided by the measurement noise's variance (the Kalman filter's R_d), it is the
     dimensionless ratio of a Riccati problem's two weights in the plant's own units, which alone
@@ -36,7 +58,7 @@ def weight_ratio(A: Array, b: Array, M: Array) -> float:
     """
     v = np.asarray(b, float).copy()
     best = 0.0
-    for _ in range(A.shape[0]):
+    for _ in range(A.shape[0] if horizon is None else max(horizon, A.shape[0])):
         best = max(best, float(v @ M @ v))
         v = A @ v
     return best

@@ -7,13 +7,17 @@ from dataclasses import dataclass
 
 from gimbalstab.analysis.loop import fixed_gain_loop
 from gimbalstab.design.lqg import LQGDesign, design_lqg
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, WeightRangeError
 from gimbalstab.model.plant import scenario_model
 from gimbalstab.params import Scenario
 from gimbalstab.selftune.check import ScheduleCheck, check_schedule
 from gimbalstab.selftune.controller import SelfTuningLQG
 from gimbalstab.selftune.schedule import GainSchedule, design_schedule, with_mode_frequency
 from gimbalstab.selftune.spec import SelfTuneSpec
+
+
+_FALLBACK_KEYS = {"regulator.control_weight": "selftune.fallback.control_weight",
+                  "input_noise_psd": "selftune.fallback.input_noise_psd"}
 
 
 def fallback_design(scenario: Scenario, spec: SelfTuneSpec) -> LQGDesign:
@@ -28,9 +32,13 @@ def fallback_design(scenario: Scenario, spec: SelfTuneSpec) -> LQGDesign:
     """
     fb = spec.fallback
     regulator = dataclasses.replace(scenario.regulator, control_weight=fb.control_weight)
-    d = design_lqg(scenario_model(scenario), estimator=scenario.estimator, regulator=regulator,
-                   period=scenario.sampling.period, saturation=scenario.actuator.saturation,
-                   input_noise_psd=fb.input_noise_psd)
+    try:
+        d = design_lqg(scenario_model(scenario), estimator=scenario.estimator, regulator=regulator,
+                       period=scenario.sampling.period, saturation=scenario.actuator.saturation,
+                       input_noise_psd=fb.input_noise_psd)
+    except WeightRangeError as exc:  # the fallback's own weights are named as the fallback's keys
+        key = _FALLBACK_KEYS.get(exc.key or "", exc.key)
+        raise WeightRangeError(exc.message, key=key) from None
     grid = spec.grid_hz
     points = sorted(set(grid) | {0.5 * (a + b) for a, b in zip(grid, grid[1:])})
     form = d.controller()
