@@ -189,3 +189,11 @@ def test_a_monitor_that_does_not_fit_the_form_is_refused(design: LQGDesign, scen
     form = quiet_scenario(gimbal={"modes": []})
     with pytest.raises(ConfigError, match=r"^monitor\.H_c: has 6 entries, the controller 4 states$"):
         FixedGainController(lqg_fixed_gain(design_scenario(form)), monitor=monitor)
+
+
+@pytest.mark.parametrize("nu, violates", [(3.0 * (1 - 1e-9), False), (3.0, False), (3.0 * (1 + 1e-9), True)])
+def test_the_gate_passes_a_statistic_at_it_and_fires_just_above(nu: float, violates: bool) -> None:
+    # One-sample window of unit weight: q = nu^2 against the gate 9; the gate is q <= threshold.
+    watch = MonitorState(_synthetic(window=1, threshold=9.0, reset_after=1))
+    assert watch.observe(nu) is violates
+    assert watch.reinit_due() is violates  # reset_after = 1: the first violation re-initialises

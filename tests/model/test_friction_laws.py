@@ -194,3 +194,26 @@ def test_bearing_rate_responds_to_torque_as_one_over_j(model):
     c_l = model.states.relative_rate("los")
     assert c_b @ Gamma == pytest.approx(h / 7.34, rel=1e-3)
     assert c_l @ Gamma < 0  # 1/J + alpha < 0: why Karnopp needs the bearing rate
+
+
+@pytest.mark.parametrize("rate, sticks", [(0.999999, True), (1.0, False), (1.000001, False)])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_karnopps_stick_band_ends_at_its_edge(rate: float, sticks: bool, sign: float) -> None:
+    # |v| < dv sticks (strictly); at and past the edge the law slips at T_c sgn(v) + b v.
+    from gimbalstab.model.friction.karnopp import Karnopp
+
+    law = Karnopp(coulomb_torque=4.0, breakaway_torque=6.0, viscous_coefficient=10.0, zero_rate_band=1e-3)
+    v = sign * rate * 1e-3
+    torque = law.step(law.initial_state(), v, 1e-4, 5.0)[0]
+    assert law.sticks(v, 5.0) is sticks
+    assert torque == (5.0 if sticks else sign * 4.0 + 10.0 * v)
+
+
+@pytest.mark.parametrize("demand, held", [(6.0 * (1 - 1e-9), True), (6.0, True), (6.0 * (1 + 1e-9), False)])
+def test_karnopp_breaks_away_just_past_its_breakaway_torque(demand: float, held: bool) -> None:
+    from gimbalstab.model.friction.karnopp import Karnopp
+
+    law = Karnopp(coulomb_torque=4.0, breakaway_torque=6.0, viscous_coefficient=0.0, zero_rate_band=1e-3)
+    for sign in (1.0, -1.0):
+        assert law.sticks(0.0, sign * demand) is held
+        assert law.step(law.initial_state(), 0.0, 1e-4, sign * demand)[0] == sign * min(demand, 6.0)

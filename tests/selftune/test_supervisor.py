@@ -81,3 +81,22 @@ def test_the_innovation_ratio_is_the_forgotten_power_ratio(narrow_schedule):
     for _ in range(2000):
         sup.update(estimate_hz=166.0, innovation=2.0, reference_innovation=1.0, **GOOD)
     assert sup.innovation_ratio == pytest.approx(4.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("estimate, trusted", [(150.0, False), (150.0 + 1e-9, True), (182.0 - 1e-9, True), (182.0, False)])
+def test_an_estimate_is_trusted_strictly_inside_the_range_only(narrow_schedule, estimate, trusted):
+    # The schedule spans 150 to 182 Hz: at either end the estimate may lie beyond it, so it is distrusted.
+    assert narrow_schedule.range_hz == (150.0, 182.0)
+    assert (_sup(narrow_schedule).distrust(estimate_hz=estimate, **GOOD) == "") is trusted
+
+
+@pytest.mark.parametrize("check, at, inside, outside", [
+    ("spread_hz", "spread_limit", 1.0, 1.0 + 1e-9),
+    ("excitation", "min_excitation", 1e-6, 1e-6 * (1 - 1e-9)),
+])
+def test_each_watchdog_check_at_its_limit(narrow_schedule, check, at, inside, outside):
+    spec = SupervisorSpec(**{at: 1.0 if check == "spread_hz" else 1e-6})
+    sup = Supervisor(spec, schedule=narrow_schedule, period=T)
+    args = {**GOOD, check: inside}
+    assert sup.distrust(estimate_hz=166.0, **args) == ""  # at the limit: trusted
+    assert sup.distrust(estimate_hz=166.0, **{**args, check: outside}) != ""
