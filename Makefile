@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= results
 
-.PHONY: run test bench clean system-deps
+.PHONY: run test bench mutants clean system-deps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,10 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 
 $(VENV)/.installed-test: $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+$(VENV)/.installed-mutation: $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e '.[test,mutation]'
 	touch $@
 
 run: $(VENV)/.installed
@@ -33,6 +37,16 @@ test: system-deps $(VENV)/.installed-test
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run.py
 
+# Mutation testing of the numerical core: scope and tests in [tool.mutmut] (pyproject.toml), see
+# docs/testing.md. Not part of `make test`. A fresh run each time: mutmut never refreshes its copies
+# of the files it does not mutate. GNU OpenMP, numba's default threading layer here, kills a process
+# forked after it ran (every mutant is such a fork), so workqueue; one BLAS thread per worker.
+MUTANT_WORKERS ?= 2
+mutants: $(VENV)/.installed-mutation
+	rm -rf mutants
+	NUMBA_THREADING_LAYER=workqueue OPENBLAS_NUM_THREADS=1 $(BIN)/mutmut run --max-children $(MUTANT_WORKERS)
+	$(BIN)/python tools/mutants_summary.py --survivors
+
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache
+	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache mutants
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete -o -name 'kernel-sources.sha256' -delete  # numba's cache
