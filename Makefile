@@ -41,10 +41,12 @@ bench: $(VENV)/.installed-test
 # docs/testing.md. Not part of `make test`. A fresh run each time: mutmut never refreshes its copies
 # of the files it does not mutate. GNU OpenMP, numba's default threading layer here, kills a process
 # forked after it ran (every mutant is such a fork), so workqueue; one BLAS thread per worker.
+# tools/ on PYTHONPATH for the stats run's plugin, tools/mutmut_fixture_hits.py.
 MUTANT_WORKERS ?= 2
 mutants: $(VENV)/.installed-mutation
 	rm -rf mutants
-	NUMBA_THREADING_LAYER=workqueue OPENBLAS_NUM_THREADS=1 $(BIN)/mutmut run --max-children $(MUTANT_WORKERS)
+	NUMBA_THREADING_LAYER=workqueue OPENBLAS_NUM_THREADS=1 PYTHONPATH=$(CURDIR)/tools \
+		$(BIN)/mutmut run --max-children $(MUTANT_WORKERS)
 	$(BIN)/python tools/mutants_summary.py --survivors
 
 clean:
