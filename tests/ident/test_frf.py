@@ -54,8 +54,16 @@ def test_indirect_estimate_is_unbiased_and_its_sigma_calibrated_the_direct_one_i
 def test_noise_free_loop_gives_the_exact_response() -> None:
     r, u, z = closed_loop(periods=12, noise=0.0, seed=0)
     est = estimate_frf(r=r, u=u, z=z, period=T, samples_per_period=200, band_hz=(5.0, 400.0))
-    assert np.allclose(est.response, true_response(est.frequency_hz), rtol=1e-6)
+    G = true_response(est.frequency_hz)
+    assert np.allclose(est.response, G, rtol=1e-6)
     assert np.allclose(est.coherence, 1.0, atol=1e-6)
+    # u = r / (1 + L) with L = k_c G: the measured sensitivity and loop gain are the loop's own.
+    # (The 1e-6 covers the high-pass's transient, e^-16 = 1.1e-7 of the input's scale where the kept
+    # record starts; the loop's own pole, A - B k_c = 0.75, has long settled.)
+    assert est.sensitivity.shape == est.frequency_hz.shape
+    assert np.allclose(est.sensitivity, 1.0 / (1.0 + KC * G), rtol=1e-6)
+    assert np.allclose(est.loop_gain, KC * np.abs(G), rtol=1e-6)
+    assert est.period == T
 
 
 @pytest.mark.parametrize(
