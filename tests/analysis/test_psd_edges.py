@@ -93,12 +93,14 @@ def test_sixteen_samples_are_enough_fifteen_are_not() -> None:
     x = np.cos(np.arange(16))
     p = welch_psd(x, period=1e-3, unit="V")
     assert p.frequency_hz.shape == (9,)  # one segment of 16 samples
-    with pytest.raises(GimbalstabError, match=r"^a PSD needs a 1-D record of at least 16 samples, found shape \(15,\)$"):
+    short = r"^a PSD needs a 1-D record of at least 16 samples, found shape \(15,\)$"
+    with pytest.raises(GimbalstabError, match=short):
         welch_psd(x[:15], period=1e-3, unit="V")
 
 
 def test_a_two_dimensional_record_is_refused_however_long() -> None:
-    with pytest.raises(GimbalstabError, match=r"^a PSD needs a 1-D record of at least 16 samples, found shape \(100, 2\)$"):
+    message = r"^a PSD needs a 1-D record of at least 16 samples, found shape \(100, 2\)$"
+    with pytest.raises(GimbalstabError, match=message):
         welch_psd(np.ones((100, 2)), period=1e-3, unit="V")
 
 

@@ -169,7 +169,8 @@ def test_a_tenth_of_the_lines_coherent_is_enough(lines: int, coherent: int) -> N
 def test_fewer_than_a_tenth_is_an_error_that_says_how_many(lines: int, coherent: int, percent: int) -> None:
     # 2 / 21 = 9.5 % and 2 / 31 = 6.45 % of the lines reach 0.5: printed as 10 % and 6 %.
     r, z = partly_coherent(lines, coherent, seed=10)
-    with pytest.raises(ConfigError, match=rf"\[5, {5 * lines}\] Hz \({percent} % of its lines reach it, median") as info:
+    message = rf"\[5, {5 * lines}\] Hz \({percent} % of its lines reach it, median"
+    with pytest.raises(ConfigError, match=message) as info:
         estimate_frf(r=r, u=r, z=z, period=T, samples_per_period=P, band_hz=(5.0, 5.0 * lines))
     assert info.value.key == "coherence"
     est = estimate_frf(r=r, u=r, z=z, period=T, samples_per_period=P, band_hz=(5.0, 5.0 * lines),
