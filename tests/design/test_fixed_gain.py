@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -88,3 +89,112 @@ def test_an_entry_is_zero_below_the_threshold_and_kept_above_it() -> None:
     value = np.array([0.99, 1.01, -0.99, -1.01]) * ROUNDOFF_ZERO * magnitude
     assert (without_roundoff(value, magnitude) != 0).tolist() == [False, True, False, True]
     assert without_roundoff(np.array([0.0, 1e-300]), np.array([0.0, 0.0])).tolist() == [0.0, 1e-300]
+
+
+def test_an_entry_exactly_at_the_threshold_is_zero() -> None:
+    # "At most ROUNDOFF_ZERO times the magnitude": 1e-12 * 1.0 is the float 1e-12 itself, so equality is exact.
+    assert without_roundoff(np.array([ROUNDOFF_ZERO, -ROUNDOFF_ZERO]), np.array([1.0, 1.0])).tolist() == [0.0, 0.0]
+    assert without_roundoff(np.array([np.nextafter(ROUNDOFF_ZERO, 1.0)]), np.array([1.0])).tolist() != [0.0]
+
+
+# --- the threshold in each matrix of the form, with the magnitudes summed term by term ---------------
+#
+# One gain of a real design is set so that one entry's terms cancel to s ROUNDOFF_ZERO times the sum of
+# their magnitudes, s = 1 -+ 1e-2; the sum is written out here from the equations of lqg_fixed_gain's
+# docstring. The nudged gain is rounded to eps of itself and the entry's other terms to a few eps of
+# their magnitudes: at most 8 roundings of eps M (an entry has at most n + 2 = 8 terms), 8 eps / 1e-12 =
+# 1.8e-3 of the entry, so it sits within 2e-3 of s ROUNDOFF_ZERO M, and the 1e-2 margin is five times that.
+
+MARGIN = 1e-2
+HALF_SAMPLE = 0.00125  # a delay of T / 2: B_0 and B_1 both nonzero, so u_{k-1}'s column holds a sum
+
+
+def _brassboard() -> LQGDesign:
+    return design_scenario(load())
+
+
+def _half_sample_delay() -> LQGDesign:
+    return design_scenario(load({"sampling": {"delay": HALF_SAMPLE}}), delay_aware=True)
+
+
+def _command_feedthrough(s: float) -> tuple[LQGDesign, str, tuple[int, ...], float]:
+    # D_c[cmd] = -G Hc + g_c, Hc = -10 K: a command gain that cancels the filter's command path.
+    d = _brassboard()
+    Hc = -d.error_gain * d.K
+    x = float(d.G @ Hc)
+    M = float(np.abs(d.G) @ np.abs(Hc)) + abs(x)
+    return dataclasses.replace(d, command_gain=x + s * ROUNDOFF_ZERO * M), "D_c", (1,), M
+
+
+def _command_into_the_rate(s: float) -> tuple[LQGDesign, str, tuple[int, ...], float]:
+    # B_c[los_rate, cmd] = A_d[0] Hc + B_0[0] D_c[cmd]: the command's path into the prior's LOS rate.
+    d, i = _brassboard(), 0
+    Hc = -d.error_gain * d.K
+    direct = float(d.plant.Ad[i] @ Hc)
+    D1 = -direct / d.plant.B0[i]  # the feedthrough that cancels it
+    g_c = float(d.G @ Hc) + D1
+    M_D1 = float(np.abs(d.G) @ np.abs(Hc)) + abs(g_c)
+    M = float(np.abs(d.plant.Ad[i]) @ np.abs(Hc)) + abs(d.plant.B0[i]) * M_D1
+    g_c += s * ROUNDOFF_ZERO * M / d.plant.B0[i]
+    return dataclasses.replace(d, command_gain=g_c), "B_c", (i, 1), M
+
+
+def _previous_control_into_the_rate(s: float) -> tuple[LQGDesign, str, tuple[int, ...], float]:
+    # A_c[los_rate, u_{k-1}] = B_1[0] + B_0[0] C_c[u_{k-1}], C_c[u_{k-1}] = -g_u: a g_u that cancels B_1.
+    d, i = _half_sample_delay(), 0
+    n, b0, b1 = len(d.K), d.plant.B0[i], d.plant.B1[i]
+    M = 2 * abs(b1)  # |B_1[0]| + |B_0[0]| |g_u| with B_0[0] g_u = B_1[0]
+    g_u = (b1 - s * ROUNDOFF_ZERO * M) / b0
+    return dataclasses.replace(d, previous_control_gain=g_u), "A_c", (i, n), M
+
+
+def _no_feedthrough_from_z(s: float) -> tuple[LQGDesign, str, tuple[int, ...], float]:
+    # C_c[gyro_rate] = -G_gyro + (G K) C_gyro with G_gyro = 0 (eq. 13): a G with G K = 0 leaves the control
+    # independent of the prior's gyro rate. Its terms: G_k K_k C_gyro, so M = |C_gyro| sum |G_k K_k|.
+    d = _brassboard()
+    j = d.plant.states.gyro_rate
+    rest = float(np.delete(d.G, 0) @ np.delete(d.K, 0))
+    G = d.G.copy()
+    G[0] = -rest / d.K[0]  # the LOS rate's gain that cancels the others' (M moves by 1e-12 of itself below)
+    M_GK = float(np.abs(G) @ np.abs(d.K))
+    G[0] = (s * ROUNDOFF_ZERO * M_GK - rest) / d.K[0]
+    return dataclasses.replace(d, G=G), "C_c", (j,), abs(d.plant.C[j]) * M_GK
+
+
+@pytest.mark.parametrize("nudged", [_command_feedthrough, _command_into_the_rate, _previous_control_into_the_rate,
+                                    _no_feedthrough_from_z])
+def test_an_entry_is_zero_just_below_the_threshold_of_its_terms_and_kept_just_above(
+    nudged: Callable[[float], tuple[LQGDesign, str, tuple[int, ...], float]],
+) -> None:
+    for s, kept in ((1 - MARGIN, False), (1 + MARGIN, True)):
+        d, name, index, M = nudged(s)
+        entry = getattr(lqg_fixed_gain(d), name)[index]
+        assert (entry != 0.0) == kept, (name, index, s)
+        if kept:
+            assert abs(entry) == pytest.approx(s * ROUNDOFF_ZERO * M, rel=2e-3)  # the cancellation's remainder
+
+
+def test_the_friction_estimate_is_eq_10s_friction_state() -> None:
+    # T_f hat = x_hat[friction], x_hat = x_bar + K (z - C x_bar - 10 cmd) (eq. 10), from the prior x_bar
+    # and, with a delay, u_{k-1}, on which it does not depend. The two sides differ by rounding: a few eps
+    # of the sum of the |terms|.
+    d = _half_sample_delay()
+    n, f = len(d.K), d.plant.states.friction
+    form = lqg_fixed_gain(d, friction_estimate=True)
+    assert form.F_c is not None and form.F_d is not None
+    assert form.F_c.shape == (n + 1,) and form.F_d.shape == (2,) and form.F_c[n] == 0.0
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x_bar, u_prev, z, cmd = rng.standard_normal(n), rng.standard_normal(), rng.standard_normal(), rng.standard_normal()
+        innovation = z - d.plant.C @ x_bar - d.error_gain * cmd
+        expected = x_bar[f] + d.K[f] * innovation
+        terms = abs(x_bar[f]) + abs(d.K[f]) * (abs(z) + np.abs(d.plant.C) @ np.abs(x_bar) + d.error_gain * abs(cmd))
+        got = form.F_c @ np.append(x_bar, u_prev) + form.F_d @ np.array([z, cmd])
+        assert abs(got - expected) <= 8 * np.finfo(float).eps * terms
+
+
+def test_the_friction_estimate_only_when_asked() -> None:
+    d = _brassboard()
+    plain, asked = lqg_fixed_gain(d), lqg_fixed_gain(d, friction_estimate=True)
+    assert plain.F_c is None and plain.F_d is None
+    assert asked.F_c is not None and asked.F_c.shape == (len(d.K),) and asked.F_d is not None
