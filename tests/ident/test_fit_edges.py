@@ -141,8 +141,9 @@ def assert_start_is_exact(fit: FitResult, theta: np.ndarray) -> None:
 
     With no delay and no damper, z/u is B(z) / (A_known(z) A_m(z)) with deg B = deg A - 1 exactly, so
     the Sanathanan-Koerner problem and the gains' problem have zero-residual solutions, which two
-    least-squares solves return to eps times their condition number (below 1e5 for these few states
-    and lines). 1e-9 relative leaves a factor of 50 over that.
+    least-squares solves return to eps times their condition number (41 and 906 for the first
+    Sanathanan-Koerner matrix of the one- and two-mode cases here: 1e-14 and 2e-13). 1e-9 relative
+    leaves three decades for the roots' and the gains' own conditioning.
     """
     np.testing.assert_allclose(fit.start, theta, rtol=1e-9, atol=0.0)
 
@@ -204,6 +205,20 @@ def test_a_negative_rigid_body_gain_starts_from_the_lowest_lines_magnitude() -> 
     frf = frf_of(st, -0.5 * g, f, sigma=0.01 * 0.5 * np.abs(g))
     fit = quiet_fit(frf, st)
     assert fit.start[0] == pytest.approx(0.5, rel=1e-12)
+    assert fit.theta[0] == pytest.approx(1e-12, rel=1e-6)
+
+
+def test_a_start_below_the_bounds_is_moved_inside_them_before_the_optimiser() -> None:
+    """A rigid-body gain of 1e-13, below the fit's bound 1e-12: the linear start finds it, the fit starts and stops at the bound.
+
+    The optimiser refuses an x0 outside its bounds; the start is reported as the linear fit found it.
+    """
+    s = load({"gimbal": {"modes": []}})
+    st = PlantStructure(scenario=s, modes=0, friction_damping=False)
+    f = np.array([5.0, 40.0, 120.0])
+    g = st.response(np.array([1.0]), f)
+    fit = quiet_fit(frf_of(st, 1e-13 * g, f, sigma=0.01 * 1e-13 * np.abs(g)), st)
+    assert fit.start[0] == pytest.approx(1e-13, rel=1e-9)
     assert fit.theta[0] == pytest.approx(1e-12, rel=1e-6)
 
 
@@ -408,3 +423,4 @@ def test_the_start_on_a_noisy_frf_is_the_sanathanan_koerner_fixed_point() -> Non
     got = fit.start[1:7].reshape(2, 3)
     np.testing.assert_allclose(got[:, 0], want[:, 0], rtol=1e-9)
     np.testing.assert_allclose(got[:, 1], want[:, 1], rtol=5e-9)
+
