@@ -400,3 +400,81 @@ def test_the_margins_say_whether_the_delay_margin_is_exact():
         assert m.delay_margin_exact is False
         assert m.delay_margin_s == m.delay_margin_freq_s == with_cp.delay_margin_freq_s
 
+
+
+# --- a conditionally stable loop: the gain scan's 1 dB steps -------------------------------------
+
+
+def band_polynomials(rho: float) -> tuple[np.ndarray, np.ndarray]:
+    """L = num / den = 0.1 / (z - 0.5) + rho (1 / (z - p) + 1 / (z - conj p)), p = 0.99 e^{2.5 j}.
+
+    The mode's circle on the Nyquist plot straddles the negative real axis: the loop is stable at low
+    gain, unstable while -1/g is inside the circle (a band about 17.9 to 19 dB for rho near 1.46e-3,
+    its width set by rho), stable again for some 4 dB, then unstable for good.
+    """
+    c = 2 * 0.99 * math.cos(2.5)
+    d1, d2 = np.array([1.0, -0.5]), np.array([1.0, -c, 0.99**2])
+    return np.polyadd(0.1 * d2, rho * np.polymul([2.0, -c], d1)), np.polymul(d1, d2)
+
+
+def band_edges(rho: float) -> list[float]:
+    """Oracle: the gains (dB) where den + g num gains or loses a root outside the unit circle, from np.roots,
+    scanned in 0.01 dB steps over [10, 30] dB and bisected to 1e-12 dB."""
+    num, den = band_polynomials(rho)
+
+    def stable(g_db: float) -> bool:
+        return bool(np.max(np.abs(np.roots(np.polyadd(den, 10 ** (g_db / 20) * num)))) < 1.0)
+
+    grid = np.arange(10.0, 30.0, 0.01)
+    s = [stable(g) for g in grid]
+    out = []
+    for i in np.nonzero(np.diff(np.array(s, dtype=int)))[0]:
+        lo, hi = float(grid[i]), float(grid[i + 1])
+        while hi - lo > 1e-12:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if stable(mid) == s[i] else (lo, mid)
+        out.append(0.5 * (lo + hi))
+    return out
+
+
+@pytest.fixture(scope="module")
+def bands() -> dict[float, list[float]]:
+    return {rho: band_edges(rho) for rho in (1.454e-3, 1.461e-3)}
+
+
+def band_loop(rho: float, k: float) -> Loop:
+    """P = -num / den in controllable canonical form, K = k: L = k num / den."""
+    num, den = band_polynomials(rho)
+    A = np.zeros((3, 3))
+    A[0, :], A[1, 0], A[2, 1] = -den[1:], 1.0, 1.0
+    return Loop(plant=DiscreteSS(A=A, B=[[1.0], [0.0], [0.0]], C=[-num], D=[[0.0]], dt=T), controller=static(k))
+
+
+@pytest.mark.parametrize(
+    "rho, start_db, span_db",
+    [
+        (1.461e-3, 0.6, 120.0),  # a band 1.2 dB wide from +0.6 dB: between 0 dB and a first step past 1.8 dB
+        (1.461e-3, 1.6, 120.0),  # between 1.5 dB steps
+        (1.461e-3, 2.6, 120.0),  # between 2.45 dB steps
+        (1.461e-3, 29.95, 120.0),  # ending below the 31.24 dB of an unstable gain taken one step too far
+        (1.454e-3, 29.498, 120.0),  # just over 1 dB wide, centred on 30 dB: between steps of 120/118 dB
+        (1.454e-3, 59.498, 120.0),  # the same centred on 60 dB: between steps of 120/119 dB
+        (1.461e-3, 1.75, 200.0),  # a +-200 dB scan keeps 1 dB steps (not 200/120 dB)
+    ],
+)
+def test_an_unstable_gain_band_over_1_db_wide_is_never_stepped_over(bands, rho, start_db, span_db):
+    # The scan keeps the connected stable interval containing 0 dB and steps in 1 dB: a band of instability
+    # wider than a step holds a step, wherever it lies, and its lower edge is the upper margin (not the edge
+    # of instability for good, 4 dB beyond it). Tolerance: both bisections stop within 1e-11 dB; a root's
+    # modulus crosses 1 at a slope of ~0.01 per dB, so 1e-15 of rounding in it moves an edge by 1e-13 dB.
+    e0, e1, e2 = bands[rho]
+    width = e1 - e0
+    assert width > 1.0 and e2 - e1 > 4.0  # wider than a step; a stable stretch beyond it
+    assert start_db < math.ceil(start_db) < start_db + width  # it holds a 1 dB step
+    L = band_loop(rho, 10 ** ((e0 - start_db) / 20))
+    if span_db == 120.0:
+        lower, upper = stable_gain_interval(L)
+        assert lower == -math.inf
+        assert upper == pytest.approx(start_db, abs=1e-9)
+    m = loop_margins(L, points=2000, exact_delay=False, gain_span_db=span_db)
+    assert m.gain_margin_upper_db == pytest.approx(start_db, abs=1e-9)
