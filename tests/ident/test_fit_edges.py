@@ -18,7 +18,6 @@ from gimbalstab.ident.fit import DAMPING_BOUNDS, UNRESOLVED_DAMPING, FitResult, 
 from tests._helpers import load
 from tests._plants import two_mode
 
-EPS = np.finfo(float).eps
 
 
 def frf_of(st: PlantStructure, response: np.ndarray, f: np.ndarray, *, sigma: np.ndarray,
@@ -331,7 +330,8 @@ def test_a_slow_mode_is_recovered() -> None:
     theta = st.theta_of(st.scenario.gimbal)
     theta[1:3] = [0.15, 0.05]
     fit = quiet_fit(exact(st, theta, np.array([0.05, 0.1, 0.14, 0.16, 0.2, 0.3, 1.0, 5.0])), st)
-    np.testing.assert_allclose(fit.theta, theta, rtol=1e-6)
+    assert_start_is_exact(fit, theta)  # a rational model with the config's poles, as in the tests above
+    np.testing.assert_allclose(fit.theta, theta, rtol=1e-9)
 
 
 # --- the verdict on each mode ----------------------------------------------------------------------------
