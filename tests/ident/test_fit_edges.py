@@ -362,6 +362,8 @@ def test_an_unresolved_mode_is_named_with_the_parameter_that_fails(rel_sigma: fl
                         f"value {abs(th[k]):.3g}; the data do not resolve 2 modes"]
     assert "(199 Hz)" in messages[0]
     assert fit.resolved is False
+    # The warning points at the caller of fit_structure (this file), not at a line inside ident/fit.py.
+    assert [w.filename for w in caught if "resolve" in str(w.message)] == [__file__]
 
 
 # --- the linear start, against an independent Sanathanan-Koerner iteration -------------------------------

@@ -235,7 +235,7 @@ def _fit(frf: FRFEstimate, structure: PlantStructure, T: float) -> FitResult:
                 resolved = False
                 warnings.warn(f"gimbal.modes[{i}] ({theta[j]:.4g} Hz): its {what}'s standard error {se[k]:.3g} "
                               f"exceeds its value {abs(theta[k]):.3g}; the data do not resolve {structure.modes} modes",
-                              ConfigWarning, stacklevel=2)
+                              ConfigWarning, stacklevel=3)
                 break
     return FitResult(structure=structure, theta=theta, standard_errors=se, covariance=cov, start=start,
                      chi2_reduced=s2, fit_percent=fit, bic=chi2 + p * np.log(m),
