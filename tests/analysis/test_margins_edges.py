@@ -268,8 +268,8 @@ def test_a_crossing_where_the_real_part_falls_ends_the_gain_interval():
 
 def test_min_return_difference_is_over_the_grid_asked_for():
     L = resonant_loop()
-    for points in (300, 4000):
-        m = loop_margins(L, points=points, exact_delay=False)
+    for points, asked in ((300, 300), (4000, 4000), (20000, None)):  # None: the default, 20,000 points
+        m = loop_margins(L, exact_delay=False, **({} if asked is None else {"points": asked}))
         f = frequency_grid(T, points=points)
         rd = np.abs(1 + L.response(f))
         assert m.min_return_difference == rd.min()
