@@ -1,0 +1,199 @@
+"""Metrics at their edges: coarse samples, a step between samples, the band and the record's ends.
+
+The closed-form tests in ``test_metrics.py`` sample finely, so that a wrong interpolation, a
+crossing at the first sample or a step that does not start at t = 0 stay inside their tolerance.
+Here the responses are piecewise linear on a 1 ms grid: linear interpolation of a linear response
+is exact, so each figure below is known to the rounding of the operands (a few eps of it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gimbalstab.analysis import friction_estimate_metrics, step_metrics
+from gimbalstab.analysis.metrics import LinearLoopCheck
+from gimbalstab.errors import GimbalstabError
+from gimbalstab.sim.results import SimResult
+
+DT = 1e-3  # s, the grid of every step response below
+EXACT = 1e-13  # rel: a few roundings of t and y (eps = 2.2e-16) in a handful of operations
+
+
+def _run(friction, estimate, *, period: float = 0.5) -> SimResult:
+    n = len(friction)
+    zero = np.zeros(n)
+    return SimResult(
+        time=np.arange(n) * period,
+        los_rate=zero,
+        base_rate=zero,
+        control=zero,
+        friction=np.asarray(friction, float),
+        friction_estimate=np.asarray(estimate, float),
+        command=zero,
+        measurement=zero,
+        gyro_output=zero,
+    )
+
+
+# ---------------------------------------------------------------- friction estimate
+
+
+def test_the_friction_metrics_leave_out_the_start_up() -> None:
+    # The estimate starts 100 in-oz off and is exact after the first sample; discarding 0.5 s
+    # (one sample) leaves an exact estimate: error 0, correlation 1.
+    act = np.array([5.0, 1.0, -1.0, 1.0, -1.0])
+    est = np.array([105.0, 1.0, -1.0, 1.0, -1.0])
+    m = friction_estimate_metrics(_run(act, est), discard=0.5)
+    assert m.rms_error == 0.0
+    assert m.correlation == pytest.approx(1.0, abs=1e-15)
+
+
+def test_the_correlation_has_its_sign_and_its_unit_scale() -> None:
+    # An estimate of unit spread (std exactly 1) at half the truth, and one of the opposite sign:
+    # Pearson's r is +1 and -1, whatever the scale; the rms error is |1 - 2| = 1 and |1 + 2| = 3.
+    est = np.array([1.0, -1.0, 1.0, -1.0])
+    assert np.std(est) == 1.0
+    m = friction_estimate_metrics(_run(2.0 * est, est), discard=0.0)
+    assert m.correlation == pytest.approx(1.0, abs=1e-15) and m.rms_error == pytest.approx(1.0, rel=1e-15)
+    m = friction_estimate_metrics(_run(-2.0 * est, est), discard=0.0)
+    assert m.correlation == pytest.approx(-1.0, abs=1e-15) and m.rms_error == pytest.approx(3.0, rel=1e-15)
+
+
+def test_the_correlation_with_a_constant_is_nan_without_a_warning() -> None:
+    # A frictionless plant (T_f = 0 throughout) under an estimating controller, and a constant
+    # estimate of a varying friction: Pearson's r is undefined, reported NaN; no RuntimeWarning
+    # (the suite turns one into an error), as np.corrcoef would give on a zero spread.
+    est = np.array([0.2, -0.1, 0.3, 0.0])
+    m = friction_estimate_metrics(_run(np.zeros(4), est), discard=0.0)
+    assert np.isnan(m.correlation)
+    assert m.rms_error == pytest.approx(np.sqrt(np.mean(est**2)), rel=1e-15)
+    m = friction_estimate_metrics(_run(est, np.zeros(4)), discard=0.0)
+    assert np.isnan(m.correlation)
+
+
+def test_a_run_without_an_estimate_is_named() -> None:
+    with pytest.raises(GimbalstabError, match=r"^this run's controller does not estimate friction$"):
+        friction_estimate_metrics(_run(np.ones(3), np.full(3, np.nan)), discard=0.0)
+
+
+def test_the_friction_metrics_to_dict_names_both_figures() -> None:
+    est = np.array([1.0, -1.0, 1.0, -1.0])
+    d = friction_estimate_metrics(_run(2.0 * est, est), discard=0.0).to_dict()
+    assert set(d) == {"rms_error", "correlation"}
+    assert d["rms_error"] == pytest.approx(1.0, rel=1e-15) and d["correlation"] == pytest.approx(1.0, abs=1e-15)
+
+
+# ---------------------------------------------------------------- step response
+
+
+def _feedthrough_step(n: int, *, delay_samples: int = 0, target: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """A response with feedthrough: at the step it jumps to half the target, then ramps to the
+    target over T = 10.5 ms and stays. It reaches 90 % at 0.8 T = 8.4 ms (between the 8 and 9 ms
+    samples, 0.4 of the way), 98 % at 0.96 T = 10.08 ms, so its last sample outside the 2 % band
+    is at 10 ms and it is inside from 11 ms on."""
+    time = np.arange(n) * DT
+    s = time - delay_samples * DT  # time since the step
+    frac = np.where(s >= 0.0, np.minimum(1.0, 0.5 + 0.5 * s / 10.5e-3), 0.0)
+    return time, target * frac
+
+
+def test_a_feedthrough_step_is_at_ten_percent_from_the_step_instant() -> None:
+    # The first sample is already above 10 %: the 10 % time is the step instant, t = 0, and the
+    # rise time is the interpolated 90 % time, 8.4 ms.
+    time, y = _feedthrough_step(41)
+    m = step_metrics(time, y, target=2.0)
+    assert m.target == 2.0
+    assert m.rise_time == pytest.approx(8.4e-3, rel=EXACT)
+    assert m.overshoot == 0.0
+    assert m.settling_time == pytest.approx(11e-3, rel=EXACT)
+
+
+def test_a_delayed_step_is_timed_from_the_step() -> None:
+    # The same response 5 ms into the record, the step given at start = 5 ms (on a sample): every
+    # time is from the step, the same as above.
+    time, y = _feedthrough_step(46, delay_samples=5)
+    m = step_metrics(time, y, target=2.0, start=5 * DT)  # the grid's own 5 ms, so the sample is at it
+    assert m.rise_time == pytest.approx(8.4e-3, rel=EXACT)
+    assert m.settling_time == pytest.approx(11e-3, rel=EXACT)
+
+
+def test_the_rise_is_interpolated_at_both_ends() -> None:
+    # A ramp 0 -> target over 8 ms: 10 % at 0.8 ms (0.8 of the first interval), 90 % at 7.2 ms
+    # (0.2 of its interval). The two fractions differ, so an error in the interpolation does not
+    # cancel in the difference: rise = 6.4 ms, the ramp's 80 % of 8 ms.
+    time = np.arange(30) * DT
+    y = -3.0 * np.minimum(1.0, time / 8e-3)  # a negative target: the fractions are of the target
+    m = step_metrics(time, y, target=-3.0)
+    assert m.rise_time == pytest.approx(6.4e-3, rel=EXACT)
+    assert m.settling_time == pytest.approx(8e-3, rel=EXACT)  # 98 % at 7.84 ms, inside from 8 ms
+    assert m.overshoot == 0.0
+
+
+def test_a_level_reached_exactly_is_reached() -> None:
+    # A quantized response (steps of 10 %, held): it sits at exactly 10 % from 2 ms and at
+    # exactly 90 % from 5 ms. "Reaches 10 %" is y >= 10 %: rise = 5 - 2 = 3 ms. Waiting for it to
+    # pass each level (after 4 ms and 8 ms: the plateaus are of different lengths) would give 4 ms.
+    time = np.arange(20) * DT
+    y = np.array([0.0, 0.0, 0.1, 0.1, 0.1, 0.9, 0.9, 0.9, 0.9, 1.0] + [1.0] * 10)
+    m = step_metrics(time, y, target=1.0)
+    assert m.rise_time == pytest.approx(3e-3, rel=EXACT)
+
+
+def test_a_step_needs_two_samples_after_it() -> None:
+    # Two samples, 0 and the target: 10 % and 90 % by interpolation at 0.1 and 0.9 of the step.
+    m = step_metrics(np.array([0.0, 1.0]), np.array([0.0, 1.0]), target=1.0)
+    assert m.rise_time == pytest.approx(0.8, rel=EXACT)
+    with pytest.raises(GimbalstabError, match=r"at least 2 samples after the step, found 1$"):
+        step_metrics(np.array([0.0, 1.0]), np.array([0.0, 1.0]), target=1.0, start=0.5)
+
+
+def test_a_zero_target_is_named() -> None:
+    with pytest.raises(GimbalstabError, match=r"^a step metric needs a non-zero target$"):
+        step_metrics(np.arange(3) * DT, np.zeros(3), target=0.0)
+
+
+def test_a_response_inside_the_band_from_the_step_has_settled_at_once() -> None:
+    time = np.arange(10) * DT
+    m = step_metrics(time, np.full(10, 1.01), target=1.0)
+    assert m.settling_time == 0.0
+    assert m.overshoot == pytest.approx(0.01, rel=1e-13)  # 1.01 is stored to 1.1e-16: 1.1e-14 of 0.01
+    assert m.rise_time == 0.0  # at 10 % and 90 % from the step instant
+
+
+def test_the_band_is_closed() -> None:
+    # With band = 1/4 (binary exact), a sample at exactly 1 - 1/4 is within the band, one just
+    # below it is not: the response settles at the sample that first stays inside.
+    time = np.arange(20) * DT
+    edge = np.array([0.0, 0.5, 0.75] + [1.0] * 17)
+    assert step_metrics(time, edge, target=1.0, band=0.25).settling_time == pytest.approx(2e-3, rel=EXACT)
+    edge[2] = np.nextafter(0.75, 0.0)
+    assert step_metrics(time, edge, target=1.0, band=0.25).settling_time == pytest.approx(3e-3, rel=EXACT)
+
+
+def test_a_response_that_settles_at_half_the_record_has_settled() -> None:
+    # The feedthrough step is inside from 11 ms on. A 22 ms record sees it inside for as long as
+    # it took to get there (settle = half the record): settled. A 21 ms record does not.
+    time, y = _feedthrough_step(23)
+    assert time[-1] == 2 * time[11]
+    assert step_metrics(time, y, target=2.0).settling_time == pytest.approx(11e-3, rel=EXACT)
+    time, y = _feedthrough_step(22)
+    assert np.isnan(step_metrics(time, y, target=2.0).settling_time)
+
+
+def test_the_step_metrics_to_dict_names_all_four() -> None:
+    time, y = _feedthrough_step(41)
+    d = step_metrics(time, y, target=2.0).to_dict()
+    assert set(d) == {"target", "rise_time", "overshoot", "settling_time"}
+    assert d["target"] == 2.0 and d["rise_time"] == pytest.approx(8.4e-3, rel=EXACT)
+
+
+# ---------------------------------------------------------------- linear-loop warning
+
+
+def test_the_linear_loop_warning_says_what_the_run_shows() -> None:
+    check = LinearLoopCheck(linear_loop_spectral_radius=1.0234567, linear_loop_stable=False)
+    assert check.warning("PI", delay=0.00125) == (
+        "the PI design's linear loop is unstable on this plant (closed-loop spectral radius 1.0235 "
+        "at a loop delay of 0.00125 s): its run shows the saturation or a runaway, not the design"
+    )
