@@ -1,0 +1,217 @@
+"""The code generator's edges, on the text alone: literals and tables that are C of the right type,
+the plan's terms and its operation count on forms whose sparsity is counted by hand, the form's checks.
+
+No C is compiled here: a literal's or table's syntax is checked against the C99 grammar of a floating
+constant (6.4.4.2) and an initializer list, and the count against the terms of the emitted step.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+
+import numpy as np
+import pytest
+
+from gimbalstab.codegen import Provenance, generate_c, step_cost
+from gimbalstab.codegen.literals import c_literal, c_table, group_sums
+from gimbalstab.codegen.plan import LinearSum, StepCost, plan_step
+from gimbalstab.design import FixedGainForm
+from gimbalstab.errors import ConfigError
+
+# A C99 decimal floating constant: a fraction or an exponent makes it floating (an integer "10" is an int,
+# and "10f" is not C at all); the suffix f makes it float.
+DECIMAL_FLOATING = r"-?(?:(?:\d+\.\d*|\.\d+)(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)"
+DOUBLE_CONSTANT = re.compile(rf"^{DECIMAL_FLOATING}$")
+FLOAT_CONSTANT = re.compile(rf"^{DECIMAL_FLOATING}f$")
+
+VALUES = [0.1, -1.0 / 3.0, 10.0, -0.0, 1.0, 1e16, 1e22, 1e300, 1e-300, 5e-324, 123456789.0, 16777217.0, 2.5e-3]
+
+
+def form(A, B, C, D, E) -> FixedGainForm:
+    return FixedGainForm(A_c=np.array(A, float).reshape(len(C), len(C)), B_c=np.array(B, float).reshape(len(C), 2),
+                         C_c=np.array(C, float), D_c=np.array(D, float), E_c=np.array(E, float),
+                         saturation=1.0, period=0.0025)
+
+
+def generate(f: FixedGainForm, real: str = "double"):
+    return generate_c(f, name="gs_t", real=real, provenance=Provenance(controller="test", config_hash="0" * 64))
+
+
+# --- literals -----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("value", VALUES)
+def test_a_double_literal_is_a_double_constant_holding_the_value(value):
+    text = c_literal(value)
+    assert DOUBLE_CONSTANT.match(text), text
+    assert float(text) == value and np.signbit(float(text)) == np.signbit(value)
+
+
+@pytest.mark.parametrize("value", [v for v in VALUES if abs(v) < 3e38])
+def test_a_float_literal_is_a_float_constant_holding_the_nearest_float(value):
+    text = c_literal(value, real="float")
+    assert FLOAT_CONSTANT.match(text), text
+    # %.9g names a float32 exactly (9 = ceil(24 log10 2) + 1 digits): the compiler converts nothing
+    assert np.float32(float(text[:-1])) == np.float32(value)
+
+
+def test_literals_of_integral_values_get_a_fraction():
+    # the documented examples, and the integral values that %g prints without a point or an exponent
+    assert (c_literal(0.1), c_literal(0.1, real="float"), c_literal(10.0, real="float")) == (
+        "0.10000000000000001", "0.100000001f", "10.0f")
+    assert c_literal(10.0) == "10.0" and c_literal(1e16) == "10000000000000000.0"
+    assert c_literal(1e22) == "1e+22" and c_literal(16777217.0, real="float") == "16777216.0f"
+
+
+# --- tables -------------------------------------------------------------------------------------------------
+
+
+def _initializer(text: str, name: str, real_t: str) -> tuple[str, list]:
+    """(dims, values) of ``static const real_t name dims = {..};``; the braces parsed as nested lists."""
+    m = re.fullmatch(rf"/\* {name}: (.*) \*/\nstatic const {real_t} {name}((?:\[\d+\])+) = (.*);\n", text, re.S)
+    assert m is not None, text
+    body = re.sub(r"(\d)f\b", r"\1", m.group(3)).replace("{", "[").replace("}", "]")
+    return m.group(2), ast.literal_eval(body)
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_a_table_is_a_static_const_array_of_its_values(real):
+    values = np.array([[0.5, -2.0, 1e-9], [3.0, 0.0, 7.25]])
+    text = c_table("A_c", values, real_t="gs_real", real=real, comment="state to next state")
+    assert text.startswith("/* A_c: state to next state */\n")
+    dims, parsed = _initializer(text, "A_c", "gs_real")
+    dtype = np.float32 if real == "float" else float  # a float table holds the nearest floats exactly
+    assert dims == "[2][3]" and np.array_equal(np.array(parsed, dtype=dtype), values.astype(dtype))
+    assert text.count("\n") == 1 + 1 + 2 + 1  # comment, declaration with "{", one line per row, "};"
+    vector = c_table("C_c", values[1], real_t="gs_real", real=real, comment="state to u_lin")
+    dims, parsed = _initializer(vector, "C_c", "gs_real")
+    assert dims == "[3]" and parsed == [3.0, 0.0, 7.25] and vector.count("\n") == 2
+
+
+def test_sums_are_grouped_left_to_right_as_numpy_adds_them():
+    assert group_sums("a", "b") == "(a) + (b)"
+    assert group_sums("a", "", "c") == "(a) + (c)"
+    assert group_sums("", "b", "") == "b" and group_sums("a") == "a"
+    assert group_sums("", "") == "" and group_sums() == ""
+
+
+# --- the plan and its count ---------------------------------------------------------------------------------
+
+
+def test_an_empty_sum_costs_nothing():
+    assert (LinearSum(()).multiplications, LinearSum(()).additions, LinearSum(()).c_expression()) == (0, 0, "")
+    one = LinearSum((("D_c[0]", "z"),))
+    assert (one.multiplications, one.additions, one.c_expression()) == (1, 0, "D_c[0] * z")
+
+
+def test_the_plan_keeps_exactly_the_non_zero_gains():
+    f = form(A=[[0.9, 0.0], [0.1, 0.5]], B=[[1.0, 0.0], [0.0, 0.0]], C=[0.0, 3.0], D=[0.0, -2.0], E=[0.0, 0.2])
+    p = plan_step(f)
+    assert p.order == 2
+    assert p.output_state.terms == (("C_c[1]", "s->x[1]"),) and p.output_input.terms == (("D_c[1]", "cmd"),)
+    assert [s.terms for s in p.state_state] == [(("A_c[0][0]", "s->x[0]"),),
+                                               (("A_c[1][0]", "s->x[0]"), ("A_c[1][1]", "s->x[1]"))]
+    assert [s.terms for s in p.state_input] == [(("B_c[0][0]", "z"),), ()]
+    assert p.state_excess == (False, True) and p.uses_excess
+    assert not plan_step(form(A=[[0.9]], B=[[1.0, 0.0]], C=[1.0], D=[0.0, 0.0], E=[0.0])).uses_excess
+
+
+# Each case: the form, then its multiplications and additions counted by hand from its non-zero gains:
+# u_lin = (C_c x) + (D_c e): one product per term, one add fewer than the terms per sum, one add joining
+# the two sums when both have terms; du = u - u_lin: one add if any E_c,i != 0; each state: the same
+# for (A_c x)_i + (B_c e)_i, plus one product and (when the row has other terms) one add for E_c,i du.
+COUNTED = {
+    # the docstring's PI: u_lin 2 mul 1 add, du 1 add, the state 3 mul 2 add
+    "pi": (form(A=[[1.0]], B=[[0.01, 0.0]], C=[1.0], D=[2.0, 0.0], E=[0.1]), 5, 4),
+    # no anti-windup: u_lin = 3 x1 (1 mul); x0: 0.9 x0 + z (2 mul, 1 add); x1: 0.1 x0 + 0.5 x1 (2 mul, 1 add)
+    "no_antiwindup": (form(A=[[0.9, 0.0], [0.1, 0.5]], B=[[1.0, 0.0], [0.0, 0.0]], C=[0.0, 3.0], D=[0.0, 0.0],
+                           E=[0.0, 0.0]), 5, 2),
+    # a state driven by the excess alone (x1' = 0.2 du: 1 mul, no add), an input-only state (x0' = z - cmd)
+    "excess_only": (form(A=[[0.0, 0.0], [0.0, 0.0]], B=[[1.0, -1.0], [0.0, 0.0]], C=[0.5, 0.0], D=[0.0, 0.0],
+                         E=[0.0, 0.2]), 1 + 2 + 1, 1 + 1),
+    # a state-only u_lin and a state-only row with its excess: u_lin 2 mul 1 add, du 1, x0 2 mul 1 add + 1 mul 1 add
+    "state_only": (form(A=[[0.5, 0.5], [0.0, 0.0]], B=[[0.0, 0.0], [0.0, 0.0]], C=[1.0, 1.0], D=[0.0, 0.0],
+                        E=[0.3, 0.0]), 2 + 3, 1 + 1 + 2),
+    # the static gain: u_lin = D_c e, 2 mul 1 add
+    "static": (FixedGainForm(A_c=np.zeros((0, 0)), B_c=np.zeros((0, 2)), C_c=np.zeros(0), D_c=np.array([4.0, -1.0]),
+                             E_c=np.zeros(0), saturation=1.0, period=0.0025), 2, 1),
+}
+
+
+@pytest.mark.parametrize("case", sorted(COUNTED))
+def test_the_count_is_the_hand_count_and_the_emitted_step_does_that_work(case):
+    f, mul, add = COUNTED[case]
+    cost = step_cost(f)
+    assert (cost.multiplications, cost.additions, cost.flops) == (mul, add, mul + add)
+    assert (cost.comparisons, cost.finiteness_tests, cost.divisions, cost.square_roots) == (6, 3, 0, 0)
+    src = generate(f).source
+    step = src[src.index("_step(gs_t_state"):]
+    assert step.count(" * ") == mul and step.count(" + ") + step.count(" - u_lin") == add
+
+
+def test_a_row_with_no_terms_updates_its_state_to_zero_and_no_gain_makes_u_lin_zero():
+    f = form(A=[[0.0, 0.0], [0.0, 0.0]], B=[[0.0, 0.0], [0.0, 0.0]], C=[0.0, 0.0], D=[0.0, 0.0], E=[0.0, 0.7])
+    src = generate(f).source
+    assert "xn[0] = 0;" in src and "xn[1] = E_c[1] * du;" in src and "du = u - u_lin;" in src
+    assert re.search(r"u_lin = 0;", src)
+    for name in ("A_c", "B_c", "C_c", "D_c"):
+        assert f"/* {name}: " in src and f"static const gs_t_real {name}" not in src
+        assert re.search(rf"/\* {name}: [^*]*, all zero: left out \*/", src)
+    assert "static const gs_t_real E_c[2] = {0.0, 0.69999999999999996};" in src
+
+
+def test_the_summary_counts_each_kind_of_work():
+    assert step_cost(COUNTED["pi"][0]).summary() == (
+        "9 flops (5 multiplications, 4 additions), 6 comparisons, 3 finiteness tests")
+    more = StepCost(multiplications=2, additions=1, comparisons=7, finiteness_tests=3, divisions=1, square_roots=2)
+    assert more.flops == 6
+    assert more.summary() == ("6 flops (2 multiplications, 1 additions, 1 division, 2 square roots), "
+                              "7 comparisons, 3 finiteness tests")
+
+
+# --- the form's checks name the matrix, the expected and the found shape ------------------------------------
+
+
+def _good(**change) -> FixedGainForm:
+    base = dict(A_c=np.eye(2), B_c=np.ones((2, 2)), C_c=np.ones(2), D_c=np.ones(2), E_c=np.ones(2),
+                saturation=1.0, period=0.0025)
+    return FixedGainForm(**{**base, **change})
+
+
+@pytest.mark.parametrize(("name", "value", "expected"), [
+    ("A_c", np.ones(2), r"\(n, n\), found \(2,\)"),
+    ("A_c", np.ones((2, 3)), r"\(2, 2\), found \(2, 3\)"),
+    ("B_c", np.ones((2, 1)), r"\(2, 2\), found \(2, 1\)"),
+    ("C_c", np.ones(3), r"\(2,\), found \(3,\)"),
+    ("D_c", np.ones(3), r"\(2,\), found \(3,\)"),
+    ("E_c", np.ones((2, 1)), r"\(2,\), found \(2, 1\)"),
+])
+def test_a_matrix_of_the_wrong_shape_is_refused(name, value, expected):
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must have shape {expected}$"):
+        plan_step(_good(**{name: value}))
+
+
+@pytest.mark.parametrize("name", ["A_c", "B_c", "C_c", "D_c", "E_c"])
+@pytest.mark.parametrize("bad", [np.inf, np.nan, 1j])
+def test_a_matrix_with_a_non_finite_or_complex_entry_is_refused(name, bad):
+    value = np.array(getattr(_good(), name), dtype=complex if bad == 1j else float)
+    value.flat[-1] = bad
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must hold finite real numbers$"):
+        plan_step(_good(**{name: value}))
+
+
+def test_integer_gains_are_real_numbers():
+    assert plan_step(_good(A_c=np.eye(2, dtype=int), D_c=np.array([1, 0]))).output_input.terms == (("D_c[0]", "z"),)
+
+
+@pytest.mark.parametrize("name", ["saturation", "period"])
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.inf, np.nan, "1.0"])
+def test_u_max_and_the_period_must_be_finite_positive_numbers(name, bad):
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: must be a finite number > 0, found {re.escape(repr(bad))}$"):
+        plan_step(_good(**{name: bad}))
+
+
+@pytest.mark.parametrize("name", ["saturation", "period"])
+def test_u_max_and_the_period_may_be_small_or_integer(name):
+    assert plan_step(_good(**{name: 1e-300})).order == 2 and plan_step(_good(**{name: 3})).order == 2
