@@ -9,6 +9,8 @@ from __future__ import annotations
 import dataclasses
 import warnings
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -362,8 +364,9 @@ def test_an_unresolved_mode_is_named_with_the_parameter_that_fails(rel_sigma: fl
                         f"value {abs(th[k]):.3g}; the data do not resolve 2 modes"]
     assert "(199 Hz)" in messages[0]
     assert fit.resolved is False
-    # The warning points at the caller of fit_structure (this file), not at a line inside ident/fit.py.
-    assert [w.filename for w in caught if "resolve" in str(w.message)] == [__file__]
+    # The warning points at the caller of fit_structure, not at a line inside ident/fit.py. (Not "== this
+    # file": under mutation testing a trampoline frame sits between the two.)
+    assert not any(Path(w.filename).match("gimbalstab/ident/fit.py") for w in caught)
 
 
 # --- the linear start, against an independent Sanathanan-Koerner iteration -------------------------------
