@@ -25,7 +25,7 @@ DECIMAL_FLOATING = r"-?(?:(?:\d+\.\d*|\.\d+)(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)"
 DOUBLE_CONSTANT = re.compile(rf"^{DECIMAL_FLOATING}$")
 FLOAT_CONSTANT = re.compile(rf"^{DECIMAL_FLOATING}f$")
 
-VALUES = [0.1, -1.0 / 3.0, 10.0, -0.0, 1.0, 1e16, 1e22, 1e300, 1e-300, 5e-324, 123456789.0, 16777217.0, 2.5e-3]
+VALUES = [0.1, -1.0 / 3.0, 10.0, -0.0, 1.0, 1e10, 1e16, 1e22, 1e300, 1e-300, 5e-324, 123456789.0, 16777217.0, 2.5e-3]
 
 
 def form(A, B, C, D, E) -> FixedGainForm:
@@ -62,6 +62,7 @@ def test_literals_of_integral_values_get_a_fraction():
         "0.10000000000000001", "0.100000001f", "10.0f")
     assert c_literal(10.0) == "10.0" and c_literal(1e16) == "10000000000000000.0"
     assert c_literal(1e22) == "1e+22" and c_literal(16777217.0, real="float") == "16777216.0f"
+    assert c_literal(1e10, real="float") == "1e+10f"  # %.9g goes to an exponent: no fraction needed
 
 
 # --- tables -------------------------------------------------------------------------------------------------
@@ -81,12 +82,15 @@ def test_a_table_is_a_static_const_array_of_its_values(real):
     text = c_table("A_c", values, real_t="gs_real", real=real, comment="state to next state")
     assert text.startswith("/* A_c: state to next state */\n")
     dims, parsed = _initializer(text, "A_c", "gs_real")
+    constant = FLOAT_CONSTANT if real == "float" else DOUBLE_CONSTANT  # every entry of the table's own type
+    assert all(constant.match(t) for t in re.findall(r"[-0-9.e+]+f?", text.split("= ", 1)[1])), text
     dtype = np.float32 if real == "float" else float  # a float table holds the nearest floats exactly
     assert dims == "[2][3]" and np.array_equal(np.array(parsed, dtype=dtype), values.astype(dtype))
     assert text.count("\n") == 1 + 1 + 2 + 1  # comment, declaration with "{", one line per row, "};"
     vector = c_table("C_c", values[1], real_t="gs_real", real=real, comment="state to u_lin")
     dims, parsed = _initializer(vector, "C_c", "gs_real")
     assert dims == "[3]" and parsed == [3.0, 0.0, 7.25] and vector.count("\n") == 2
+    assert all(constant.match(t) for t in re.findall(r"[-0-9.e+]+f?", vector.split("= ", 1)[1])), vector
 
 
 def test_sums_are_grouped_left_to_right_as_numpy_adds_them():
