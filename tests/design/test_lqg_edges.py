@@ -1,6 +1,6 @@
 """The LQG at its edges: the design model with past controls appended (for the cost's low-pass and
-for a delay beyond one sample), the mode weight on that model against python-control's dlqr, and
-a plant without a bearing-rate output.
+for a delay beyond one sample), the mode weight on that model against python-control's dlqr, a plant
+without a bearing-rate output, and the weight-range messages in full (key, range, found, why).
 
 The past controls are states the filter knows exactly (docs/model.md): no process noise drives them,
 the gyro does not see them, and the bearing row gives them no rate.
@@ -14,12 +14,16 @@ import pytest
 
 from gimbalstab.design import design_scenario
 from gimbalstab.design.lqg import design_lqg, discretize_model
+from gimbalstab.design.riccati import WEIGHT_RATIO_RANGE, response_horizon, weight_ratio
+from gimbalstab.errors import ConfigError, WeightRangeError
 from gimbalstab.model import GimbalModel
+from gimbalstab.model.lti import zoh
 from gimbalstab.model.plant import rigid_body_with_modes
 from gimbalstab.params import Scenario
 from tests._helpers import load, model_of
 
 T = 0.0025
+LO, HI = WEIGHT_RATIO_RANGE
 
 
 def assert_past_controls_are_known_exactly(p, n: int, M: int) -> None:
@@ -93,3 +97,61 @@ def test_a_plant_without_a_bearing_output_still_takes_the_lowpass_cost(scenario:
     ref = design_lqg(model_of(scenario), estimator=scenario.estimator, regulator=reg, period=T, saturation=10.0)
     np.testing.assert_allclose(np.sort_complex(d.regulator_poles), np.sort_complex(ref.regulator_poles), rtol=1e-9)
     np.testing.assert_allclose(d.G[[0, 5, 6]], ref.G[[0, 5, 6]], rtol=1e-9, atol=0.0)
+
+
+# --- the weights' messages: the key, the range, what was found and why ---------------------------
+
+WHY = (f"outside it the weights' ratio in the plant's own units leaves [{LO:.2g}, {HI:.2g}], four digits short of "
+       "double precision, where the design is decided by rounding (docs/model.md, valid weights)")
+
+
+def _ratios(s: Scenario) -> tuple[float, float, float]:
+    """What R_u = 1, Q / R = 1 and an LTR weight of 1 (in-oz)^2/Hz (at s's R) show over the response horizon."""
+    m = model_of(s)
+    d = zoh(m.design, T)
+    H, CC = response_horizon(m.design.A, T), np.outer(m.C, m.C)
+    r = list(m.states.regulated)
+    e1 = np.zeros(len(r))
+    e1[r.index(m.states.los_rate)] = 1.0
+    control_ratio = weight_ratio(d.A[np.ix_(r, r)], d.B[r, 0], np.outer(e1, e1), horizon=H)
+    per_ratio = weight_ratio(d.A, d.B[:, 1], CC, horizon=H)
+    per_ltr = weight_ratio(d.A, d.B[:, 0] / m.torque_gain, CC, horizon=H) / s.estimator.measurement_noise_psd
+    return control_ratio, per_ratio, per_ltr
+
+
+def test_a_control_weight_out_of_range_says_the_range_what_was_found_and_why() -> None:
+    s = load({"regulator": {"control_weight": 1e20}})
+    ratio = _ratios(s)[0]
+    with pytest.raises(WeightRangeError) as e:
+        design_scenario(s)
+    assert str(e.value) == (f"regulator.control_weight: must lie in [{ratio / HI:.3g}, {ratio / LO:.3g}] (rad/s)^2/V^2 "
+                            f"for this plant, found 1e+20: {WHY}")
+
+
+@pytest.mark.parametrize("q", [1e-30, 1e30])
+def test_a_noise_ratio_out_of_range_says_the_range_what_was_found_and_why(q: float) -> None:
+    s = load({"estimator": {"process_noise_psd": q}})
+    per_ratio = _ratios(s)[1]
+    with pytest.raises(WeightRangeError) as e:
+        design_scenario(s)
+    assert e.value.key == "estimator.process_noise_psd, estimator.measurement_noise_psd"
+    assert e.value.message == (f"Q / R must lie in [{LO / per_ratio:.3g}, {HI / per_ratio:.3g}] (in-oz)^2/s per V^2/Hz "
+                               f"for this plant, found {q:g} / 5e-07 = {q / 5e-7:.3g}: {WHY}")
+
+
+def test_an_ltr_weight_above_its_top_says_the_range_what_was_found_and_why(scenario: Scenario) -> None:
+    _, per_ratio, per_ltr = _ratios(scenario)
+    Q, R = 250.0, 5e-7
+    top = min(HI, per_ratio * Q / R / LO) / per_ltr
+    with pytest.raises(WeightRangeError) as e:
+        design_scenario(scenario, input_noise_psd=1e30)
+    assert str(e.value) == (f"input_noise_psd: must lie in [0, {top:.3g}] (in-oz)^2/Hz for this plant with "
+                            f"estimator.process_noise_psd = 250 (in-oz)^2/s and measurement_noise_psd = 5e-07 V^2/Hz, "
+                            f"found 1e+30: {WHY}")
+
+
+@pytest.mark.parametrize("bad", [-1e-300, float("nan"), float("inf")])
+def test_an_ltr_weight_that_is_negative_or_not_finite_is_refused_by_name(model, scenario, bad) -> None:
+    with pytest.raises(ConfigError) as e:
+        discretize_model(model, scenario.estimator, period=T, input_noise_psd=bad)
+    assert str(e.value) == f"input_noise_psd: must be >= 0 and finite, found {bad!r}"
