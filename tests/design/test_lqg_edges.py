@@ -155,3 +155,35 @@ def test_an_ltr_weight_that_is_negative_or_not_finite_is_refused_by_name(model, 
     with pytest.raises(ConfigError) as e:
         discretize_model(model, scenario.estimator, period=T, input_noise_psd=bad)
     assert str(e.value) == f"input_noise_psd: must be >= 0 and finite, found {bad!r}"
+
+
+# --- eq. (16) with past controls among the regulated states -------------------------------------
+
+
+@pytest.mark.parametrize(("delay", "f_u"), [(0.0, 50.0), (1.5 * T, 0.0), (1.5 * T, 50.0)])
+def test_the_friction_gain_cancels_a_constant_friction_with_past_controls_as_states(model, scenario, delay, f_u) -> None:
+    """Under u = -G x (true state) a constant T_f leaves no LOS rate when the LQR also feeds back u_{k-1} ...
+
+    The friction gain carries the past controls' share of the regulator, -(1 + g_u + sum L_past) / (K_c K_T):
+    at the fixed point every past control is T_f / (K_c K_T), so the row must cancel all of them. The
+    paper's -1 / (K_c K_T) alone leaves a steady LOS rate.
+    """
+    reg = load({"regulator": {"control_lowpass_hz": f_u}}).regulator
+    d = design_lqg(model, estimator=scenario.estimator, regulator=reg, period=T, saturation=10.0, delay=delay)
+    p, sm = d.plant, d.plant.states
+    assert sm.past_controls and not p.delayed and d.previous_control_gain == 0.0
+
+    def settle(G: np.ndarray) -> np.ndarray:
+        x = np.zeros(len(G))
+        x[sm.friction] = 4.47  # T_o, in-oz
+        for _ in range(4000):
+            x = p.Ad @ x + p.B0 * float(-G @ x)
+        return x
+
+    x = settle(d.G)
+    # The fixed point: rest, and every past control at T_f / (K_c K_T), to the rounding of 4000 steps.
+    assert abs(x[sm.los_rate]) < 1e-12
+    np.testing.assert_allclose(x[list(sm.past_controls)], 4.47 / scenario.actuator.torque_gain, rtol=1e-10)
+    paper = d.G.copy()
+    paper[sm.friction] = -1.0 / scenario.actuator.torque_gain
+    assert abs(settle(paper)[sm.los_rate]) > 1e4 * 1e-12  # 7e-5 rad/s or more here: far outside the bound above
