@@ -8,6 +8,7 @@ constant (6.4.4.2) and an initializer list, and the count against the terms of t
 from __future__ import annotations
 
 import ast
+import dataclasses
 import re
 
 import numpy as np
@@ -117,6 +118,7 @@ def test_the_plan_keeps_exactly_the_non_zero_gains():
     assert [s.terms for s in p.state_state] == [(("A_c[0][0]", "s->x[0]"),),
                                                (("A_c[1][0]", "s->x[0]"), ("A_c[1][1]", "s->x[1]"))]
     assert [s.terms for s in p.state_input] == [(("B_c[0][0]", "z"),), ()]
+    assert p.state_state[1].c_expression() == "A_c[1][0] * s->x[0] + A_c[1][1] * s->x[1]"
     assert p.state_excess == (False, True) and p.uses_excess
     assert not plan_step(form(A=[[0.9]], B=[[1.0, 0.0]], C=[1.0], D=[0.0, 0.0], E=[0.0])).uses_excess
 
@@ -194,6 +196,13 @@ def _good(**change) -> FixedGainForm:
 def test_a_matrix_of_the_wrong_shape_is_refused(name, value, expected):
     with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must have shape {expected}$"):
         plan_step(_good(**{name: value}))
+
+
+def test_a_static_gains_matrices_must_have_no_rows():
+    # order 0 (a static gain): the shapes are still (n, 2) and (n,) with n = 0
+    static = COUNTED["static"][0]
+    with pytest.raises(ConfigError, match=r"^form\.B_c: B_c must have shape \(0, 2\), found \(1, 2\)$"):
+        plan_step(dataclasses.replace(static, B_c=np.ones((1, 2))))
 
 
 @pytest.mark.parametrize("name", ["A_c", "B_c", "C_c", "D_c", "E_c"])

@@ -176,7 +176,7 @@ def test_a_zero_gain_margin_demand_is_allowed():
 
 
 def test_at_least_one_delay():
-    _refused("delays", r"need at least one delay", delays=())
+    _refused("delays", r"^delays: need at least one delay$", delays=())
 
 
 @pytest.mark.parametrize("pm", [-1e-9, 180.0, math.nan])
