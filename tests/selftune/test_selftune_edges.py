@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import re
+
+import numpy as np
 import pytest
 
-from gimbalstab.selftune import Supervisor, SupervisorSpec
+from gimbalstab.errors import ConfigError
+from gimbalstab.selftune import ModeFrequencyEstimator, Supervisor, SupervisorSpec
 from gimbalstab.selftune.supervisor import Switch
 
 T = 0.0025
@@ -54,3 +60,127 @@ def test_no_reference_innovation_yet_leaves_the_ratio_at_one(narrow_schedule, in
     sup = _sup(narrow_schedule, return_time=T)
     mode = sup.update(estimate_hz=166.0, **{**GOOD, "innovation": innovation, "reference_innovation": 0.0})
     assert sup.innovation_ratio == 1.0 and mode == "scheduled"
+
+
+# --- estimator ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("key", ["forgetting_factor", "change_forgetting_factor"])
+@pytest.mark.parametrize("bad", [0.0, -0.5, 1.0 + 1e-12, math.nan, "0.9", None])
+def test_a_forgetting_factor_outside_0_1_is_refused_naming_its_key(narrow_schedule, key, bad):
+    args = {"forgetting_factor": 0.999, key: bad}
+    with pytest.raises(ConfigError, match=rf"^{key}: must lie in \(0, 1\], found {re.escape(repr(bad))}$"):
+        ModeFrequencyEstimator(narrow_schedule, **args)
+
+
+@pytest.mark.parametrize("lam", [1.0, 1e-9, 1])
+def test_forgetting_factors_at_the_ends_of_0_1_are_taken(narrow_schedule, lam):
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=lam, change_forgetting_factor=lam)
+    assert est.lam == lam and est.lam_fast == lam and isinstance(est.lam, float)
+
+
+def test_a_delayed_schedule_is_refused_naming_the_delay(narrow_schedule):
+    d = narrow_schedule.designs[-1]
+    delayed = dataclasses.replace(d, plant=dataclasses.replace(d.plant, B1=np.ones_like(d.plant.B0)))
+    with pytest.raises(ConfigError, match=r"^sampling\.delay: the bank's filters model no computation delay"):
+        ModeFrequencyEstimator(dataclasses.replace(narrow_schedule, designs=(*narrow_schedule.designs[:-1], delayed)),
+                               forgetting_factor=0.9)
+
+
+def _run(est: ModeFrequencyEstimator, n: int, seed: int) -> list[tuple[float, float]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for z, cmd, u in rng.normal(0.0, 1e-2, (n, 3)):
+        out.append((est.step(z, cmd, u), est.spread_hz))
+    return out
+
+
+def test_a_reset_estimator_gives_the_numbers_of_a_new_one(narrow_schedule):
+    # same data after reset(): the same estimates, spreads, states, likelihoods and excitation, bit for bit
+    kw = dict(forgetting_factor=0.99, change_forgetting_factor=0.9, change_threshold=0.5)
+    used = ModeFrequencyEstimator(narrow_schedule, **kw)
+    _run(used, 50, seed=1)
+    used.reset()
+    assert (used.estimate_hz, used.spread_hz, used.k, used.changes) == (166.0, math.inf, 0, [])
+    assert used.excitation == 0.0 and used.u_prev == 0.0 and not used.innovations.any()
+    fresh = ModeFrequencyEstimator(narrow_schedule, **kw)
+    assert _run(used, 50, seed=2) == _run(fresh, 50, seed=2)
+    for name in ("x_hat", "L", "F"):
+        np.testing.assert_array_equal(getattr(used, name), getattr(fresh, name))
+    assert used.excitation == fresh.excitation and used.changes == fresh.changes and used.k == fresh.k == 50
+
+
+def test_the_best_innovation_is_the_most_likely_filters(narrow_schedule):
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=0.99)
+    est.innovations = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    est.L = np.array([-3.0, -2.0, -4.0, -1.0, -5.0])
+    assert est.best_innovation == 4.0
+
+
+def _one_quiet_step(est: ModeFrequencyEstimator) -> tuple[np.ndarray, np.ndarray]:
+    """(L, F) after one step with zero states and signals: nu = 0 and each score is -log(S_i) / 2."""
+    score = -0.5 * (0.0 / est.S + est.log_S)
+    return est.lam * est.L + score, est.lam_fast * est.F + score
+
+
+@pytest.mark.parametrize("above", [False, True])
+def test_the_change_detector_restarts_the_likelihoods_only_above_its_threshold(narrow_schedule, above):
+    # the slow memory prefers the lowest design, the fast one the highest by 0.9 x 20 nats (the scores of
+    # the designs differ by a fraction of a nat): the threshold
+    # is put at that lead exactly (no restart: the test is strict) or one ulp below it (restart)
+    L0, F0 = np.array([0.0, -1.0, -2.0, -3.0, -4.0]), np.array([-20.0, -10.0, -5.0, -1.0, 0.0])
+    L1, F1 = _one_quiet_step(_with(narrow_schedule, L0, F0, threshold=0.0))
+    lead = float(F1.max() - F1[int(np.argmax(L1))])
+    assert 17.0 < lead < 19.0
+    est = _with(narrow_schedule, L0, F0, threshold=np.nextafter(lead, -math.inf) if above else lead)
+    est.k = 7
+    est.step(0.0, 0.0, 0.0)
+    assert est.changes == ([7] if above else []) and est.k == 8
+    np.testing.assert_array_equal(est.L, F1 if above else L1)
+    np.testing.assert_array_equal(est.F, F1)
+    g = narrow_schedule.grid_hz  # restarted, L prefers the highest design; else still the lowest
+    assert est.estimate_hz >= (g[-2] + g[-1]) / 2 if above else est.estimate_hz <= (g[0] + g[1]) / 2
+
+
+def _with(schedule, L: np.ndarray, F: np.ndarray, *, threshold: float) -> ModeFrequencyEstimator:
+    est = ModeFrequencyEstimator(schedule, forgetting_factor=0.99, change_forgetting_factor=0.9,
+                                 change_threshold=threshold)
+    est.L, est.F = L.copy(), F.copy()
+    return est
+
+
+# The parabola on a grid of unequal steps: a quadratic likelihood -(f - peak)^2 / (2 sigma^2) is its own
+# parabola, so its peak and sigma come back exactly (to roundoff: 1e-9 of a 150-180 Hz grid, the
+# divided differences cancel about 5 digits of L ~ 10), whichever neighbours are taken.
+UNEVEN = np.array([150.0, 155.0, 163.0, 170.0, 182.0])
+
+
+@pytest.mark.parametrize(("peak", "sigma"), [(158.2, 2.5), (153.0, 4.0), (166.5, 3.0), (171.0, 6.0), (176.0, 1.5)])
+def test_the_peak_and_spread_on_an_uneven_grid(narrow_schedule, peak, sigma):
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=1.0)
+    est.grid = UNEVEN
+    est.L = -0.5 * (UNEVEN - peak) ** 2 / sigma ** 2
+    est._refine()
+    assert est.estimate_hz == pytest.approx(peak, abs=1e-9) and est.spread_hz == pytest.approx(sigma, rel=1e-9)
+
+
+@pytest.mark.parametrize(("peak", "end"), [(147.0, 150.0), (185.0, 182.0)])
+def test_a_peak_beyond_the_grid_stops_at_its_end(narrow_schedule, peak, end):
+    # the best design is an end one: the estimate is that end, its spread still the curvature's
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=1.0)
+    est.grid = UNEVEN
+    est.L = -0.5 * (UNEVEN - peak) ** 2 / 3.0 ** 2
+    est._refine()
+    assert est.estimate_hz == end and est.spread_hz == pytest.approx(3.0, rel=1e-9)
+
+
+@pytest.mark.parametrize(("L", "expected"), [
+    ([0.0, 0.0, 0.0, 0.0, 0.0], 150.0),  # flat: the first design (no data yet)
+    ([0.0, 1.0, 2.0, 3.0, 4.0], 182.0),  # a straight line on the even grid: its highest end
+    ([1e-3, 0.0, 0.0, 0.0, 0.0], 150.0),  # convex at an end
+])
+def test_a_likelihood_without_curvature_gives_its_best_design_and_no_spread(narrow_schedule, L, expected):
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=1.0)  # 150 to 182 Hz in steps of 8
+    est.L = np.array(L)
+    est._refine()
+    assert est.estimate_hz == expected and est.spread_hz == math.inf
