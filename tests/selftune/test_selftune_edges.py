@@ -1,4 +1,4 @@
-"""The self-tuner's edges: the supervisor's return after a fallback, its log, and its watchdog's first samples."""
+"""The self-tuner's edges: the supervisor's return and log, the estimator's checks, change detector and peak, the schedule's interpolation and range checks."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from gimbalstab.errors import ConfigError
-from gimbalstab.selftune import ModeFrequencyEstimator, Supervisor, SupervisorSpec
+from gimbalstab.selftune import ModeFrequencyEstimator, SelfTuneSpec, Supervisor, SupervisorSpec
+from gimbalstab.selftune.schedule import _lerp, check_range
 from gimbalstab.selftune.supervisor import Switch
 
 T = 0.0025
@@ -184,3 +185,69 @@ def test_a_likelihood_without_curvature_gives_its_best_design_and_no_spread(narr
     est.L = np.array(L)
     est._refine()
     assert est.estimate_hz == expected and est.spread_hz == math.inf
+
+
+# --- schedule -----------------------------------------------------------------------------------------------
+
+
+def test_the_innovation_variance_is_the_one_the_kalman_gain_divides_by(narrow_schedule):
+    # current-form filter, eq. (10): K = P C' / S with S = C P C' + R_d, so S = C P C' / (C K) as well
+    S = narrow_schedule.innovation_variances
+    assert S.shape == (5,)
+    for d, s in zip(narrow_schedule.designs, S):
+        np.testing.assert_allclose(d.K, d.P @ d.plant.C / s, rtol=1e-9)  # the Riccati solution's own residual
+        assert s == pytest.approx(d.plant.C @ d.P @ d.plant.C / (d.plant.C @ d.K), rel=1e-9)
+
+
+@pytest.mark.parametrize("t", [0.0, 0.25, 1.0])
+def test_an_interpolated_design_is_the_weighted_mean_of_every_matrix(narrow_schedule, t):
+    a, b = narrow_schedule.designs[0], narrow_schedule.designs[1]
+    f = float((1 - t) * narrow_schedule.grid_hz[0] + t * narrow_schedule.grid_hz[1])
+    d = narrow_schedule.design_at(f)
+    for name in ("K", "P", "G", "S", "regulator_gain"):
+        np.testing.assert_allclose(getattr(d, name), (1 - t) * getattr(a, name) + t * getattr(b, name),
+                                   rtol=1e-12, atol=1e-12 * np.max(np.abs(getattr(a, name))))
+    for name in ("Ad", "B0", "C"):
+        np.testing.assert_allclose(getattr(d.plant, name), (1 - t) * getattr(a.plant, name) + t * getattr(b.plant, name),
+                                   rtol=1e-12, atol=1e-15)
+    assert d.command_gain == pytest.approx((1 - t) * a.command_gain + t * b.command_gain, rel=1e-12)
+    # what is the same at both designs stays what it is
+    assert (d.error_gain, d.saturation, d.plant.delayed) == (a.error_gain, a.saturation, a.plant.delayed)
+    if t in (0.0, 1.0):  # at a grid point the design is that design's
+        np.testing.assert_array_equal(d.K, (a if t == 0.0 else b).K)
+
+
+def test_the_last_grid_point_is_the_last_design(narrow_schedule):
+    np.testing.assert_array_equal(narrow_schedule.design_at(182.0).K, narrow_schedule.designs[-1].K)
+    np.testing.assert_array_equal(narrow_schedule.design_at(158.0).G, narrow_schedule.designs[1].G)
+
+
+def test_a_mode_the_gimbal_lacks_is_refused(brassboard):
+    n = len(brassboard.gimbal.modes)
+    spec = SelfTuneSpec(frequency_range_hz=(150.0, 182.0), grid_points=5, mode=n)
+    with pytest.raises(ConfigError, match=rf"^selftune\.mode: the gimbal has {n} modes \(indices 0\.\.{n - 1}\), found {n}$"):
+        check_range(brassboard, spec)
+
+
+@pytest.mark.parametrize("lo_hi", [(166.0, 180.0), (150.0, 166.0), (150.0, 199.9)])
+def test_a_range_with_the_nominal_at_an_end_or_just_below_nyquist_is_taken(brassboard, lo_hi):
+    assert check_range(brassboard, SelfTuneSpec(frequency_range_hz=lo_hi, grid_points=3)) == 166.0
+
+
+@pytest.mark.parametrize("lo_hi", [(166.0 + 1e-9, 180.0), (150.0, 166.0 - 1e-9)])
+def test_a_range_just_missing_the_nominal_is_refused(brassboard, lo_hi):
+    with pytest.raises(ConfigError, match=r"^selftune\.frequency_range_hz: must contain the nominal "
+                                          r"gimbal\.modes\[0\]\.frequency_hz = 166 Hz, found \[1"):
+        check_range(brassboard, SelfTuneSpec(frequency_range_hz=lo_hi, grid_points=3))
+
+
+def test_a_range_ending_at_nyquist_is_refused(brassboard):
+    with pytest.raises(ConfigError, match=r"^selftune\.frequency_range_hz: must stay below the Nyquist frequency "
+                                          r"200 Hz, found \[150, 200\]$"):
+        check_range(brassboard, SelfTuneSpec(frequency_range_hz=(150.0, 200.0), grid_points=3))
+
+
+def test_lerp_interpolates_only_numbers_that_differ():
+    assert _lerp(1.0, 3.0, 0.25) == 1.5 and _lerp(2.0, 2.0, 0.3) == 2.0
+    assert _lerp("a", "b", 0.5) == "a" and _lerp(True, False, 0.5) is True and _lerp(4, 8, 0.5) == 4
+    np.testing.assert_array_equal(_lerp(np.array([0.0, 4.0]), np.array([4.0, 0.0]), 0.25), [1.0, 3.0])
