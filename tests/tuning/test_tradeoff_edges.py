@@ -82,8 +82,8 @@ def test_envelope_counts_an_equal_demand_as_stricter():
 def test_envelope_ignores_points_not_found_and_keeps_them():
     # a stricter demand nothing met neither replaces a looser one's design nor is replaced
     loose, none = _p(3.0, 2.0), _p(9.0, None)
-    out = envelope([loose, none])
-    assert out == [loose, none]
+    assert envelope([loose, none]) == [loose, none]
+    assert envelope([none, loose]) == [none, loose]  # in the spec's order of demands, whatever it is
     # a looser demand nothing met (which cannot happen from one search) takes the stricter one's design
     out = envelope([_p(3.0, None), _p(6.0, 1.0)])
     assert out[0].found and out[0].gain_margin_db == 3.0 and out[0].parameters == {"from": 6.0}
