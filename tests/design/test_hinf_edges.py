@@ -177,3 +177,17 @@ def test_a_failure_no_weight_fixes_names_the_bandwidth_with_the_reason():
     assert e.value.key == "sensitivity_bandwidth_hz"
     assert str(e.value) == ("sensitivity_bandwidth_hz: the plant has a pole at z = -1, which the bilinear map cannot "
                             "take; no single weight relaxed fixes it: lower this first")
+
+
+def test_a_failed_synthesis_gives_sb10ads_reason_on_one_line():
+    # A rate loop (an integrator, a pole at z = 1) with no input disturbance: [A - j w I, B_1; C_2, D_21]
+    # loses rank at w = 0 whatever gamma, and sb10ad's reason spans lines with reST markup.
+    rate_loop = DiscreteSS(A=[[1.0]], B=[[0.01]], C=[[-1.0]], D=[[0.0]], dt=T)
+    with pytest.raises(DesignError) as e:
+        design_hinf(rate_loop, weights(control_weight=0.3), saturation=10.0)
+    assert str(e.value) == ("the H-infinity synthesis failed at every gamma up to 10000: The matrix | A-j*omega*I B1 | "
+                            "| C2 D21 | had not full row rank")
+    # gamma* = 1 / A = 3.3e4 > 1e4: sb10ad's "A stabilizing controller cannot be found.", its full stop dropped.
+    with pytest.raises(DesignError) as e:
+        design_hinf(STABLE, weights(sensitivity_low_gain=3e-5), saturation=10.0)
+    assert str(e.value) == "the H-infinity synthesis failed at every gamma up to 10000: A stabilizing controller cannot be found"
