@@ -187,3 +187,19 @@ def test_the_friction_gain_cancels_a_constant_friction_with_past_controls_as_sta
     paper = d.G.copy()
     paper[sm.friction] = -1.0 / scenario.actuator.torque_gain
     assert abs(settle(paper)[sm.los_rate]) > 1e4 * 1e-12  # 7e-5 rad/s or more here: far outside the bound above
+
+
+@pytest.mark.parametrize("q", [1e-6, 0.5, 100.0])
+def test_the_ltr_noise_adds_its_torque_column_to_the_process_noise(model, scenario, q) -> None:
+    # Q_d = D_d (Q/T) D_d' + D_t (q/T) D_t', D_t the ZOH of a unit torque where the motor torque enters:
+    # the control's column per (K_c K_T). Any q > 0 counts, however small.
+    base = discretize_model(model, scenario.estimator, period=T)
+    ltr = discretize_model(model, scenario.estimator, period=T, input_noise_psd=q)
+    Dt = zoh(model.design, T).B[:, 0] / scenario.actuator.torque_gain
+    added = np.outer(Dt, Dt) * (q / T)
+    # One addition per entry: each entry of the sum is right to an eps of the larger of its two terms.
+    np.testing.assert_allclose(ltr.Qd - base.Qd, added, rtol=0.0,
+                               atol=4 * np.finfo(float).eps * np.max(np.abs(ltr.Qd)))
+    assert np.max(np.abs(added)) > 1e3 * 4 * np.finfo(float).eps * np.max(np.abs(ltr.Qd))  # the check can see it
+    np.testing.assert_array_equal(ltr.Ad, base.Ad)
+    assert ltr.Rd == base.Rd
