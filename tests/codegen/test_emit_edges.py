@@ -1,4 +1,4 @@
-"""The code generator's edges, on the text alone: literals and tables that are C of the right type,
+"""The code generator's edges, on the text alone: literals and tables that are C of the right type, the monitor's text,
 the plan's terms and its operation count on forms whose sparsity is counted by hand, the form's checks.
 
 No C is compiled here: a literal's or table's syntax is checked against the C99 grammar of a floating
@@ -16,12 +16,14 @@ import struct
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from gimbalstab.codegen import Provenance, generate_c, step_cost
 from gimbalstab.codegen.emit import config_hash, gains_hash
+from gimbalstab.codegen.monitor import MonitorParts, monitor_parts
 from gimbalstab.codegen.literals import c_literal, c_table, group_sums
 from gimbalstab.codegen.plan import LinearSum, StepCost, plan_step
-from gimbalstab.controllers import FaultPolicy
+from gimbalstab.controllers import FaultPolicy, InnovationMonitor
 from gimbalstab.design import FixedGainForm
 from gimbalstab.errors import ConfigError
 
@@ -330,3 +332,70 @@ def test_tables_carry_their_meaning():
     for name, comment in (("A_c", "state to next state"), ("B_c", "[z, cmd] to next state"), ("C_c", "state to u_lin"),
                           ("D_c", "[z, cmd] to u_lin"), ("E_c", "saturation excess u - u_lin to next state")):
         assert f"/* {name}: {comment} */\nstatic const gs_t_real {name}[" in src
+
+
+# --- the innovation monitor's share of the text ---------------------------------------------------------------
+
+
+def _monitor(H_c=(0.0, -1.5), H_d=(1.0, -10.0)) -> InnovationMonitor:
+    # a 3-sample window at tail probability 1e-6, variance margin 50: weight 1 / (50 x 2.5e-3) = 8
+    return InnovationMonitor(H_c=np.array(H_c), H_d=np.array(H_d), variance=2.5e-3, weight=8.0, window=3,
+                             false_alarm=1e-6, threshold=float(chi2.isf(1e-6, 3)), reset_after=5, estimator_order=1)
+
+
+def _monitored(m: InnovationMonitor, real: str = "double"):
+    return generate_c(_good(), name="gs_t", real=real, monitor=m,
+                      provenance=Provenance(controller="test", config_hash="0" * 64))
+
+
+def test_no_monitor_adds_nothing():
+    parts = monitor_parts(None, form=_good(), common={"name": "gs_t", "NAME": "GS_T"}, real="double")
+    assert parts == MonitorParts()
+    base = step_cost(_good())
+    assert parts.cost(base) == base
+
+
+def test_the_monitor_text_holds_its_settings_tables_and_innovation():
+    m = _monitor()
+    src = _monitored(m)
+    h, c = src.header, src.source
+    assert "#define GS_T_WINDOW 3u " in h and "#define GS_T_RESET_AFTER 5u " in h and "gs_t_real chi[GS_T_WINDOW];" in h
+    assert "/* H_c: state to innovation */\nstatic const gs_t_real H_c[2] = {0.0, -1.5};\n" in c
+    assert "/* H_d: [z, cmd] to innovation */\nstatic const gs_t_real H_d[2] = {1.0, -10.0};\n" in c
+    assert "static const gs_t_real WEIGHT = 8.0; /* 1 / (m S), 1/V^2; S = C P C' + R_d = 0.0025 V^2 */" in c
+    assert f"static const gs_t_real GATE = {c_literal(m.threshold)}; /* chi-square(W) quantile of tail probability 1e-06 */" in c
+    assert "    nu = (H_c[1] * s->x[1]) + (H_d[0] * z + H_d[1] * cmd);\n" in c
+    assert "for (j = 0u; j < 1u; ++j) {\n            s->x[j] = 0;" in c  # the estimator's one state
+    assert "    s->n_violations = 0ul;\n    s->n_reinits = 0ul;" in c and "\n    gs_t_clear_window(s);" in c
+    assert "    gs_t_real nu, q;\n    unsigned int j;\n" in c
+    summary = (f"; innovation monitor: window 3, gate {m.threshold:.6g}, re-initialises after 5 consecutive "
+               "violations")
+    assert summary in h and summary in c
+    assert "clear the fault bits, clear the innovation monitor's window (the counters are kept)" in h
+    assert ("Each accepted sample's innovation enters the monitor's window of GS_T_WINDOW; a window\n"
+            " * whose sum passes the gate raises GS_T_FAULT_INNOVATION, and GS_T_RESET_AFTER such\n"
+            " * samples in a row re-initialise the estimator's states.") in h
+
+
+def test_the_monitor_costs_its_terms_the_square_and_the_window():
+    # nu: 3 terms (3 products, 2 adds); d = nu * nu * WEIGHT (2 products); q: W = 3 adds; the gate: 1 comparison
+    base, src = step_cost(_good()), _monitored(_monitor())
+    assert src.cost.multiplications == base.multiplications + 3 + 2
+    assert src.cost.additions == base.additions + 2 + 3 and src.cost.comparisons == base.comparisons + 1
+    assert src.cost.finiteness_tests == base.finiteness_tests
+    assert f" * cost/step  : {src.cost.summary()}\n" in src.header
+
+
+def test_a_monitor_on_the_inputs_alone_has_no_state_table():
+    c = _monitored(_monitor(H_c=(0.0, 0.0), H_d=(1.0, 0.0))).source
+    assert "static const gs_t_real H_c" not in c and "    nu = H_d[0] * z;\n" in c
+    cost, base = _monitored(_monitor(H_c=(0.0, 0.0), H_d=(1.0, 0.0))).cost, step_cost(_good())
+    assert (cost.multiplications - base.multiplications, cost.additions - base.additions) == (1 + 2, 0 + 3)
+    c = _monitored(_monitor(H_c=(2.0, 0.0), H_d=(0.0, 0.0))).source
+    assert "static const gs_t_real H_d" not in c and "    nu = H_c[0] * s->x[0];\n" in c
+
+
+def test_a_float_monitor_has_float_constants():
+    c = _monitored(_monitor(), real="float").source
+    assert "WEIGHT = 8.0f;" in c and f"GATE = {c_literal(_monitor().threshold, real='float')};" in c
+    assert "H_d[2] = {1.0f, -10.0f};" in c
