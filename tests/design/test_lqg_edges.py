@@ -203,3 +203,48 @@ def test_the_ltr_noise_adds_its_torque_column_to_the_process_noise(model, scenar
     assert np.max(np.abs(added)) > 1e3 * 4 * np.finfo(float).eps * np.max(np.abs(ltr.Qd))  # the check can see it
     np.testing.assert_array_equal(ltr.Ad, base.Ad)
     assert ltr.Rd == base.Rd
+
+
+def _last_inside(inside, start: float, out: float) -> tuple[float, float]:
+    """The last double inside a range, from ``start`` towards ``out`` (+-inf), and the next one, outside it."""
+    x = start
+    while not inside(x):
+        x = float(np.nextafter(x, -out))
+    while inside(float(np.nextafter(x, out))):
+        x = float(np.nextafter(x, out))
+    return x, float(np.nextafter(x, out))
+
+
+def test_q_over_r_at_each_edge_to_the_last_ulp(scenario: Scenario) -> None:
+    # The check computes per_ratio * Q / R; stepping Q one ulp at a time from edge * R / per_ratio finds the
+    # last Q whose ratio is inside. (Where this was written, that ratio is the edge itself, so an edge that
+    # were not inclusive would refuse it.)
+    R = scenario.estimator.measurement_noise_psd
+    per_ratio = _ratios(scenario)[1]
+
+    def inside(Q: float) -> bool:
+        return LO <= per_ratio * Q / R <= HI
+
+    for edge, out in ((LO, -np.inf), (HI, np.inf)):
+        Q_in, Q_out = _last_inside(inside, edge * R / per_ratio, out)
+        design_scenario(load({"estimator": {"process_noise_psd": Q_in}}))
+        with pytest.raises(WeightRangeError, match=r"^estimator\.process_noise_psd, estimator\.measurement_noise_psd: "):
+            design_scenario(load({"estimator": {"process_noise_psd": Q_out}}))
+
+
+def test_the_control_weight_at_each_edge_to_the_last_ulp(model, scenario: Scenario) -> None:
+    # As above for R_u: the check computes (ratio * R_u / R_u) / R_u, the ratio the LQR's own model gives.
+    p = discretize_model(model, scenario.estimator, period=T)
+    r = list(p.states.regulated)
+    e1 = np.zeros(len(r))
+    e1[r.index(p.states.los_rate)] = 1.0
+    ratio = weight_ratio(p.Ad[np.ix_(r, r)], p.B0[r], np.outer(e1, e1), horizon=response_horizon(model.design.A, T))
+
+    def inside(Ru: float) -> bool:
+        return LO <= ratio * Ru / Ru / Ru <= HI
+
+    for edge, out in ((LO, np.inf), (HI, -np.inf)):  # a larger R_u gives a smaller ratio
+        Ru_in, Ru_out = _last_inside(inside, ratio / edge, out)
+        design_scenario(load({"regulator": {"control_weight": Ru_in}}))
+        with pytest.raises(WeightRangeError, match=r"^regulator\.control_weight: must lie in "):
+            design_scenario(load({"regulator": {"control_weight": Ru_out}}))
