@@ -191,3 +191,30 @@ def test_a_failed_synthesis_gives_sb10ads_reason_on_one_line():
     with pytest.raises(DesignError) as e:
         design_hinf(STABLE, weights(sensitivity_low_gain=3e-5), saturation=10.0)
     assert str(e.value) == "the H-infinity synthesis failed at every gamma up to 10000: A stabilizing controller cannot be found"
+
+
+# --- the generalized plant against its closed form, on the warped axis ----------------------------
+
+
+@pytest.mark.parametrize("fb", [0.5, 2.0, 20.0, 45.0])
+def test_the_generalized_plant_is_the_problem_of_the_module_docstring_at_the_prewarped_bandwidth(fb):
+    # At s = j w_b, w_b = (2/T) tan(pi f_b T), the bilinear map puts z at e^{j 2 pi f_b T}: there
+    # W_S = (j / M + 1) / (j + A) exactly, and the plant is P(e^{j 2 pi f_b T}).
+    from gimbalstab.design.hinf import generalized_plant, inverse_tustin
+
+    w = weights(sensitivity_bandwidth_hz=fb, sensitivity_low_gain=1e-2, sensitivity_peak=2.5, control_weight=0.3,
+                disturbance_weight=3.0)
+    G, D22 = generalized_plant(inverse_tustin(STABLE), w, period=T)
+    assert G.B.shape == (2, 3) and G.C.shape == (3, 2)
+    wb = (2.0 / T) * math.tan(math.pi * fb * T)
+    s = 1j * wb
+    H = G.C @ np.linalg.solve(s * np.eye(2) - G.A, G.B) + G.D  # [z_1, z_2, y_0] from [n, d, u]
+    WS = (1j / 2.5 + 1.0) / (1j + 1e-2)
+    z = np.exp(2j * np.pi * fb * T)
+    P = -0.1 / (z - 0.9)
+    want = np.array([[WS, WS * 3.0 * P, WS * P],
+                     [0.0, 0.0, 0.3],
+                     [1.0, 3.0 * P, P - D22]])
+    # A 2 x 2 solve with entries up to w_b T / (1 - 0.9) ~ 1e2 and |s I - A| >= 1: a few eps times 1e2.
+    np.testing.assert_allclose(H, want, rtol=1e-12, atol=1e-12)
+    assert D22 == pytest.approx(-0.1 / (-1.0 - 0.9), rel=1e-12)  # the feedthrough is P at s = inf, z = -1
