@@ -126,21 +126,23 @@ def _one_quiet_step(est: ModeFrequencyEstimator) -> tuple[np.ndarray, np.ndarray
 
 @pytest.mark.parametrize("above", [False, True])
 def test_the_change_detector_restarts_the_likelihoods_only_above_its_threshold(narrow_schedule, above):
-    # the slow memory prefers the lowest design, the fast one the highest by 0.9 x 20 nats (the scores of
-    # the designs differ by a fraction of a nat): the threshold
-    # is put at that lead exactly (no restart: the test is strict) or one ulp below it (restart)
-    L0, F0 = np.array([0.0, -1.0, -2.0, -3.0, -4.0]), np.array([-20.0, -10.0, -5.0, -1.0, 0.0])
+    # the slow memory prefers the second design, the fast one the highest by about 0.9 x 10 nats (the scores
+    # of the designs differ by a fraction of a nat): the threshold is put at that lead exactly (no restart:
+    # the test is strict) or one ulp below it (restart). The lead is over F at the slow memory's choice,
+    # not over F's least (at the first design: 0.9 x 20 nats).
+    L0, F0 = np.array([-2.0, 0.0, -1.0, -3.0, -4.0]), np.array([-20.0, -10.0, -5.0, -1.0, 0.0])
     L1, F1 = _one_quiet_step(_with(narrow_schedule, L0, F0, threshold=0.0))
-    lead = float(F1.max() - F1[int(np.argmax(L1))])
-    assert 17.0 < lead < 19.0
+    assert int(np.argmax(L1)) == 1
+    lead = float(F1.max() - F1[1])
+    assert 8.0 < lead < 10.0
     est = _with(narrow_schedule, L0, F0, threshold=np.nextafter(lead, -math.inf) if above else lead)
     est.k = 7
     est.step(0.0, 0.0, 0.0)
     assert est.changes == ([7] if above else []) and est.k == 8
     np.testing.assert_array_equal(est.L, F1 if above else L1)
     np.testing.assert_array_equal(est.F, F1)
-    g = narrow_schedule.grid_hz  # restarted, L prefers the highest design; else still the lowest
-    assert est.estimate_hz >= (g[-2] + g[-1]) / 2 if above else est.estimate_hz <= (g[0] + g[1]) / 2
+    g = narrow_schedule.grid_hz  # restarted, L prefers the highest design; else still the second
+    assert est.estimate_hz >= (g[-2] + g[-1]) / 2 if above else abs(est.estimate_hz - g[1]) <= g[1] - g[0]
 
 
 def _with(schedule, L: np.ndarray, F: np.ndarray, *, threshold: float) -> ModeFrequencyEstimator:
@@ -173,6 +175,27 @@ def test_a_peak_beyond_the_grid_stops_at_its_end(narrow_schedule, peak, end):
     est.L = -0.5 * (UNEVEN - peak) ** 2 / 3.0 ** 2
     est._refine()
     assert est.estimate_hz == end and est.spread_hz == pytest.approx(3.0, rel=1e-9)
+
+
+@pytest.mark.parametrize(("L", "peak"), [
+    ([-1.0, 0.0, -1.0, -10.0, -20.0], 158.0),  # the best and its two neighbours, not the next three
+    ([-20.0, -10.0, -1.0, 0.0, -1.0], 174.0),
+])
+def test_the_parabola_is_through_the_best_and_its_two_neighbours(narrow_schedule, L, peak):
+    # on the even 8 Hz grid: slopes +-1/8 per Hz, so L'' = 2 (-1/8 - 1/8) / 16 = -1/32 and the spread is sqrt(32)
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=1.0)
+    est.L = np.array(L)
+    est._refine()
+    assert est.estimate_hz == peak and est.spread_hz == pytest.approx(math.sqrt(32.0), rel=1e-12)
+
+
+def test_the_excitation_is_the_forgotten_mean_square_of_the_controls_change(narrow_schedule):
+    # u_{k-1} = 1, 1, 3 after u = 0 before the first sample: changes 1, 0, 2
+    lam = 0.9
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=lam)
+    for u in (1.0, 1.0, 3.0):
+        est.step(0.0, 0.0, u)
+    assert est.excitation == pytest.approx((1 - lam) * (lam ** 2 * 1.0 + lam * 0.0 + 4.0), rel=1e-14)
 
 
 @pytest.mark.parametrize(("L", "expected"), [
