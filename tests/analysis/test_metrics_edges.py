@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gimbalstab.analysis import friction_estimate_metrics, step_metrics
+from gimbalstab.analysis import friction_estimate_metrics, run_metrics, step_metrics
 from gimbalstab.analysis.metrics import LinearLoopCheck
 from gimbalstab.errors import GimbalstabError
 from gimbalstab.sim.results import SimResult
+from tests._helpers import load
 
 DT = 1e-3  # s, the grid of every step response below
 EXACT = 1e-13  # rel: a few roundings of t and y (eps = 2.2e-16) in a handful of operations
@@ -197,3 +198,84 @@ def test_the_linear_loop_warning_says_what_the_run_shows() -> None:
         "the PI design's linear loop is unstable on this plant (closed-loop spectral radius 1.0235 "
         "at a loop delay of 0.00125 s): its run shows the saturation or a runaway, not the design"
     )
+
+
+# ---------------------------------------------------------------- run metrics: window, saturation, defaults
+
+
+def _los_run(los, *, control=None, period: float = 0.5) -> SimResult:
+    n = len(los)
+    zero = np.zeros(n)
+    return SimResult(
+        time=np.arange(n) * period,
+        los_rate=np.asarray(los, float),
+        base_rate=zero,
+        control=zero if control is None else np.asarray(control, float),
+        friction=zero,
+        friction_estimate=np.full(n, np.nan),
+        command=zero,
+        measurement=zero,
+        gyro_output=np.asarray(los, float),
+    )
+
+
+def test_a_sample_at_the_discard_time_up_to_roundoff_is_kept() -> None:
+    # T = 0.3 s: the fourth sample, 3 T, is 0.8999999999999999, 1.1e-16 s below the 0.9 s
+    # discarded. It is the sample at the discard time and is kept (the window allows 1e-12 s).
+    r = _los_run([100.0, 100.0, 100.0, 2.0, 2.0], period=0.3)
+    assert r.time[3] < 0.9
+    assert run_metrics(r, discard=0.9, saturation=10.0).los_rate_rms == 2.0
+    # the allowance is 1e-12 s: a sample that much before the discard time is kept, 2e-12 is not
+    r = _los_run([100.0, 2.0, 4.0])
+    r.time[1] = 0.5 - 1e-12
+    assert run_metrics(r, discard=0.5, saturation=10.0).los_rate_rms == pytest.approx(np.sqrt(10.0), rel=1e-15)
+    r.time[1] = 0.5 - 2e-12
+    assert run_metrics(r, discard=0.5, saturation=10.0).los_rate_rms == 4.0
+
+
+def test_a_diverged_run_is_cut_at_both_ends() -> None:
+    # Start-up discarded (0.5 s) and the samples from the divergence (1.5 s) on left out: the
+    # window is the samples at 0.5 and 1.0 s.
+    r = _los_run([100.0, 3.0, 4.0, np.nan, np.nan])
+    r = SimResult(**{**{f: getattr(r, f) for f in ("time", "los_rate", "base_rate", "control", "friction",
+                                                   "friction_estimate", "command", "measurement", "gyro_output")},
+                     "diverged_at": 1.5})
+    m = run_metrics(r, discard=0.5, saturation=10.0)
+    assert m.diverged and m.los_rate_peak == 4.0 and m.los_rate_rms == pytest.approx(np.sqrt(12.5), rel=1e-15)
+
+
+def test_the_saturation_level_allows_for_roundoff() -> None:
+    # |u| within 1e-12 (relative) of u_max is at the saturation: u_max (1 - 1e-12) is, one ulp
+    # below it is not, and neither is u_max (1 - 1e-11).
+    at = 10.0 * (1.0 - 1e-12)
+    for u, counted in ((10.0, True), (-at, True), (np.nextafter(at, 0.0), False), (10.0 * (1 - 1e-11), False)):
+        m = run_metrics(_los_run([0.0, 1.0], control=[0.0, u]), discard=0.5, saturation=10.0)
+        assert m.saturation_fraction == (1.0 if counted else 0.0), u
+
+
+def test_the_scenario_gives_the_discard_and_the_saturation_unless_they_are_given() -> None:
+    # The preset: simulation.discard = 0.5 s, actuator.saturation = 10 V.
+    s = load()
+    assert (s.simulation.discard, s.actuator.saturation) == (0.5, 10.0)
+    r = _los_run([100.0, 100.0, 3.0, 4.0], control=[0.0, 10.0, 5.0, 5.0], period=0.25)
+    m = run_metrics(r, scenario=s)  # discard 0.5 s: the samples at 0.5 and 0.75 s; u = 5 V
+    assert m.los_rate_peak == 4.0 and m.saturation_fraction == 0.0
+    m = run_metrics(r, scenario=s, discard=0.25)  # the sample at 0.25 s too: 100 rad/s, 10 V of 10
+    assert m.los_rate_peak == 100.0 and m.saturation_fraction == pytest.approx(1 / 3, rel=1e-15)
+    m = run_metrics(r, scenario=s, saturation=5.0)  # 0.5 s discarded, every u at 5 V
+    assert m.saturation_fraction == 1.0 and m.saturated
+    with pytest.raises(TypeError, match=r"^run_metrics needs scenario=, or both discard= \(s\) and saturation= \(V\)$"):
+        run_metrics(r, discard=0.5)
+    with pytest.raises(TypeError, match="needs scenario="):
+        run_metrics(r, saturation=10.0)
+
+
+def test_the_run_metrics_and_the_loop_check_to_dict_name_every_field() -> None:
+    m = run_metrics(_los_run([0.0, 3.0, -4.0], control=[0.0, 10.0, 0.0]), discard=0.5, saturation=10.0)
+    assert m.to_dict() == {
+        "los_rate_rms": pytest.approx(np.sqrt(12.5), rel=1e-15), "los_rate_peak": 4.0,
+        "gyro_output_rms": pytest.approx(np.sqrt(12.5), rel=1e-15), "control_rms": pytest.approx(np.sqrt(50.0), rel=1e-15),
+        "saturation_fraction": 0.5, "diverged": False, "saturated": False,
+    }
+    check = LinearLoopCheck(linear_loop_spectral_radius=0.5, linear_loop_stable=True)
+    assert check.to_dict() == {"linear_loop_spectral_radius": 0.5, "linear_loop_stable": True}
