@@ -189,6 +189,15 @@ def test_the_parabola_is_through_the_best_and_its_two_neighbours(narrow_schedule
     assert est.estimate_hz == peak and est.spread_hz == pytest.approx(math.sqrt(32.0), rel=1e-12)
 
 
+def test_the_first_innovation_is_the_error_of_eq_3(narrow_schedule):
+    # from x_hat = 0 and u = 0, x_bar = 0: nu = z - 10 cmd for every filter, then x_hat = K nu (eq. 10)
+    est = ModeFrequencyEstimator(narrow_schedule, forgetting_factor=0.99)
+    est.step(0.3, 0.02, 0.0)
+    nu = 0.3 - 10.0 * 0.02
+    np.testing.assert_allclose(est.innovations, np.full(5, nu), rtol=1e-15)
+    np.testing.assert_allclose(est.x_hat, est.K * nu, rtol=1e-15)
+
+
 def test_the_excitation_is_the_forgotten_mean_square_of_the_controls_change(narrow_schedule):
     # u_{k-1} = 1, 1, 3 after u = 0 before the first sample: changes 1, 0, 2
     lam = 0.9
