@@ -63,6 +63,26 @@ def test_no_reference_innovation_yet_leaves_the_ratio_at_one(narrow_schedule, in
     assert sup.innovation_ratio == 1.0 and mode == "scheduled"
 
 
+def test_the_watchdog_forgets_over_the_return_time(narrow_schedule):
+    # lambda = exp(-T / return_time): 40 samples of an innovation twice the reference's, then 40 equal ones;
+    # from zero power, P = lam^40 (1 - lam^40) 4 + (1 - lam^40) and R = 1 - lam^80, both in V^2
+    sup = _sup(narrow_schedule, return_time=0.05)
+    lam = math.exp(-T / 0.05)
+    for innovation in [2.0] * 40 + [1.0] * 40:
+        sup.update(estimate_hz=166.0, **{**GOOD, "innovation": innovation})
+    a = lam ** 40
+    assert sup.innovation_ratio == pytest.approx((a * (1 - a) * 4 + (1 - a)) / (1 - a * a), rel=1e-12)
+
+
+def test_a_new_or_reset_supervisor_rates_the_scheduled_lqg_as_good_as_the_best_model(narrow_schedule):
+    # innovation ratio 1 before any sample: trusted even by a limit just above 1
+    sup = _sup(narrow_schedule, innovation_limit=1.01)
+    assert sup.innovation_ratio == 1.0 and sup.distrust(estimate_hz=166.0, spread_hz=0.5, excitation=1.0) == ""
+    sup.update(estimate_hz=166.0, **{**GOOD, "innovation": 5.0})
+    sup.reset()
+    assert sup.innovation_ratio == 1.0 and sup.distrust(estimate_hz=166.0, spread_hz=0.5, excitation=1.0) == ""
+
+
 # --- estimator ----------------------------------------------------------------------------------------------
 
 
