@@ -107,9 +107,9 @@ WHY = (f"outside it the weights' ratio in the plant's own units leaves [{LO:.2g}
 
 def _ratios(s: Scenario) -> tuple[float, float, float]:
     """What R_u = 1, Q / R = 1 and an LTR weight of 1 (in-oz)^2/Hz (at s's R) show over the response horizon."""
-    m = model_of(s)
-    d = zoh(m.design, T)
-    H, CC = response_horizon(m.design.A, T), np.outer(m.C, m.C)
+    m, period = model_of(s), s.sampling.period
+    d = zoh(m.design, period)
+    H, CC = response_horizon(m.design.A, period), np.outer(m.C, m.C)
     r = list(m.states.regulated)
     e1 = np.zeros(len(r))
     e1[r.index(m.states.los_rate)] = 1.0
@@ -248,3 +248,25 @@ def test_the_control_weight_at_each_edge_to_the_last_ulp(model, scenario: Scenar
         design_scenario(load({"regulator": {"control_weight": Ru_in}}))
         with pytest.raises(WeightRangeError, match=r"^regulator\.control_weight: must lie in "):
             design_scenario(load({"regulator": {"control_weight": Ru_out}}))
+
+
+@pytest.mark.parametrize(
+    ("overrides", "horizon"),
+    [({}, 6), ({"sampling": {"period": 1e-4, "substeps": 4}}, 63), ({"estimator": {"process_noise_psd": 1e-8}}, 6)],
+)
+def test_an_ltr_weight_exactly_at_its_top_is_taken_and_the_next_double_is_not(overrides, horizon) -> None:
+    # The top as the check computes it, from the ratios over the response horizon: the plant's order at
+    # 400 Hz, one period of its 159 Hz gyro lag at 10 kHz (63 > 6). At Q = 1e-8 the top is
+    # where q would bury Q's noise, 0.26 (in-oz)^2/Hz: below 1, so a weight of 1 is refused there.
+    s = load(overrides)
+    m = model_of(s)
+    assert response_horizon(m.design.A, s.sampling.period) == horizon
+    _, per_ratio, per_ltr = _ratios(s)
+    Q, R = s.estimator.process_noise_psd, s.estimator.measurement_noise_psd
+    top = min(HI, per_ratio * Q / R / LO) / per_ltr
+    design_scenario(s, input_noise_psd=top)
+    for refused in (float(np.nextafter(top, np.inf)), 1.0 if top < 1.0 else 2 * top):
+        with pytest.raises(WeightRangeError) as e:
+            design_scenario(s, input_noise_psd=refused)
+        assert e.value.key == "input_noise_psd"
+        assert e.value.message.startswith(f"must lie in [0, {top:.3g}] (in-oz)^2/Hz for this plant")
