@@ -279,3 +279,23 @@ def test_the_run_metrics_and_the_loop_check_to_dict_name_every_field() -> None:
     }
     check = LinearLoopCheck(linear_loop_spectral_radius=0.5, linear_loop_stable=True)
     assert check.to_dict() == {"linear_loop_spectral_radius": 0.5, "linear_loop_stable": True}
+
+
+@pytest.mark.parametrize(("radius", "stable"), [(1.0 - 2**-52, True), (1.0, False), (1.0 + 2**-52, False)])
+def test_the_linear_loop_is_stable_only_with_its_radius_below_one(monkeypatch, radius, stable) -> None:
+    # The verdict is "radius below 1" (a pole on the unit circle is not stable), checked at 1 and
+    # one ulp either side: a loop whose radius is exactly these numbers stands in for the
+    # scenario's, as no real 6-state loop's eigvals is exact to the ulp on every BLAS kernel.
+    import gimbalstab.analysis.metrics as metrics
+    from types import SimpleNamespace
+
+    seen = {}
+
+    def loop(scenario, form, *, delay):
+        seen["delay"] = delay
+        return SimpleNamespace(spectral_radius=lambda: radius)
+
+    monkeypatch.setattr(metrics, "fixed_gain_loop", loop)
+    check = metrics.linear_loop_check(SimpleNamespace(loop_delay=0.00125), None)
+    assert check.linear_loop_spectral_radius == radius and check.linear_loop_stable is stable
+    assert seen["delay"] == 0.00125  # at the scenario's loop delay

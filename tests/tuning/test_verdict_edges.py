@@ -1,4 +1,4 @@
-"""The tuner's verdicts at their edges: the test seeds' summary, the weight box's ranges, the margin slack."""
+"""The tuner's verdicts at their edges: the seeds' summary and runs, the weight box, the margin slack, margin-tight coordinates."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from gimbalstab.tuning.evaluate import SeedEvaluation
 from gimbalstab.tuning.lqg_space import LQGSearchBox
 from gimbalstab.tuning.pattern import pattern_search
 from gimbalstab.tuning.tight import SLACK_TOLERANCE, TightObjective, least_feasible, margin_slack, tight_multistart
+from tests._helpers import load
 
 # ---------------------------------------------------------------- the test seeds' summary
 
@@ -40,6 +41,70 @@ def test_the_seed_summary_is_the_design_files_test_table() -> None:
 def test_one_seed_has_no_spread() -> None:
     d = SeedEvaluation(seeds=(7,), rms=np.array([5e-4]), duration=2.0).to_dict()
     assert d["std"] == 0.0 and d["mean"] == d["min"] == d["max"] == 5e-4
+
+
+def _pi_form(period: float = 0.0025):
+    from gimbalstab.design import pi_notch_fixed_gain
+    from gimbalstab.design.pi_notch import Notch, PINotchSpec
+
+    return pi_notch_fixed_gain(PINotchSpec(kp=3.0, integral_corner_hz=8.0, period=period, saturation=10.0,
+                                           notches=(Notch(frequency_hz=166.0, radius=0.99),)))
+
+
+def test_a_run_must_outlast_the_discard() -> None:
+    # simulation.discard = 0.5 s: a 0.5 s run has no samples to measure, a named error before any
+    # simulation; one sample longer is measured.
+    from gimbalstab.sim import sampled_plant
+    from gimbalstab.tuning.evaluate import los_rate_rms
+
+    s = load({"simulation": {"duration": 1.0}})
+    plant = sampled_plant(s)
+    with pytest.raises(ConfigError, match=r"^duration: must be longer than simulation\.discard = 0\.5 s, found 0\.5$"):
+        los_rate_rms(_pi_form(), scenario=s, plant=plant, seed=3, duration=0.5)
+    assert math.isfinite(los_rate_rms(_pi_form(), scenario=s, plant=plant, seed=3, duration=0.5 + 2 * 0.0025))
+
+
+def test_the_evaluation_is_the_seeds_runs_bit_for_bit() -> None:
+    # Same seed, same numbers (the house rule): each entry is los_rate_rms of its own seed; the
+    # run length defaults to simulation.duration.
+    from gimbalstab.sim import sampled_plant
+    from gimbalstab.tuning.evaluate import evaluate_seeds, los_rate_rms
+
+    s = load({"simulation": {"duration": 0.75}})
+    form = _pi_form()
+    ev = evaluate_seeds(form, scenario=s, seeds=(21, 22))
+    assert ev.seeds == (21, 22) and ev.duration == 0.75
+    plant = sampled_plant(s)
+    assert list(ev.rms) == [los_rate_rms(form, scenario=s, plant=plant, seed=k, duration=0.75) for k in (21, 22)]
+    assert ev.rms[0] != ev.rms[1]
+    short = evaluate_seeds(form, scenario=s, seeds=(22,), duration=0.6)  # a given duration wins
+    assert short.duration == 0.6
+    assert list(short.rms) == [los_rate_rms(form, scenario=s, plant=plant, seed=22, duration=0.6)]
+    with pytest.raises(ConfigError, match=r"^seeds: need at least one test seed$"):
+        evaluate_seeds(form, scenario=s, seeds=())
+
+
+def test_a_diverging_loop_scores_inf() -> None:
+    # u = 1000 z with no saturation to speak of (1e300 V): the loop leaves the finite range
+    # within the run, and its score is inf (the tuner's "infeasible"), not a NaN.
+    from gimbalstab.design.fixed_gain import FixedGainForm
+    from gimbalstab.sim import sampled_plant
+    from gimbalstab.tuning.evaluate import los_rate_rms
+
+    s = load({"simulation": {"duration": 0.75}})
+    form = FixedGainForm(A_c=np.zeros((1, 1)), B_c=np.zeros((1, 2)), C_c=np.zeros(1), D_c=np.array([1e3, 0.0]),
+                         E_c=np.zeros(1), saturation=1e300, period=0.0025)
+    assert los_rate_rms(form, scenario=s, plant=sampled_plant(s), seed=1, duration=0.75) == math.inf
+
+
+def test_margin_limits_are_checked_on_construction() -> None:
+    from gimbalstab.tuning.evaluate import MarginLimits
+
+    assert MarginLimits().demand == MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
+    with pytest.raises(ConfigError, match=r"^min_gain_margin_db: must be a finite number >= 0 dB"):
+        MarginLimits(min_gain_margin_db=-1.0)
+    with pytest.raises(ConfigError, match=r"^min_phase_margin_deg: must lie in \[0, 180\) deg"):
+        MarginLimits(min_phase_margin_deg=180.0)
 
 
 # ---------------------------------------------------------------- the weight box
