@@ -270,3 +270,14 @@ def test_an_ltr_weight_exactly_at_its_top_is_taken_and_the_next_double_is_not(ov
             design_scenario(s, input_noise_psd=refused)
         assert e.value.key == "input_noise_psd"
         assert e.value.message.startswith(f"must lie in [0, {top:.3g}] (in-oz)^2/Hz for this plant")
+
+
+def test_a_mode_weight_without_a_bearing_row_names_the_option_that_gives_one(scenario: Scenario) -> None:
+    body = rigid_body_with_modes(scenario.gimbal).to_control(inputs=["torque"], outputs=["los_rate"])
+    m = GimbalModel.from_lti(body, gyro=scenario.gyro, actuator=scenario.actuator, estimator=scenario.estimator)
+    reg = load({"regulator": {"mode_weight": 1e-3}}).regulator
+    with pytest.raises(ConfigError) as e:
+        design_lqg(m, estimator=scenario.estimator, regulator=reg, period=T, saturation=10.0)
+    assert str(e.value) == ("regulator.mode_weight: needs the plant's bearing-rate output, to tell the modes' rate from "
+                            "the LOS rate: name one (bearing_output) when building the plant from an LTI model, or set "
+                            "it to 0")
