@@ -218,3 +218,18 @@ def test_the_generalized_plant_is_the_problem_of_the_module_docstring_at_the_pre
     # A 2 x 2 solve with entries up to w_b T / (1 - 0.9) ~ 1e2 and |s I - A| >= 1: a few eps times 1e2.
     np.testing.assert_allclose(H, want, rtol=1e-12, atol=1e-12)
     assert D22 == pytest.approx(-0.1 / (-1.0 - 0.9), rel=1e-12)  # the feedthrough is P at s = inf, z = -1
+
+
+def test_riccati_rcond_is_the_smaller_of_sb10ads_two_estimates_at_gamma():
+    # sb10ad's rcond[2] and rcond[3] estimate the X and Y Riccati equations' reciprocal conditions. With a
+    # prohibitive rho the X equation is the worse one (4e-4 against 6e-2 here), with the defaults Y is.
+    import slycot
+
+    from gimbalstab.design.hinf import generalized_plant, inverse_tustin
+
+    for w in (weights(sensitivity_low_gain=0.1, disturbance_weight=3.0), weights(control_weight=0.3, disturbance_weight=3.0)):
+        d = design_hinf(STABLE, w, saturation=10.0)
+        G, _ = generalized_plant(inverse_tustin(STABLE), w, period=T)
+        n, m = G.B.shape
+        rcond = slycot.sb10ad(n, m, G.C.shape[0], 1, 1, d.gamma, G.A, G.B, G.C, G.D, job=4)[9]
+        assert d.riccati_rcond == min(rcond[2], rcond[3])
