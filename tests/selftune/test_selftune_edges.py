@@ -64,14 +64,23 @@ def test_no_reference_innovation_yet_leaves_the_ratio_at_one(narrow_schedule, in
 
 
 def test_the_watchdog_forgets_over_the_return_time(narrow_schedule):
-    # lambda = exp(-T / return_time): 40 samples of an innovation twice the reference's, then 40 equal ones;
-    # from zero power, P = lam^40 (1 - lam^40) 4 + (1 - lam^40) and R = 1 - lam^80, both in V^2
+    # lambda = exp(-T / return_time): 40 samples of an innovation twice the reference's (1 V against 0.5 V),
+    # then 40 equal ones; from zero power, P = lam^40 (1 - lam^40) 1 + (1 - lam^40) 0.25 and
+    # R = (1 - lam^80) 0.25, in V^2
     sup = _sup(narrow_schedule, return_time=0.05)
     lam = math.exp(-T / 0.05)
-    for innovation in [2.0] * 40 + [1.0] * 40:
-        sup.update(estimate_hz=166.0, **{**GOOD, "innovation": innovation})
+    for innovation in [1.0] * 40 + [0.5] * 40:
+        sup.update(estimate_hz=166.0, **{**GOOD, "innovation": innovation, "reference_innovation": 0.5})
     a = lam ** 40
-    assert sup.innovation_ratio == pytest.approx((a * (1 - a) * 4 + (1 - a)) / (1 - a * a), rel=1e-12)
+    assert sup.innovation_ratio == pytest.approx((a * (1 - a) * 1.0 + (1 - a) * 0.25) / ((1 - a * a) * 0.25), rel=1e-12)
+
+
+@pytest.mark.parametrize(("ratio", "trusted"), [(2.0, True), (float(np.nextafter(2.0, 3.0)), False)])
+def test_the_innovation_check_at_its_limit(narrow_schedule, ratio, trusted):
+    sup = _sup(narrow_schedule, innovation_limit=2.0)
+    sup.innovation_ratio = ratio
+    reason = sup.distrust(estimate_hz=166.0, spread_hz=0.5, excitation=1.0)
+    assert reason == ("" if trusted else "innovation 2 x the best model's")
 
 
 def test_a_new_or_reset_supervisor_rates_the_scheduled_lqg_as_good_as_the_best_model(narrow_schedule):
