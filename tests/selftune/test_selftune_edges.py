@@ -92,6 +92,28 @@ def test_a_new_or_reset_supervisor_rates_the_scheduled_lqg_as_good_as_the_best_m
     assert sup.innovation_ratio == 1.0 and sup.distrust(estimate_hz=166.0, spread_hz=0.5, excitation=1.0) == ""
 
 
+@pytest.mark.parametrize("inside", [True, False])
+def test_settled_means_within_the_tolerance_inclusive(narrow_schedule, inside):
+    # one rate-limited step from 166 Hz towards 160 Hz leaves d = |160 - f| Hz; the tolerance is d (settled:
+    # with return_time = T the scheduled LQG acts at once) or one ulp below it (not settled)
+    sup = _sup(narrow_schedule, rate_limit=2000.0, return_time=T)
+    d = abs(160.0 - (166.0 - sup.step_limit))
+    assert 0.5 < d < 1.5
+    sup = _sup(narrow_schedule, rate_limit=2000.0, return_time=T, settle_tolerance=d if inside else np.nextafter(d, 0.0))
+    assert sup.update(estimate_hz=160.0, **GOOD) == ("scheduled" if inside else "fallback")
+
+
+def test_the_return_threshold_is_reached_inclusive(narrow_schedule):
+    # a return time whose threshold (return_time - 1e-12 s, for rounding) is one sample T exactly: the
+    # scheduled LQG acts at the first trusted sample, when trusted_for = T equals the threshold
+    r = T + 1e-12
+    while r - 1e-12 != T:
+        r = np.nextafter(r, math.inf if r - 1e-12 < T else 0.0)
+    sup = _sup(narrow_schedule, return_time=float(r))
+    assert sup.return_threshold == T
+    assert sup.update(estimate_hz=166.0, **GOOD) == "scheduled"
+
+
 # --- estimator ----------------------------------------------------------------------------------------------
 
 
