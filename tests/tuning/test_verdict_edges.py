@@ -435,3 +435,60 @@ def test_a_best_point_without_a_design_is_a_named_bug() -> None:
     _, tight = _tight()
     with pytest.raises(DesignError, match=r"^the margin-tight point \(4\.0, 0\.0, 3\.0\) has no design$"):
         tight_multistart(tight, [(0.0, 1.0, 0.0)], refine=lambda f, y: ((4.0, 0.0, 3.0), 1.0))
+
+
+# ---------------------------------------------------------------- the cached design objective
+
+
+def test_a_point_without_a_design_is_screened_once_and_infeasible() -> None:
+    # design() raising DesignError (no stabilising solution, or a WeightRangeError) is a point
+    # with no form and no margins, inf at any demand, designed once and never simulated.
+    from gimbalstab.tuning.objective import DesignObjective, Screened
+
+    calls = []
+
+    def design(weights):
+        calls.append(weights)
+        raise DesignError("no stabilising solution")
+
+    box = LQGSearchBox()
+    obj = DesignObjective(load(), box, design, training_seed=1, duration=1.0, gain_span_db=16.0)
+    x = box.coordinates({"control_weight": 1e-5, "process_noise_psd": 250.0, "input_noise_psd": 0.0,
+                         "mode_weight": 0.0, "friction_rate": 0.0})
+    assert obj.screen(x) == Screened(None, None)
+    assert obj.value(x, GM6) == math.inf and obj.value(x, MarginDemand(gain_margin_db=0.0, phase_margin_deg=0.0)) == math.inf
+    assert len(calls) == 1 and calls[0]["control_weight"] == pytest.approx(1e-5, rel=1e-15) and obj.rms == {}
+
+
+def test_the_objective_is_the_training_seeds_run_on_the_screened_loop() -> None:
+    # The screening of each point is loop_margins of its design's loop at the scenario's delay
+    # (one sample here) on the continuous plant, 3000 points, the frequency-domain delay margin,
+    # resolved to gain_span_db (3 dB here, less than these loops' margins: their gain margins read
+    # as unbounded within it); the value is the training seed's run of that design, bit for bit.
+    # Two points near the trade-off's designs (R_u = 1e-4 and 3e-4), each with its own screening.
+    from gimbalstab.analysis.margins import continuous_plant_model, fixed_gain_loop, loop_margins
+    from gimbalstab.sim import sampled_plant
+    from gimbalstab.tuning.evaluate import los_rate_rms
+    from gimbalstab.tuning.lqg_space import LQGObjective
+    from tests.conftest import quiet_scenario
+
+    s = quiet_scenario(sampling={"delay": 0.0025})
+    box = LQGSearchBox()
+    obj = LQGObjective(s, box, training_seed=1, duration=1.0, gain_span_db=3.0)
+    weights = {"process_noise_psd": 1500.0, "input_noise_psd": 0.05, "mode_weight": 75.0, "friction_rate": 6.0}
+    gm = []
+    for ru in (1e-4, 3e-4):
+        x = box.coordinates({**weights, "control_weight": ru})
+        sc = obj.screen(x)
+        assert sc.form is not None and sc.margins is not None and sc.margins.stable
+        loop = fixed_gain_loop(s, sc.form, continuous_plant=continuous_plant_model(s), delay=s.loop_delay)
+        m = loop_margins(loop, points=3000, exact_delay=False, gain_span_db=3.0)
+        for field in ("gain_margin_upper_db", "gain_margin_lower_db", "phase_margin_deg", "delay_margin_s",
+                      "delay_margin_exact"):
+            assert getattr(sc.margins, field) == getattr(m, field), field
+        gm.append((m.gain_margin_upper_db, m.phase_margin_deg))
+        v = obj.value(x, MarginDemand(gain_margin_db=1.0, phase_margin_deg=10.0))
+        assert v == los_rate_rms(sc.form, scenario=s, plant=sampled_plant(s), seed=1, duration=1.0)
+    assert gm[0][0] == gm[1][0] == math.inf  # unbounded within the 3 dB asked for
+    assert gm[1][1] != gm[0][1]  # two screenings, not one
+    assert len(obj.screened) == 2 and len(obj.rms) == 2
