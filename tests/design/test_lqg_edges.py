@@ -281,3 +281,12 @@ def test_a_mode_weight_without_a_bearing_row_names_the_option_that_gives_one(sce
     assert str(e.value) == ("regulator.mode_weight: needs the plant's bearing-rate output, to tell the modes' rate from "
                             "the LOS rate: name one (bearing_output) when building the plant from an LTI model, or set "
                             "it to 0")
+
+
+def test_a_scenario_with_a_delay_gets_the_papers_design_unless_delay_aware() -> None:
+    # The paper's LQG ignores the loop delay: by default the design is the undelayed one, bit for bit.
+    s = load({"sampling": {"delay": T / 2}})
+    paper, aware = design_scenario(s), design_scenario(s, delay_aware=True)
+    assert paper.plant.delay == 0.0 and not paper.plant.delayed and paper.previous_control_gain == 0.0
+    np.testing.assert_array_equal(paper.G, design_scenario(load()).G)
+    assert aware.plant.delay == T / 2 and aware.plant.delayed and aware.previous_control_gain != 0.0
