@@ -1,4 +1,4 @@
-"""Metrics at their edges: step responses on a coarse grid, the friction correlation, the run window, the saturation band, the linear-loop verdict.
+"""Metrics at their edges: coarse step responses, the friction correlation, the run window, the loop verdict.
 
 The closed-form tests in ``test_metrics.py`` sample finely, so that a wrong interpolation, a
 crossing at the first sample or a step that does not start at t = 0 stay inside their tolerance.

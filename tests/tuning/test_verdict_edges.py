@@ -1,4 +1,4 @@
-"""The tuner's verdicts at their edges: the seeds' summary and runs, the weight box, the margin slack, margin-tight coordinates."""
+"""The tuner's verdicts at their edges: seed runs, the weight box, the margin slack, margin-tight coordinates."""
 
 from __future__ import annotations
 
