@@ -366,7 +366,9 @@ def test_the_monitor_text_holds_its_settings_tables_and_innovation():
     assert f"static const gs_t_real GATE = {c_literal(m.threshold)}; /* chi-square(W) quantile of tail probability 1e-06 */" in c
     assert "    nu = (H_c[1] * s->x[1]) + (H_d[0] * z + H_d[1] * cmd);\n" in c
     assert "for (j = 0u; j < 1u; ++j) {\n            s->x[j] = 0;" in c  # the estimator's one state
-    assert "    s->n_violations = 0ul;\n    s->n_reinits = 0ul;" in c and "\n    gs_t_clear_window(s);" in c
+    assert "    s->n_outages = 0ul;\n    s->n_violations = 0ul;\n    s->n_reinits = 0ul;\n}\n" in c  # in init
+    assert "    s->outage = 0u;\n    gs_t_clear_window(s);\n}\n" in c  # in reset
+    assert "static const gs_t_real H_c[2] = {0.0, -1.5};\n/* H_d: " in c  # one table after the other
     assert "    gs_t_real nu, q;\n    unsigned int j;\n" in c
     summary = (f"; innovation monitor: window 3, gate {m.threshold:.6g}, re-initialises after 5 consecutive "
                "violations")
