@@ -256,6 +256,7 @@ def test_the_gains_hash_covers_every_gain_u_max_and_the_period_as_little_endian_
     one_ulp = dataclasses.replace(f, period=np.nextafter(0.0025, 1.0))
     assert gains_hash(one_ulp) != gains_hash(f) != gains_hash(dataclasses.replace(f, saturation=2.0))
     assert f"gains      : sha256 {gains_hash(f)}" in generate(f).header
+    assert gains_hash(_good(A_c=np.eye(2, dtype=int))) == gains_hash(_good())  # the values as float64, whatever the dtype
 
 
 @pytest.mark.parametrize("name", ["A_c", "B_c", "C_c", "D_c", "E_c", "saturation"])
