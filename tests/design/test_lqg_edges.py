@@ -290,3 +290,14 @@ def test_a_scenario_with_a_delay_gets_the_papers_design_unless_delay_aware() -> 
     assert paper.plant.delay == 0.0 and not paper.plant.delayed and paper.previous_control_gain == 0.0
     np.testing.assert_array_equal(paper.G, design_scenario(load()).G)
     assert aware.plant.delay == T / 2 and aware.plant.delayed and aware.previous_control_gain != 0.0
+
+
+def test_a_kalman_filter_that_cannot_see_an_unstable_state_says_so_naming_it() -> None:
+    # A_d = diag(1.5, 0.5) measured only through the second state: the filter's DARE (the LQR's dual) has no
+    # stabilising solution, and the error says which equation and which state.
+    from gimbalstab.design.lqg import steady_state_kalman
+    from gimbalstab.errors import DesignError
+
+    with pytest.raises(DesignError, match=r"^Kalman filter: the Riccati equation has no stabilising solution: the "
+                                          r"eigenvalue 1\.5\+0j, mostly in state 'drift', "):
+        steady_state_kalman(np.diag([1.5, 0.5]), np.array([0.0, 1.0]), np.eye(2), 1.0, state_names=("drift", "gyro"))
