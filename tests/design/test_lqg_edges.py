@@ -301,3 +301,13 @@ def test_a_kalman_filter_that_cannot_see_an_unstable_state_says_so_naming_it() -
     with pytest.raises(DesignError, match=r"^Kalman filter: the Riccati equation has no stabilising solution: the "
                                           r"eigenvalue 1\.5\+0j, mostly in state 'drift', "):
         steady_state_kalman(np.diag([1.5, 0.5]), np.array([0.0, 1.0]), np.eye(2), 1.0, state_names=("drift", "gyro"))
+
+
+def test_the_design_s_controller_is_its_fixed_gain_form_with_the_friction_estimate_only_when_asked(design) -> None:
+    from gimbalstab.design import lqg_fixed_gain
+
+    plain, with_estimate = design.controller(), design.controller(friction_estimate=True)
+    assert plain.F_c is None and plain.F_d is None
+    ref = lqg_fixed_gain(design, friction_estimate=True)
+    np.testing.assert_array_equal(with_estimate.F_c, ref.F_c)
+    np.testing.assert_array_equal(with_estimate.A_c, ref.A_c)
