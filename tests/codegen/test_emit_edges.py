@@ -285,6 +285,7 @@ def test_the_files_are_written_where_asked_creating_the_folders(tmp_path):
     assert src.write(out) == written  # again into the same folder: overwritten
     assert src.files["gs_t.h"] == src.header and src.files["gs_t.c"] == src.source
     assert src.files["main_example.c"] == src.example
+    assert all(text.isascii() for text in src.files.values())  # portable C: the same bytes in any encoding
 
 
 def test_the_text_states_the_period_u_max_order_cost_and_fault_policy():
