@@ -41,7 +41,7 @@ def assert_past_controls_are_known_exactly(p, n: int, M: int) -> None:
 
 @pytest.mark.parametrize(
     ("delay", "f_u", "M"),
-    [(0.0, 50.0, 1), (1.5 * T, 0.0, 2), (2.0 * T, 0.0, 2)],
+    [(0.0, 50.0, 1), (0.0, 0.5, 1), (1.5 * T, 0.0, 2), (2.0 * T, 0.0, 2)],  # any corner > 0 Hz appends u_{k-1}
 )
 def test_past_controls_appended_to_the_model_carry_no_noise_measurement_or_bearing_rate(
     model: GimbalModel, scenario: Scenario, delay: float, f_u: float, M: int
