@@ -334,6 +334,15 @@ def test_tables_carry_their_meaning():
     for name, comment in (("A_c", "state to next state"), ("B_c", "[z, cmd] to next state"), ("C_c", "state to u_lin"),
                           ("D_c", "[z, cmd] to u_lin"), ("E_c", "saturation excess u - u_lin to next state")):
         assert f"/* {name}: {comment} */\nstatic const gs_t_real {name}[" in src
+    assert "};\n\n/* B_c: " in src and "};\n\n/* E_c: " in src  # one table after another, each a declaration
+    assert "static const gs_t_real C_c[2] = {1.0f, 1.0f};" in generate(_good(), real="float").source
+
+
+def test_a_folder_that_cannot_be_made_is_an_error_naming_out_and_why(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    with pytest.raises(ConfigError, match=r"^out: cannot write the C files to .*file/sub: Not a directory$"):
+        generate(_good()).write(blocker / "sub")
 
 
 # --- the innovation monitor's share of the text ---------------------------------------------------------------
