@@ -322,7 +322,7 @@ def test_the_step_declares_what_it_uses(case):
     src = generate(f).source
     p = plan_step(f)
     assert "    gs_t_real u_lin, u;\n" in src
-    assert ("    gs_t_real du;\n" in src) == p.uses_excess == ("du = u - u_lin;" in src)
+    assert ("    gs_t_real du;\n" in src) == p.uses_excess == ("\n    du = u - u_lin;\n" in src)
     assert (f"    gs_t_real xn[{p.order}];\n    int i;\n" in src) == (p.order > 0)
     assert (f"    for (i = 0; i < {p.order}; ++i) {{\n        s->x[i] = xn[i];\n    }}" in src) == (p.order > 0)
     for i in range(p.order):
