@@ -233,3 +233,11 @@ def test_riccati_rcond_is_the_smaller_of_sb10ads_two_estimates_at_gamma():
         n, m = G.B.shape
         rcond = slycot.sb10ad(n, m, G.C.shape[0], 1, 1, d.gamma, G.A, G.B, G.C, G.D, job=4)[9]
         assert d.riccati_rcond == min(rcond[2], rcond[3])
+
+
+def test_a_controller_whose_feedthrough_cancels_the_plants_is_a_named_design_error():
+    # At a vanishing control weight sb10ad's K_0 has D_k = -1 / D_22 exactly on this plant, so the loop
+    # K = K_0 (1 + D_22 K_0)^-1 is not well posed: a DesignError (which design_hinf_or_explain explains), not a
+    # ZeroDivisionError's traceback.
+    with pytest.raises(DesignError, match=r"not well posed"):
+        design_hinf(STABLE, weights(control_weight=1e-10), saturation=10.0)
