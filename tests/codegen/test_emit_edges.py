@@ -329,6 +329,12 @@ def test_the_step_declares_what_it_uses(case):
         assert re.search(rf"\n    xn\[{i}\] = [^;]+;\n", src)
 
 
+@pytest.mark.parametrize(("case", "size"), [("pi", 1), ("no_antiwindup", 2), ("static", 1)])
+def test_the_state_array_holds_the_order_and_at_least_one(case, size):
+    # x[n] in the state struct (C99 has no zero-length array): the struct the caller allocates
+    assert f"    gs_t_real x[{size}];" in generate(COUNTED[case][0]).header
+
+
 def test_tables_carry_their_meaning():
     src = generate(_good()).source
     for name, comment in (("A_c", "state to next state"), ("B_c", "[z, cmd] to next state"), ("C_c", "state to u_lin"),
