@@ -300,6 +300,7 @@ def test_the_text_states_the_period_u_max_order_cost_and_fault_policy():
         assert (" * faults     : |z| <= 5 V, |cmd| <= 2.5 V, safe output 0.5 V, also after 7 rejected samples "
                 "in a row\n") in text
     h, c = src.header, src.source
+    assert " */\n#ifndef GS_T_H\n" in h  # without an interface, nothing between the provenance and the guard
     assert "#define GS_T_ORDER 1 " in h and "#define GS_T_PERIOD 0.0025000000000000001 " in h
     assert "#define GS_T_INPUT_FAULT_LIMIT 7u " in h and "(|z| <= 5 V, |cmd| <= 2.5 V)" in h and "value (0.5 V)" in h
     assert "U_MAX = 1.0;" in c and "Z_LIMIT = 5.0;" in c and "CMD_LIMIT = 2.5;" in c and "U_SAFE = 0.5;" in c
