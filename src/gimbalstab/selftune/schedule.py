@@ -29,7 +29,8 @@ def with_mode_frequency(scenario: Scenario, *, mode: int, frequency_hz: float) -
     """The scenario with mode ``mode`` at ``frequency_hz`` (Hz), everything else as it was.
 
     The warning for a mode within 20 % of Nyquist is expected over a schedule's range and
-    is not repeated for each point; a mode at or above Nyquist is still an error.
+    is not repeated for each point, nor is the one for a mode exactly at Nyquist; a mode above
+    Nyquist is still an error.
 
     Examples
     --------
