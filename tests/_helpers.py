@@ -54,3 +54,28 @@ saturation = 10.0
 frequency_hz = 166.0
 radius = 0.999
 """
+
+
+def sim_result(los, *, control=None, friction=None, estimate=None, period=0.5, diverged_at=None, gyro_gain=1.0):
+    """A SimResult with the given LOS rate (and optional control, friction and estimate), zeros elsewhere.
+
+    The gyro output is ``gyro_gain`` times the LOS rate, the friction estimate NaN unless given.
+    """
+    import numpy as np
+
+    from gimbalstab.sim.results import SimResult
+
+    n = len(los)
+    zero = np.zeros(n)
+    return SimResult(
+        time=np.arange(n) * period,
+        los_rate=np.asarray(los, float),
+        base_rate=zero,
+        control=zero if control is None else np.asarray(control, float),
+        friction=zero if friction is None else np.asarray(friction, float),
+        friction_estimate=np.full(n, np.nan) if estimate is None else np.asarray(estimate, float),
+        command=zero,
+        measurement=zero,
+        gyro_output=np.asarray(los, float) * gyro_gain,
+        diverged_at=diverged_at,
+    )

@@ -2,29 +2,18 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
 from gimbalstab.analysis import friction_estimate_metrics, run_metrics, step_metrics
 from gimbalstab.errors import GimbalstabError
-from gimbalstab.sim.results import SimResult
+from tests._helpers import sim_result
 
 
-def result(los, *, control=None, friction=None, estimate=None, period=0.5, diverged_at=None):
-    n = len(los)
-    zero = np.zeros(n)
-    return SimResult(
-        time=np.arange(n) * period,
-        los_rate=np.asarray(los, float),
-        base_rate=zero,
-        control=zero if control is None else np.asarray(control, float),
-        friction=zero if friction is None else np.asarray(friction, float),
-        friction_estimate=np.full(n, np.nan) if estimate is None else np.asarray(estimate, float),
-        command=zero,
-        measurement=zero,
-        gyro_output=np.asarray(los, float) * 2.0,
-        diverged_at=diverged_at,
-    )
+# The gyro output twice the LOS rate, so that its rms is told apart from the LOS rate's.
+result = functools.partial(sim_result, gyro_gain=2.0)
 
 
 def test_run_metrics_discards_start_up():

@@ -15,7 +15,7 @@ from gimbalstab.analysis import friction_estimate_metrics, run_metrics, step_met
 from gimbalstab.analysis.metrics import LinearLoopCheck
 from gimbalstab.errors import GimbalstabError
 from gimbalstab.sim.results import SimResult
-from tests._helpers import load
+from tests._helpers import load, sim_result
 
 DT = 1e-3  # s, the grid of every step response below
 EXACT = 1e-13  # rel: a few roundings of t and y (eps = 2.2e-16) in a handful of operations
@@ -203,20 +203,7 @@ def test_the_linear_loop_warning_says_what_the_run_shows() -> None:
 # ---------------------------------------------------------------- run metrics: window, saturation, defaults
 
 
-def _los_run(los, *, control=None, period: float = 0.5) -> SimResult:
-    n = len(los)
-    zero = np.zeros(n)
-    return SimResult(
-        time=np.arange(n) * period,
-        los_rate=np.asarray(los, float),
-        base_rate=zero,
-        control=zero if control is None else np.asarray(control, float),
-        friction=zero,
-        friction_estimate=np.full(n, np.nan),
-        command=zero,
-        measurement=zero,
-        gyro_output=np.asarray(los, float),
-    )
+_los_run = sim_result  # zeros but the LOS rate (and the control), the gyro output equal to the LOS rate
 
 
 def test_a_sample_at_the_discard_time_up_to_roundoff_is_kept() -> None:
