@@ -41,7 +41,8 @@ bench: $(VENV)/.installed-test
 # docs/testing.md. Not part of `make test`. A fresh run each time: mutmut never refreshes its copies
 # of the files it does not mutate. GNU OpenMP, numba's default threading layer here, kills a process
 # forked after it ran (every mutant is such a fork), so workqueue; one BLAS thread per worker.
-# tools/ on PYTHONPATH for the stats run's plugin, tools/mutmut_fixture_hits.py.
+# tools/ on PYTHONPATH for its two pytest plugins: mutmut_fixture_hits.py (the stats run) and
+# mutmut_own_package.py (each mutant meets only its own package's tests).
 MUTANT_WORKERS ?= 2
 mutants: $(VENV)/.installed-mutation
 	rm -rf mutants
