@@ -29,10 +29,13 @@ run: $(VENV)/.installed
 system-deps:
 	@.ci/system-deps
 
+# Two workers, one per core of the machine make test is budgeted on (10 minutes on 2 cores); a
+# module's tests stay on one worker, so its module-scoped fixtures are built once.
+TEST_WORKERS ?= 2
 test: system-deps $(VENV)/.installed-test
 	$(BIN)/lint-imports
 	$(BIN)/mypy
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadscope
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run.py
