@@ -96,6 +96,18 @@ def test_each_point_is_the_design_its_parameters_give(points):
         assert pms and min(pms) >= SPEC.min_phase_margin_deg - 0.05, (p.family, p.gain_margin_db)
 
 
+def test_without_refinement_each_pi_point_is_a_grid_point(points):
+    # The search runs in log coordinates (log kp, log corner, log(1 - radius)); with refinement off
+    # each demand's best is one of the grid's candidates, and the point must name its gains.
+    pi = SPEC.pi
+    for p in points:
+        if p.family == "pi-notch":
+            q = p.parameters
+            assert min(abs(q["kp"] - k) for k in pi.kp_grid) < 1e-12 * q["kp"], q
+            assert min(abs(q["integral_corner_hz"] - f) for f in pi.corner_grid_hz) < 1e-12 * q["integral_corner_hz"], q
+            assert min(abs(q["notch_radius"] - r) for r in pi.radius_grid) < 1e-12, q
+
+
 def test_outputs(points, tmp_path):
     written = write_tradeoff(points, SPEC, quiet_scenario(), tmp_path)
     assert {p.name for p in written} == {"tradeoff.png", "tradeoff.svg", "tradeoff.json", "tradeoff_table.txt"}

@@ -179,7 +179,9 @@ Evaluate = Callable[[tuple[float, ...]], float]  # log-parameters -> training rm
 def refine(evaluate: Evaluate, x0: tuple[float, ...], *, step: float = 0.25, halvings: int = 4, budget: int = 80) -> tuple[tuple[float, ...], float]:
     """:func:`~gimbalstab.tuning.pattern.pattern_search` (with pattern moves) in log-parameters from a feasible start, one step for all.
 
-    The step halves ``halvings`` times; at most ``budget`` evaluations, ``x0``'s included.
+    The step halves ``halvings`` times. No sweep starts once ``budget`` evaluations, ``x0``'s
+    included, are spent, so the last sweep can end up to 2 n + 1 evaluations past it (n
+    parameters).
     """
     spent = [0]
 
