@@ -17,7 +17,9 @@ import math
 import numpy as np
 import pytest
 
-from gimbalstab.design.hinf import GAMMA_TOLERANCE, HinfWeights, design_hinf, design_hinf_or_explain
+from gimbalstab.design import hinf
+from gimbalstab.design.hinf import (GAMMA_LEAST, GAMMA_START, GAMMA_TOLERANCE, HinfWeights, design_hinf,
+                                     design_hinf_or_explain, generalized_plant, inverse_tustin)
 from gimbalstab.errors import ConfigError, DesignError
 from gimbalstab.model.lti import DiscreteSS
 
@@ -241,3 +243,69 @@ def test_a_controller_whose_feedthrough_cancels_the_plants_is_a_named_design_err
     # ZeroDivisionError's traceback.
     with pytest.raises(DesignError, match=r"not well posed"):
         design_hinf(STABLE, weights(control_weight=1e-10), saturation=10.0)
+
+
+# --- the synthesis's gamma floor, and the checks on the controller it returns ------------------
+
+
+def test_an_optimal_gamma_below_the_scans_end_is_reported_at_the_last_bisection_step():
+    # gamma* = 1 / A = 1e-3 here, below GAMMA_LEAST. The scan ends at GAMMA_START / 4^9 (its
+    # last step above GAMMA_LEAST) and the bisection below it reaches down to a quarter of
+    # that, so the gamma reported is that quarter, to GAMMA_TOLERANCE: the synthesis does not
+    # resolve a gamma smaller than GAMMA_START / 4^10 (about 0.0095).
+    d = design_hinf(STABLE, weights(sensitivity_low_gain=1e3, sensitivity_peak=1e4), saturation=10.0)
+    floor = GAMMA_START * 0.25**10
+    assert GAMMA_START * 0.25**9 > GAMMA_LEAST > floor
+    assert floor <= d.gamma <= floor * (1.0 + GAMMA_TOLERANCE)
+
+
+def _with_controller(monkeypatch, Ak, Bk, Ck, Dk):  # type: ignore[no-untyped-def]
+    """design_hinf's synthesis replaced by one that returns this continuous-time controller K_0."""
+    result = (1.0, 0.5, np.atleast_2d(Ak), np.atleast_2d(Bk), np.atleast_2d(Ck), np.atleast_2d(Dk))
+    monkeypatch.setattr(hinf, "_synthesise", lambda P: result)
+
+
+def _d22() -> float:
+    return generalized_plant(inverse_tustin(STABLE), weights(), period=T)[1]
+
+
+@pytest.mark.parametrize(("residual", "refused"), [(1.5e-12, True), (2.5e-12, False)])
+def test_the_feedthrough_check_refuses_1_plus_d22_k0_within_rounding_of_zero(monkeypatch, residual, refused):
+    # The threshold is 1e-12 (1 + |D_22 K_0|), which is 2e-12 with D_22 K_0 = -1 + residual.
+    d22 = _d22()
+    assert d22 != 0.0
+    dk = -(1.0 - residual) / d22
+    _with_controller(monkeypatch, [[-1.0]], [[0.0]], [[0.0]], [[dk]])
+    message = ("the H-infinity controller's feedthrough cancels the plant's (1 + D_22 K_0 = 0): the loop is not well "
+               "posed at these weights")
+    try:
+        design_hinf(STABLE, weights(), saturation=10.0)
+    except DesignError as e:
+        assert (str(e) == message) is refused, str(e)
+    else:
+        assert not refused
+
+
+def test_a_controller_pole_at_s_2_over_t_is_a_named_design_error(monkeypatch):
+    # I - A T / 2 is singular: the bilinear map's inverse does not exist.
+    _with_controller(monkeypatch, [[2.0 / T]], [[0.0]], [[0.0]], [[0.0]])
+    with pytest.raises(DesignError) as e:
+        design_hinf(STABLE, weights(), saturation=10.0)
+    assert str(e.value) == "the H-infinity controller has a pole at s = 2/T, which the bilinear map cannot take back"
+
+
+@pytest.mark.parametrize(("pole", "radius"), [(0.0, "1"), (0.4 / T, "1.5")])
+def test_a_controller_that_does_not_stabilise_the_sampled_plant_is_refused_with_its_radius(monkeypatch, pole, radius):
+    # A controller mode that the loop cannot see (B_k = 0, C_k = 0) at s = a maps to
+    # z = (1 + a T / 2) / (1 - a T / 2): exactly 1 at a = 0, 1.5 at a = 0.4 / T.
+    _with_controller(monkeypatch, [[pole]], [[0.0]], [[0.0]], [[0.0]])
+    with pytest.raises(DesignError) as e:
+        design_hinf(STABLE, weights(), saturation=10.0)
+    assert str(e.value) == (f"the H-infinity controller does not stabilise the sampled plant (closed-loop pole radius "
+                            f"{radius}): the synthesis is numerically unreliable at these weights")
+
+
+def test_a_stable_controller_from_the_synthesis_is_kept(monkeypatch):
+    _with_controller(monkeypatch, [[-1.0]], [[0.0]], [[0.0]], [[0.0]])
+    d = design_hinf(STABLE, weights(), saturation=10.0)
+    assert d.gamma == 1.0 and d.riccati_rcond == 0.5
