@@ -141,6 +141,25 @@ def test_dahl_exponents_other_than_one_follow_their_closed_form(alpha):
         assert s[0] == pytest.approx(To * (1 - u), rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.parametrize(("alpha", "kx", "rel"), [
+    (1.0, 2.0, 1e-12),   # the exact exponential mean (Simpson's rule would be 1.4e-3 off here)
+    # Simpson's rule on u = 1/(1 + k x): its error bound (k X / 2)^5 / 90 max|d4u/dx4| = 8.3e-8
+    # (of k X mean u) is 1.8e-5 of the mean torque, which is only 1 - mean u = 0.047 of T_c.
+    (2.0, 0.1, 3e-5),
+    (0.5, 1.0, 1e-12),   # u = (1 - k x / 2)^2 is quadratic: Simpson's rule is exact
+])
+def test_dahls_mean_torque_over_a_substep_is_the_mean_of_its_closed_form(alpha, kx, rel):
+    # From T = 0, moving forward by X = kx / k in one substep: the mean of T_c (1 - u(x)) over [0, X].
+    law = Dahl(coulomb_torque=To, stiffness=4.47e4, exponent=alpha)
+    k = law.stiffness / To
+    X, v = kx / k, 0.05
+    mean_u = {1.0: -math.expm1(-kx) / kx, 2.0: math.log1p(kx) / kx, 0.5: 1.0 - kx / 2.0 + kx * kx / 12.0}[alpha]
+    t, s = law.step(law.initial_state(), v, X / v, 0.0)
+    assert t == pytest.approx(To * (1.0 - mean_u), rel=rel)
+    t_back, _ = law.step(law.initial_state(), -v, X / v, 0.0)  # the same backward, with the sign of v
+    assert t_back == -t
+
+
 def rigid_body_run(law: Karnopp, drive: np.ndarray, *, h: float = H, inertia: float = 7.34, v0: float = 0.0):
     """Relative rate of a rigid body J dv/dt = drive - T_f on a still base, one exact step per substep."""
     c, Phi, Gamma = np.array([1.0]), np.array([[1.0]]), np.array([h / inertia])
