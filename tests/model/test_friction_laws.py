@@ -160,6 +160,42 @@ def test_dahls_mean_torque_over_a_substep_is_the_mean_of_its_closed_form(alpha, 
     assert t_back == -t
 
 
+def test_dahl_at_its_limit_moving_on_stays_there():
+    # T = T_c and moving forward: u = 0, and du/dx = -k u^alpha keeps it 0 (for alpha > 1 the
+    # general closed form would raise 0 to a negative power).
+    for alpha in (0.5, 2.0):
+        law = Dahl(coulomb_torque=To, stiffness=4.47e4, exponent=alpha)
+        t, s = law.step(np.array([To]), 0.05, H, 0.0)
+        assert t == To and s[0] == To
+
+
+def test_lugre_at_zero_rate_holds_its_bristles_and_their_torque():
+    law = lugre()
+    z = 3e-5
+    t, s = law.step(np.array([z]), 0.0, H, 0.0)
+    assert t == law.stiffness * z and s[0] == z
+
+
+@pytest.mark.parametrize(("z0", "v", "h"), [(0.0, 0.02, 1e-4), (5e-5, -0.3, 2e-5), (-1e-4, 0.004, 1e-3)])
+def test_lugre_substep_matches_its_ode_integrated_numerically(z0, v, h):
+    # dz/dt = v - sigma0 |v| z / g(v), T = sigma0 z + sigma1 dz/dt + sigma2 v, at a constant v over
+    # the substep: the end state and the mean torque, by an ODE solver at a tight tolerance.
+    from scipy.integrate import solve_ivp
+
+    law = lugre()
+    g = law.coulomb_torque + (law.breakaway_torque - law.coulomb_torque) * math.exp(-abs(v / law.stribeck_rate) ** 2)
+
+    def rhs(_t, y):  # y = [z, integral of z]
+        return [v - law.stiffness * abs(v) * y[0] / g, y[0]]
+
+    sol = solve_ivp(rhs, (0.0, h), [z0, 0.0], method="DOP853", rtol=1e-12, atol=1e-18)
+    z1, z_int = sol.y[0, -1], sol.y[1, -1]
+    mean = law.stiffness * z_int / h + law.damping * (z1 - z0) / h + law.viscous_coefficient * v
+    t, s = law.step(np.array([z0]), v, h, 0.0)
+    assert s[0] == pytest.approx(z1, rel=1e-8, abs=1e-16)
+    assert t == pytest.approx(mean, rel=1e-8)
+
+
 def rigid_body_run(law: Karnopp, drive: np.ndarray, *, h: float = H, inertia: float = 7.34, v0: float = 0.0):
     """Relative rate of a rigid body J dv/dt = drive - T_f on a still base, one exact step per substep."""
     c, Phi, Gamma = np.array([1.0]), np.array([[1.0]]), np.array([h / inertia])
