@@ -160,6 +160,18 @@ def test_dahls_mean_torque_over_a_substep_is_the_mean_of_its_closed_form(alpha, 
     assert t_back == -t
 
 
+@pytest.mark.parametrize("alpha", [0.25, 0.75, 3.0])
+def test_dahl_end_state_follows_the_general_closed_form(alpha):
+    # u^(1 - alpha) = 1 - (1 - alpha) k x from u = 1 (T = 0), until u reaches 0 (alpha < 1).
+    law = Dahl(coulomb_torque=To, stiffness=4.47e4, exponent=alpha)
+    k = law.stiffness / To
+    for kx in (0.1, 1.0, 2.5):
+        w = 1.0 - (1.0 - alpha) * kx
+        u = w ** (1.0 / (1.0 - alpha)) if w > 0.0 else 0.0
+        _, s = law.step(law.initial_state(), 0.05, kx / k / 0.05, 0.0)
+        assert s[0] == pytest.approx(To * (1.0 - u), rel=1e-12, abs=1e-12), kx
+
+
 def test_dahl_at_its_limit_moving_on_stays_there():
     # T = T_c and moving forward: u = 0, and du/dx = -k u^alpha keeps it 0 (for alpha > 1 the
     # general closed form would raise 0 to a negative power).
