@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= results
 
-.PHONY: run test bench mutants clean system-deps
+.PHONY: run test bench mutants mutants-laws clean system-deps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -46,12 +46,31 @@ bench: $(VENV)/.installed-test
 # forked after it ran (every mutant is such a fork), so workqueue; one BLAS thread per worker.
 # tools/ on PYTHONPATH for its two pytest plugins: mutmut_fixture_hits.py (the stats run) and
 # mutmut_own_package.py (each mutant meets only its own package's tests).
+# Then the friction laws' register_jitable steps, which mutmut leaves alone, with cosmic-ray
+# (tools/cosmic-ray.toml): one copy of the tree per worker under mutants/laws-K/, since it rewrites
+# the file in place, each running its shard of the mutants. `make mutants-laws` runs that part alone.
 MUTANT_WORKERS ?= 2
+LAW_SHARDS := $(shell seq 0 $$(($(MUTANT_WORKERS) - 1)))
 mutants: $(VENV)/.installed-mutation
 	rm -rf mutants
 	NUMBA_THREADING_LAYER=workqueue OPENBLAS_NUM_THREADS=1 PYTHONPATH=$(CURDIR)/tools \
 		$(BIN)/mutmut run --max-children $(MUTANT_WORKERS)
+	$(MAKE) --no-print-directory mutants-laws
 	$(BIN)/python tools/mutants_summary.py --survivors
+
+mutants-laws: $(VENV)/.installed-mutation
+	rm -rf mutants/laws-*
+	for k in $(LAW_SHARDS); do \
+		mkdir -p mutants/laws-$$k && cp -r src tests examples pyproject.toml mutants/laws-$$k/ && \
+		(cd mutants/laws-$$k && $(CURDIR)/$(BIN)/cosmic-ray init $(CURDIR)/tools/cosmic-ray.toml session.sqlite && \
+		 $(CURDIR)/$(BIN)/python $(CURDIR)/tools/cosmic_ray_laws.py select session.sqlite --shard $$k/$(MUTANT_WORKERS)) \
+		|| exit 1; \
+	done
+	pids=; for k in $(LAW_SHARDS); do \
+		(cd mutants/laws-$$k && PATH=$(CURDIR)/$(BIN):$$PATH PYTHONPATH=$(CURDIR)/mutants/laws-$$k/src OPENBLAS_NUM_THREADS=1 \
+		 $(CURDIR)/$(BIN)/cosmic-ray exec $(CURDIR)/tools/cosmic-ray.toml session.sqlite) & pids="$$pids $$!"; \
+	done; for p in $$pids; do wait $$p || exit 1; done
+	$(BIN)/python tools/cosmic_ray_laws.py summary mutants/laws-*/session.sqlite
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache mutants
