@@ -130,3 +130,31 @@ def test_the_pi_meets_the_demand_asked_not_the_default_one(gm: float, pm: float,
 
 def test_an_unstable_pi_meets_no_demand():
     assert not _pi_meets(_candidate(gm=20.0, pm=80.0, feasible=False), 0.0, 0.0)
+
+
+def test_the_hinf_family_also_starts_from_the_users_weights_and_refines_within_its_own_budget(monkeypatch):
+    # The search itself replaced by "stay at the start": what is checked is what _hinf_points hands
+    # it. The user's weights are one more start after the Sobol pool (the progress counts them), and
+    # every local search gets the H-infinity family's budget, not the PI's.
+    import dataclasses
+
+    from gimbalstab.design.hinf import HinfWeights
+    from gimbalstab.tuning import tradeoff as tradeoff_module
+    from tests.conftest import quiet_scenario
+    from tests.tuning.test_tradeoff import SPEC
+
+    budgets: list[int] = []
+
+    def stay(e, x0, *, step, budget, halvings=4):  # type: ignore[no-untyped-def]
+        budgets.append(budget)
+        return x0, e(x0)
+
+    monkeypatch.setattr(tradeoff_module, "refine", stay)
+    spec = dataclasses.replace(SPEC, families=("hinf",), gain_margins_db=(4.0,), hinf_starts=2, restarts=1,
+                               refine=True, hinf_refine_budget=7, refine_budget=100,
+                               hinf_start=HinfWeights(sensitivity_bandwidth_hz=10.0, disturbance_weight=3.0))
+    stages: list[tuple[str, float]] = []
+    points = tradeoff_module.tradeoff(quiet_scenario(), spec, progress=lambda stage, f: stages.append((stage, f)))
+    assert [f for stage, f in stages if stage.endswith("hinf starts")] == [1 / 3, 2 / 3, 1.0], stages
+    assert points and all(p.family == "hinf" for p in points)
+    assert budgets and set(budgets) == {7}
