@@ -7,6 +7,11 @@ cosmic-ray rewrites the module file itself, so the mutated step is what the test
 
     python tools/cosmic_ray_laws.py select SESSION --shard K/N   # after `cosmic-ray init`
     python tools/cosmic_ray_laws.py summary SESSION...           # after `cosmic-ray exec`
+    python tools/cosmic_ray_laws.py recheck CONFIG SESSION       # in the session's tree copy
+
+``recheck`` runs each survivor of the session again, against the tests as they are now (copy
+them into the tree copy first), and records the new result: how a test written for a survivor
+is checked without running every mutant again.
 
 ``select`` marks as skipped every mutation outside a ``register_jitable`` function (the rest of
 the law modules is configuration, which mutmut could reach but the laws' tests do not judge),
@@ -23,6 +28,8 @@ from collections import Counter
 from functools import cache
 from pathlib import Path
 
+from cosmic_ray.config import load_config
+from cosmic_ray.mutating import mutate_and_test
 from cosmic_ray.work_db import WorkDB, use_db
 from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
@@ -108,6 +115,19 @@ def summary(paths: list[str]) -> int:
     return 0
 
 
+def recheck(config: str, path: str) -> int:
+    """Run the session's survivors again with the tests in the current directory; how many still survive."""
+    cfg = load_config(config)
+    left = 0
+    with use_db(path, WorkDB.Mode.open) as db:
+        for item, result in db.completed_work_items:
+            if result.worker_outcome == WorkerOutcome.NORMAL and result.test_outcome == TestOutcome.SURVIVED:
+                again = mutate_and_test(item.mutations, cfg.test_command, cfg.timeout)
+                db.set_result(item.job_id, again)
+                left += again.test_outcome == TestOutcome.SURVIVED
+    return left
+
+
 def _indent(diff: str | None) -> str:
     return "\n".join("      " + line for line in (diff or "").splitlines() if line and line[0] in "+-@")
 
@@ -123,6 +143,9 @@ def main(argv: list[str]) -> int:
         return 0
     if len(argv) >= 2 and argv[0] == "summary":
         return summary(argv[1:])
+    if len(argv) == 3 and argv[0] == "recheck":
+        print(f"cosmic-ray: {recheck(argv[1], argv[2])} survivors of {argv[2]} survive the tests as they are now")
+        return 0
     print(__doc__, file=sys.stderr)
     return 2
 

@@ -174,11 +174,22 @@ def test_dahl_end_state_follows_the_general_closed_form(alpha):
 
 def test_dahl_at_its_limit_moving_on_stays_there():
     # T = T_c and moving forward: u = 0, and du/dx = -k u^alpha keeps it 0 (for alpha > 1 the
-    # general closed form would raise 0 to a negative power).
+    # general closed form would raise 0 to a negative power). A torque a rounding past T_c
+    # (u = -1e-16) is held at the limit too, not raised to a fractional power.
     for alpha in (0.5, 2.0):
         law = Dahl(coulomb_torque=To, stiffness=4.47e4, exponent=alpha)
-        t, s = law.step(np.array([To]), 0.05, H, 0.0)
-        assert t == To and s[0] == To
+        for start in (To, math.nextafter(To, math.inf)):
+            t, s = law.step(np.array([start]), 0.05, H, 0.0)
+            assert t == To and s[0] == To, (alpha, start)
+
+
+@pytest.mark.parametrize("alpha", [1.0, 2.0])
+@pytest.mark.parametrize("rate", [1.0, -1.0])
+def test_dahl_moves_at_a_rate_of_exactly_one(alpha, rate):
+    # Only a zero rate holds the torque; one rad/s over a substep moves it towards sgn(v) T_c.
+    law = Dahl(coulomb_torque=To, stiffness=4.47e4, exponent=alpha)
+    t, s = law.step(np.array([0.5 * To]), rate, 1e-5, 0.0)
+    assert (s[0] - 0.5 * To) * rate > 1e-3 and (t - 0.5 * To) * rate > 0.0
 
 
 def test_lugre_at_zero_rate_holds_its_bristles_and_their_torque():
@@ -186,6 +197,9 @@ def test_lugre_at_zero_rate_holds_its_bristles_and_their_torque():
     z = 3e-5
     t, s = law.step(np.array([z]), 0.0, H, 0.0)
     assert t == law.stiffness * z and s[0] == z
+    # At a rate so small that sigma0 |v| h / g underflows to 0, the same, and no 0 / 0.
+    t, s = law.step(np.array([z]), 5e-324, H, 0.0)
+    assert t == pytest.approx(law.stiffness * z, rel=1e-12) and s[0] == z
 
 
 @pytest.mark.parametrize(("z0", "v", "h"), [(0.0, 0.02, 1e-4), (5e-5, -0.3, 2e-5), (-1e-4, 0.004, 1e-3)])

@@ -36,9 +36,10 @@ def _relax(z0: float, z_ss: float, a: float, h: float) -> tuple[float, float]:
 
 @register_jitable
 def _dahl_u_after(u0: float, travel: float, k: float, a: float) -> float:
-    """u = 1 - T sgn(v)/T_c after ``travel`` rad of du/dtheta = -k u^alpha, k = sigma / T_c."""
-    if a == 1.0:
-        return u0 * math.exp(-k * travel)
+    """u = 1 - T sgn(v)/T_c after ``travel`` rad of du/dtheta = -k u^alpha, k = sigma / T_c, alpha != 1.
+
+    (At alpha = 1, :func:`dahl_step` takes the exact exponential of :func:`_relax` instead.)
+    """
     u0 = max(u0, 0.0)
     if u0 == 0.0:
         return 0.0
