@@ -14,7 +14,7 @@ them into the tree copy first), and records the new result: how a test written f
 is checked without running every mutant again.
 
 ``select`` marks as skipped every mutation outside a ``register_jitable`` function (the rest of
-the law modules is configuration, which mutmut could reach but the laws' tests do not judge),
+the law modules is the laws' configuration classes, outside this scope),
 every operator outside :data:`KEPT` (a float never meets ``<<``, ``~`` or ``%``), and every
 mutation not in shard K of N, so that N copies of the tree run side by side.
 """
@@ -33,7 +33,7 @@ from cosmic_ray.mutating import mutate_and_test
 from cosmic_ray.work_db import WorkDB, use_db
 from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
-# Arithmetic swapped among + - * / (and ** for one of them), every comparison, numbers, signs and
+# Arithmetic swapped among + - * / (and ** replaced by each of them), every comparison, numbers, signs and
 # the boolean operators. Left out: bitwise, shift, floor-division and modulo replacements, and
 # unary ~ and `not` for a minus (meaningless or a TypeError on a float), and RemoveDecorator
 # (without register_jitable the step is the same Python function).
