@@ -96,6 +96,17 @@ def test_envelope_takes_the_least_rms_among_all_stricter_demands():
     assert [q.parameters["from"] for q in out] == [7.0, 7.0, 7.0, 9.0]
 
 
+def test_envelope_chooses_on_the_training_runs_not_the_test_seeds():
+    # The test seeds are kept apart from the choice: a stricter design that is worse in training and
+    # better on the test seeds does not replace the looser demand's own.
+    loose = TradeoffPoint("lqg", 0.0, 3.0, True, training_rms=1.0e-3, test_mean=1.2e-3, parameters={"from": 3.0})
+    strict = TradeoffPoint("lqg", 0.0, 6.0, True, training_rms=1.1e-3, test_mean=1.1e-3, parameters={"from": 6.0})
+    assert envelope([loose, strict]) == [loose, strict]
+    # and the other way round, a stricter design better in training replaces it, whatever its test mean
+    strict = dataclasses.replace(strict, training_rms=0.9e-3, test_mean=1.3e-3)
+    assert [q.parameters["from"] for q in envelope([loose, strict])] == [6.0, 6.0]
+
+
 # --- best_by: a point by family, delay, demand and sensor set ---------------------------------------------
 
 
