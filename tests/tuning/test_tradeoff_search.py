@@ -3,13 +3,18 @@ demands and the warm start each passes on, and the PI + notch's demand check."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
 from gimbalstab.analysis.margins import MarginDemand
+from gimbalstab.design.hinf import HinfWeights
+from gimbalstab.tuning import tradeoff as tradeoff_module
 from gimbalstab.tuning.search import Candidate
 from gimbalstab.tuning.tradeoff import TradeoffSpec, _pi_meets, _search_demands, refine
+from tests.conftest import quiet_scenario
+from tests.tuning.test_tradeoff import SPEC
 
 
 class Recorder:
@@ -136,13 +141,6 @@ def test_the_hinf_family_also_starts_from_the_users_weights_and_refines_within_i
     # The search itself replaced by "stay at the start": what is checked is what _hinf_points hands
     # it. The user's weights are one more start after the Sobol pool (the progress counts them), and
     # every local search gets the H-infinity family's budget, not the PI's.
-    import dataclasses
-
-    from gimbalstab.design.hinf import HinfWeights
-    from gimbalstab.tuning import tradeoff as tradeoff_module
-    from tests.conftest import quiet_scenario
-    from tests.tuning.test_tradeoff import SPEC
-
     budgets: list[int] = []
 
     def stay(e, x0, *, step, budget, halvings=4):  # type: ignore[no-untyped-def]

@@ -236,8 +236,9 @@ def design_hinf(plant: DiscreteSS, weights: HinfWeights, *, saturation: float) -
     P, D22 = generalized_plant(inverse_tustin(plant), weights, period=T)
     with one_blas_thread():  # a few states: BLAS threads only wait for a core
         gamma, rcond, Ak, Bk, Ck, Dk = _synthesise(P)
-    well_posed = 1.0 + D22 * float(Dk[0, 0])
-    if not abs(well_posed) > 1e-12 * (1.0 + abs(D22 * float(Dk[0, 0]))):  # zero but for rounding
+    d22_k0 = D22 * float(Dk[0, 0])
+    well_posed = 1.0 + d22_k0
+    if not abs(well_posed) > 1e-12 * (1.0 + abs(d22_k0)):  # zero but for rounding
         raise DesignError("the H-infinity controller's feedthrough cancels the plant's (1 + D_22 K_0 = 0): the loop "
                           "is not well posed at these weights")
     f = 1.0 / well_posed  # K = K_0 (1 + D_22 K_0)^-1

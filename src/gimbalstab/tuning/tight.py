@@ -46,8 +46,9 @@ def least_feasible(slack: Callable[[float], float], u0: float, *, lo: float, hi:
     (bisection where the infeasible end's slack is -inf). The answer's slack lies in [0,
     ``tol``), or the answer is ``lo`` (every u meets the demand), or the bracket is narrower
     than 1e-9, or ``iterations`` steps were taken (a slack that jumps, whose Illinois steps keep
-    landing infeasible: the answer still meets the demand, just above the least u). The answer is None where slack(hi) < 0; the slope is the final bracket's (None
-    where it is not known), a guess for the next call nearby.
+    landing infeasible: the answer still meets the demand, just above the least u). The answer
+    is None where slack(hi) < 0; the slope is the final bracket's (None where it is not known),
+    a guess for the next call nearby.
 
     Examples
     --------
