@@ -48,7 +48,10 @@ bench: $(VENV)/.installed-test
 # mutmut_own_package.py (each mutant meets only its own package's tests).
 # Then the friction laws' register_jitable steps, which mutmut leaves alone, with cosmic-ray
 # (tools/cosmic-ray.toml): one copy of the tree per worker under mutants/laws-K/, since it rewrites
-# the file in place, each running its shard of the mutants. `make mutants-laws` runs that part alone.
+# the file in place, each running its shard of the mutants. cosmic-ray runs the tests without writing
+# bytecode, so each copy's src/ is compiled first, its .pyc checked by the source's hash (a mutated
+# file is compiled again), and the tests run once unmutated, which also writes pytest's rewritten
+# test modules. `make mutants-laws` runs that part alone.
 MUTANT_WORKERS ?= 2
 LAW_SHARDS := $(shell seq 0 $$(($(MUTANT_WORKERS) - 1)))
 mutants: $(VENV)/.installed-mutation
@@ -62,7 +65,9 @@ mutants-laws: $(VENV)/.installed-mutation
 	rm -rf mutants/laws-*
 	for k in $(LAW_SHARDS); do \
 		mkdir -p mutants/laws-$$k && cp -r src tests examples pyproject.toml mutants/laws-$$k/ && \
-		(cd mutants/laws-$$k && $(CURDIR)/$(BIN)/cosmic-ray init $(CURDIR)/tools/cosmic-ray.toml session.sqlite && \
+		(cd mutants/laws-$$k && $(CURDIR)/$(BIN)/python -m compileall -q --invalidation-mode checked-hash src && \
+		 PYTHONPATH=$(CURDIR)/mutants/laws-$$k/src $(CURDIR)/$(BIN)/python $(CURDIR)/tools/cosmic_ray_laws.py test >/dev/null && \
+		 $(CURDIR)/$(BIN)/cosmic-ray init $(CURDIR)/tools/cosmic-ray.toml session.sqlite && \
 		 $(CURDIR)/$(BIN)/python $(CURDIR)/tools/cosmic_ray_laws.py select session.sqlite --shard $$k/$(MUTANT_WORKERS)) \
 		|| exit 1; \
 	done

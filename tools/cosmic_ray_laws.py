@@ -8,6 +8,12 @@ cosmic-ray rewrites the module file itself, so the mutated step is what the test
     python tools/cosmic_ray_laws.py select SESSION --shard K/N   # after `cosmic-ray init`
     python tools/cosmic_ray_laws.py summary SESSION...           # after `cosmic-ray exec`
     python tools/cosmic_ray_laws.py recheck CONFIG SESSION       # in the session's tree copy
+    python tools/cosmic_ray_laws.py test                         # the test command, in a tree copy
+
+``test`` runs the laws' tests in two steps, stopping at the first failure: first the tests of
+``tests/model/test_friction_laws.py`` that need no fixture, without the suite's conftest (whose
+imports, of the whole package, scipy.stats and hypothesis, take twice as long as the tests); then
+the rest with it. Most mutants die in the first step.
 
 ``recheck`` runs each survivor of the session again, against the tests as they are now (copy
 them into the tree copy first), and records the new result: how a test written for a survivor
@@ -23,6 +29,7 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
 import sys
 from collections import Counter
 from functools import cache
@@ -42,6 +49,26 @@ KEPT = re.compile(
     r"|NumberReplacer|ReplaceComparisonOperator_|ReplaceUnaryOperator_Delete_(USub|Not)$"
     r"|AddNot|ReplaceTrueWithFalse|ReplaceFalseWithTrue|ReplaceAndWithOr|ReplaceOrWithAnd)"
 )
+
+LAWS = "tests/model/test_friction_laws.py"
+REGISTRY = "tests/model/test_friction_registry.py"
+#: The laws' tests that use the suite's fixtures, run in the second step with its conftest.
+WITH_FIXTURES = (f"{LAWS}::test_relative_rate_rows_and_the_bearing_rate_gain",
+                 f"{LAWS}::test_bearing_rate_responds_to_torque_as_one_over_j")
+#: The registry's test that compiles a second kernel with a toy law (tools/cosmic-ray.toml says why not).
+LEFT_OUT = (f"{REGISTRY}::test_a_law_added_to_the_built_in_entries_runs_in_the_compiled_kernel",)
+PYTEST = (sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider")
+
+
+def run_tests() -> int:
+    """The test command: 0 when every law test passes, else the first failing step's exit code."""
+    first = [*PYTEST, "--noconftest", LAWS, *(f"--deselect={t}" for t in WITH_FIXTURES)]
+    second = [*PYTEST, *WITH_FIXTURES, REGISTRY, *(f"--deselect={t}" for t in LEFT_OUT)]
+    for step in (first, second):
+        code = subprocess.call(step)
+        if code != 0:
+            return code
+    return 0
 
 
 @cache
@@ -146,6 +173,8 @@ def main(argv: list[str]) -> int:
     if len(argv) == 3 and argv[0] == "recheck":
         print(f"cosmic-ray: {recheck(argv[1], argv[2])} survivors of {argv[2]} survive the tests as they are now")
         return 0
+    if argv == ["test"]:
+        return run_tests()
     print(__doc__, file=sys.stderr)
     return 2
 
