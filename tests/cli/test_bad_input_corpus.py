@@ -6,6 +6,8 @@ and no traceback, and nothing may be written: the way a new user would meet them
 
 from __future__ import annotations
 
+import re
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -96,13 +98,26 @@ BAD_OPTIONS = [
     (["reproduce", "--out", ""], "Invalid value for '--out'"),
     (["design", "--bogus"], "No such option: --bogus"),
     (["nonexistent"], "No such command 'nonexistent'"),
+    (["experiment", "--seed", "-1", "--out", "out"], "Invalid value for '--seed'"),
+    (["experiment", "--integral-corner", "-1", "--out", "out"], "--integral-corner"),
+    (["experiment", "--kp", "nan", "--out", "out"], "--kp"),
+    (["selftune", "--seed", "3"], "--seed"),
+    (["selftune", "--seed", "-1", "--sweep", "2"], "Invalid value for '--seed'"),
+    (["identify", "log.csv", "--modes", "1", "--band", "100", "10", "--out", "out/p.toml"], "--band: is inverted"),
+    (["identify", "log.csv", "--modes", "1", "--band", "0", "1e9", "--out", "out/p.toml"], "--band: LOW must be > 0 Hz"),
+    (["identify", "log.csv", "--modes", "1", "--band", "1", "1e9", "--out", "out/p.toml"], "--band: HIGH 1e+09 Hz"),
+    (["tradeoff", "--gm", "6,,7"], "--gm: has an empty item"),
+    (["tradeoff", "--sensors", "gyro,"], "--sensors: has an empty item"),
+    (["sweep", "spec.toml", "--serial", "--scheduler", "127.0.0.1:1"], "--scheduler"),
+    (["sweep", "spec.toml", "--workers", "0", "--scheduler", "127.0.0.1:1"], "--scheduler"),
 ]
 
 
 @pytest.mark.parametrize(("argv", "named"), BAD_OPTIONS, ids=[" ".join(a) for a, _ in BAD_OPTIONS])
 def test_a_bad_option_is_one_line_naming_it(tmp_path: Path, capsys, monkeypatch, argv, named):
     monkeypatch.chdir(tmp_path)  # a command that wrongly went ahead would write here
-    takes_out = argv[0] in ("simulate", "reproduce", "codegen", "compare", "tune", "tradeoff", "study")
+    takes_out = argv[0] in ("simulate", "reproduce", "codegen", "compare", "tune", "tradeoff", "study", "selftune",
+                            "sweep")
     if takes_out and "--out" not in argv:
         argv = [*argv, "--out", str(tmp_path / "out" / ("pi.toml" if argv[0] == "tune" else ""))]
     code, _, err = run(argv, capsys)
@@ -111,3 +126,84 @@ def test_a_bad_option_is_one_line_naming_it(tmp_path: Path, capsys, monkeypatch,
     assert lines[0].startswith("gimbalstab: error: ") and named in lines[0], lines[0]
     assert {p.name for p in tmp_path.iterdir()} <= {"out"}  # nothing in the working directory
     assert not any((tmp_path / "out").rglob("*"))  # nor in --out
+
+
+# --- hand-edited design files --------------------------------------------------------------------------------------
+# Each edit of the design file `gimbalstab design --out` writes for the brassboard, and the start of the one error line:
+# refused as the file is read, by every command that runs a design, before any work.
+def _edit(key: str, value: str) -> Callable[[str], str]:
+    return lambda text: re.sub(rf"^{key} = .*$", f"{key} = {value}", text, count=1, flags=re.M)
+
+
+def _c_c(change: Callable[[list[str]], list[str]]) -> Callable[[str], str]:
+    def edit(text: str) -> str:
+        row = re.search(r"^C_c = \[(.*)\]$", text, flags=re.M)
+        assert row is not None
+        return text.replace(row.group(0), "C_c = [" + ", ".join(change(row.group(1).split(", "))) + "]")
+    return edit
+
+
+BAD_DESIGNS = [
+    ("negative_saturation", _edit("saturation", "-10.0"), "--design: controller.saturation: must be a finite number > 0"),
+    ("nan_saturation", _edit("saturation", "nan"), "--design: controller.saturation: must be a finite number > 0"),
+    ("saturation_above_the_actuator", _edit("saturation", "1e300"),
+     "--design: the design's controller.saturation = 1e+300 V exceeds this config's actuator.saturation = 10 V"),
+    ("nan_threshold", _edit("threshold", "nan"), "--design: monitor.threshold: must be a finite number > 0"),
+    ("zero_window", _edit("window", "0"), "--design: monitor.window: must be a whole number of samples in [1, 1000]"),
+    ("zero_false_alarm", _edit("false_alarm", "0.0"), "--design: monitor.false_alarm: must be a probability"),
+    ("empty_plant_hash", _edit("plant_hash", '""'), "--design: design.plant_hash: must be the sha256 of the plant"),
+    ("edited_plant_hash", _edit("plant_hash", '"' + "0" * 64 + '"'), "--design: the design was made for another plant"),
+    ("overflowing_gain", _c_c(lambda c: ["1e308", *c[1:]]), "--design: the design's gains overflow its closed loop"),
+    ("unstable_gains", _c_c(lambda c: [repr(100 * float(v)) for v in c]),
+     "--design: the lqg design's linear loop is unstable on this config's plant"),
+    ("short_C_c", _c_c(lambda c: c[1:]), "--design: controller.C_c: must have shape (6,), found (5,)"),
+]
+
+DESIGN_COMMANDS = {
+    "simulate": ["simulate", "--duration", "1"],
+    "codegen": ["codegen"],
+    "compare": ["compare", "--duration", "1"],
+}
+
+
+@pytest.fixture(scope="module")
+def design_text(tmp_path_factory: pytest.TempPathFactory) -> str:
+    path = tmp_path_factory.mktemp("design") / "design.toml"
+    from gimbalstab.cli import main
+
+    try:
+        main(["design", "--out", str(path)])
+    except SystemExit as exc:
+        assert not exc.code
+    return path.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("command", sorted(DESIGN_COMMANDS))
+@pytest.mark.parametrize(("name", "edit", "message"), BAD_DESIGNS, ids=[c[0] for c in BAD_DESIGNS])
+def test_an_edited_design_file_is_one_line_before_any_work(tmp_path: Path, capsys, design_text, command, name, edit,
+                                                           message):
+    text = edit(design_text)
+    assert text != design_text
+    design = tmp_path / f"{name}.toml"
+    design.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    code, _, err = run([*DESIGN_COMMANDS[command], "--design", str(design), "--out", str(out)], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith("gimbalstab: error: " + message), lines[0]
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_the_unedited_design_file_runs(tmp_path: Path, capsys, design_text):
+    design = tmp_path / "design.toml"
+    design.write_text(design_text, encoding="utf-8")
+    code, _, err = run(["simulate", "--duration", "1", "--design", str(design)], capsys)
+    assert code == 0 and error_lines(err) == [], err
+
+
+def test_a_design_without_a_plant_record_is_tested_with_other_plant_and_warned(tmp_path: Path, capsys, design_text):
+    design = tmp_path / "design.toml"
+    design.write_text(_edit("plant_hash", '""')(design_text), encoding="utf-8")
+    code, _, err = run(["simulate", "--duration", "1", "--design", str(design), "--other-plant"], capsys)
+    assert code == 0 and error_lines(err) == [], err
+    assert "--design: the design has no plant record (design.plant_hash)" in err

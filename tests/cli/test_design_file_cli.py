@@ -183,8 +183,8 @@ def test_compare_runs_the_design_file_s_lqg_and_records_both_files(delayed: Path
     assert run(["design", "--config", str(delayed), "--delay-aware", "--out", str(design)], capsys)[0] == 0
     code, _, err = run(["simulate", "--config", str(delayed), "--design", str(design), "--out", str(tmp_path / "sim")], capsys)
     assert code == 0, err
-    pi = default_pi_design_path()
-    code, _, err = run(["compare", "--config", str(delayed), "--design", str(pi), "--design", str(design),
+    pi = default_pi_design_path()  # tuned without the delay: unstable at one sample, so run as a test on purpose
+    code, _, err = run(["compare", "--config", str(delayed), "--design", str(pi), "--design", str(design), "--other-plant",
                         "--out", str(tmp_path / "cmp")], capsys)
     assert code == 0, err
     compared = json.loads((tmp_path / "cmp" / "compare.json").read_text())

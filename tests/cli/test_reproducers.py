@@ -234,10 +234,12 @@ def test_every_json_writer_is_strict():
     assert _strict_json(dumps_json(doc)) == {"nan": None, "inf": "inf", "rows": [[1.0, "-inf"]], "ok": 2.5}
 
 
-def test_compare_with_an_unstable_pi_warns_and_tabulates_instead_of_crashing(tmp_path, capsys):
+def test_compare_tested_with_an_unstable_pi_warns_and_tabulates_instead_of_crashing(tmp_path, capsys):
     out = tmp_path / "out"
     design = toml(tmp_path, UNSTABLE_PI, name="unstable_pi.toml")
-    code, stdout, err = run(["compare", "--design", design, "--duration", "1", "--out", str(out)], capsys)
+    code, _, err = run(["compare", "--design", design, "--duration", "1", "--out", str(out)], capsys)
+    assert code == 2 and "--design: the pi-notch design's linear loop is unstable" in err and not out.exists()
+    code, stdout, err = run(["compare", "--design", design, "--other-plant", "--duration", "1", "--out", str(out)], capsys)
     assert code == 0 and "Traceback" not in err
     warned = [line for line in err.splitlines() if "PI + notch loop is unstable" in line]
     assert len(warned) == 1 and warned[0].startswith("gimbalstab: warning: ")

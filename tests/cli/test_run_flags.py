@@ -41,12 +41,25 @@ def test_simulate_of_the_brassboard_flags_a_stable_loop(tmp_path: Path, capsys) 
     assert metrics["linear_loop_stable"] is True and 0.5 < metrics["linear_loop_spectral_radius"] < 1.0
 
 
-def test_the_study_flags_an_unstable_pi_and_never_counts_it(tmp_path: Path, capsys) -> None:
+def test_the_study_refuses_an_unstable_design_before_any_run(tmp_path: Path, capsys) -> None:
     design = tmp_path / "unstable_pi.toml"
     design.write_text(UNSTABLE_PI, encoding="utf-8")
     out = tmp_path / "study"
     argv = ["study", "friction", "--design", str(design), "--laws", "coulomb", "--duration", "1", "--no-html",
             "--out", str(out)]
+    code, _, err = run(argv, capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith("gimbalstab: error: --design: the pi-notch design's linear loop is unstable")
+    assert "pass --other-plant" in lines[0] and not out.exists()
+
+
+def test_the_study_flags_an_unstable_pi_it_is_asked_to_test_and_never_counts_it(tmp_path: Path, capsys) -> None:
+    design = tmp_path / "unstable_pi.toml"
+    design.write_text(UNSTABLE_PI, encoding="utf-8")
+    out = tmp_path / "study"
+    argv = ["study", "friction", "--design", str(design), "--other-plant", "--laws", "coulomb", "--duration", "1",
+            "--no-html", "--out", str(out)]
     code, stdout, err = run(argv, capsys)
     assert code == 0 and error_lines(err) == []
     assert len(_warnings(err, "the PI + notch design's linear loop is unstable on this plant")) == 1

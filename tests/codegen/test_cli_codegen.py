@@ -170,7 +170,7 @@ def test_a_bad_fault_policy_names_its_option(tmp_path: Path, capsys, argv: list[
     assert not out.exists()
 
 
-def test_codegen_warns_when_the_designs_loop_is_unstable(tmp_path: Path, capsys) -> None:
+def test_codegen_refuses_a_design_file_whose_loop_is_unstable(tmp_path: Path, capsys) -> None:
     from tests._helpers import UNSTABLE_PI
 
     design = tmp_path / "unstable_pi.toml"
@@ -182,10 +182,27 @@ def test_codegen_warns_when_the_designs_loop_is_unstable(tmp_path: Path, capsys)
     except SystemExit as exc:
         code = int(exc.code or 0)
     _, err = capsys.readouterr()
+    lines = [line for line in err.splitlines() if line.startswith("gimbalstab: error:")]
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith("gimbalstab: error: --design: the pi-notch design's linear loop is unstable on this config's")
+    assert "--other-plant" not in lines[0]  # codegen has no such option
+    assert not out.exists()
+
+
+def test_codegen_warns_when_the_configs_own_design_is_unstable(tmp_path: Path, capsys) -> None:
+    config = tmp_path / "delayed.toml"
+    config.write_text("[sampling]\ndelay = 0.00125\n", encoding="utf-8")  # the paper's LQG is unstable at this delay
+    out = tmp_path / "c"
+    code = 0
+    try:
+        main(["codegen", "--config", str(config), "--out", str(out)])
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    _, err = capsys.readouterr()
     warned = [line for line in err.splitlines() if "linear loop is unstable" in line]
     assert code == 0 and len(warned) == 1
-    assert warned[0].startswith("gimbalstab: warning: the pi-notch design's linear loop is unstable on this plant")
-    assert (out / "gs_pi_notch.c").exists()  # still written: a warning, not a refusal
+    assert warned[0].startswith("gimbalstab: warning: the lqg design's linear loop is unstable on this plant")
+    assert (out / "gs_lqg.c").exists()  # still written: a warning, not a refusal
 
 
 def test_codegen_of_a_stable_design_does_not_warn(tmp_path: Path, capsys) -> None:

@@ -192,49 +192,16 @@ def _good(**change) -> FixedGainForm:
     return FixedGainForm(**{**base, **change})
 
 
-@pytest.mark.parametrize(("name", "value", "expected"), [
-    ("A_c", np.ones(2), r"\(n, n\), found \(2,\)"),
-    ("A_c", np.ones((2, 3)), r"\(2, 2\), found \(2, 3\)"),
-    ("B_c", np.ones((2, 1)), r"\(2, 2\), found \(2, 1\)"),
-    ("C_c", np.ones(3), r"\(2,\), found \(3,\)"),
-    ("D_c", np.ones(3), r"\(2,\), found \(3,\)"),
-    ("E_c", np.ones((2, 1)), r"\(2,\), found \(2, 1\)"),
-])
-def test_a_matrix_of_the_wrong_shape_is_refused(name, value, expected):
-    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must have shape {expected}$"):
-        plan_step(_good(**{name: value}))
-
-
-def test_a_static_gains_matrices_must_have_no_rows():
-    # order 0 (a static gain): the shapes are still (n, 2) and (n,) with n = 0
-    static = COUNTED["static"][0]
-    with pytest.raises(ConfigError, match=r"^form\.B_c: B_c must have shape \(0, 2\), found \(1, 2\)$"):
-        plan_step(dataclasses.replace(static, B_c=np.ones((1, 2))))
-
-
-@pytest.mark.parametrize("name", ["A_c", "B_c", "C_c", "D_c", "E_c"])
-@pytest.mark.parametrize("bad", [np.inf, np.nan, 1j])
-def test_a_matrix_with_a_non_finite_or_complex_entry_is_refused(name, bad):
-    value = np.array(getattr(_good(), name), dtype=complex if bad == 1j else float)
-    value.flat[-1] = bad
-    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must hold finite real numbers$"):
-        plan_step(_good(**{name: value}))
+def test_the_plan_refuses_a_form_that_its_own_check_refuses():
+    # the form's checks are FixedGainForm.check's (tests/design/test_fixed_gain.py); the plan runs them first
+    with pytest.raises(ConfigError, match=r"^form\.C_c: C_c must have shape \(2,\), found \(3,\)$"):
+        plan_step(_good(C_c=np.ones(3)))
+    with pytest.raises(ConfigError, match=r"^form\.saturation: must be a finite number > 0, found nan$"):
+        plan_step(_good(saturation=np.nan))
 
 
 def test_integer_gains_are_real_numbers():
     assert plan_step(_good(A_c=np.eye(2, dtype=int), D_c=np.array([1, 0]))).output_input.terms == (("D_c[0]", "z"),)
-
-
-@pytest.mark.parametrize("name", ["saturation", "period"])
-@pytest.mark.parametrize("bad", [0.0, -1.0, np.inf, np.nan, "1.0"])
-def test_u_max_and_the_period_must_be_finite_positive_numbers(name, bad):
-    with pytest.raises(ConfigError, match=rf"^form\.{name}: must be a finite number > 0, found {re.escape(repr(bad))}$"):
-        plan_step(_good(**{name: bad}))
-
-
-@pytest.mark.parametrize("name", ["saturation", "period"])
-def test_u_max_and_the_period_may_be_small_or_integer(name):
-    assert plan_step(_good(**{name: 1e-300})).order == 2 and plan_step(_good(**{name: 3})).order == 2
 
 
 # --- emit: hashes, the float range, the files, and what the text says about the form and the faults ----------

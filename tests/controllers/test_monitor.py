@@ -75,9 +75,10 @@ def test_the_window_sum_has_the_chi_square_mean_on_the_design_model(design: LQGD
 
 
 def _synthetic(window: int, threshold: float, reset_after: int) -> InnovationMonitor:
+    # false_alarm only labels the gate here: the threshold is set directly
     return InnovationMonitor(
         H_c=np.zeros(1), H_d=np.array([1.0, 0.0]), variance=1.0, weight=1.0, window=window,
-        false_alarm=0.0, threshold=threshold, reset_after=reset_after, estimator_order=1,
+        false_alarm=1e-6, threshold=threshold, reset_after=reset_after, estimator_order=1,
     )
 
 
@@ -197,3 +198,32 @@ def test_the_gate_passes_a_statistic_at_it_and_fires_just_above(nu: float, viola
     watch = MonitorState(_synthetic(window=1, threshold=9.0, reset_after=1))
     assert watch.observe(nu) is violates
     assert watch.reinit_due() is violates  # reset_after = 1: the first violation re-initialises
+
+
+def _monitor(**change) -> InnovationMonitor:
+    base = dict(H_c=[0.0, 2.0], H_d=[1, -10], variance=1.0, weight=1.0, window=4, false_alarm=1e-6, threshold=9.0,
+                reset_after=10, estimator_order=1)
+    return InnovationMonitor(**{**base, **change})
+
+
+@pytest.mark.parametrize(("name", "bad", "message"), [
+    ("variance", 0.0, "must be a finite number > 0"), ("variance", float("nan"), "must be a finite number > 0"),
+    ("weight", -1.0, "must be a finite number > 0"), ("threshold", float("inf"), "must be a finite number > 0"),
+    ("threshold", 0.0, "must be a finite number > 0"),
+    ("false_alarm", 0.0, "must be a probability in (0, 0.5)"), ("false_alarm", 0.5, "must be a probability in (0, 0.5)"),
+    ("window", 0, "must be a whole number of samples in [1, 1000]"),
+    ("window", 1001, "must be a whole number of samples in [1, 1000]"),
+    ("reset_after", 0, "must be a whole number of samples in [1, 1000000000]"),
+    ("H_c", [0.0, float("nan")], "must hold finite numbers only"),
+    ("H_d", [float("inf"), 0.0], "must hold finite numbers only"),
+])
+def test_a_monitor_out_of_range_is_refused_naming_the_field(name, bad, message) -> None:
+    with pytest.raises(ConfigError) as caught:
+        _monitor(**{name: bad})
+    assert caught.value.key in (name, "H_c, H_d") and caught.value.message.startswith(message)
+
+
+def test_a_monitor_at_its_bounds_is_accepted_and_holds_real_read_only_rows() -> None:
+    m = _monitor(window=1000, reset_after=1, false_alarm=0.4999, threshold=1e-300)
+    assert m.H_d.dtype == float and m.H_d.tolist() == [1.0, -10.0] and not m.H_c.flags.writeable
+    _monitor(window=1)

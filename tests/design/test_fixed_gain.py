@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import warnings
 from collections.abc import Callable
 
@@ -11,9 +12,9 @@ import pytest
 
 from gimbalstab.codegen import step_cost
 from gimbalstab.config import load_scenario
-from gimbalstab.design import LQGDesign, design_scenario, lqg_fixed_gain
+from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.fixed_gain import ROUNDOFF_ZERO, without_roundoff
-from gimbalstab.errors import ConfigWarning
+from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params import Scenario
 from tests._helpers import load
 from tests._plants import TWO_MODE, two_mode
@@ -198,3 +199,81 @@ def test_the_friction_estimate_only_when_asked() -> None:
     plain, asked = lqg_fixed_gain(d), lqg_fixed_gain(d, friction_estimate=True)
     assert plain.F_c is None and plain.F_d is None
     assert asked.F_c is not None and asked.F_c.shape == (len(d.K),) and asked.F_d is not None
+
+
+# --- the form's own check: what no controller can run ----------------------------------------------------------
+
+def _good(**change) -> FixedGainForm:
+    base = dict(A_c=np.eye(2), B_c=np.ones((2, 2)), C_c=np.ones(2), D_c=np.ones(2), E_c=np.ones(2),
+                saturation=1.0, period=0.0025)
+    return FixedGainForm(**{**base, **change})
+
+
+def _check(form: FixedGainForm) -> None:
+    form.check()
+
+
+@pytest.mark.parametrize(("name", "value", "expected"), [
+    ("A_c", np.ones(2), r"\(n, n\), found \(2,\)"),
+    ("A_c", np.ones((2, 3)), r"\(2, 2\), found \(2, 3\)"),
+    ("B_c", np.ones((2, 1)), r"\(2, 2\), found \(2, 1\)"),
+    ("C_c", np.ones(3), r"\(2,\), found \(3,\)"),
+    ("D_c", np.ones(3), r"\(2,\), found \(3,\)"),
+    ("E_c", np.ones((2, 1)), r"\(2,\), found \(2, 1\)"),
+])
+def test_a_matrix_of_the_wrong_shape_is_refused(name, value, expected):
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must have shape {expected}$"):
+        _check(_good(**{name: value}))
+
+
+def test_a_static_gains_matrices_must_have_no_rows():
+    # order 0 (a static gain): the shapes are still (n, 2) and (n,) with n = 0
+    static = FixedGainForm(A_c=np.zeros((0, 0)), B_c=np.zeros((0, 2)), C_c=np.zeros(0), D_c=np.array([4.0, -1.0]),
+                           E_c=np.zeros(0), saturation=1.0, period=0.0025)
+    _check(static)
+    with pytest.raises(ConfigError, match=r"^form\.B_c: B_c must have shape \(0, 2\), found \(1, 2\)$"):
+        _check(dataclasses.replace(static, B_c=np.ones((1, 2))))
+
+
+@pytest.mark.parametrize("name", ["A_c", "B_c", "C_c", "D_c", "E_c"])
+@pytest.mark.parametrize("bad", [np.inf, np.nan, 1j])
+def test_a_matrix_with_a_non_finite_or_complex_entry_is_refused(name, bad):
+    value = np.array(getattr(_good(), name), dtype=complex if bad == 1j else float)
+    value.flat[-1] = bad
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must hold finite real numbers$"):
+        _check(_good(**{name: value}))
+
+
+def test_integer_gains_are_real_numbers():
+    _check(_good(A_c=np.eye(2, dtype=int), D_c=np.array([1, 0])))
+
+
+@pytest.mark.parametrize("name", ["saturation", "period"])
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.inf, np.nan, "1.0"])
+def test_u_max_and_the_period_must_be_finite_positive_numbers(name, bad):
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: must be a finite number > 0, found {re.escape(repr(bad))}$"):
+        _check(_good(**{name: bad}))
+
+
+@pytest.mark.parametrize("name", ["saturation", "period"])
+def test_u_max_and_the_period_may_be_small_or_integer(name):
+    _check(_good(**{name: 1e-300}))
+    _check(_good(**{name: 3}))
+
+
+@pytest.mark.parametrize(("name", "value", "expected"), [
+    ("F_c", np.ones(3), r"\(2,\), found \(3,\)"),
+    ("F_d", np.ones(1), r"\(2,\), found \(1,\)"),
+])
+def test_a_diagnostic_row_of_the_wrong_shape_is_refused(name, value, expected):
+    rows = {"F_c": np.ones(2), "F_d": np.ones(2), name: value}
+    with pytest.raises(ConfigError, match=rf"^form\.{name}: {name} must have shape {expected}$"):
+        _check(_good(**rows))
+    with pytest.raises(ConfigError, match=rf"^form\.F_c: F_c must hold finite real numbers$"):
+        _check(_good(F_c=np.array([1.0, np.nan]), F_d=np.ones(2)))
+    _check(_good(F_c=np.ones(2), F_d=np.ones(2)))
+
+
+def test_the_key_names_where_the_form_came_from():
+    with pytest.raises(ConfigError, match=r"^controller\.period: must be a finite number > 0, found -1\.0$"):
+        _good(period=-1.0).check(where="controller")

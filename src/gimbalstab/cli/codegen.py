@@ -55,7 +55,7 @@ def controller_form(
     PI + notch is the shipped tuned brassboard design; it has no estimator, so no monitor.
     """
     if design is not None:
-        chosen = read_design(design, scenario)
+        chosen = read_design(design, scenario, can_test=False)
         if controller is not None and chosen.family != controller.value:
             raise ConfigError(
                 f"the design file holds a {chosen.family} controller, not {controller.value}; "

@@ -13,6 +13,7 @@ import numpy as np
 
 from gimbalstab.cli.app import option_keys
 from gimbalstab.analysis.margins import LoopMargins, MarginDemand, fixed_gain_loop, loop_margins
+from gimbalstab.analysis.metrics import linear_loop_check
 from gimbalstab.config.design_file import DesignFile, default_pi_design, dumps_design, load_design, plant_hash
 from gimbalstab.controllers import FixedGainController
 from gimbalstab.design.pi_notch import PINotchSpec
@@ -29,10 +30,37 @@ ADVICE_DEMAND = MarginDemand(gain_margin_db=6.0, phase_margin_deg=40.0)
 OTHER_PLANT_HELP = "Run a --design made for another plant (same period) on this config's, warned: a mismatch test on purpose."
 
 
-def read_design(path: Path, scenario: Scenario, *, option: str = "--design", other_plant: bool = False) -> DesignFile:
-    """The design file at ``path``, refused (naming ``option``) if made for another period, or plant unless ``other_plant``."""
-    d = load_design(path, option=option)
+def read_design(path: Path, scenario: Scenario, *, option: str = "--design", other_plant: bool = False,
+                can_test: bool = True) -> DesignFile:
+    """The design file at ``path``, checked as a whole against ``scenario`` before any work.
+
+    Refused, in one ConfigError naming ``option``, when any table is malformed or out of range,
+    when it was made for another period or sensor set, or for another plant or none on record
+    unless ``other_plant``, and when its linear loop on this plant is unstable: a run of it
+    would show the saturation or a runaway, not the design. With ``other_plant`` the design is
+    being tested on a plant it was not made for, so an unstable loop is run, and flagged by the
+    command as any unstable loop is (simulate's ``linear_loop_stable``, compare's and the study's
+    warnings).
+    ``can_test`` says whether the command takes ``--other-plant`` (codegen does not), for the advice.
+    """
+    d = load_design(path, option=option, require_plant=not other_plant)
     d.check(scenario, option=option, other_plant=other_plant)
+    try:
+        with np.errstate(all="ignore"):
+            check = linear_loop_check(scenario, d.form)
+        finite = bool(np.isfinite(check.linear_loop_spectral_radius))
+    except np.linalg.LinAlgError:  # eig of a closed-loop matrix that overflowed to inf
+        finite = False
+    if not finite:
+        raise ConfigError("the design's gains overflow its closed loop on this plant (a closed-loop pole is not finite); "
+                          "check the [controller] matrices", key=option)
+    if not check.linear_loop_stable and not other_plant:
+        raise ConfigError(
+            f"the {d.family} design's linear loop is unstable on this config's plant (closed-loop spectral radius "
+            f"{check.linear_loop_spectral_radius:.4f} at a loop delay of {scenario.loop_delay:g} s), so a run would show "
+            "the saturation or a runaway, not the design; make a stable one with 'gimbalstab design --config ... "
+            "--out design.toml' (or tradeoff)" + (", or pass --other-plant to run it on this plant as a test" if can_test else ""),
+            key=option)
     return d
 
 
@@ -81,7 +109,7 @@ def read_from_tradeoff(directory: Path, scenario: Scenario, *, family: str, dela
         warnings.simplefilter("ignore", ConfigWarning)  # the scenario's own warnings were shown as it was loaded
         run_as = with_sensors(scenario, sensors)
     path = pick_from_tradeoff(directory, family=family, delay=delay, gain_margin_db=gain_margin_db, sensors=sensors)
-    return path, read_design(path, run_as, option="--from-tradeoff")
+    return path, read_design(path, run_as, option="--from-tradeoff", can_test=False)
 
 
 def controller_pole_radius(d: DesignFile) -> float:

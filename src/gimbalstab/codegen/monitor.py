@@ -65,7 +65,7 @@ def monitor_parts(
         return MonitorParts()
     monitor.check_form(form.order)
     real_t = f"{common['name']}_real"
-    H_c, H_d = np.asarray(monitor.H_c, float), np.asarray(monitor.H_d, float)
+    H_c, H_d = monitor.H_c, monitor.H_d
     on_state = _sum("H_c", H_c, [f"s->x[{j}]" for j in range(form.order)])
     on_input = _sum("H_d", H_d, list(INPUTS))
     tables = [

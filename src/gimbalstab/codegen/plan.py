@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbalstab.design.fixed_gain import FixedGainForm
-from gimbalstab.errors import ConfigError
 
 INPUTS = ("z", "cmd")  # the C names of e = [z, cmd]
 
@@ -91,23 +90,6 @@ class StepCost:
         )
 
 
-def _check_form(form: FixedGainForm) -> int:
-    n = form.A_c.shape[0] if np.ndim(form.A_c) == 2 else -1
-    expected = {"A_c": (n, n), "B_c": (n, 2), "C_c": (n,), "D_c": (2,), "E_c": (n,)}
-    for name, shape in expected.items():
-        value = np.asarray(getattr(form, name))
-        if n < 0 or value.shape != shape:
-            want = "(n, n)" if n < 0 else str(shape)
-            raise ConfigError(f"{name} must have shape {want}, found {value.shape}", key=f"form.{name}")
-        if value.dtype.kind not in "fiu" or not np.all(np.isfinite(value)):
-            raise ConfigError(f"{name} must hold finite real numbers", key=f"form.{name}")
-    for name in ("saturation", "period"):
-        value = getattr(form, name)
-        if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-            raise ConfigError(f"must be a finite number > 0, found {value!r}", key=f"form.{name}")
-    return n
-
-
 def _sum(gain: str, values: np.ndarray, variables: list[str]) -> LinearSum:
     return LinearSum(tuple((f"{gain}[{j}]", variables[j]) for j, g in enumerate(values) if g != 0.0))
 
@@ -121,7 +103,8 @@ def plan_step(form: FixedGainForm) -> StepPlan:
         If a matrix of the form has the wrong shape or a non-finite entry, or if
         u_max or T is not a finite positive number.
     """
-    n = _check_form(form)
+    form.check()
+    n = form.order
     A, B = np.asarray(form.A_c, float), np.asarray(form.B_c, float)
     x = [f"s->x[{j}]" for j in range(n)]
     inputs = list(INPUTS)

@@ -33,6 +33,7 @@ as a PI + notch design with no hashes; only its period is checked.
 
 from __future__ import annotations
 
+import re
 import warnings
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -57,6 +58,8 @@ FAMILIES = ("lqg", "pi-notch", "hinf")
 _TOP = {"design", "controller", "monitor", "pi_notch", "tuning"}
 _FORM = ("A_c", "B_c", "C_c", "D_c", "E_c")
 _DESIGN_KEYS = {"family", "plant_hash", "config_hash", "version", "made", "margins"}
+#: A plant or config hash as :func:`plant_hash` writes it.
+SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -124,6 +127,15 @@ class DesignFile:
                 f"the design's period {self.form.period:g} s differs from sampling.period = {period:g} s; {how}", key=option
             )
         self._check_sensors(scenario, option=option)
+        u_max = scenario.actuator.saturation
+        if self.form.saturation > u_max * (1.0 + 1e-12):
+            raise ConfigError(
+                f"the design's controller.saturation = {self.form.saturation:g} V exceeds this config's actuator.saturation "
+                f"= {u_max:g} V: the amplifier would clip before the controller does, and its anti-windup would not see "
+                f"it; set controller.saturation <= {u_max:g} or {how}", key=option)
+        if other_plant and not self.plant_hash and self.pi_spec is None:
+            warnings.warn(f"{option}: the design has no plant record (design.plant_hash); it is tested on this config's "
+                          "plant as asked (--other-plant)", ConfigWarning, stacklevel=2)
         if self.plant_hash and self.plant_hash != plant_hash(scenario):
             if other_plant:
                 warnings.warn(f"{option}: the design was made for another plant than this config's; it is tested on "
@@ -256,12 +268,15 @@ def _form(t: dict[str, Any]) -> FixedGainForm:
     unknown = set(t) - {*_FORM, "F_c", "F_d", "period", "saturation"}
     if unknown:
         raise ConfigError("unknown key", key=f"controller.{sorted(unknown)[0]}")
-    n = len(t.get("C_c", []))
+    rows = t.get("A_c", [])
+    n = len(rows) if isinstance(rows, list) else -1  # the order is A_c's: a short C_c is C_c's fault
     arrays = dict(zip(_FORM, (_array(t, k, s, "controller") for k, s in
                               zip(_FORM, ((n, n), (n, 2), (n,), (2,), (n,))))))
     extra = {k: _array(t, k, s, "controller") for k, s in (("F_c", (n,)), ("F_d", (2,))) if k in t}
-    return FixedGainForm(**arrays, **extra, saturation=required_number(t, "saturation", "controller"),
+    form = FixedGainForm(**arrays, **extra, saturation=required_number(t, "saturation", "controller"),
                          period=required_number(t, "period", "controller"))
+    form.check(where="controller")
+    return form
 
 
 def _monitor(t: dict[str, Any], *, order: int) -> InnovationMonitor:
@@ -283,8 +298,15 @@ def _monitor(t: dict[str, Any], *, order: int) -> InnovationMonitor:
         raise exc.with_prefix("monitor") from None
 
 
-def design_from_dict(data: dict[str, Any]) -> DesignFile:
-    """Validate a parsed design file; errors name the TOML key path."""
+def design_from_dict(data: dict[str, Any], *, require_plant: bool = True) -> DesignFile:
+    """Validate a parsed design file; errors name the TOML key path.
+
+    A file with a ``[controller]`` holds gains made for one plant, and its ``design.plant_hash``
+    must say which (64 hex digits, :func:`plant_hash`): an empty or malformed one is refused
+    unless ``require_plant`` is false (``--other-plant``), since nothing could then tell an
+    edited or foreign design from the config's own. A ``tune`` file, ``[pi_notch]`` alone, has
+    no such record: its gains are computed from the spec for the period it states.
+    """
     unknown = set(data) - _TOP
     if unknown:
         raise ConfigError("unknown key", key=sorted(unknown)[0])
@@ -307,16 +329,22 @@ def design_from_dict(data: dict[str, Any]) -> DesignFile:
         raise ConfigError("must be a table", key="design.made")
     if made.get("sensors", "gyro") not in ("gyro", "gyro+base"):
         raise ConfigError(f"must be gyro or gyro+base, found {made['sensors']!r}", key="design.made.sensors")
+    record = meta.get("plant_hash", "")
+    if require_plant and not (isinstance(record, str) and SHA256.fullmatch(record)):
+        raise ConfigError(
+            f"must be the sha256 of the plant the design was made for (64 hex digits), found {record!r}: without it "
+            "the design cannot be checked against this config's plant; remake it with 'gimbalstab design --out' (a "
+            "command with --other-plant runs it as a test on purpose)", key="design.plant_hash")
     form = _form(data["controller"])
     monitor = _monitor(data["monitor"], order=form.order) if "monitor" in data else None
     return DesignFile(
-        family=str(meta.get("family", "")), form=form, plant_hash=str(meta.get("plant_hash", "")),
+        family=str(meta.get("family", "")), form=form, plant_hash=str(record),
         config_hash=str(meta.get("config_hash", "")), made=dict(made),
         margins=dict(meta.get("margins", {})), monitor=monitor, pi_spec=pi,
     )
 
 
-def load_design(path: Path, *, option: str = "--design") -> DesignFile:
+def load_design(path: Path, *, option: str = "--design", require_plant: bool = True) -> DesignFile:
     """Read a design file; any fault in it is one ConfigError naming ``option`` and the key.
 
     Examples
@@ -327,7 +355,7 @@ def load_design(path: Path, *, option: str = "--design") -> DesignFile:
     ('pi-notch', 0.0025)
     """
     try:
-        return design_from_dict(read_toml(Path(path), what="design file"))
+        return design_from_dict(read_toml(Path(path), what="design file"), require_plant=require_plant)
     except ConfigError as exc:
         raise ConfigError(str(exc), key=option) from None
 

@@ -29,7 +29,7 @@ from scipy.stats import chi2
 
 from gimbalstab.design.lqg import LQGDesign
 from gimbalstab.errors import ConfigError
-from gimbalstab.params_library import MonitorParams
+from gimbalstab.params_library import MAX_MONITOR_WINDOW, MonitorParams
 
 FAULT_INNOVATION = 4  # the windowed normalized innovation passed the gate; see the module
 
@@ -73,10 +73,25 @@ class InnovationMonitor:
     estimator_order: int
 
     def __post_init__(self) -> None:
+        for name in ("H_c", "H_d"):  # real and read-only, whatever sequence they came as
+            row = np.array(getattr(self, name), dtype=float)
+            row.flags.writeable = False
+            object.__setattr__(self, name, row)
         if not (np.ndim(self.H_c) == 1 and np.shape(self.H_d) == (2,)):
             raise ConfigError(f"must have shapes (n,) and (2,), found {np.shape(self.H_c)}, {np.shape(self.H_d)}", key="H_c, H_d")
         if not 0 <= self.estimator_order <= len(self.H_c):
             raise ConfigError(f"must lie in [0, {len(self.H_c)}], found {self.estimator_order}", key="estimator_order")
+        if not np.all(np.isfinite(self.H_c)) or not np.all(np.isfinite(self.H_d)):
+            raise ConfigError("must hold finite numbers only", key="H_c, H_d")
+        for name in ("variance", "weight", "threshold"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"must be a finite number > 0, found {value!r}", key=name)
+        if not 0.0 < self.false_alarm < 0.5:  # MonitorParams' bounds, which the config's [monitor] met
+            raise ConfigError(f"must be a probability in (0, 0.5), found {self.false_alarm!r}", key="false_alarm")
+        for name, top in (("window", MAX_MONITOR_WINDOW), ("reset_after", 10**9)):
+            if not 1 <= getattr(self, name) <= top:
+                raise ConfigError(f"must be a whole number of samples in [1, {top}], found {getattr(self, name)!r}", key=name)
 
     def check_form(self, order: int) -> None:
         """Refuse a monitor whose innovation row does not fit a form of ``order`` states."""

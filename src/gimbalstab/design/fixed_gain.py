@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from gimbalstab.design.lqg import LQGDesign
+from gimbalstab.errors import ConfigError
 from gimbalstab.model.lti import DiscreteSS
 
 Array = np.ndarray
@@ -49,6 +50,31 @@ class FixedGainForm:
     @property
     def order(self) -> int:
         return int(self.A_c.shape[0])
+
+    def check(self, *, where: str = "form") -> None:
+        """Refuse a form that no controller can run: a matrix of the wrong shape or with a non-finite or
+        complex entry, or a u_max or period that is not a finite number > 0.
+
+        Raises
+        ------
+        ConfigError
+            Keyed ``<where>.<name>``, e.g. ``controller.saturation`` for a design file's.
+        """
+        n = self.A_c.shape[0] if np.ndim(self.A_c) == 2 else -1
+        expected = {"A_c": (n, n), "B_c": (n, 2), "C_c": (n,), "D_c": (2,), "E_c": (n,)}
+        if self.F_c is not None or self.F_d is not None:
+            expected |= {"F_c": (n,), "F_d": (2,)}
+        for name, shape in expected.items():
+            value = np.asarray(getattr(self, name))
+            if n < 0 or value.shape != shape:
+                want = "(n, n)" if n < 0 else str(shape)
+                raise ConfigError(f"{name} must have shape {want}, found {value.shape}", key=f"{where}.{name}")
+            if value.dtype.kind not in "fiu" or not np.all(np.isfinite(value)):
+                raise ConfigError(f"{name} must hold finite real numbers", key=f"{where}.{name}")
+        for name in ("saturation", "period"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ConfigError(f"must be a finite number > 0, found {value!r}", key=f"{where}.{name}")
 
     def linear(self) -> DiscreteSS:
         """The linear region as a system from ``[z, cmd]`` (V) to ``u_lin`` (V): u = u_lin, so E_c drops out."""
