@@ -24,14 +24,16 @@ from gimbalstab.cli.design_files import (
     write_design_page,
 )
 from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
-from gimbalstab.config import load_scenario
+from gimbalstab.config import load_faults, load_scenario
 from gimbalstab.config.design_file import DesignFile, lqg_design_file, save_design, scalar_margins
 from gimbalstab.config.dump import scenario_to_toml
-from gimbalstab.controllers import Controller, NoControl, PaperLQG
+from gimbalstab.controllers import Controller, InnovationMonitor, NoControl, PaperLQG, lqg_innovation_monitor
+from gimbalstab.controllers.fixed_gain import FaultPolicy, FixedGainController
 from gimbalstab.analysis import linear_loop_check
 from gimbalstab.analysis.margins import LoopMargins, fixed_gain_loop, loop_margins
 from gimbalstab.design import LQGDesign, design_scenario
 from gimbalstab.errors import ConfigError, ConfigWarning, DesignError, WeightRangeError
+from gimbalstab.model.faults import Fault
 from gimbalstab.params import Scenario
 from gimbalstab.report import reproduce as run_reproduction
 from gimbalstab.report import write_reproduction
@@ -64,6 +66,15 @@ def _scenario(config: Path | None, *, duration: float | None = None, seed: int |
     if seed is not None:
         overrides.setdefault("simulation", {})["seed"] = seed
     return load_scenario(config, overrides=overrides)
+
+
+def _faults_within(faults: tuple[Fault, ...], *, duration: float) -> tuple[Fault, ...]:
+    """``faults``, refused (naming ``faults[i].start``) if one starts after the run has ended."""
+    for i, f in enumerate(faults):
+        if f.start >= duration:
+            raise ConfigError(f"the fault starts at {f.start:g} s, after the run's end at simulation.duration = "
+                              f"{duration:g} s", key=f"faults[{i}].start")
+    return faults
 
 
 def _poles(values: np.ndarray) -> list[list[float]]:
@@ -224,20 +235,29 @@ def simulate(
     design: Path | None = typer.Option(None, "--design", help=DESIGN_HELP),
     other_plant: bool = typer.Option(False, "--other-plant", help=OTHER_PLANT_HELP),
 ) -> None:
-    """Simulate the closed loop under base motion, friction and gyro noise."""
+    """Simulate the closed loop under base motion, friction and gyro noise, and the config's [[faults]] if it has any.
+
+    With [[faults]] the controller runs as `gimbalstab faults` and the generated C run it: with
+    the fail-safe input checks and, for an LQG, its innovation monitor (docs/faults.md).
+    """
     s = _scenario(config, duration=duration, seed=seed)
+    faults = _faults_within(load_faults(config) if config is not None else (), duration=s.simulation.duration)
     plant = sampled_plant(s)
     ctrl: Controller
+    monitor: InnovationMonitor | None = None
     if design is not None:
         if controller is not ControllerName.lqg:
             raise ConfigError("runs the design file's controller: drop --controller", key="--design")
         chosen = read_design(design, s, other_plant=other_plant)
-        ctrl, name, form = design_runtime(chosen), chosen.family, chosen.form
+        ctrl, name, form, monitor = design_runtime(chosen), chosen.family, chosen.form, chosen.monitor
     elif controller is ControllerName.lqg:
         lqg = designed(s)
         ctrl, name, form = PaperLQG(lqg), "LQG", lqg.controller()
+        monitor = lqg_innovation_monitor(lqg, s.monitor) if faults else None
     else:
         ctrl, name, form = NoControl(period=plant.period), "none", None
+    if faults and form is not None:
+        ctrl = FixedGainController(form, faults=FaultPolicy(), monitor=monitor)
     loop = linear_loop_check(s, form) if form is not None else None
     if loop is not None and not loop.linear_loop_stable:  # said before the run, whose result it explains
         warnings.warn(loop.warning(name, delay=s.loop_delay), ConfigWarning, stacklevel=1)
@@ -246,19 +266,22 @@ def simulate(
         # appear in it only once all of them are complete.
         stage = stack.enter_context(staged_output(out)) if out is not None else None
         with progress_display() as bar:
-            if stage is None:  # nothing to write: the run's metrics alone, in memory that does not grow with it
+            if stage is None and not faults:  # the run's metrics alone, in memory that does not grow with it
                 metrics = metrics_only_summary(plant, ctrl, s, progress=lambda f: bar(name, f))
-            else:
+            else:  # the kernel runs no faults: the reference loop, with its signals
                 result = run_simulation(
                     plant,
                     ctrl,
                     duration=s.simulation.duration,
                     rng=np.random.default_rng(s.simulation.seed),
                     progress=lambda f: bar(name, f),
+                    faults=faults,
                 )
                 metrics = run_summary(result, s)
         if loop is not None:
             metrics.update(loop.to_dict())
+        if faults:
+            metrics["faults"] = "; ".join(f.describe() for f in faults)
         if stage is not None:
             result.save(stage)
             write_json(stage / "metrics.json", metrics)

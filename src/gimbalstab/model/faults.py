@@ -111,7 +111,8 @@ class Fault:
 def check_faults(faults: Sequence[Fault], *, period: float, key: str = "faults") -> None:
     """Refuse a window that holds no sample of ``period``, naming ``faults[i].end``."""
     for i, f in enumerate(faults):
-        if len(f.samples(period)) == 0:
+        window = f.samples(period)
+        if window.start >= window.stop:  # not len(): an end of 1e300 s is a window longer than ssize_t
             raise ConfigError(
                 f"the window [{f.start:g}, {f.end:g}) s holds no sample of sampling.period = {period:g} s",
                 key=f"{key}[{i}].end",
