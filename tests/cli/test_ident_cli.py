@@ -299,3 +299,17 @@ def test_the_readme_walk_through_runs(tmp_path, capsys, monkeypatch) -> None:
     b = strict_json(tmp_path / "plant.json")["parameters"]["friction_damping"]["value"]
     assert len(strict_json(tmp_path / "plant_validation.json")["models"]) == 1 + (b > 0)
     assert (tmp_path / "c_plant" / "gs_lqg.c").is_file()
+
+
+def test_a_config_whose_period_is_not_the_logs_is_refused_before_the_fit(logged, tmp_path, capsys) -> None:
+    from tests._plants import TWO_MODE  # examples/two_mode.toml: T = 1 ms, the log's is 2.5 ms
+
+    _, out = logged
+    plant = tmp_path / "plant.toml"
+    code, _, err = run(["identify", str(out / "experiment.csv"), "--config", str(TWO_MODE), "--modes", "1",
+                        "--out", str(plant)], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith("gimbalstab: error: --config: sampling.period = 0.001 s differs from the log's sample "
+                               "period 0.0025 s")
+    assert not plant.exists()

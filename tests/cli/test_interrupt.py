@@ -99,6 +99,29 @@ def test_staged_output_publishes_on_success_and_removes_everything_on_error(tmp_
     assert list(again.iterdir()) == []
 
 
+def test_the_stage_of_a_killed_run_is_removed_by_the_next_run_and_a_running_ones_kept(tmp_path: Path) -> None:
+    from gimbalstab.cli.app import STAGE_PREFIX, staged_output
+
+    out = tmp_path / "out"
+    killed = subprocess.Popen([sys.executable, "-c", "pass"])
+    killed.wait()  # a process id that ran and is gone
+    dead = out / f"{STAGE_PREFIX}{killed.pid}-abc123"
+    (dead / "sub").mkdir(parents=True)
+    (dead / "sub" / "half.png").write_bytes(b"\x89PNG")
+    alive = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        busy = out / f"{STAGE_PREFIX}{alive.pid}-def456"  # another command writing into the same directory
+        busy.mkdir()
+        foreign = out / ".partial-notapid"
+        foreign.mkdir()
+        with staged_output(out) as stage:
+            (stage / "a.txt").write_text("a", encoding="utf-8")
+        assert sorted(p.name for p in out.iterdir()) == sorted([busy.name, foreign.name, "a.txt"])
+    finally:
+        alive.kill()
+        alive.wait()
+
+
 def test_an_interrupt_wrapped_by_python_is_still_an_interrupt(monkeypatch: pytest.MonkeyPatch, capsys) -> None:
     # Ctrl-C while a class body runs __set_name__ reaches us as a RuntimeError caused by it.
     import gimbalstab.cli.app as app_module

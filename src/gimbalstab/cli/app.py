@@ -143,6 +143,9 @@ def staged_output(out: Path) -> Iterator[Path]:
     :func:`os.replace` (atomic on one file system) only after the block has completed.
     On any exception, Ctrl-C included, the staging directory and whatever was written
     into it are removed, so an interrupted command leaves no half-written file behind.
+    A process killed outright (SIGKILL, a power cut) cannot clean up: its staging directory,
+    named by its process id, is removed by the next command into ``out`` once no process of
+    that id is running.
 
     Parameters
     ----------
@@ -156,7 +159,8 @@ def staged_output(out: Path) -> Iterator[Path]:
         ``out / path.relative_to(staging)`` (see :func:`published`).
     """
     out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out))
+    _remove_stale_stages(out)
+    stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=out))
     try:
         yield stage
         for path in sorted(stage.rglob("*")):
@@ -166,6 +170,30 @@ def staged_output(out: Path) -> Iterator[Path]:
                 os.replace(path, target)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+#: The staging directories' prefix, followed by the writing process's id.
+STAGE_PREFIX = ".partial-"
+
+
+def _remove_stale_stages(out: Path) -> None:
+    """Remove the staging directories in ``out`` of processes that no longer run."""
+    for stage in out.glob(f"{STAGE_PREFIX}*-*"):
+        pid = stage.name[len(STAGE_PREFIX):].split("-", 1)[0]
+        if pid.isdigit() and stage.is_dir() and not _running(int(pid)):
+            shutil.rmtree(stage, ignore_errors=True)
+
+
+def _running(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
 
 
 def published(paths: list[Path], *, stage: Path, out: Path) -> list[Path]:
@@ -183,6 +211,19 @@ def out_path(value: str | Path) -> Path:
     if not text.strip():
         raise typer.BadParameter(f"must be a path, found {value!r}")
     return Path(text)
+
+
+def comma_items(text: str, *, option: str) -> tuple[str, ...]:
+    """The comma-separated items of an option's value, stripped; an empty item (``6,,7``, ``6,``) is refused.
+
+    An empty or blank value, or commas alone, is no items (the caller says whether that is allowed).
+    """
+    items = tuple(x.strip() for x in text.split(","))
+    if not any(items):
+        return ()
+    if not all(items):
+        raise ConfigError(f"has an empty item in {text!r}: separate the values with single commas", key=option)
+    return items
 
 
 @contextmanager

@@ -12,6 +12,7 @@ from gimbalstab.cli.design_files import BOTH_HELP, OTHER_PLANT_HELP, designs_by_
 from gimbalstab.cli.app import (
     app,
     check_run_length,
+    comma_items,
     command_line,
     option_keys,
     out_path,
@@ -37,8 +38,9 @@ MAX_TEST_SEEDS = 1000  # each is a full-length run: 1000 of 20 s take minutes, m
 def _floats(text: str | None, what: str) -> tuple[float, ...] | None:
     if text is None:
         return None
+    items = comma_items(text, option=what)  # a ConfigError is a ValueError too: outside the try
     try:
-        return tuple(float(x) for x in text.split(",") if x.strip())
+        return tuple(float(x) for x in items)
     except ValueError:
         raise ConfigError(f"must be comma-separated numbers, found {text!r}", key=what) from None
 

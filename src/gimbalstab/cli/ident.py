@@ -51,7 +51,7 @@ def experiment(
     integral_corner: float = typer.Option(DEFAULT_INTEGRAL_CORNER_HZ, "--integral-corner", help="Integral corner of the PI, Hz."),
     rate_bias: str = typer.Option("auto", "--rate-bias", help="Constant rate the PI holds, rad/s, so that the friction "
                                   "never reverses; 'auto': 6 rms of the base rate (0 without Coulomb friction); 0: none."),
-    seed: int | None = typer.Option(None, "--seed", help="Seed of the base motion and gyro noise (default: config's)."),
+    seed: int | None = typer.Option(None, "--seed", min=0, help="Seed of the base motion and gyro noise (default: config's)."),
 ) -> None:
     """Design an excitation and run the identification experiment on the simulator, in closed loop."""
     s = load_scenario(config)
@@ -66,9 +66,9 @@ def experiment(
                               periods=int(round(duration / period)), sample_period=T)
     except ConfigError as error:  # name the option, not the field
         raise ConfigError(error.message, key=OPTION_OF.get(error.key or "", "--band")) from None
-    if not (kp > 0 and integral_corner > 0):
-        raise ConfigError(f"the stabilising PI needs kp > 0 and an integral corner > 0 Hz, found {kp}, "
-                          f"{integral_corner}", key="--kp")
+    for option, value, unit in (("--kp", kp, "V/V"), ("--integral-corner", integral_corner, "Hz")):
+        if not (np.isfinite(value) and value > 0):
+            raise ConfigError(f"the stabilising PI needs a finite value > 0 {unit}, found {value:g}", key=option)
     bias = _parse_rate_bias(rate_bias)
     excitation = design_excitation(spec)
     rng = np.random.default_rng(s.simulation.seed if seed is None else seed)
@@ -89,6 +89,20 @@ def experiment(
     typer.echo(f"rate bias {b['rate']:.3g} rad/s (travel {b['travel_rad']:.3g} rad); the friction's relative rate "
                f"reversed {b['relative_rate_reversals']} times after the dropped periods")
     typer.echo(f"wrote {', '.join(p.name for p in written)} to {out}/")
+
+
+def _check_band(band: tuple[float, float], *, nyquist: float) -> None:
+    """Refuse a ``--band`` that is not 0 < LOW < HIGH <= Nyquist, saying which."""
+    low, high = band
+    if not (np.isfinite(low) and np.isfinite(high)):
+        raise ConfigError(f"must be finite frequencies, found {low:g} {high:g}", key="--band")
+    if not low < high:
+        raise ConfigError(f"is inverted or empty: LOW {low:g} Hz must be below HIGH {high:g} Hz", key="--band")
+    if not 0 < low:
+        raise ConfigError(f"LOW must be > 0 Hz (the rigid body's response is infinite at 0), found {low:g}", key="--band")
+    if high > nyquist:
+        raise ConfigError(f"HIGH {high:g} Hz lies above the Nyquist frequency {nyquist:g} Hz of sampling.period",
+                          key="--band")
 
 
 def _parse_rate_bias(text: str) -> float | None:
@@ -146,6 +160,8 @@ def identify(
     """Fit the gimbal's rigid body and modes to a closed-loop log or an FRF, and write plant.toml."""
     s = load_scenario(config)
     n = _parse_modes(modes)
+    if band is not None:
+        _check_band(band, nyquist=0.5 / s.sampling.period)
     if not data.is_file():
         raise ConfigError(f"file not found: {data}")
     with data.open(encoding="utf-8") as fh:
@@ -162,6 +178,11 @@ def identify(
         bias, truth, coulomb = None, None, False
     else:
         log = load_log(data)
+        if abs(log.period - s.sampling.period) > 1e-9 * s.sampling.period:
+            raise ConfigError(
+                f"sampling.period = {s.sampling.period:g} s differs from the log's sample period {log.period:g} s: the "
+                "fit holds the config's period, and a plant fitted at the wrong one is wrong; give the config the log "
+                "was recorded with", key="--config" if config is not None else "sampling.period")
         result = run_identify(_frf_or_coherence_figure(log, band=band, out=out, figure=figure), scenario=s, modes=n,
                               fit_delay=delay)
         # A log simulated from this very config has a known truth: the closed-loop bias, shown

@@ -46,15 +46,18 @@ def selftune(
     sweep: int | None = typer.Option(None, "--sweep", metavar="N",
                                      help="Run N sampled plants (J, damping, modal gain +-30 %, mode frequency -30 "
                                           "to +15 %) instead: selftune_sweep.json and .parquet (default 20 s runs)."),
-    seed: int = typer.Option(0, "--seed", help="Root seed of --sweep's draws."),
+    seed: int | None = typer.Option(None, "--seed", min=0, help="Root seed of --sweep's draws (default 0)."),
 ) -> None:
     """Static mode offsets, drifts or a plant sweep: the self-tuning LQG against fixed LQGs."""
+    if seed is not None and sweep is None:
+        raise ConfigError("seeds --sweep's draws, and no --sweep N is given (the offsets and drifts take their "
+                          "seeds from the config)", key="--seed")
     if sweep is not None:
         if drift:
             raise ConfigError("runs the plant sweep; --drift runs the drift scenarios, one at a time", key="--sweep")
         scenario, spec, _ = load_selftune_config(config)
         refuse_base_gyro(scenario)
-        plants = PlantSweepSpec(runs=sweep, seed=seed, duration=20.0 if duration is None else duration)
+        plants = PlantSweepSpec(runs=sweep, seed=0 if seed is None else seed, duration=20.0 if duration is None else duration)
         check_sweep_length(scenario, plants)
         design = design_selftune(scenario, spec)
         nominal = float(design.schedule.nominal_hz)

@@ -12,6 +12,7 @@ import typer
 
 from gimbalstab.cli.app import app, command_line, option_keys, out_path
 from gimbalstab.config import load_sweep_spec
+from gimbalstab.errors import ConfigError
 from gimbalstab.report.figures import save_figure
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.sweep_figures import sweep_figures
@@ -78,6 +79,9 @@ def sweep(
     html: bool = typer.Option(True, "--html/--no-html", help="Also write provenance.json, spec.toml and report.html."),
 ) -> None:
     """Run a robustness sweep: sampled plants, Monte Carlo runs, a results table, figures, report.html."""
+    if scheduler is not None and (serial or workers == 0):
+        raise ConfigError(f"runs the sweep on a Dask scheduler, and {'--serial' if serial else '--workers 0'} runs it in "
+                          "this process; give one of them", key="--scheduler")
     overrides: dict[str, Any] = {}
     if samples is not None:
         overrides["samples"] = samples

@@ -11,6 +11,7 @@ from gimbalstab.cli.advice import designed
 from gimbalstab.cli.app import (
     app,
     check_run_length,
+    comma_items,
     command_line,
     option_keys,
     out_path,
@@ -62,7 +63,7 @@ SENSORS_HELP = ("The sensor sets, comma-separated: gyro (the LOS gyro alone), gy
 
 def parse_sensors(text: str) -> tuple[str, ...]:
     """``--sensors``: names from :data:`SENSORS`, comma-separated, each once; errors name the option and the choices."""
-    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    names = comma_items(text, option="--sensors")
     bad = [x for x in names if x not in SENSORS]
     if not names or bad or len(set(names)) != len(names):
         found = ", ".join(bad) if bad else (text or "none")
@@ -76,7 +77,7 @@ def parse_hinf_weights(text: str | None) -> HinfWeights | None:
         return None
     names = {f.name for f in dataclasses.fields(HinfWeights)}
     given: dict[str, float] = {}
-    for item in (x.strip() for x in text.split(",") if x.strip()):
+    for item in comma_items(text, option="--hinf-weights"):
         name, eq, value = item.partition("=")
         name = name.strip()
         if not eq or name not in names:
@@ -181,7 +182,7 @@ def tradeoff(
             raise ConfigError(f"each must lie in [0, T] = [0, {s.sampling.period}] s, found {d!r}", key="--delays")
     check_run_length(s, test_duration, option="--test-duration")
     start = parse_hinf_weights(hinf_weights)
-    chosen_families = tuple(f.strip() for f in families.split(",") if f.strip())
+    chosen_families = comma_items(families, option="--families")
     with option_keys(gain_margins_db="--gm", min_phase_margin_deg="--pm", delays="--delays", test_duration="--test-duration",
                      starts="--starts", restarts="--restarts", families="--families"):
         spec = TradeoffSpec(
