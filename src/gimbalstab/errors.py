@@ -6,6 +6,9 @@ the hierarchy and prints the message as one line; anything else is a bug.
 
 from __future__ import annotations
 
+import stat
+from pathlib import Path
+
 
 class GimbalstabError(Exception):
     """Base class of every error that gimbalstab raises on purpose."""
@@ -67,3 +70,21 @@ class SweepError(GimbalstabError, RuntimeError):
 
 class ReportError(GimbalstabError, ValueError):
     """A report cannot be built from a directory: a file is missing, unreadable or malformed."""
+
+
+def check_readable(path: Path, *, what: str) -> None:
+    """Refuse, as a one-line ConfigError, a ``path`` to read that is missing or is not a regular file.
+
+    A FIFO would block the read until a writer came, a device might never end: both are refused
+    before they are opened, as is a directory.
+    """
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise ConfigError(f"{what} not found: {path}") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what} {path}: {exc.__class__.__name__}") from None
+    if not stat.S_ISREG(mode):
+        kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "not a regular file")
+        raise ConfigError(f"{what} {path} is {kind}, not a regular file")

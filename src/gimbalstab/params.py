@@ -41,6 +41,10 @@ from gimbalstab.params_library import (
 MAX_SUBSTEPS = 4096
 #: Most memory one simulated run may keep, bytes: its per-sample signals and its base-rate record.
 MAX_RUN_BYTES = 4 * 2**30
+#: Longest loop delay (sampling.delay + gyro.transport_delay) modelled, in samples. Each whole sample of delay
+#: adds a past control as a state of every design and of the loop, and 100 samples lie far below any stabilised
+#: gimbal's bandwidth (a loop that waits a tenth of a second or more before it can react).
+MAX_DELAY_SAMPLES = 100
 #: Bytes a run keeps per sample at most: ten float64 signals, and the base rate at every substep.
 BYTES_PER_SAMPLE = 80
 BYTES_PER_SUBSTEP = 8
@@ -299,6 +303,11 @@ class Scenario:
     base_gyro: BaseGyroParams = field(default_factory=BaseGyroParams)  # off by default (docs/base-sensor.md)
 
     def __post_init__(self) -> None:
+        if self.loop_delay > MAX_DELAY_SAMPLES * self.sampling.period:
+            raise ConfigError(
+                f"gives a loop delay of {self.loop_delay:g} s with sampling.delay, {self.loop_delay / self.sampling.period:.3g}"
+                f" samples of sampling.period = {self.sampling.period:g} s; at most {MAX_DELAY_SAMPLES} samples are "
+                "modelled (each adds a state to every design)", key="gyro.transport_delay")
         self._check_run_size()
         self._check_model_library()
         nyquist = self.sampling.nyquist_hz

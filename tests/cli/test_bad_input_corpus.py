@@ -6,6 +6,7 @@ and no traceback, and nothing may be written: the way a new user would meet them
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -41,6 +42,8 @@ BAD_CONFIGS = [
     ("zero_step_rate", "[simulation]\nstep_rate = 0.0\n", "simulation.step_rate"),
     ("undamped_mode", "[gimbal]\nmode_damping = 0.0\n", "gimbal.modes[0].damping"),
     ("huge_inertia", "[gimbal]\ninertia = 1e12\n", "gimbal.inertia"),
+    ("tiny_inertia", "[gimbal]\ninertia = 1e-300\n", "gimbal.inertia"),
+    ("huge_transport_delay", "[gyro]\ntransport_delay = 1e6\n", "gyro.transport_delay: gives a loop delay of 1e+06 s"),
     ("tiny_period", "[sampling]\nperiod = 1e-9\n", "sampling.period"),
 ]
 
@@ -107,6 +110,8 @@ BAD_OPTIONS = [
     (["identify", "log.csv", "--modes", "1", "--band", "0", "1e9", "--out", "out/p.toml"], "--band: LOW must be > 0 Hz"),
     (["identify", "log.csv", "--modes", "1", "--band", "1", "1e9", "--out", "out/p.toml"], "--band: HIGH 1e+09 Hz"),
     (["tradeoff", "--gm", "6,,7"], "--gm: has an empty item"),
+    (["tradeoff", "--gm", "1e9"], "--gm: each must be at most 60 dB"),
+    (["tradeoff", "--starts", "1099511627776"], "--starts: must be at most 65536"),
     (["tradeoff", "--sensors", "gyro,"], "--sensors: has an empty item"),
     (["sweep", "spec.toml", "--serial", "--scheduler", "127.0.0.1:1"], "--scheduler"),
     (["sweep", "spec.toml", "--workers", "0", "--scheduler", "127.0.0.1:1"], "--scheduler"),
@@ -207,3 +212,22 @@ def test_a_design_without_a_plant_record_is_tested_with_other_plant_and_warned(t
     code, _, err = run(["simulate", "--duration", "1", "--design", str(design), "--other-plant"], capsys)
     assert code == 0 and error_lines(err) == [], err
     assert "--design: the design has no plant record (design.plant_hash)" in err
+
+
+# --- files that are not regular files: refused before they are opened (a FIFO would block the read) -------------
+@pytest.mark.parametrize("kind", ["fifo", "directory"])
+@pytest.mark.parametrize("argv", [["simulate", "--duration", "1", "--config"], ["identify", "--modes", "1", "--out",
+                                                                               "out/p.toml"]], ids=["config", "log"])
+def test_a_fifo_or_a_directory_is_refused_as_a_config_or_a_log(tmp_path: Path, capsys, monkeypatch, kind, argv):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / ("input.toml" if argv[0] == "simulate" else "input.csv")
+    if kind == "fifo":
+        os.mkfifo(path)
+    else:
+        path.mkdir()
+    argv = [*argv, str(path)] if argv[0] == "simulate" else [argv[0], str(path), *argv[1:]]
+    code, _, err = run(argv, capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    name = "a FIFO" if kind == "fifo" else "a directory"
+    assert lines[0].endswith(f"{path} is {name}, not a regular file"), lines[0]

@@ -221,3 +221,20 @@ def test_sobol_counts_must_be_powers_of_two(name):
     _refused(name, r"must be a power of two \(a Sobol sequence's balance\), found 12$", **{name: 12})
     _refused(name, r"found 3$", **{name: 3})
     assert getattr(dataclasses.replace(SPEC, **{name: 16}), name) == 16
+
+
+@pytest.mark.parametrize("name", ["starts", "hinf_starts"])
+def test_sobol_counts_are_bounded_above(name):
+    from gimbalstab.tuning.tradeoff import MAX_STARTS
+
+    _refused(name, rf"must be at most {MAX_STARTS} \(each start is a design and its margins\), found {2 * MAX_STARTS}$",
+             **{name: 2 * MAX_STARTS})
+    assert getattr(dataclasses.replace(SPEC, **{name: MAX_STARTS}), name) == MAX_STARTS
+
+
+def test_gain_margin_demands_are_bounded_above():
+    from gimbalstab.tuning.tradeoff import MAX_GAIN_MARGIN_DB
+
+    _refused("gain_margins_db", r"each must be at most 60 dB \(a loop gain that may grow 1000 times\), found 60\.001$",
+             gain_margins_db=(6.0, MAX_GAIN_MARGIN_DB + 0.001))
+    assert dataclasses.replace(SPEC, gain_margins_db=(MAX_GAIN_MARGIN_DB,)).gain_margins_db == (60.0,)

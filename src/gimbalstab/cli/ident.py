@@ -14,7 +14,7 @@ import typer
 from gimbalstab.cli.app import app, progress_display
 from gimbalstab.codegen import config_hash
 from gimbalstab.config import load_scenario, scenario_to_dict
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, check_readable
 from gimbalstab.ident import (
     ExcitationSpec, ExperimentLog, FRFEstimate, Identification, closed_loop_bias, design_excitation, frf_of_log,
     identify as run_identify, linear_truth, load_frf, load_log, plant_toml, run_experiment, validate as run_validate,
@@ -162,8 +162,7 @@ def identify(
     n = _parse_modes(modes)
     if band is not None:
         _check_band(band, nyquist=0.5 / s.sampling.period)
-    if not data.is_file():
-        raise ConfigError(f"file not found: {data}")
+    check_readable(data, what="file")
     with data.open(encoding="utf-8") as fh:
         header = fh.readline().strip()
     if "frequency_hz" in header.split(","):
@@ -259,8 +258,7 @@ def validate(
     if not plant.is_file():
         raise ConfigError(f"file not found: {plant}")
     s = load_scenario(plant)
-    if not data.is_file():
-        raise ConfigError(f"file not found: {data}")
+    check_readable(data, what="file")
     with data.open(encoding="utf-8") as fh:
         if "frequency_hz" in fh.readline().strip().split(","):
             raise ConfigError("is an FRF; validate needs an experiment log (t, r, u, z with its .json sidecar)",

@@ -14,7 +14,7 @@ from gimbalstab import params
 from gimbalstab.config.faults import build_faults
 from gimbalstab.config.schema import FILE_KEYS, ScenarioFile, build_scenario, with_law_tables
 from gimbalstab.model.faults import Fault
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, check_readable
 from gimbalstab.params_gimbal import written_fields
 
 PRESETS = ("brassboard",)
@@ -32,6 +32,7 @@ def read_toml(path: Path, *, what: str = "config file") -> dict[str, Any]:
 
     A UTF-8 byte-order mark, as some Windows editors write one, is accepted and dropped.
     """
+    check_readable(path, what=what)
     try:
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:

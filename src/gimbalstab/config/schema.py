@@ -11,12 +11,14 @@ import functools
 import typing
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, create_model
 
 from gimbalstab import params
 from gimbalstab.config.datafiles import read_json_table, read_two_columns
 from gimbalstab.config.faults import FaultTable, build_faults
 from gimbalstab.errors import ConfigError
+from gimbalstab.model import build_model, zoh
 from gimbalstab.model.friction import registry
 from gimbalstab.model.friction.registry import FrictionLawEntry
 
@@ -264,9 +266,33 @@ def build_scenario(data: dict[str, Any]) -> params.Scenario:
         for name, target in _TARGETS.items()
     }
     scenario = params.Scenario(**tables)
+    _check_sampled_plant(scenario)
     check_step_test(scenario)
     build_faults(doc.faults, period=scenario.sampling.period)  # checked here, built by load_faults
     return scenario
+
+
+def _check_sampled_plant(scenario: params.Scenario) -> None:
+    """Refuse a plant whose response over one sample overflows (``gimbal.inertia = 1e-300``), naming the gimbal key.
+
+    Each value may be in its range and the product not: the sampled model is built from
+    1/J, the modal gains and the period, and an inf in it is found here rather than as
+    "A must be finite" in the first command that samples the plant.
+    """
+    g = scenario.gimbal
+    try:
+        with np.errstate(all="ignore"):
+            zoh(build_model(gimbal=g, gyro=scenario.gyro, actuator=scenario.actuator,
+                            estimator=scenario.estimator).design, scenario.sampling.period)
+    except ConfigError as exc:
+        if exc.key not in ("A", "B", "C", "D"):
+            raise
+        rigid, modal = 1.0 / g.inertia, sum(abs(m.modal_gain) for m in g.modes)
+        key = "gimbal.lti" if g.lti is not None else "gimbal.inertia" if rigid >= modal else "gimbal.modes"
+        raise ConfigError(
+            f"the plant sampled at sampling.period = {scenario.sampling.period:g} s overflows (its response over one "
+            f"sample is not finite): 1/J = {rigid:.3g} and the modes' |modal_gain| sum to {modal:.3g} "
+            "(rad/s)/(in-oz s), far out of any gimbal's range", key=key) from None
 
 
 def _gimbal(table: Gimbal) -> params.GimbalParams:

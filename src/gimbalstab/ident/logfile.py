@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from gimbalstab.errors import ConfigError
+from gimbalstab.errors import ConfigError, check_readable
 from gimbalstab.ident.experiment import COLUMNS, ExperimentLog
 from gimbalstab.ident.frf import FRFEstimate
 
@@ -22,6 +22,7 @@ Array = np.ndarray
 
 
 def _read_columns(path: Path) -> dict[str, Array]:
+    check_readable(path, what="file")
     try:
         with path.open(newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
@@ -69,6 +70,9 @@ def load_log(path: Path) -> ExperimentLog:
     advance by that period.
     """
     side = path.with_suffix(".json")
+    check_readable(path, what="file")
+    if side.exists():  # a missing one is said below, with what it gives
+        check_readable(side, what="the log's sidecar")
     try:
         meta: dict[str, Any] = json.loads(side.read_text(encoding="utf-8"))
     except FileNotFoundError:

@@ -68,6 +68,11 @@ def with_sensors(scenario: Scenario, sensors: str) -> Scenario:
     return dataclasses.replace(scenario, base_gyro=dataclasses.replace(scenario.base_gyro, enabled=sensors != "gyro"))
 
 
+#: The largest gain margin a trade-off demands, dB: beyond 60 dB (x1000) no loop keeps the gain to stabilise.
+MAX_GAIN_MARGIN_DB = 60.0
+#: The most Sobol starts of one family's search: each is a design and its margins.
+MAX_STARTS = 2**16
+
 @dataclass(frozen=True)
 class TradeoffPoint:
     """The best design of one family at one delay and one demanded gain margin.
@@ -157,6 +162,9 @@ class TradeoffSpec:
                               key="sensors")
         if not self.gain_margins_db or not all(math.isfinite(g) and g >= 0 for g in self.gain_margins_db):
             raise ConfigError(f"must be a non-empty list of numbers >= 0 dB, found {self.gain_margins_db!r}", key="gain_margins_db")
+        if max(self.gain_margins_db) > MAX_GAIN_MARGIN_DB:
+            raise ConfigError(f"each must be at most {MAX_GAIN_MARGIN_DB:g} dB (a loop gain that may grow {10 ** (MAX_GAIN_MARGIN_DB / 20):g}"
+                              f" times), found {max(self.gain_margins_db):g}", key="gain_margins_db")
         if not self.delays:
             raise ConfigError("need at least one delay", key="delays")
         if not 0 <= self.min_phase_margin_deg < 180:
@@ -169,6 +177,9 @@ class TradeoffSpec:
                 raise ConfigError(f"must be >= 1, found {getattr(self, name)!r}", key=name)
         for name in ("starts", "hinf_starts"):
             n = getattr(self, name)
+            if n > MAX_STARTS:
+                raise ConfigError(f"must be at most {MAX_STARTS} (each start is a design and its margins), found {n}",
+                                  key=name)
             if n & (n - 1):
                 raise ConfigError(f"must be a power of two (a Sobol sequence's balance), found {n}", key=name)
 
