@@ -194,3 +194,29 @@ def test_a_timeout_that_is_not_positive_names_its_option(tmp_path, capsys, optio
     code, out, err = run(["sweep", str(spec), "--out", str(tmp_path / "out"), option, "0"], capsys)
     assert code == 2 and out == "" and error_lines(err) == [f"gimbalstab: error: {option}: must be > 0 s, found 0.0"]
     assert not (tmp_path / "out").exists()
+
+
+def test_ctrl_c_of_a_local_cluster_sweep_exits_130_without_a_worker_traceback(tmp_path):
+    # Ctrl-C on a terminal signals the whole process group: the sweep and its LocalCluster's workers.
+    spec = write_spec(tmp_path, KILLABLE.replace("samples = 12", "samples = 400").replace("duration = 1.0", "duration = 4.0"))
+    out = tmp_path / "interrupted"
+    argv = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(out), "--workers", "2", "--chunk-size",
+            "2", "--no-figures", "--no-html"]
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120  # a guard against a hang, not a timing assertion
+        while not list((out / "parts").glob("part-*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+    text = err.decode("utf-8", "replace")
+    assert proc.returncode == 130, text
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+    assert text.strip().splitlines()[-1] == "gimbalstab: interrupted"
+    assert not (out / "results.parquet").exists()

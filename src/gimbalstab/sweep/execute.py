@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import logging
 import math
+import signal
 import socket
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -208,22 +210,54 @@ def _client(engine: Engine) -> Iterator[Any]:
         finally:
             client.close()
         return
-    cluster = distributed.LocalCluster(
-        n_workers=engine.workers,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",  # a local cluster listens on this machine only, its dashboard too
-        dashboard_address="127.0.0.1:0",
-        silence_logs=logging.ERROR,
-    )
+    with _interrupts_ignored():  # the worker processes start with SIGINT ignored, inherited through exec
+        cluster = distributed.LocalCluster(
+            n_workers=engine.workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",  # a local cluster listens on this machine only, its dashboard too
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.ERROR,
+        )
     try:
         client = distributed.Client(cluster)
         try:
+            client.register_plugin(_ignore_interrupts_plugin())  # and so does a worker its nanny restarts
             yield client
         finally:
             client.close()
     finally:
         cluster.close()
+
+
+# Ctrl-C on a terminal signals the whole foreground process group, our LocalCluster's worker processes too.
+# They would each print a KeyboardInterrupt traceback; the sweep's own process handles the interrupt (it
+# closes the cluster, keeps the finished chunks and exits 130), so the workers ignore SIGINT.
+@contextmanager
+def _interrupts_ignored() -> Iterator[None]:
+    """SIGINT ignored in this process while the block starts child processes (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def _ignore_interrupts_plugin() -> Any:
+    """A Dask worker plugin by which each worker ignores SIGINT from its setup on (see :func:`_interrupts_ignored`)."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreInterrupts(WorkerPlugin):
+        name = "gimbalstab-ignore-sigint"
+
+        def setup(self, worker: Any) -> None:
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreInterrupts()
 
 
 def _run_serial(store: SweepStore, pending: list[int], size: int, done: int, progress: Progress | None) -> None:
