@@ -113,6 +113,7 @@ BAD_OPTIONS = [
     (["tradeoff", "--gm", "1e9"], "--gm: each must be at most 60 dB"),
     (["tradeoff", "--starts", "1099511627776"], "--starts: must be at most 65536"),
     (["tradeoff", "--sensors", "gyro,"], "--sensors: has an empty item"),
+    (["selftune", "--sweep", "1000000000000"], "--sweep: must be at most 10,000,000 plants"),
     (["sweep", "spec.toml", "--serial", "--scheduler", "127.0.0.1:1"], "--scheduler"),
     (["sweep", "spec.toml", "--workers", "0", "--scheduler", "127.0.0.1:1"], "--scheduler"),
 ]
@@ -231,3 +232,22 @@ def test_a_fifo_or_a_directory_is_refused_as_a_config_or_a_log(tmp_path: Path, c
     assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
     name = "a FIFO" if kind == "fifo" else "a directory"
     assert lines[0].endswith(f"{path} is {name}, not a regular file"), lines[0]
+
+
+GRID = '[parameters."gimbal.inertia"]\ndistribution = "grid"\nstart = 5.0\nstop = 9.0\nnum = {num}\n'
+
+
+@pytest.mark.parametrize(("text", "named"), [
+    ("samples = 1\nduration = 1.0\n" + GRID.format(num=100_000_000),
+     'parameters."gimbal.inertia".num: must be at most 10,000,000'),
+    ("samples = 1000\nduration = 1.0\n" + GRID.format(num=100_000),
+     "samples: times the grid's 100,000 points gives 100,000,000 runs per controller; at most 10,000,000"),
+], ids=["grid_axis", "grid_product"])
+def test_a_sweep_too_large_is_refused_before_its_grid_is_made(tmp_path: Path, capsys, text, named):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(text, encoding="utf-8")
+    code, _, err = run(["sweep", str(spec), "--out", str(tmp_path / "out"), "--serial"], capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith(f"gimbalstab: error: {named}"), lines[0]
+    assert not (tmp_path / "out").exists()

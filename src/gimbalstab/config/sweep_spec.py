@@ -29,6 +29,7 @@ from gimbalstab.sweep.spec import (
     Choice,
     Distribution,
     Grid,
+    MAX_RUNS,
     LogUniform,
     Normal,
     Parameter,
@@ -160,6 +161,8 @@ def _grid(d: _Grid, key: str) -> Grid:
         raise ConfigError("a grid range needs start, stop and num", key=key)
     if d.num < 1:
         raise ConfigError(f"empty grid: num must be >= 1, found {d.num}", key=f"{key}.num")
+    if d.num > MAX_RUNS:  # refused before its values are made (1e8 of them took 5 GB)
+        raise ConfigError(f"must be at most {MAX_RUNS:,}, a sweep's runs per controller, found {d.num:,}", key=f"{key}.num")
     if d.num > 1 and not d.stop > d.start:
         raise ConfigError(f"empty range: need start < stop, found start = {d.start}, stop = {d.stop}", key=f"{key}.stop")
     return Grid(values=tuple(float(v) for v in np.linspace(d.start, d.stop, d.num)))

@@ -34,6 +34,7 @@ from gimbalstab.selftune.c_sil import compiled_selftune
 from gimbalstab.sim import SampledPlant, sampled_plant
 from gimbalstab.sim.batch import BatchResult, ExternalStep, simulate_batch
 from gimbalstab.sweep.sampling import with_values
+from gimbalstab.sweep.spec import MAX_RUNS
 
 Array = np.ndarray
 CONTROLLERS = ("selftune", "fixed", "robust")
@@ -68,6 +69,9 @@ class PlantSweepSpec:
     def __post_init__(self) -> None:
         if not (isinstance(self.runs, int) and self.runs >= 1):
             raise ConfigError(f"must be an integer >= 1, found {self.runs!r}", key="--sweep")
+        if self.runs > MAX_RUNS:
+            raise ConfigError(f"must be at most {MAX_RUNS:,} plants, a sweep's runs per controller, found {self.runs:,}",
+                              key="--sweep")
         if not (isinstance(self.seed, int) and self.seed >= 0):
             raise ConfigError(f"must be an integer >= 0, found {self.seed!r}", key="--seed")
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):

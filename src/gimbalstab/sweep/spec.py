@@ -210,6 +210,10 @@ class SweepSpec:
                 f"found {self.samples:,}; split the sweep",
                 key="samples",
             )
+        if self.n_runs > MAX_RUNS:
+            raise ConfigError(
+                f"times the grid's {math.prod(self.grid_shape):,} points gives {self.n_runs:,} runs per controller; at "
+                f"most {MAX_RUNS:,}: split the sweep or use fewer grid points", key="samples")
         keys = [p.key for p in self.parameters]
         if len(set(keys)) != len(keys):
             raise ConfigError(f"a parameter is listed twice: {keys}", key="parameters")
