@@ -190,11 +190,13 @@ def friction_estimate_metrics(result: SimResult, *, discard: float) -> FrictionE
     est, act = result.friction_estimate[keep], result.friction[keep]
     if not np.all(np.isfinite(est)):
         raise GimbalstabError("this run's controller does not estimate friction")
-    if np.std(act) == 0.0 or np.std(est) == 0.0:
-        corr = float("nan")
-    else:
-        corr = float(np.corrcoef(est, act)[0, 1])
-    return FrictionEstimateMetrics(rms_error=_rms(est - act), correlation=corr)
+    with np.errstate(over="ignore", invalid="ignore"):  # an estimate near the float range: inf and NaN, said as such
+        spread = np.std(est)
+        if np.std(act) == 0.0 or spread == 0.0 or not np.isfinite(spread):
+            corr = float("nan")
+        else:
+            corr = float(np.corrcoef(est, act)[0, 1])
+        return FrictionEstimateMetrics(rms_error=_rms(est - act), correlation=corr)
 
 
 @dataclass(frozen=True)
