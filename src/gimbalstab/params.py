@@ -305,7 +305,7 @@ class Scenario:
     def __post_init__(self) -> None:
         if self.loop_delay > MAX_DELAY_SAMPLES * self.sampling.period:
             raise ConfigError(
-                f"gives a loop delay of {self.loop_delay:g} s with sampling.delay, {self.loop_delay / self.sampling.period:.3g}"
+                f"gives a loop delay of {self.loop_delay:g} s with sampling.delay, {self.loop_delay / self.sampling.period:.6g}"
                 f" samples of sampling.period = {self.sampling.period:g} s; at most {MAX_DELAY_SAMPLES} samples are "
                 "modelled (each adds a state to every design)", key="gyro.transport_delay")
         self._check_run_size()

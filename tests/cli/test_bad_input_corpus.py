@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import os
 import re
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -152,6 +154,8 @@ def _c_c(change: Callable[[list[str]], list[str]]) -> Callable[[str], str]:
 BAD_DESIGNS = [
     ("negative_saturation", _edit("saturation", "-10.0"), "--design: controller.saturation: must be a finite number > 0"),
     ("nan_saturation", _edit("saturation", "nan"), "--design: controller.saturation: must be a finite number > 0"),
+    ("saturation_just_above_the_actuator", _edit("saturation", "10.001"),
+     "--design: the design's controller.saturation = 10.001 V exceeds this config's actuator.saturation = 10 V"),
     ("saturation_above_the_actuator", _edit("saturation", "1e300"),
      "--design: the design's controller.saturation = 1e+300 V exceeds this config's actuator.saturation = 10 V"),
     ("nan_threshold", _edit("threshold", "nan"), "--design: monitor.threshold: must be a finite number > 0"),
@@ -219,7 +223,7 @@ def test_a_design_without_a_plant_record_is_tested_with_other_plant_and_warned(t
 @pytest.mark.parametrize("kind", ["fifo", "directory"])
 @pytest.mark.parametrize("argv", [["simulate", "--duration", "1", "--config"], ["identify", "--modes", "1", "--out",
                                                                                "out/p.toml"]], ids=["config", "log"])
-def test_a_fifo_or_a_directory_is_refused_as_a_config_or_a_log(tmp_path: Path, capsys, monkeypatch, kind, argv):
+def test_a_fifo_or_a_directory_is_refused_as_a_config_or_a_log(tmp_path: Path, monkeypatch, kind, argv):
     monkeypatch.chdir(tmp_path)
     path = tmp_path / ("input.toml" if argv[0] == "simulate" else "input.csv")
     if kind == "fifo":
@@ -227,7 +231,9 @@ def test_a_fifo_or_a_directory_is_refused_as_a_config_or_a_log(tmp_path: Path, c
     else:
         path.mkdir()
     argv = [*argv, str(path)] if argv[0] == "simulate" else [argv[0], str(path), *argv[1:]]
-    code, _, err = run(argv, capsys)
+    # In a process of its own, bounded: a FIFO that is opened blocks until a writer comes.
+    done = subprocess.run([sys.executable, "-m", "gimbalstab", *argv], capture_output=True, text=True, timeout=60)
+    code, err = done.returncode, done.stderr
     lines = error_lines(err)
     assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
     name = "a FIFO" if kind == "fifo" else "a directory"

@@ -195,3 +195,25 @@ def test_the_near_nyquist_warning_can_be_silenced_but_not_the_one_at_nyquist() -
     assert not any("Nyquist" in t for t in messages({"sampling": {"near_nyquist_warning": False}}))
     quiet_at = messages({"sampling": {"near_nyquist_warning": False, "period": 0.5 / 166.0}})
     assert any("is at the Nyquist frequency" in t for t in quiet_at) and not any("within 20 %" in t for t in quiet_at)
+
+
+def test_the_loop_delay_is_bounded_at_its_sample_count_from_both_sides():
+    from gimbalstab.params import MAX_DELAY_SAMPLES
+
+    T = 0.0025
+    at = load_scenario(overrides={"gyro": {"transport_delay": MAX_DELAY_SAMPLES * T - 0.001},
+                                  "sampling": {"delay": 0.001, "near_nyquist_warning": False}})
+    assert at.loop_delay == pytest.approx(MAX_DELAY_SAMPLES * T, rel=1e-12)
+    with pytest.raises(ConfigError, match=r"^gyro\.transport_delay: gives a loop delay of 0\.2505 s with sampling\.delay, "
+                                          r"100\.2 samples"):
+        load_scenario(overrides={"gyro": {"transport_delay": MAX_DELAY_SAMPLES * T - 0.0005},
+                                 "sampling": {"delay": 0.001, "near_nyquist_warning": False}})
+
+
+def test_a_plant_whose_sampled_model_overflows_names_the_gimbal_key():
+    with pytest.raises(ConfigError, match=r"^gimbal\.inertia: the plant sampled at sampling\.period = 0\.0025 s overflows"):
+        load_scenario(overrides={"gimbal": {"inertia": 1e-300}, "sampling": {"near_nyquist_warning": False}})
+    big_mode = {"inertia": 7.34, "modes": [{"frequency_hz": 100.0, "damping": 0.01, "modal_gain": -1e305}]}
+    with pytest.raises(ConfigError, match=r"^gimbal\.modes: the plant sampled"):
+        load_scenario(overrides={"gimbal": big_mode, "sampling": {"near_nyquist_warning": False}})
+    load_scenario(overrides={"gimbal": {"inertia": 1e-3}, "sampling": {"near_nyquist_warning": False}})  # small, finite

@@ -113,3 +113,18 @@ def test_three_grid_axes_are_refused(tmp_path):
     )
     with pytest.raises(ConfigError, match=r"parameters: at most two grid parameters"):
         load(tmp_path, "samples = 1\n" + grids)
+
+
+GRID_RANGE = '[parameters."gimbal.inertia"]\ndistribution = "grid"\nstart = 5.0\nstop = 9.0\nnum = {num}\n'
+
+
+def test_the_run_cap_counts_the_grid_and_holds_at_its_value(tmp_path):
+    from gimbalstab.sweep.spec import MAX_RUNS
+
+    at_cap = load(tmp_path, f"samples = {MAX_RUNS // 1000}\nduration = 1.0\n" + GRID_RANGE.format(num=1000))
+    assert at_cap.n_runs == MAX_RUNS
+    with pytest.raises(ConfigError, match=r"^samples: times the grid's 1,001 points gives 10,010,000 runs"):
+        load(tmp_path, f"samples = {MAX_RUNS // 1000}\nduration = 1.0\n" + GRID_RANGE.format(num=1001))
+    assert load(tmp_path, "samples = 1\nduration = 1.0\n" + GRID_RANGE.format(num=2)).n_runs == 2
+    with pytest.raises(ConfigError, match=r'^parameters\."gimbal\.inertia"\.num: must be at most 10,000,000'):
+        load(tmp_path, "samples = 1\nduration = 1.0\n" + GRID_RANGE.format(num=MAX_RUNS + 1))
