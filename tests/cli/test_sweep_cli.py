@@ -172,6 +172,45 @@ def test_a_listener_that_is_not_dask_fails_within_the_timeout(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_a_listener_that_answers_http_is_not_taken_for_dask(tmp_path):
+    import socket
+    import threading
+
+    # An HTTP server on the port: its first bytes read as a Dask message of 3.5e18 bytes, and the
+    # client ran out of memory, which the sweep reported as a run too long.
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    server.settimeout(30.0)
+    port = server.getsockname()[1]
+    held: list[socket.socket] = []
+
+    def answer() -> None:
+        try:
+            while len(held) < 4:
+                conn = server.accept()[0]
+                held.append(conn)
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+        except OSError:
+            pass
+
+    threading.Thread(target=answer, daemon=True).start()
+    spec = write_spec(tmp_path, SMALL)
+    cmd = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(tmp_path / "out"),
+           "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "5"]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    finally:
+        server.close()
+        for c in held:
+            c.close()
+    lines = error_lines(done.stderr)
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"gimbalstab: error: tcp://127.0.0.1:{port} is not a Dask scheduler: its first bytes "
+                               "b'HTTP/1.1' read as a message of "), lines[0]
+    assert "memory" not in lines[0] and held and not (tmp_path / "out").exists()
+
+
 def test_a_truncated_part_is_named_on_resume_and_computed_again(tmp_path, capsys):
     spec = write_spec(tmp_path, SMALL)
     out = tmp_path / "out"

@@ -12,6 +12,7 @@ import logging
 import math
 import signal
 import socket
+import struct
 import threading
 import time
 import warnings
@@ -152,6 +153,12 @@ def check_worker_versions(workers: dict[str, dict[str, str]], address: str) -> N
                              "install the same versions on every worker")
 
 
+#: A Dask message starts with its length, 8 bytes little-endian (distributed.comm.tcp); a handshake is small.
+HANDSHAKE_PRELUDE = 8
+#: Far above a Dask handshake's length: a first message longer than this is not Dask's (b"HTTP/1.1" reads as 3.5e18).
+MAX_HANDSHAKE_BYTES = 2**26
+
+
 def probe_scheduler(address: str, *, timeout: float) -> None:
     """Check, within ``timeout`` s, that a ``tcp://`` address is a Dask scheduler: one that speaks first.
 
@@ -173,7 +180,12 @@ def probe_scheduler(address: str, *, timeout: float) -> None:
     try:
         with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout) as sock:
             sock.settimeout(timeout)
-            first = sock.recv(1)
+            first = sock.recv(HANDSHAKE_PRELUDE)
+            while first and len(first) < HANDSHAKE_PRELUDE:  # the prelude may come in pieces
+                more = sock.recv(HANDSHAKE_PRELUDE - len(first))
+                if not more:
+                    break
+                first += more
     except TimeoutError:
         raise SweepError(
             f"{address} accepted a connection but sent no Dask handshake within {timeout:g} s: it is not a Dask "
@@ -185,6 +197,11 @@ def probe_scheduler(address: str, *, timeout: float) -> None:
         ) from None
     if not first:
         raise SweepError(f"{address} closed the connection without a Dask handshake: it is not a Dask scheduler")
+    size = struct.unpack("<Q", first)[0] if len(first) == HANDSHAKE_PRELUDE else None
+    if size is None or size > MAX_HANDSHAKE_BYTES:
+        said = f"a message of {size:,} bytes" if size is not None else f"{len(first)} bytes and closed"
+        raise SweepError(f"{address} is not a Dask scheduler: its first bytes {first!r} read as {said} (an HTTP server or "
+                         "another protocol answered; check the address and port)")
 
 
 @contextmanager
