@@ -9,7 +9,10 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pyarrow.parquet as pq
 import pytest
@@ -134,36 +137,49 @@ def test_scheduler_that_does_not_answer_fails_within_the_timeout(tmp_path, capsy
     assert not (tmp_path / "out").exists()  # nothing written before the engine answered
 
 
-def test_a_listener_that_is_not_dask_fails_within_the_timeout(tmp_path):
+@contextmanager
+def _listener(reply: bytes | None) -> Iterator[tuple[int, list[Any]]]:
+    """A TCP listener on 127.0.0.1 that sends ``reply`` to each connection, or nothing (None); yields (port, connections)."""
     import socket
     import threading
 
-    # Something on the port accepts connections and says nothing: the Dask client's
-    # handshake used to wait for it forever, whatever --connect-timeout said.
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen(4)
     server.settimeout(30.0)
-    port = server.getsockname()[1]
     held: list[socket.socket] = []
 
     def accept() -> None:
         try:
             while len(held) < 4:
-                held.append(server.accept()[0])
+                conn = server.accept()[0]
+                held.append(conn)
+                if reply is not None:
+                    conn.sendall(reply)
         except OSError:
             pass
 
     threading.Thread(target=accept, daemon=True).start()
-    spec = write_spec(tmp_path, SMALL)
-    cmd = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(tmp_path / "out"),
-           "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "1"]
     try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)  # a hang fails here
+        yield server.getsockname()[1], held
     finally:
         server.close()
         for c in held:
             c.close()
+
+
+def _sweep_on(tmp_path: Path, port: int, timeout: str) -> subprocess.CompletedProcess[str]:
+    spec = write_spec(tmp_path, SMALL)
+    cmd = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(tmp_path / "out"),
+           "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", timeout]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=60)  # a hang fails here
+
+
+def test_a_listener_that_is_not_dask_fails_within_the_timeout(tmp_path):
+    # Something on the port accepts connections and says nothing: the Dask client's
+    # handshake used to wait for it forever, whatever --connect-timeout said.
+    with _listener(None) as (port, held):
+        done = _sweep_on(tmp_path, port, "1")
     lines = error_lines(done.stderr)
     assert done.returncode == 2 and len(lines) == 1, done.stderr
     assert lines[0] == (f"gimbalstab: error: tcp://127.0.0.1:{port} accepted a connection but sent no Dask handshake "
@@ -173,37 +189,10 @@ def test_a_listener_that_is_not_dask_fails_within_the_timeout(tmp_path):
 
 
 def test_a_listener_that_answers_http_is_not_taken_for_dask(tmp_path):
-    import socket
-    import threading
-
     # An HTTP server on the port: its first bytes read as a Dask message of 3.5e18 bytes, and the
     # client ran out of memory, which the sweep reported as a run too long.
-    server = socket.socket()
-    server.bind(("127.0.0.1", 0))
-    server.listen(4)
-    server.settimeout(30.0)
-    port = server.getsockname()[1]
-    held: list[socket.socket] = []
-
-    def answer() -> None:
-        try:
-            while len(held) < 4:
-                conn = server.accept()[0]
-                held.append(conn)
-                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
-        except OSError:
-            pass
-
-    threading.Thread(target=answer, daemon=True).start()
-    spec = write_spec(tmp_path, SMALL)
-    cmd = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(tmp_path / "out"),
-           "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "5"]
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    finally:
-        server.close()
-        for c in held:
-            c.close()
+    with _listener(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n") as (port, held):
+        done = _sweep_on(tmp_path, port, "5")
     lines = error_lines(done.stderr)
     assert done.returncode == 2 and len(lines) == 1, done.stderr
     assert lines[0].startswith(f"gimbalstab: error: tcp://127.0.0.1:{port} is not a Dask scheduler: its first bytes "
