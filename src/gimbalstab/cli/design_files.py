@@ -59,7 +59,7 @@ def read_design(path: Path, scenario: Scenario, *, option: str = "--design", oth
             f"the {d.family} design's linear loop is unstable on this config's plant (closed-loop spectral radius "
             f"{check.linear_loop_spectral_radius:.4f} at a loop delay of {scenario.loop_delay:g} s), so a run would show "
             "the saturation or a runaway, not the design; make a stable one with 'gimbalstab design --config ... "
-            "--out design.toml' (or tradeoff)" + (", or pass --other-plant to run it on this plant as a test" if can_test else ""),
+            "--out design.toml' (or tradeoff)" + (", or pass --other-plant to run it anyway, as a test" if can_test else ""),
             key=option)
     return d
 
