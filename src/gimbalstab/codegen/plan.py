@@ -105,16 +105,17 @@ def plan_step(form: FixedGainForm) -> StepPlan:
     """
     form.check()
     n = form.order
-    A, B = np.asarray(form.A_c, float), np.asarray(form.B_c, float)
     x = [f"s->x[{j}]" for j in range(n)]
     inputs = list(INPUTS)
+    # Only which gains are zero is read here (checked real, so ints compare as floats do);
+    # their values are the tables' (emit).
     return StepPlan(
         order=n,
-        output_state=_sum("C_c", np.asarray(form.C_c, float), x),
-        output_input=_sum("D_c", np.asarray(form.D_c, float), inputs),
-        state_state=tuple(_sum(f"A_c[{i}]", A[i], x) for i in range(n)),
-        state_input=tuple(_sum(f"B_c[{i}]", B[i], inputs) for i in range(n)),
-        state_excess=tuple(bool(e != 0.0) for e in np.asarray(form.E_c, float)),
+        output_state=_sum("C_c", form.C_c, x),
+        output_input=_sum("D_c", form.D_c, inputs),
+        state_state=tuple(_sum(f"A_c[{i}]", form.A_c[i], x) for i in range(n)),
+        state_input=tuple(_sum(f"B_c[{i}]", form.B_c[i], inputs) for i in range(n)),
+        state_excess=tuple(bool(e != 0.0) for e in form.E_c),
     )
 
 
