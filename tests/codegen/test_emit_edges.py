@@ -386,3 +386,12 @@ def test_a_float_monitor_has_float_constants():
     c = _monitored(_monitor(), real="float").source
     assert "WEIGHT = 8.0f;" in c and f"GATE = {c_literal(_monitor().threshold, real='float')};" in c
     assert "H_d[2] = {1.0f, -10.0f};" in c
+
+
+@pytest.mark.parametrize(("real", "suffix"), [("double", ""), ("float", "f")])
+def test_integer_gains_are_emitted_as_floating_constants(real, suffix):
+    ints = FixedGainForm(A_c=np.eye(1, dtype=int), B_c=np.array([[1, 0]]), C_c=np.array([2]), D_c=np.array([3, 0]),
+                         E_c=np.array([0]), saturation=10, period=0.0025)
+    c = generate(ints, real=real).source
+    assert f"static const gs_t_real C_c[1] = {{2.0{suffix}}};" in c and f"D_c[2] = {{3.0{suffix}, 0.0{suffix}}};" in c
+    assert "/* E_c: " in c and "all zero: left out */" in c

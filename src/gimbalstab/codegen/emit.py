@@ -71,7 +71,7 @@ def _check_float_range(form: FixedGainForm, real: str) -> None:
     if real != "float":
         return
     for name in (*_TABLES, "saturation"):
-        values = np.abs(np.asarray(getattr(form, name), dtype=float))
+        values = np.abs(np.asarray(getattr(form, name)))  # checked real: ints compare as their floats
         if values.size and float(np.max(values)) > _FLOAT_MAX:
             raise ConfigError(
                 f"{name} holds {float(np.max(values)):.3g}, beyond the float range ({_FLOAT_MAX:.3g}); use --real double",
@@ -140,7 +140,7 @@ class CSources:
 def _tables(form: FixedGainForm, real_t: str, real: str) -> str:
     out = []
     for name in _TABLES:
-        values = np.asarray(getattr(form, name), dtype=float)
+        values = np.asarray(getattr(form, name))  # checked real; c_literal prints each as a float
         if np.any(values != 0.0):
             out.append(c_table(name, values, real_t=real_t, real=real, comment=_TABLE_COMMENTS[name]))
         else:  # never referenced: an unused static const would not compile with -Werror
