@@ -86,5 +86,5 @@ def check_readable(path: Path, *, what: str) -> None:
         raise ConfigError(f"cannot read {what} {path}: {exc.__class__.__name__}") from None
     if not stat.S_ISREG(mode):
         kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
-                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "not a regular file")
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket or another special file")
         raise ConfigError(f"{what} {path} is {kind}, not a regular file")
