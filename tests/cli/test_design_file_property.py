@@ -111,6 +111,7 @@ def test_one_absurd_number_in_a_design_file_is_refused_or_runs_finite(design: di
             else:
                 code, _ = _refused_or_ran(["compare", "--design", str(file), "--duration", "0.6", "--no-html", "--out", str(out)],
                                           capsys)
+                codes.append(code)
                 if code == 0:
                     summary = json.loads((out / "compare.json").read_text(encoding="utf-8"))
                     assert math.isfinite(summary["lqg"]["metrics"]["los_rate_rms"]), (paths[index], value)
