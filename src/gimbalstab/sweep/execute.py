@@ -236,6 +236,12 @@ def _client(engine: Engine) -> Iterator[Any]:
             dashboard_address="127.0.0.1:0",
             silence_logs=logging.ERROR,
         )
+    # A Ctrl-C that lands inside one of Dask's blocking calls can make its cancel callback fail in the
+    # event-loop thread (distributed.utils.sync: "cannot access free variable 'future'"), which tornado
+    # logs as a traceback; the sweep reports its own errors and exits 130, so that log is silenced here.
+    tornado_log = logging.getLogger("tornado.application")
+    level = tornado_log.level
+    tornado_log.setLevel(logging.CRITICAL)
     try:
         client = distributed.Client(cluster)
         try:
@@ -245,6 +251,7 @@ def _client(engine: Engine) -> Iterator[Any]:
             client.close()
     finally:
         cluster.close()
+        tornado_log.setLevel(level)
 
 
 # Ctrl-C on a terminal signals the whole foreground process group, our LocalCluster's worker processes too.
