@@ -308,7 +308,7 @@ class Scenario:
                 f"gives a loop delay of {self.loop_delay:g} s with sampling.delay, {self.loop_delay / self.sampling.period:.6g}"
                 f" samples of sampling.period = {self.sampling.period:g} s; at most {MAX_DELAY_SAMPLES} samples are "
                 "modelled (each adds a state to every design)", key="gyro.transport_delay")
-        self._check_run_size()
+        self.check_run_size()
         self._check_model_library()
         nyquist = self.sampling.nyquist_hz
         lti = self.gimbal.lti is not None
@@ -344,20 +344,32 @@ class Scenario:
         """delta + tau, s: the computation delay and the measurement's transport delay, as one delay of u."""
         return self.sampling.delay + self.gyro.transport_delay
 
-    def run_bytes(self) -> float:
-        """What one simulated run of ``simulation.duration`` keeps at most, bytes (signals and base-rate record)."""
-        samples = self.simulation.duration / self.sampling.period
+    def run_bytes(self, duration: float | None = None) -> float:
+        """What one simulated run keeps at most, bytes (signals and base-rate record).
+
+        The run is ``duration`` s long, ``simulation.duration`` by default.
+        """
+        samples = (self.simulation.duration if duration is None else duration) / self.sampling.period
         return samples * (BYTES_PER_SAMPLE + BYTES_PER_SUBSTEP * self.sampling.substeps)
 
-    def _check_run_size(self) -> None:
-        need = self.run_bytes()
+    def check_run_size(self, duration: float | None = None) -> None:
+        """Refuse a run of ``duration`` s (``simulation.duration`` by default) that would keep more than
+        :data:`MAX_RUN_BYTES`, before it starts.
+
+        Raises
+        ------
+        ConfigError
+            Keyed ``sampling.period, simulation.duration``, with the estimate and the longest run that fits.
+        """
+        duration = self.simulation.duration if duration is None else duration
+        need = self.run_bytes(duration)
         if need > MAX_RUN_BYTES:
-            longest = MAX_RUN_BYTES / need * self.simulation.duration
+            longest = MAX_RUN_BYTES / need * duration
             raise ConfigError(
-                f"a run of {self.simulation.duration:g} s at sampling.period = {self.sampling.period:g} s with "
+                f"a run of {duration:g} s at sampling.period = {self.sampling.period:g} s with "
                 f"{self.sampling.substeps} substeps holds up to about {need / 2**30:.3g} GiB of signals, more than the "
                 f"{MAX_RUN_BYTES / 2**30:g} GiB a run may use; at most {longest:.3g} s at this period, found "
-                f"{self.simulation.duration:g}",
+                f"{duration:g}",
                 key="sampling.period, simulation.duration",
             )
 

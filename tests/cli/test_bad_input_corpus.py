@@ -109,6 +109,13 @@ BAD_OPTIONS = [
     (["selftune", "--seed", "3"], "--seed"),
     (["selftune", "--seed", "-1", "--sweep", "2"], "Invalid value for '--seed'"),
     (["identify", "log.csv", "--modes", "1", "--band", "100", "10", "--out", "out/p.toml"], "--band: is inverted"),
+    (["identify", "log.csv", "--modes", "100", "--out", "out/p.toml"], "--modes: must be an integer in [0, 8]"),
+    (["experiment", "--rms", "1e9", "--out", "out"], "--rms: the excitation's peak of 1.84e+09 V reaches "
+     "actuator.saturation = 10 V"),
+    (["experiment", "--duration", "1e9", "--out", "out"], "--duration: a run of 1e+09 s"),
+    (["faults", "--no-c", "--duration", "1e9", "--out", "out/f.json"], "--duration: a run of 1e+09 s"),
+    (["tradeoff", "--test-duration", "1e9"], "--test-duration: a run of 1e+09 s"),
+    (["tune", "--test-duration", "1e9"], "--test-duration: a run of 1e+09 s"),
     (["identify", "log.csv", "--modes", "1", "--band", "0", "1e9", "--out", "out/p.toml"], "--band: LOW must be > 0 Hz"),
     (["identify", "log.csv", "--modes", "1", "--band", "1", "1e9", "--out", "out/p.toml"], "--band: HIGH 1e+09 Hz"),
     (["tradeoff", "--gm", "6,,7"], "--gm: has an empty item"),
@@ -257,3 +264,114 @@ def test_a_sweep_too_large_is_refused_before_its_grid_is_made(tmp_path: Path, ca
     assert code == 2 and len(lines) == 1, err
     assert lines[0].startswith(f"gimbalstab: error: {named}"), lines[0]
     assert not (tmp_path / "out").exists()
+
+
+# --- outputs that cannot be written: refused before the work ---------------------------------------------------------
+# (argv before --out, whether --out names a file, the function of the command's module that starts its work). The work
+# is replaced by one that fails the test, so a refusal that came after it would be seen; a command that enters its
+# staged output directory first needs no such stand-in.
+OUT_COMMANDS = {
+    "simulate": (["simulate", "--duration", "1"], False, None),
+    "reproduce": (["reproduce", "--duration", "1"], False, None),
+    "compare": (["compare"], False, None),
+    "tradeoff": (["tradeoff"], False, None),
+    "study": (["study", "friction"], False, None),
+    "selftune": (["selftune"], False, None),
+    "sweep": (["sweep", "SPEC", "--serial"], False, "gimbalstab.cli.sweep.run_sweep"),
+    "codegen": (["codegen"], False, "gimbalstab.cli.codegen._fixed_gain_sources"),
+    "experiment": (["experiment"], False, "gimbalstab.cli.ident.run_experiment"),
+    "design": (["design"], True, "gimbalstab.cli.commands.designed"),
+    "tune": (["tune"], True, "gimbalstab.cli.compare.tune_pi_notch"),
+    "faults": (["faults", "--no-c"], True, "gimbalstab.cli.faults.fault_study"),
+    "identify": (["identify", "LOG", "--modes", "1"], True, "gimbalstab.cli.ident.run_identify"),
+    "validate": (["validate", "PLANT", "LOG"], True, "gimbalstab.cli.ident.run_validate"),
+}
+
+
+@pytest.fixture(scope="module")
+def experiment_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("log")
+    config = out / "fast.toml"
+    config.write_text("[sampling]\nsubsteps = 8\n", encoding="utf-8")
+    from gimbalstab.cli import main
+
+    try:
+        main(["experiment", "--config", str(config), "--duration", "6", "--out", str(out)])
+    except SystemExit as exc:
+        assert not exc.code
+    return out / "experiment.csv"
+
+
+def _out_argv(command: str, out: Path, experiment_log: Path, tmp_path: Path) -> list[str]:
+    from gimbalstab.sweep import example_path
+
+    plant = tmp_path / "plant.toml"
+    plant.write_text("", encoding="utf-8")
+    fill = {"SPEC": str(example_path()), "LOG": str(experiment_log), "PLANT": str(plant)}
+    return [*(fill.get(a, a) for a in OUT_COMMANDS[command][0]), "--out", str(out)]
+
+
+def _no_work(monkeypatch: pytest.MonkeyPatch, command: str) -> None:
+    target = OUT_COMMANDS[command][2]
+    if target is not None:
+        def started(*args: object, **kwargs: object) -> None:
+            raise AssertionError(f"{command}: the work started before --out was checked")
+
+        monkeypatch.setattr(target, started)
+
+
+@pytest.mark.parametrize("command", sorted(OUT_COMMANDS))
+def test_an_out_under_a_regular_file_is_one_line_before_the_work(tmp_path: Path, capsys, monkeypatch, experiment_log,
+                                                                 command):
+    in_the_way = tmp_path / "a_file"
+    in_the_way.write_text("", encoding="utf-8")
+    out = in_the_way / "sub" / ("out.toml" if OUT_COMMANDS[command][1] else "out")
+    _no_work(monkeypatch, command)
+    code, stdout, err = run(_out_argv(command, out, experiment_log, tmp_path), capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0] == f"gimbalstab: error: --out: cannot write into {out.parent if OUT_COMMANDS[command][1] else out}: "\
+                       f"{in_the_way} is a file, not a directory", lines[0]
+    assert "wrote" not in stdout
+
+
+@pytest.mark.parametrize("command", sorted(c for c, (_, is_file, _) in OUT_COMMANDS.items() if is_file))
+def test_a_file_out_naming_a_directory_is_one_line_before_the_work(tmp_path: Path, capsys, monkeypatch, experiment_log,
+                                                                  command):
+    out = tmp_path / "a_directory"
+    out.mkdir()
+    _no_work(monkeypatch, command)
+    code, _, err = run(_out_argv(command, out, experiment_log, tmp_path), capsys)
+    lines = error_lines(err)
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0] == f"gimbalstab: error: --out: {out} is a directory: name the file to write", lines[0]
+    assert list(out.iterdir()) == []
+
+
+def test_the_check_of_out_creates_nothing(tmp_path: Path) -> None:
+    """The check before the work makes no directory: a command refused later leaves none behind."""
+    from gimbalstab.cli.app import check_out
+
+    check_out(tmp_path / "new" / "deeper" / "plant.toml", is_file=True)
+    check_out(tmp_path / "new_directory")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_excitation_rms_is_refused_just_past_the_saturation_and_taken_just_below(tmp_path: Path, capsys,
+                                                                                   monkeypatch) -> None:
+    """--rms is refused when the excitation's own peak reaches actuator.saturation, at the rms the error names."""
+    code, _, err = run(["experiment", "--rms", "100", "--duration", "6", "--out", str(tmp_path / "a")], capsys)
+    largest = float(re.search(r"use at most ([0-9.]+) V", err).group(1))  # type: ignore[union-attr]
+
+    class Reached(Exception):
+        pass
+
+    def reached(*args: object, **kwargs: object) -> None:
+        raise Reached
+
+    monkeypatch.setattr("gimbalstab.cli.ident.run_experiment", reached)
+    with pytest.raises(Reached):
+        run(["experiment", "--rms", repr(0.995 * largest), "--duration", "6", "--out", str(tmp_path / "b")], capsys)
+    code, _, err = run(["experiment", "--rms", repr(1.005 * largest), "--duration", "6", "--out", str(tmp_path / "c")],
+                       capsys)
+    assert code == 2 and "--rms: the excitation's peak of " in err, err

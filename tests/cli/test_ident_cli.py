@@ -107,7 +107,7 @@ def test_bad_logs_give_one_line_exit_2_and_write_nothing(logged, tmp_path, capsy
     code, out, err = run(argv, capsys)
     lines = error_lines(err)
     assert code == 2 and out == "" and len(lines) == 1, err
-    expected = message or "--modes: must be an integer >= 0 or 'auto', found 'two'"
+    expected = message or "--modes: must be an integer in [0, 8] or 'auto', found 'two'"
     assert lines[0] == f"gimbalstab: error: {expected}" or expected in lines[0], lines[0]
     assert not (tmp_path / "out").exists()
 

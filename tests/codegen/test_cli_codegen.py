@@ -79,7 +79,8 @@ def test_unwritable_output_directory_is_one_line_and_exit_2(tmp_path: Path, caps
     blocker.write_text("not a directory")
     code, _, errors = run(["codegen", "--out", str(blocker / "sub")], capsys)
     assert code == 2 and len(errors) == 1
-    assert re.search(r"--out: cannot write the C files to .*file/sub: Not a directory", errors[0]), errors[0]
+    # refused by the check before the design work, not by the write after it
+    assert errors[0] == f"gimbalstab: error: --out: cannot write into {blocker / 'sub'}: {blocker} is a file, not a directory"
 
 
 @pytest.mark.parametrize("real", ["double", "float"])

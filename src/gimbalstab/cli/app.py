@@ -135,8 +135,30 @@ def progress_display() -> Iterator[Callable[[str, float], None]]:
         bar.close()
 
 
+def check_out(path: Path, *, option: str = "--out", is_file: bool = False) -> None:
+    """Refuse, before any work, an output that cannot be written: one line naming ``option``.
+
+    The directory that would hold it (``path`` itself, or a file's parent) is not created here:
+    its nearest existing ancestor must be a directory, and a file is made and removed in it,
+    the only test that holds for every user (root included) and every file system (read-only
+    mounts). A file output that names an existing directory is refused too.
+    """
+    if is_file and path.is_dir():
+        raise ConfigError(f"{path} is a directory: name the file to write", key=option)
+    directory = path.parent if is_file else path
+    existing = next(p for p in (directory, *directory.absolute().parents) if p.exists())
+    if not existing.is_dir():
+        raise ConfigError(f"cannot write into {directory}: {existing} is a file, not a directory", key=option)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-check-", dir=existing)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(f"cannot write into {existing}: {exc.strerror or exc}", key=option) from None
+
+
 @contextmanager
-def staged_output(out: Path) -> Iterator[Path]:
+def staged_output(out: Path, *, option: str = "--out") -> Iterator[Path]:
     """A hidden staging directory inside ``out`` whose files move into ``out`` when the work ends.
 
     Every file is written into the staging directory and moved into place by
@@ -151,6 +173,8 @@ def staged_output(out: Path) -> Iterator[Path]:
     ----------
     out
         The output directory (created if missing, before any work starts).
+    option
+        The option that named ``out``, named by the one-line error if it cannot be written.
 
     Yields
     ------
@@ -158,6 +182,7 @@ def staged_output(out: Path) -> Iterator[Path]:
         The staging directory: write there, and name a file to the user as
         ``out / path.relative_to(staging)`` (see :func:`published`).
     """
+    check_out(out, option=option)
     out.mkdir(parents=True, exist_ok=True)
     _remove_stale_stages(out)
     stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=out))
@@ -244,7 +269,8 @@ def option_keys(**options: str) -> Iterator[None]:
 
 
 def check_run_length(scenario: Scenario, value: float | None, *, option: str) -> None:
-    """Refuse, before any work, a run length that the ``[simulation]`` table would refuse as its duration.
+    """Refuse, before any work, a run length that the ``[simulation]`` table would refuse as its duration,
+    or one too long for memory (:meth:`~gimbalstab.params.Scenario.check_run_size`).
 
     Raises
     ------
@@ -262,6 +288,15 @@ def check_run_length(scenario: Scenario, value: float | None, *, option: str) ->
             f"must be longer than simulation.discard = {sim.discard} s, found {value!r}"
         )
         raise ConfigError(message, key=option) from None
+    check_run_size(scenario, value, option=option)
+
+
+def check_run_size(scenario: Scenario, value: float, *, option: str) -> None:
+    """Refuse, before any work, a run of ``value`` s too long for memory, naming ``option``."""
+    try:
+        scenario.check_run_size(value)
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key=option) from None
 
 
 def run(argv: list[str] | None = None) -> None:

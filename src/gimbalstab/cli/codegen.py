@@ -10,7 +10,7 @@ import typer
 
 from gimbalstab.analysis import linear_loop_check
 from gimbalstab.cli.advice import designed
-from gimbalstab.cli.app import app, option_keys, out_path
+from gimbalstab.cli.app import app, check_out, option_keys, out_path
 from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
 from gimbalstab.cli.design_files import DESIGN_HELP, design_summary, margins_summary, read_design
 from gimbalstab.codegen import CSources, Interface, Provenance, check_c_name, config_hash, generate_c
@@ -115,6 +115,7 @@ def codegen(
                      input_fault_limit="--input-fault-limit"):
         faults = FaultPolicy(z_limit=z_limit, cmd_limit=cmd_limit, safe_output=safe_output,
                              input_fault_limit=input_fault_limit)
+    check_out(out)
     if controller is CodegenController.selftune:
         sources, what = _selftune_sources(config, design=design, real=real, name=name, faults=faults)
     else:

@@ -23,7 +23,7 @@ from gimbalstab.cli.design_files import (
     read_from_tradeoff,
     write_design_page,
 )
-from gimbalstab.cli.app import app, command_line, option_keys, out_path, progress_display, published, staged_output
+from gimbalstab.cli.app import app, check_out, command_line, option_keys, out_path, progress_display, published, staged_output
 from gimbalstab.config import load_faults, load_scenario
 from gimbalstab.config.design_file import DesignFile, lqg_design_file, save_design, scalar_margins
 from gimbalstab.config.dump import scenario_to_toml
@@ -148,6 +148,8 @@ def design(
 ) -> None:
     """Design the paper's LQG: Kalman filter and LQR with friction cancellation (eq 16), with its margins."""
     s = _scenario(config)
+    if out is not None:
+        check_out(out, is_file=True)
     delay = s.loop_delay
     if from_tradeoff is None:
         for option, value in (("--gm", gm), ("--delay", delay_point), ("--sensors", sensors)):

@@ -15,6 +15,7 @@ from gimbalstab.cli.app import (
     comma_items,
     command_line,
     option_keys,
+    check_out,
     out_path,
     progress_display,
     published,
@@ -116,6 +117,7 @@ def tune(
     seeds = tuple(range(101, 101 + test_seeds)) if test_seeds > 0 else ()
     if train_seed in seeds:
         raise ConfigError(f"the training seed {train_seed} is among the test seeds 101..{100 + test_seeds}", key="--train-seed")
+    check_out(out, is_file=True)
     out.parent.mkdir(parents=True, exist_ok=True)
     with progress_display() as bar:
         result = tune_pi_notch(s, tuning, progress=bar)

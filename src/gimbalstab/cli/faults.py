@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from gimbalstab.cli.app import app, check_run_length, option_keys, out_path, staged_output
+from gimbalstab.cli.app import app, check_out, check_run_length, option_keys, out_path, staged_output
 from gimbalstab.cli.codegen import CONFIG_HELP, INPUT_FAULT_LIMIT_HELP, CodegenController, controller_form
 from gimbalstab.codegen.sil import compiled_controller
 from gimbalstab.config import load_faults, load_scenario
@@ -48,6 +48,8 @@ def faults(
     if duration < last + 0.5:
         raise ConfigError(f"must reach 0.5 s past the last fault's end ({last:g} s) to measure the recovery, "
                           f"found {duration:g} s", key="--duration")
+    if out is not None:
+        check_out(out, is_file=True)
     forms = {"LQG": controller_form(CodegenController.lqg, scenario)[:2],
              "PI + notch": controller_form(CodegenController.pi_notch, scenario)[:2]}
     if c:

@@ -11,7 +11,7 @@ from typing import Any, Literal
 import numpy as np
 import typer
 
-from gimbalstab.cli.app import app, progress_display
+from gimbalstab.cli.app import app, check_out, check_run_size, out_path, progress_display
 from gimbalstab.codegen import config_hash
 from gimbalstab.config import load_scenario, scenario_to_dict
 from gimbalstab.errors import ConfigError, check_readable
@@ -20,6 +20,7 @@ from gimbalstab.ident import (
     identify as run_identify, linear_truth, load_frf, load_log, plant_toml, run_experiment, validate as run_validate,
 )
 from gimbalstab.ident.experiment import DEFAULT_INTEGRAL_CORNER_HZ, DEFAULT_KP
+from gimbalstab.ident.identify import MAX_MODES
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 
@@ -41,7 +42,7 @@ class SignalName(str, Enum):
 def experiment(
     config: Path | None = typer.Option(None, "--config", help=CONFIG_HELP),
     signal: SignalName = typer.Option(SignalName.multisine, "--signal", help="Excitation signal."),
-    out: Path = typer.Option(..., "--out", help="Directory for experiment.csv/.json and excitation.csv/.h."),
+    out: Path = typer.Option(..., "--out", parser=out_path, metavar="<path>", help="Directory for experiment.csv/.json and excitation.csv/.h."),
     band: tuple[float, float] | None = typer.Option(
         None, "--band", help="Excited band LOW HIGH, Hz (default 5 Hz to 95 % of Nyquist)."),
     rms: float = typer.Option(2.0, "--rms", help="rms of the excitation at the motor command, V."),
@@ -61,6 +62,7 @@ def experiment(
         raise ConfigError(f"must be > 0 s, found {duration}", key="--duration")
     if not period > 0:
         raise ConfigError(f"must be > 0 s, found {period}", key="--period")
+    check_run_size(s, duration, option="--duration")  # before the excitation's samples are made
     try:
         spec = ExcitationSpec(signal=signal.value, band_low_hz=low, band_high_hz=high, rms=rms, period_s=period,
                               periods=int(round(duration / period)), sample_period=T)
@@ -70,7 +72,13 @@ def experiment(
         if not (np.isfinite(value) and value > 0):
             raise ConfigError(f"the stabilising PI needs a finite value > 0 {unit}, found {value:g}", key=option)
     bias = _parse_rate_bias(rate_bias)
+    check_out(out)
     excitation = design_excitation(spec)
+    peak, limit = float(np.max(np.abs(excitation.r))), s.actuator.saturation
+    if peak >= limit:  # the PI's own output comes on top: the log would hold the limit, not the plant
+        raise ConfigError(f"the excitation's peak of {peak:.3g} V reaches actuator.saturation = {limit:g} V, so the "
+                          f"experiment would measure the limit, not the plant; use at most {rms * limit / peak:.3g} V",
+                          key="--rms")
     rng = np.random.default_rng(s.simulation.seed if seed is None else seed)
     with progress_display() as bar:
         log = run_experiment(s, excitation, rng=rng, kp=kp, integral_corner_hz=integral_corner, rate_bias=bias,
@@ -123,9 +131,10 @@ def _parse_modes(modes: str) -> int | Literal["auto"]:
     try:
         n = int(modes)
     except ValueError:
-        raise ConfigError(f"must be an integer >= 0 or 'auto', found {modes!r}", key="--modes") from None
-    if n < 0:
-        raise ConfigError(f"must be an integer >= 0 or 'auto', found {modes!r}", key="--modes")
+        raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r}", key="--modes") from None
+    if not 0 <= n <= MAX_MODES:
+        raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r} (each mode adds three "
+                          "parameters to the fit; a bench FRF seldom resolves more than a few)", key="--modes")
     return n
 
 
@@ -154,7 +163,7 @@ def identify(
     modes: str = typer.Option(..., "--modes", help="Number of flexible modes, or 'auto' (least BIC over 0-4, every mode resolved)."),
     delay: bool = typer.Option(False, "--delay", help="Fit the computation delay in [0, T]."),
     band: tuple[float, float] | None = typer.Option(None, "--band", help="Lines to fit LOW HIGH, Hz (default: the excitation's band)."),
-    out: Path = typer.Option(..., "--out", help="plant.toml to write; the fit report goes beside it as .json."),
+    out: Path = typer.Option(..., "--out", parser=out_path, metavar="<path>", help="plant.toml to write; the fit report goes beside it as .json."),
     figure: bool = typer.Option(False, "--figure", help="Also write the FRF against the fit as STEM_frf.png/.svg."),
 ) -> None:
     """Fit the gimbal's rigid body and modes to a closed-loop log or an FRF, and write plant.toml."""
@@ -163,6 +172,7 @@ def identify(
     if band is not None:
         _check_band(band, nyquist=0.5 / s.sampling.period)
     check_readable(data, what="file")
+    check_out(out, is_file=True)
     with data.open(encoding="utf-8") as fh:
         header = fh.readline().strip()
     if "frequency_hz" in header.split(","):
@@ -251,7 +261,7 @@ def bias_note(bias: dict[str, Any]) -> str:
 def validate(
     plant: Path = typer.Argument(..., help="plant.toml from identify (or any config); its .json gives the friction damping."),
     data: Path = typer.Argument(..., help="Experiment log CSV (t, r, u, z, with its .json sidecar)."),
-    out: Path | None = typer.Option(None, "--out", help="JSON report to write (default: PLANT_validation.json)."),
+    out: Path | None = typer.Option(None, "--out", parser=out_path, metavar="<path>", help="JSON report to write (default: PLANT_validation.json)."),
     figure: bool = typer.Option(False, "--figure", help="Also write the period average and the FRF against the model(s)."),
 ) -> None:
     """Simulate the plant on the log's excitation in its closed loop, and report the fit (NRMSE, %)."""
@@ -266,6 +276,7 @@ def validate(
     log = load_log(data)
     damping = _fitted_friction_damping(plant.with_suffix(".json"))
     target = out if out is not None else plant.with_name(f"{plant.stem}_validation.json")
+    check_out(target, option="--out" if out is not None else "PLANT", is_file=True)
     try:
         with progress_display() as bar:
             result = run_validate(log, scenario=s, friction_damping=damping, progress=lambda f: bar("validate", f))

@@ -10,7 +10,7 @@ from typing import Any, Literal
 
 import typer
 
-from gimbalstab.cli.app import app, command_line, option_keys, out_path
+from gimbalstab.cli.app import app, check_out, command_line, option_keys, out_path
 from gimbalstab.config import load_sweep_spec
 from gimbalstab.errors import ConfigError
 from gimbalstab.report.figures import save_figure
@@ -88,6 +88,7 @@ def sweep(
     if duration is not None:
         overrides["duration"] = duration
     spec = load_sweep_spec(spec_file, overrides=overrides or None)
+    check_out(out)
     kind: Literal["serial", "local", "address"] = (
         "serial" if serial or workers == 0 else "address" if scheduler is not None else "local"
     )

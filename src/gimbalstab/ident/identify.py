@@ -29,6 +29,11 @@ Array = np.ndarray
 #: The largest model order ``modes="auto"`` tries.
 MAX_AUTO_MODES = 4
 
+#: The most flexible modes a fit takes, so that a typo (``--modes 100``) is refused before a fit
+#: of 300 parameters starts. Each mode adds three; a bench FRF up to Nyquist seldom resolves more
+#: than a few (``modes="auto"`` stops at MAX_AUTO_MODES).
+MAX_MODES = 8
+
 
 @dataclass(frozen=True, kw_only=True)
 class Identification:
@@ -223,8 +228,8 @@ def identify(
             raise DesignError("no model order from 0 to 4 modes fits this FRF")
         fit = fit_structure(frf, best.structure)  # again, so that its warnings reach the caller
     else:
-        if isinstance(modes, bool) or not isinstance(modes, int) or modes < 0:
-            raise ConfigError(f"must be an integer >= 0 or 'auto', found {modes!r}", key="modes")
+        if isinstance(modes, bool) or not isinstance(modes, int) or not 0 <= modes <= MAX_MODES:
+            raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r}", key="modes")
         candidates = []
         fit = fit_structure(frf, PlantStructure(scenario=scenario, modes=modes, fit_delay=fit_delay,
                                                 friction_damping=friction_damping))
