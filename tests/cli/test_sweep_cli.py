@@ -248,3 +248,45 @@ def test_ctrl_c_of_a_local_cluster_sweep_exits_130_without_a_worker_traceback(tm
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
     assert text.strip().splitlines()[-1] == "gimbalstab: interrupted"
     assert not (out / "results.parquet").exists()
+
+
+def _children_cmdlines(pid: int) -> list[str]:
+    found = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            children = (task / "children").read_text().split()
+        except OSError:
+            continue
+        for child in children:
+            try:
+                found.append(Path(f"/proc/{child}/cmdline").read_bytes().replace(b"\0", b" ").decode())
+            except OSError:
+                pass
+    return found
+
+
+def test_ctrl_c_while_the_local_cluster_starts_is_not_lost(tmp_path):
+    """SIGINT to the process group as soon as the cluster's start begins (its resource tracker appears)."""
+    spec = write_spec(tmp_path, KILLABLE.replace("samples = 12", "samples = 400").replace("duration = 1.0", "duration = 4.0"))
+    out = tmp_path / "interrupted"
+    argv = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(out), "--workers", "2", "--no-figures",
+            "--no-html"]
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120  # a guard against a hang, not a timing assertion
+        while (not any("resource_tracker" in c for c in _children_cmdlines(proc.pid)) and proc.poll() is None
+               and time.monotonic() < deadline):
+            time.sleep(0.01)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+    text = err.decode("utf-8", "replace")
+    assert proc.returncode == 130, text  # with SIGINT ignored during the start, the sweep ran on to the end
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+    assert text.strip().splitlines()[-1] == "gimbalstab: interrupted"
+    assert not (out / "results.parquet").exists()

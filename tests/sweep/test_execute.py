@@ -138,3 +138,32 @@ def test_a_worker_that_joins_with_other_versions_is_refused(tmp_path, monkeypatc
             run_sweep(spec, tmp_path / "out", engine=engine, chunk_size=1)
         joined.join(timeout=60)
     assert not (tmp_path / "out" / "results.parquet").exists()
+
+
+def _blocked_signals(status: str) -> int:
+    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("SigBlk:")), 16)
+
+
+def test_a_ctrl_c_while_the_cluster_starts_is_held_not_lost_and_children_never_see_it() -> None:
+    """Inside interrupts_deferred a SIGINT waits; a child started there has it blocked; it arrives at the end."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from gimbalstab.sweep.execute import interrupts_deferred
+
+    child_status = [sys.executable, "-c", "print(open('/proc/self/status').read())"]
+    bit = 1 << (signal.SIGINT - 1)
+    reached_the_end = False
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # a delivered SIGINT would have raised by now
+            status = subprocess.run(child_status, capture_output=True, text=True, timeout=60, check=True).stdout
+            reached_the_end = True
+    assert reached_the_end
+    assert _blocked_signals(status) & bit  # the child inherited the blocked SIGINT
+    assert not signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set())  # and this thread is as before
+    after = subprocess.run(child_status, capture_output=True, text=True, timeout=60, check=True).stdout
+    assert not _blocked_signals(after) & bit

@@ -227,15 +227,36 @@ def _client(engine: Engine) -> Iterator[Any]:
         finally:
             client.close()
         return
-    with _interrupts_ignored():  # the worker processes start with SIGINT ignored, inherited through exec
-        cluster = distributed.LocalCluster(
-            n_workers=engine.workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",  # a local cluster listens on this machine only, its dashboard too
-            dashboard_address="127.0.0.1:0",
-            silence_logs=logging.ERROR,
-        )
+    cluster = None
+    try:
+        # The worker processes start with SIGINT blocked, inherited through fork and exec; a Ctrl-C
+        # meanwhile waits, and ends the sweep once the cluster is up (and closed by the finally).
+        with interrupts_deferred():
+            cluster = distributed.LocalCluster(
+                n_workers=engine.workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",  # a local cluster listens on this machine only, its dashboard too
+                dashboard_address="127.0.0.1:0",
+                # A worker's own log goes to this terminal. Its errors in a run reach the sweep as the
+                # task's exception; at ERROR it would also print the heartbeat tracebacks of workers
+                # whose scheduler a Ctrl-C closed first.
+                silence_logs=logging.CRITICAL,
+            )
+        with _tornado_log_silenced():
+            client = distributed.Client(cluster)
+            try:
+                client.register_plugin(_ignore_interrupts_plugin())  # and so does a worker its nanny restarts
+                yield client
+            finally:
+                client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+@contextmanager
+def _tornado_log_silenced() -> Iterator[None]:
     # A Ctrl-C that lands inside one of Dask's blocking calls can make its cancel callback fail in the
     # event-loop thread (distributed.utils.sync: "cannot access free variable 'future'"), which tornado
     # logs as a traceback; the sweep reports its own errors and exits 130, so that log is silenced here.
@@ -243,31 +264,42 @@ def _client(engine: Engine) -> Iterator[Any]:
     level = tornado_log.level
     tornado_log.setLevel(logging.CRITICAL)
     try:
-        client = distributed.Client(cluster)
-        try:
-            client.register_plugin(_ignore_interrupts_plugin())  # and so does a worker its nanny restarts
-            yield client
-        finally:
-            client.close()
+        yield
     finally:
-        cluster.close()
         tornado_log.setLevel(level)
 
 
 # Ctrl-C on a terminal signals the whole foreground process group, our LocalCluster's worker processes too.
 # They would each print a KeyboardInterrupt traceback; the sweep's own process handles the interrupt (it
-# closes the cluster, keeps the finished chunks and exits 130), so the workers ignore SIGINT.
+# closes the cluster, keeps the finished chunks and exits 130), so the workers never see SIGINT.
 @contextmanager
-def _interrupts_ignored() -> Iterator[None]:
-    """SIGINT ignored in this process while the block starts child processes (main thread only)."""
+def interrupts_deferred() -> Iterator[None]:
+    """SIGINT blocked in this thread, and held if it comes, while the block starts child processes and threads.
+
+    A process or thread started in the block inherits the blocked SIGINT, so Ctrl-C never reaches
+    it. One that comes meanwhile is delivered to another thread of this process, or held by the
+    kernel; either way it ends the block as a KeyboardInterrupt once the block is done, never lost.
+    (In the main thread only; elsewhere the block runs as it is.)
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # multiprocessing starts its resource tracker with SIGINT blocked and then unblocks it in the
+    # starting thread, which would be a thread of the block that goes on to start the workers:
+    # started here, before the block, it is already running when they start.
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    held: list[int] = []
+    before_handler = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    before_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, before)
+        signal.pthread_sigmask(signal.SIG_SETMASK, before_mask)  # a held SIGINT goes to the handler restored next
+        signal.signal(signal.SIGINT, before_handler)
+    if held:
+        raise KeyboardInterrupt
 
 
 def _ignore_interrupts_plugin() -> Any:
