@@ -170,3 +170,15 @@ def test_a_ctrl_c_whose_keyboard_interrupt_python_swallowed_still_exits_130(monk
         cli.main(["design"])
     assert exc.value.code == 130 and "gimbalstab: interrupted" in capsys.readouterr().err
     assert signal.getsignal(signal.SIGINT) is before  # the handler is put back
+
+
+def test_a_swallowed_ctrl_c_publishes_nothing(tmp_path: Path, monkeypatch) -> None:
+    """A Ctrl-C noted but swallowed before the work ended keeps the staged files from being published."""
+    import gimbalstab.cli as cli
+    from gimbalstab.cli.app import staged_output
+
+    monkeypatch.setattr(cli._SIGINT, "seen", True)
+    with pytest.raises(KeyboardInterrupt):
+        with staged_output(tmp_path / "out") as stage:
+            (stage / "summary.json").write_text("{}", encoding="utf-8")
+    assert list((tmp_path / "out").iterdir()) == []

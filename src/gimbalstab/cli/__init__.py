@@ -39,12 +39,18 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
-    if _SIGINT.seen:  # a Ctrl-C whose KeyboardInterrupt Python swallowed (in a weakref callback, say)
+        seen, _SIGINT.seen = _SIGINT.seen, False  # the next command in this process starts afresh
+    if seen:  # a Ctrl-C whose KeyboardInterrupt Python swallowed (in a weakref callback, say)
         interrupted()
 
 
 class _SIGINT:
     seen = False
+
+
+def interrupt_seen() -> bool:
+    """Whether a Ctrl-C came during this command, even one whose KeyboardInterrupt Python swallowed."""
+    return _SIGINT.seen
 
 
 def _on_sigint(signum: int, frame: Any) -> None:

@@ -21,7 +21,7 @@ import typer
 from typer.exceptions import TyperException
 
 from gimbalstab import __version__
-from gimbalstab.cli import EXIT_INTERRUPTED, interrupted
+from gimbalstab.cli import EXIT_INTERRUPTED, interrupt_seen, interrupted
 from gimbalstab.errors import ConfigError, ConfigWarning, GimbalstabError
 from gimbalstab.params import Scenario
 
@@ -188,6 +188,8 @@ def staged_output(out: Path, *, option: str = "--out") -> Iterator[Path]:
     stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=out))
     try:
         yield stage
+        if interrupt_seen():  # a Ctrl-C that Python swallowed (in an import's weakref callback) publishes nothing
+            raise KeyboardInterrupt
         for path in sorted(stage.rglob("*")):
             if path.is_file():
                 target = out / path.relative_to(stage)
