@@ -4,8 +4,8 @@ Each example takes the design file `gimbalstab design --out` writes for the bras
 its numbers (a gain, the saturation, the period, a monitor setting, a recorded margin) to NaN, an
 infinity, a huge, a tiny or a negative value, and runs a command on it. The command must either
 refuse it with exactly one line and exit 2, or exit 0 with finite outputs and a control within the
-saturation. 200 examples per command at full size (GIMBALSTAB_TEST_SIZE=full, about 25 min, most of
-it compare's figures); in `make test` 20 for simulate and codegen and 4 for compare.
+saturation. 200 examples per command at full size (GIMBALSTAB_TEST_SIZE=full); in `make test` 20
+for simulate and codegen and 4 for the others.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from gimbalstab.config.dump import dumps_toml
 from tests._helpers import error_lines, run_cli as run
 from tests.conftest import sized
 
-EXAMPLES = {"simulate": sized(20, 200), "codegen": sized(20, 200), "compare": sized(4, 200)}
+EXAMPLES = {"simulate": sized(20, 200), "codegen": sized(20, 200), "compare": sized(4, 200), "study": sized(4, 200),
+            "report": sized(4, 200), "sweep": sized(4, 200)}
 ABSURD = st.one_of(
     st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, 5e-324]),
     st.floats(allow_nan=False, allow_infinity=False, min_value=-1e12, max_value=1e12),
@@ -63,18 +64,41 @@ def _edited(doc: dict[str, Any], path: tuple[Any, ...], value: float) -> dict[st
     return out
 
 
-def _refused_or_ran(argv: list[str], capsys: Any) -> tuple[int, str]:
+def _refused_or_ran(argv: list[str], capsys: Any, *, key: str = "--design") -> tuple[int, str]:
     code, out, err = run(argv, capsys)
     lines = error_lines(err)
     assert "Traceback" not in err, err
     if code == 2:
-        assert len(lines) == 1 and lines[0].startswith("gimbalstab: error: --design: "), err
+        assert len(lines) == 1 and lines[0].startswith(f"gimbalstab: error: {key}: "), err
     else:
         assert code == 0 and lines == [], err
     return code, out
 
 
-COMMANDS = ("simulate", "codegen", "compare")
+def _strict_json(path: Path) -> Any:
+    def refuse(name: str) -> None:
+        raise AssertionError(f"{path.name} holds {name}")
+
+    return json.loads(path.read_text(encoding="utf-8"), parse_constant=refuse)
+
+
+def _finite_within(metrics: dict[str, Any], u_max: float, where: Any) -> None:
+    for name in ("los_rate_rms", "los_rate_peak", "control_rms"):
+        assert math.isfinite(metrics[name]), (where, metrics)
+    assert metrics["control_rms"] <= u_max * (1 + 1e-12), (where, metrics)
+
+
+SWEEP = """samples = 2
+duration = 0.6
+controllers = ["lqg"]
+design = "design.toml"
+[parameters."gimbal.inertia"]
+distribution = "uniform"
+low = 5.0
+high = 6.0
+"""
+
+COMMANDS = ("simulate", "codegen", "compare", "study", "report", "sweep")
 
 
 @pytest.mark.slow
@@ -97,24 +121,43 @@ def test_one_absurd_number_in_a_design_file_is_refused_or_runs_finite(design: di
                                           capsys)
                 codes.append(code)
                 if code == 0:
-                    metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
-                    u_max = doc["controller"]["saturation"]
-                    for name in ("los_rate_rms", "los_rate_peak", "control_rms"):
-                        assert math.isfinite(metrics[name]), (paths[index], value, metrics)
-                    assert metrics["control_rms"] <= u_max * (1 + 1e-12), (paths[index], value, metrics)
+                    _finite_within(_strict_json(out / "metrics.json"), doc["controller"]["saturation"],
+                                   (paths[index], value))
             elif command == "codegen":
                 code, _ = _refused_or_ran(["codegen", "--design", str(file), "--out", str(out)], capsys)
                 codes.append(code)
                 if code == 0:
                     source = (out / "gs_lqg.c").read_text(encoding="utf-8")
                     assert not re.search(r"\b(nan|inf|NAN|INFINITY)\b", source), (paths[index], value)
-            else:
+            elif command == "compare":
                 code, _ = _refused_or_ran(["compare", "--design", str(file), "--duration", "0.6", "--no-html", "--out", str(out)],
                                           capsys)
                 codes.append(code)
                 if code == 0:
-                    summary = json.loads((out / "compare.json").read_text(encoding="utf-8"))
+                    summary = _strict_json(out / "compare.json")
                     assert math.isfinite(summary["lqg"]["metrics"]["los_rate_rms"]), (paths[index], value)
+            elif command == "study":
+                code, _ = _refused_or_ran(["study", "friction", "--design", str(file), "--duration", "0.6", "--laws",
+                                           "coulomb_viscous", "--no-html", "--out", str(out)], capsys)
+                codes.append(code)
+                if code == 0:
+                    (law,) = _strict_json(out / "study.json")["laws"]
+                    _finite_within(law["lqg"], doc["controller"]["saturation"], (paths[index], value))
+            elif command == "report":
+                code, _ = _refused_or_ran(["report", "--design", str(file), "--out", str(out)], capsys)
+                codes.append(code)
+                if code == 0:
+                    page = _strict_json(out / "design.json")
+                    assert page["margins"]["stable"] is True, (paths[index], value, page["margins"])
+                    assert math.isfinite(page["margins"]["phase_margin_deg"]), (paths[index], value)
+            else:
+                (Path(tmp) / "spec.toml").write_text(SWEEP, encoding="utf-8")
+                code, _ = _refused_or_ran(["sweep", str(Path(tmp) / "spec.toml"), "--serial", "--out", str(out)], capsys,
+                                          key="design")
+                codes.append(code)
+                if code == 0:
+                    (summary,) = _strict_json(out / "summary.json")
+                    assert summary["runs"] == 2 and summary["failed_fraction"] == 0.0, (paths[index], value, summary)
 
     check()
     if EXAMPLES[command] >= 20:  # both ways were taken: edits that are refused, and edits that run
