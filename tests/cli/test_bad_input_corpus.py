@@ -226,6 +226,24 @@ def test_a_design_without_a_plant_record_is_tested_with_other_plant_and_warned(t
     assert "--design: the design has no plant record (design.plant_hash)" in err
 
 
+def test_a_pi_notch_design_with_gains_and_no_plant_record_is_warned_too(tmp_path: Path, capsys):
+    """A PI + notch file with a [controller] (tune's, the trade-off's) holds gains like an LQG's; a tune file
+    of [pi_notch] alone has none to miss."""
+    from gimbalstab.config.design_file import default_pi_design, pi_notch_design_file, save_design
+    from tests._helpers import load
+
+    s = load()
+    with_gains, spec_only = tmp_path / "with_gains.toml", tmp_path / "spec_only.toml"
+    save_design(with_gains, pi_notch_design_file(default_pi_design(s), s, made={}, margins={}))
+    text = with_gains.read_text(encoding="utf-8")
+    with_gains.write_text(re.sub(r'plant_hash = "[0-9a-f]*"', 'plant_hash = ""', text), encoding="utf-8")
+    spec_only.write_text(text[text.index("[pi_notch]"):], encoding="utf-8")
+    for design, warned in ((with_gains, True), (spec_only, False)):
+        code, _, err = run(["simulate", "--duration", "1", "--design", str(design), "--other-plant"], capsys)
+        assert code == 0 and error_lines(err) == [], err
+        assert ("--design: the design has no plant record" in err) is warned, (design.name, err)
+
+
 # --- files that are not regular files: refused before they are opened (a FIFO would block the read) -------------
 @pytest.mark.parametrize("kind", ["fifo", "directory"])
 @pytest.mark.parametrize("argv", [["simulate", "--duration", "1", "--config"], ["identify", "--modes", "1", "--out",

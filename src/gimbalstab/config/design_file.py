@@ -85,6 +85,9 @@ class DesignFile:
         None for a PI + notch.
     pi_spec
         The PI + notch parameters; None for an LQG.
+    from_spec
+        True for a ``tune`` file (``[pi_notch]`` alone): its gains are computed from the spec, and
+        it has no plant record to miss.
     """
 
     family: str
@@ -95,6 +98,7 @@ class DesignFile:
     margins: dict[str, Any] = field(default_factory=dict)
     monitor: InnovationMonitor | None = None
     pi_spec: PINotchSpec | None = None
+    from_spec: bool = False
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -133,7 +137,7 @@ class DesignFile:
                 f"the design's controller.saturation = {self.form.saturation:g} V exceeds this config's actuator.saturation "
                 f"= {u_max:g} V: the amplifier would clip before the controller does, and its anti-windup would not see "
                 f"it; set controller.saturation <= {u_max:g} or {how}", key=option)
-        if other_plant and not self.plant_hash and self.pi_spec is None:
+        if other_plant and not self.plant_hash and not self.from_spec:
             warnings.warn(f"{option}: the design has no plant record (design.plant_hash); it is tested on this config's "
                           "plant as asked (--other-plant)", ConfigWarning, stacklevel=2)
         if self.plant_hash and self.plant_hash != plant_hash(scenario):
@@ -317,7 +321,8 @@ def design_from_dict(data: dict[str, Any], *, require_plant: bool = True) -> Des
     if "controller" not in data:
         if pi is None:
             raise ConfigError("required table is missing", key="controller")
-        return DesignFile(family="pi-notch", form=pi_notch_fixed_gain(pi), pi_spec=pi, made=data.get("tuning", {}))
+        return DesignFile(family="pi-notch", form=pi_notch_fixed_gain(pi), pi_spec=pi, made=data.get("tuning", {}),
+                          from_spec=True)
     meta = data.get("design", {})
     unknown = set(meta) - _DESIGN_KEYS
     if unknown:
