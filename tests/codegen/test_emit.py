@@ -11,7 +11,7 @@ import pytest
 
 from gimbalstab import __version__
 from gimbalstab.codegen import CSources, Provenance, c_literal, check_c_name, generate_c, step_cost
-from gimbalstab.controllers import FixedGainController
+from gimbalstab.controllers import FaultPolicy, FixedGainController
 from gimbalstab.design import FixedGainForm
 from gimbalstab.errors import ConfigError
 from tests.codegen._sil import STRICT, build_shared, compile_c
@@ -44,6 +44,23 @@ def test_gains_round_trip_exactly(lqg_form: FixedGainForm) -> None:
 def test_c_literal_round_trips(value: float) -> None:
     text = c_literal(value)
     assert float(text) == value and any(c in text for c in ".e")
+
+
+def test_c_literal_refuses_a_type_it_does_not_know() -> None:
+    with pytest.raises(ValueError, match=r"^real must be 'double' or 'float', found 'single'$"):
+        c_literal(1.0, real="single")
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_every_limit_of_the_fault_policy_is_a_literal_of_the_build_type(lqg_form: FixedGainForm, real: str) -> None:
+    """A double literal in the float build would be converted by the compiler (a -Wconversion warning, and a
+    limit that is not the float the build compares with)."""
+    policy = FaultPolicy(z_limit=9.1, cmd_limit=2.3, safe_output=0.7)
+    src = generate_c(lqg_form, name="gs_lqg", provenance=PROVENANCE, real=real, faults=policy).source
+    for name, value in (("U_MAX", lqg_form.saturation), ("Z_LIMIT", 9.1), ("CMD_LIMIT", 2.3), ("U_SAFE", 0.7)):
+        (literal,) = re.findall(rf"static const gs_lqg_real {name} = ([^;]+);", src)
+        assert literal == c_literal(value, real=real), (name, literal)
+        assert literal.endswith("f") is (real == "float"), (name, literal)
 
 
 def test_provenance_in_both_files(lqg_form: FixedGainForm) -> None:

@@ -123,7 +123,7 @@ class Interface:
             cmd_limit=f"{cmd_limit:g}", safe=f"{safe_output:g}", input_fault_limit=str(input_fault_limit), design=self.design, margins=self.margins,
         )
 
-    def example_values(self, *, period: float) -> dict[str, str]:
+    def example_values(self) -> dict[str, str]:
         """The stand-in gimbal's constants for ``main_example.c`` (:data:`EXAMPLE_LOOP`), as C literals."""
         p = self.plant
         tables = "".join(c_table(f"PLANT_{k}", v, real_t="double", real="double", comment=c) for k, v, c in (

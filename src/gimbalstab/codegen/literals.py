@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 
@@ -17,12 +19,20 @@ def c_literal(value: float, *, real: str = "double") -> str:
     --------
     >>> c_literal(0.1), c_literal(0.1, real="float"), c_literal(10.0, real="float")
     ('0.10000000000000001', '0.100000001f', '10.0f')
+
+    Raises
+    ------
+    ValueError
+        For a ``real`` other than ``"double"`` and ``"float"`` (a typo would give a double silently).
     """
     if real == "float":
         text, suffix = "%.9g" % float(np.float32(value)), "f"
-    else:
+    elif real == "double":
         text, suffix = "%.17g" % float(value), ""
-    return (text if any(c in text for c in ".en") else text + ".0") + suffix
+    else:
+        raise ValueError(f"real must be 'double' or 'float', found {real!r}")
+    # an integral value gets ".0" (a C int literal would be an int); one with a point, an exponent, nan or inf does not
+    return (text if re.search("[.en]", text) else text + ".0") + suffix
 
 
 def c_table(name: str, values: np.ndarray, *, real_t: str, real: str, comment: str) -> str:
