@@ -144,7 +144,8 @@ def test_box_points_search_in_margin_tight_coordinates_when_given_them(no_test_r
 # --- _search_demands: the polish of each demand's best in margin-tight coordinates ------------------------
 
 
-def _polished(monkeypatch, *, refine: bool = True, polish_budget: int = 60) -> list[list[tuple[float, ...]]]:  # type: ignore[no-untyped-def]
+def _polished(monkeypatch, *, refine: bool = True,  # type: ignore[no-untyped-def]
+              polish_budget: int = 60) -> list[list[tuple[float, ...]]]:
     """The points each local search evaluated, from a start at the minimum of a bowl at x = 6."""
     runs: list[list[tuple[float, ...]]] = []
     real = tm.refine
@@ -327,7 +328,8 @@ def test_pi_grid_is_screened_at_the_loosest_demand_and_reports_progress_as_pi_no
     assert st.grid_call["stage"] == "pi-notch"
     assert st.searched["pool"] == [_x(c) for c in GRID]
     # nothing found (the search stand-in finds nothing): each demand reported, not found, in the spec's order
-    assert [(p.family, p.gain_margin_db, p.found) for p in points] == [("pi-notch", 8.0, False), ("pi-notch", 3.0, False)]
+    assert [(p.family, p.gain_margin_db, p.found) for p in points] == [("pi-notch", 8.0, False),
+                                                                       ("pi-notch", 3.0, False)]
 
 
 def test_pi_each_demand_screens_new_points_at_its_own_gain_margin(monkeypatch):
@@ -383,8 +385,10 @@ def test_points_report_a_demand_not_found_and_go_on_to_the_next(no_test_runs):
     assert (missing.family, missing.delay, missing.gain_margin_db) == ("hinf", 0.001, 9.0)
     assert missing.found is False and math.isnan(missing.training_rms) and missing.parameters == {}
     assert missing.design_file is None
-    assert [(p.gain_margin_db, p.found, p.parameters) for p in out[1:]] == [(4.0, True, {"w": 5.0}), (3.0, True, {"w": 3.5})]
-    assert no_test_runs == [("hinf", 4.0, ("form", (5.0,)), 5.0, {"w": 5.0}), ("hinf", 3.0, ("form", (3.5,)), 3.5, {"w": 3.5})]
+    assert [(p.gain_margin_db, p.found, p.parameters) for p in out[1:]] == [(4.0, True, {"w": 5.0}),
+                                                                            (3.0, True, {"w": 3.5})]
+    assert no_test_runs == [("hinf", 4.0, ("form", (5.0,)), 5.0, {"w": 5.0}),
+                            ("hinf", 3.0, ("form", (3.5,)), 3.5, {"w": 3.5})]
 
 
 # --- _point: the test runs and the margins of one found design --------------------------------------------
@@ -420,13 +424,6 @@ def test_point_runs_the_spec_test_seeds_for_the_test_duration_and_takes_margins_
                               {"gain_margin_upper_db": 7.5}, spread.to_dict())
 
 
-def test_point_refuses_test_seeds_that_include_the_training_seed():
-    # checked before any run: a design must not be judged on the seed it was tuned on
-    spec = _spec(test_seeds=(7,), lqg=LQGTuningSpec(training_seed=7))
-    with pytest.raises(ConfigError, match="test seeds must differ from the training seed 7"):
-        tm._point("lqg", S, spec, 8.0, "form", 1e-3, {}, RestartSpread((1e-3,)))
-
-
 # --- tradeoff: each delay and sensor set reaches the families, the progress and the points -----------
 
 
@@ -459,3 +456,29 @@ def test_tradeoff_runs_each_family_at_each_delay_and_sensor_set_and_labels_them(
     assert [(p.sensors, p.family, p.delay) for p in out[::2]] == [
         (s, f, d) for s in ("gyro", "gyro+base") for d in (0.001, 0.00125) for f in ("lqg", "hinf")]
     assert [p.sensors for p in out] == ["gyro"] * 8 + ["gyro+base"] * 8
+
+
+# --- the spec: training and test seeds kept apart, before any work -----------------------------------
+
+
+@pytest.mark.parametrize("key", ["lqg", "pi"])
+def test_a_training_seed_among_the_test_seeds_is_refused_for_either_family(key: str) -> None:
+    tuning = LQGTuningSpec(training_seed=102) if key == "lqg" else TuningSpec(training_seed=102)
+    with pytest.raises(ConfigError, match=rf"^{key}\.training_seed: is among the test seeds \[101, 102\], found 102$"):
+        _spec(test_seeds=(101, 102), **{key: tuning})
+
+
+def test_the_pi_notch_point_is_checked_against_its_own_training_seed(monkeypatch) -> None:
+    given: dict = {}
+
+    def evaluate_seeds(form, **kw):  # type: ignore[no-untyped-def]
+        given[kw["training_seed"]] = form
+        return SimpleNamespace(mean=1.0, std=0.0)
+
+    monkeypatch.setattr(tm, "evaluate_seeds", evaluate_seeds)
+    monkeypatch.setattr(tm, "fixed_gain_loop", lambda s, form, **kw: None)
+    monkeypatch.setattr(tm, "loop_margins", lambda loop: SimpleNamespace(to_dict=dict))
+    spec = _spec(test_seeds=(201,), lqg=LQGTuningSpec(training_seed=7), pi=TuningSpec(training_seed=9))
+    for family in ("lqg", "hinf", "pi-notch"):
+        tm._point(family, S, spec, 8.0, family, 1e-3, {}, RestartSpread((1e-3,)))
+    assert given == {7: "hinf", 9: "pi-notch"}  # the LQG's seed for both box families, the PI's for the PI

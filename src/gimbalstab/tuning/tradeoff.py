@@ -129,7 +129,11 @@ class TradeoffPoint:
 
 @dataclass(frozen=True, kw_only=True)
 class TradeoffSpec:
-    """What the trade-off surveys: delays, margin demands, grids, training and test runs."""
+    """What the trade-off surveys: delays, margin demands, grids, training and test runs.
+
+    The LQG and the H-infinity family train on ``lqg``'s seed and duration, the PI + notch on
+    ``pi``'s; neither training seed may be among ``test_seeds``.
+    """
 
     delays: tuple[float, ...]  # s, each in [0, T]
     gain_margins_db: tuple[float, ...] = GAIN_MARGINS_DB
@@ -167,6 +171,9 @@ class TradeoffSpec:
                               f" times), found {max(self.gain_margins_db):g}", key="gain_margins_db")
         if not self.delays:
             raise ConfigError("need at least one delay", key="delays")
+        for key, seed in (("lqg.training_seed", self.lqg.training_seed), ("pi.training_seed", self.pi.training_seed)):
+            if seed in self.test_seeds:  # a design must not be judged on the seed it was tuned on
+                raise ConfigError(f"is among the test seeds {list(self.test_seeds)}, found {seed}", key=key)
         if not 0 <= self.min_phase_margin_deg < 180:
             raise ConfigError(f"must lie in [0, 180) deg, found {self.min_phase_margin_deg!r}", key="min_phase_margin_deg")
         if not (math.isfinite(self.refine_step) and self.refine_step > 0):
@@ -354,8 +361,9 @@ def _pi_meets(c: Candidate, g: float, pm: float) -> bool:
 
 def _point(family: str, s: Scenario, spec: TradeoffSpec, g: float, form: FixedGainForm, training: float,
            params: dict[str, float], spread: RestartSpread) -> TradeoffPoint:
+    training_seed = spec.pi.training_seed if family == "pi-notch" else spec.lqg.training_seed  # hinf trains as the LQG
     ev = evaluate_seeds(form, scenario=s, seeds=spec.test_seeds, duration=spec.test_duration,
-                        training_seed=spec.lqg.training_seed)
+                        training_seed=training_seed)
     margins = loop_margins(fixed_gain_loop(s, form, delay=s.loop_delay))
     return TradeoffPoint(family, s.sampling.delay, g, True, training, ev.mean, ev.std, params, margins.to_dict(),
                          spread.to_dict())
