@@ -12,7 +12,7 @@ from gimbalstab.params import Scenario
 from tests._helpers import load
 
 
-@pytest.mark.parametrize("f_u", [20.0, 100.0])
+@pytest.mark.parametrize("f_u", [0.5, 20.0, 100.0])  # 0.5 Hz: a corner below 1 Hz is a low-pass too
 def test_lowpass_cost_matches_python_control_dlqr(scenario: Scenario, f_u: float) -> None:
     # Cost x1^2 + R_u (u_k - a u_{k-1})^2 / (1 - a)^2 on the rigid body, mode and u_{k-1}, built
     # here as dlqr's Q, R and cross weight N on a model that appends u_{k-1} by hand.

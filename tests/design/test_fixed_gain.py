@@ -277,3 +277,19 @@ def test_a_diagnostic_row_of_the_wrong_shape_is_refused(name, value, expected):
 def test_the_key_names_where_the_form_came_from():
     with pytest.raises(ConfigError, match=r"^controller\.period: must be a finite number > 0, found -1\.0$"):
         _good(period=-1.0).check(where="controller")
+
+
+def test_a_friction_row_given_by_half_is_refused(design: LQGDesign) -> None:
+    """F_c and F_d (the T_f hat row) come as a pair: one without the other is a malformed form."""
+    form = design.controller(friction_estimate=True)
+    with pytest.raises(ConfigError, match=r"^form\.F_d: F_d must have shape \(2,\), found \(\)$"):
+        dataclasses.replace(form, F_d=None).check()
+
+
+def test_with_a_friction_row_the_core_matrices_are_still_checked(design: LQGDesign) -> None:
+    form = design.controller(friction_estimate=True)
+    assert form.F_c is not None and form.F_d is not None
+    with pytest.raises(ConfigError, match=r"^form\.B_c: B_c must have shape"):
+        dataclasses.replace(form, B_c=np.zeros((form.order, 3))).check()
+    with pytest.raises(ConfigError, match=r"^form\.A_c: A_c must hold finite real numbers$"):
+        dataclasses.replace(form, A_c=np.full_like(form.A_c, np.nan)).check()
