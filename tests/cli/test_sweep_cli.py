@@ -224,32 +224,6 @@ def test_a_timeout_that_is_not_positive_names_its_option(tmp_path, capsys, optio
     assert not (tmp_path / "out").exists()
 
 
-def test_ctrl_c_of_a_local_cluster_sweep_exits_130_without_a_worker_traceback(tmp_path):
-    # Ctrl-C on a terminal signals the whole process group: the sweep and its LocalCluster's workers.
-    spec = write_spec(tmp_path, KILLABLE.replace("samples = 12", "samples = 400").replace("duration = 1.0", "duration = 4.0"))
-    out = tmp_path / "interrupted"
-    argv = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(out), "--workers", "2", "--chunk-size",
-            "2", "--no-figures", "--no-html"]
-    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
-    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 120  # a guard against a hang, not a timing assertion
-        while not list((out / "parts").glob("part-*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert proc.poll() is None, "the sweep ended before it could be interrupted"
-        os.killpg(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=90)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=30)
-    text = err.decode("utf-8", "replace")
-    assert proc.returncode == 130, text
-    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
-    assert text.strip().splitlines()[-1] == "gimbalstab: interrupted"
-    assert not (out / "results.parquet").exists()
-
-
 def _children_cmdlines(pid: int) -> list[str]:
     found = []
     for task in Path(f"/proc/{pid}/task").glob("*"):
@@ -265,18 +239,28 @@ def _children_cmdlines(pid: int) -> list[str]:
     return found
 
 
-def test_ctrl_c_while_the_local_cluster_starts_is_not_lost(tmp_path):
-    """SIGINT to the process group as soon as the cluster's start begins (its resource tracker appears)."""
+def _a_part_is_written(proc: subprocess.Popen, out: Path) -> bool:
+    return bool(list((out / "parts").glob("part-*.parquet")))
+
+
+def _the_cluster_is_starting(proc: subprocess.Popen, out: Path) -> bool:
+    # the sweep starts multiprocessing's resource tracker just before the cluster's workers
+    return any("resource_tracker" in c for c in _children_cmdlines(proc.pid))
+
+
+@pytest.mark.parametrize("ready", [_a_part_is_written, _the_cluster_is_starting], ids=["running", "starting"])
+def test_ctrl_c_of_a_local_cluster_sweep_exits_130_without_a_worker_traceback(tmp_path, ready):
+    # Ctrl-C on a terminal signals the whole process group: the sweep and its LocalCluster's workers.
+    # While the cluster starts, SIGINT used to be ignored: the Ctrl-C was lost and the sweep ran to the end.
     spec = write_spec(tmp_path, KILLABLE.replace("samples = 12", "samples = 400").replace("duration = 1.0", "duration = 4.0"))
     out = tmp_path / "interrupted"
-    argv = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(out), "--workers", "2", "--no-figures",
-            "--no-html"]
+    argv = [sys.executable, "-m", "gimbalstab", "sweep", str(spec), "--out", str(out), "--workers", "2", "--chunk-size",
+            "2", "--no-figures", "--no-html"]
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, start_new_session=True)
     try:
         deadline = time.monotonic() + 120  # a guard against a hang, not a timing assertion
-        while (not any("resource_tracker" in c for c in _children_cmdlines(proc.pid)) and proc.poll() is None
-               and time.monotonic() < deadline):
+        while not ready(proc, out) and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.01)
         assert proc.poll() is None, "the sweep ended before it could be interrupted"
         os.killpg(proc.pid, signal.SIGINT)
@@ -286,7 +270,7 @@ def test_ctrl_c_while_the_local_cluster_starts_is_not_lost(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=30)
     text = err.decode("utf-8", "replace")
-    assert proc.returncode == 130, text  # with SIGINT ignored during the start, the sweep ran on to the end
+    assert proc.returncode == 130, text
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
     assert text.strip().splitlines()[-1] == "gimbalstab: interrupted"
     assert not (out / "results.parquet").exists()
