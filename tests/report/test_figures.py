@@ -55,3 +55,27 @@ def test_the_start_up_band_of_the_time_histories_is_explained() -> None:
     fig = compare_figures.time_histories_figure({"LQG": _run(), "PI + notch": _run(1)}, discard=0.5)
     texts = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert any("left out of the rms" in t and "0.5 s" in t for t in texts)
+
+
+def _diverged(seed: int = 2, at: float = 1.5) -> SimResult:
+    """A run whose LOS rate blew up at ``at`` s: NaN from there on, as the simulator leaves it."""
+    import dataclasses
+
+    r = _run(seed)
+    los = np.where(r.time >= at, np.nan, r.los_rate)
+    return dataclasses.replace(r, los_rate=los, diverged_at=at)
+
+
+def test_a_figures_rms_is_the_metric_of_the_same_run_a_diverged_one_too() -> None:
+    """Every figure's rms label is taken over the metrics' window: after the discard, before a divergence."""
+    from gimbalstab.analysis import run_metrics
+
+    lqg, none = _run(), _diverged()
+    want = {name: run_metrics(r, discard=0.5, saturation=10.0).los_rate_rms * 1e3 for name, r in
+            (("LQG", lqg), ("no control", none))}
+    assert np.isfinite(want["no control"])
+    labels = [line.get_label() for line in figures.comparison_figure(lqg, none, discard=0.5).axes[0].get_lines()]
+    assert labels == [f"no control (rms {want['no control']:.3g})", f"LQG (rms {want['LQG']:.3g})"]
+    titles = [ax.get_title() for ax in compare_figures.time_histories_figure({"LQG": lqg, "PI + notch": none},
+                                                                             discard=0.5).axes[:2]]
+    assert titles == [f"LQG: LOS rate rms {want['LQG']:.3f} mrad/s", f"PI + notch: LOS rate rms {want['no control']:.3f} mrad/s"]

@@ -9,7 +9,9 @@ from gimbalstab.analysis.metrics import (
     friction_estimate_metrics,
     linear_loop_check,
     run_metrics,
+    statistics_window,
     step_metrics,
+    window_rms,
 )
 
 __all__ = [
@@ -24,5 +26,7 @@ __all__ = [
     "linear_loop_check",
     "loop_margins",
     "run_metrics",
+    "statistics_window",
     "step_metrics",
+    "window_rms",
 ]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gimbalstab.analysis.metrics import window_rms
 from gimbalstab.model.faults import Fault
 from gimbalstab.sim.results import SimResult
 
@@ -20,8 +21,7 @@ def peak_during(result: SimResult, fault: Fault) -> float:
 
 def recovery_tolerance(nominal: SimResult, *, discard: float) -> float:
     """:data:`RECOVERY_FRACTION` times the fault-free run's LOS rms after ``discard`` s, rad/s."""
-    keep = nominal.time >= discard - 1e-12
-    return RECOVERY_FRACTION * float(np.sqrt(np.mean(np.square(nominal.los_rate[keep]))))
+    return RECOVERY_FRACTION * window_rms(nominal.los_rate, nominal, discard)
 
 
 def recovery_time(

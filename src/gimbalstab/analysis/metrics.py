@@ -20,10 +20,35 @@ Array = np.ndarray
 SATURATED_FRACTION = 0.5
 
 
-def _window(result: SimResult, discard: float) -> Array:
+def statistics_window(result: SimResult, discard: float) -> Array:
+    """The samples every statistic of a run is taken over, as a boolean mask of its time axis.
+
+    From ``discard`` s on (a sample within 1e-12 s of it counts, whatever the rounding of k T),
+    and before the run diverged, if it did. A metric, a figure's label and a page's PSD of the
+    same run all use this one window, so they agree.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(6) * 0.1
+    >>> z = np.zeros(6)
+    >>> statistics_window(SimResult(t, z, z, z, z, z, z, z, z, diverged_at=0.45), 0.2).nonzero()[0].tolist()
+    [2, 3, 4]
+    """
     keep = result.time >= discard - 1e-12
     if result.diverged_at is not None:
         keep &= result.time < result.diverged_at
+    return np.asarray(keep)
+
+
+def window_rms(values: Array, result: SimResult, discard: float) -> float:
+    """rms of ``values`` (one per sample of ``result``) over :func:`statistics_window`; NaN if it is empty."""
+    keep = statistics_window(result, discard)
+    return _rms(np.asarray(values)[keep]) if np.any(keep) else float("nan")
+
+
+def _window(result: SimResult, discard: float) -> Array:
+    keep = statistics_window(result, discard)
     if not np.any(keep):
         raise GimbalstabError(
             f"no samples left after discarding {discard} s of a {len(result.time)}-sample run"

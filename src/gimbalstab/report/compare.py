@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from gimbalstab import __version__
 from gimbalstab.analysis.margins import Loop, LoopMargins, fixed_gain_loop, loop_margins
-from gimbalstab.analysis.metrics import run_metrics
+from gimbalstab.analysis.metrics import run_metrics, statistics_window
 from gimbalstab.analysis.psd import PSD, band_table, psd_bands, welch_psd
 from gimbalstab.controllers import Controller, FixedGainController, PaperLQG
 from gimbalstab.design import FixedGainForm, design_scenario, lqg_fixed_gain
@@ -62,7 +62,7 @@ class Comparison:
 
 def _error_V(result: SimResult, discard: float) -> np.ndarray:
     """Gyro output minus command after the start-up, V: the rate error as the gyro reads it (-z / 10)."""
-    keep = result.time >= discard - 1e-12
+    keep = statistics_window(result, discard)
     return np.asarray(result.gyro_output[keep] - result.command[keep])
 
 

@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from gimbalstab.analysis.margins import Loop, LoopMargins, frequency_grid  # noqa: E402
+from gimbalstab.analysis.metrics import window_rms  # noqa: E402
 from gimbalstab.analysis.psd import PSD  # noqa: E402
 from gimbalstab.sim.results import SimResult  # noqa: E402
 
@@ -66,10 +67,9 @@ def time_histories_figure(runs: dict[str, SimResult], *, discard: float) -> Figu
     fig = Figure(figsize=(11.0, 5.5), layout="constrained")
     axes = fig.subplots(2, len(runs), sharex=True, sharey="row", squeeze=False)
     for j, (name, r) in enumerate(runs.items()):
-        keep = r.time >= discard
-        los_rms = float(np.sqrt(np.mean(r.los_rate[keep] ** 2))) * MRAD
+        los_rms = window_rms(r.los_rate, r, discard) * MRAD
         err = r.gyro_output * 1e3
-        err_rms = float(np.sqrt(np.mean(err[keep] ** 2)))
+        err_rms = window_rms(err, r, discard)
         axes[0, j].plot(r.time, r.los_rate * MRAD, color=_color(name), lw=0.5)
         axes[0, j].set(title=f"{name}: LOS rate rms {los_rms:.3f} mrad/s")
         axes[1, j].plot(r.time, err, color=_color(name), lw=0.5)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gimbalstab.analysis.metrics import statistics_window
 from gimbalstab.analysis.psd import welch_psd
 from gimbalstab.errors import ReportError
 from gimbalstab.report import interactive
@@ -103,7 +104,7 @@ def comparison_figures(bundle: ComparisonBundle) -> list[PageFigure]:
     psds = {}
     for n in NAMES:
         run = bundle.runs[n]
-        keep = run.time >= discard - 1e-12
+        keep = statistics_window(run, discard)
         psds[n] = welch_psd(run.gyro_output[keep] - run.command[keep], period=period, unit="mV", scale=1e3)
     margins = {n: s[KEYS[n]]["margins"] for n in NAMES}
     figs = [

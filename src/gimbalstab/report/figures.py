@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from gimbalstab.analysis.metrics import StepMetrics  # noqa: E402
+from gimbalstab.analysis.metrics import StepMetrics, window_rms  # noqa: E402
 from gimbalstab.sim.results import SimResult  # noqa: E402
 
 MRAD = 1e3
@@ -65,9 +65,7 @@ def control_figure(result: SimResult, *, saturation: float) -> Figure:
 def comparison_figure(lqg: SimResult, none: SimResult, *, discard: float) -> Figure:
     """LOS rate with and without control (Fig. 5), on a common scale and with the LQG magnified."""
     fig, (top, bottom) = _figure(2, height=3.0)
-    keep = lqg.time >= discard
-    rms_l = float(np.sqrt(np.mean(lqg.los_rate[keep] ** 2)))
-    rms_n = float(np.sqrt(np.mean(none.los_rate[keep] ** 2)))
+    rms_l, rms_n = window_rms(lqg.los_rate, lqg, discard), window_rms(none.los_rate, none, discard)
     top.plot(none.time, none.los_rate * MRAD, color=NONE_COLOR, lw=0.6, label=f"no control (rms {rms_n * MRAD:.3g})")
     top.plot(lqg.time, lqg.los_rate * MRAD, color=LQG_COLOR, lw=0.8, label=f"LQG (rms {rms_l * MRAD:.3g})")
     top.legend(loc="upper right", fontsize=8)

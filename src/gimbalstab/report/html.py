@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from gimbalstab.analysis.metrics import statistics_window
 from gimbalstab.analysis.psd import welch_psd
 from gimbalstab.report import interactive
 from gimbalstab.report.bundle import ReproductionBundle, load_reproduction_bundle
@@ -18,9 +19,10 @@ def reproduction_figures(bundle: ReproductionBundle) -> list[PageFigure]:
     s, runs = bundle.summary, bundle.runs
     settings, paper, step = s["settings"], s["paper"], s["step"]
     lqg, none = runs["lqg"], runs["no_control"]
-    keep = lqg.time >= float(settings["discard"])
+    discard = float(settings["discard"])
     psds = {
-        name: welch_psd(run.los_rate[keep], period=float(settings["period"]), unit="mrad/s", scale=1e3)
+        name: welch_psd(run.los_rate[statistics_window(run, discard)], period=float(settings["period"]), unit="mrad/s",
+                        scale=1e3)
         for name, run in (("LQG", lqg), ("no control", none))
     }
     settling = step["settling_time"]

@@ -14,6 +14,7 @@ import numpy as np
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from gimbalstab.analysis.metrics import window_rms
 from gimbalstab.analysis.psd import PSD
 from gimbalstab.report.files import LoopResponse
 from gimbalstab.report.envelope import minmax_envelope
@@ -88,9 +89,7 @@ def loops_traces(runs: dict[str, SimResult], *, colors: Sequence[str] = (LQG_COL
 
 def with_without_control(lqg: SimResult, none: SimResult, *, discard: float) -> go.Figure:
     """LOS rate with and without control against time (Fig. 5), with the rms after ``discard`` s."""
-    keep = lqg.time >= discard
-    rms_l = float(np.sqrt(np.mean(lqg.los_rate[keep] ** 2)))
-    rms_n = float(np.sqrt(np.mean(none.los_rate[keep] ** 2)))
+    rms_l, rms_n = window_rms(lqg.los_rate, lqg, discard), window_rms(none.los_rate, none, discard)
     fig = go.Figure()
     fig.add_trace(_line(none.time, none.los_rate * MRAD, name=f"no control (rms {rms_n * MRAD:.3g} mrad/s)", color=NONE_COLOR))
     fig.add_trace(_line(lqg.time, lqg.los_rate * MRAD, name=f"LQG (rms {rms_l * MRAD:.3g} mrad/s)", color=LQG_COLOR))

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from gimbalstab import __version__
 from gimbalstab.analysis import StepMetrics, friction_estimate_metrics, run_metrics, step_metrics
-from gimbalstab.analysis.metrics import SATURATED_FRACTION, RunMetrics
+from gimbalstab.analysis.metrics import SATURATED_FRACTION, RunMetrics, statistics_window
 from gimbalstab.analysis.margins import fixed_gain_loop, loop_margins
 from gimbalstab.controllers import NoControl, PaperLQG, fixed_gain_form_of
 from gimbalstab.controllers.base import Controller
@@ -139,7 +139,7 @@ def _summary(scenario: Scenario, *, lqg: SimResult, none: SimResult, step: SimRe
     m_none = run_metrics(none, discard=sim.discard, saturation=u_max)
     fe = friction_estimate_metrics(lqg, discard=sim.discard)
     sm = measured_step(step, scenario)
-    keep = lqg.time >= sim.discard
+    keep = statistics_window(lqg, sim.discard)
     within = float(np.mean(np.abs(lqg.los_rate[keep]) <= PAPER_CLAIMS["los_rate_bound"]))
     partial = float(np.mean(np.abs(lqg.friction[keep]) < scenario.friction.coulomb_torque))
     return {

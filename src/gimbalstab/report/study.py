@@ -26,7 +26,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from gimbalstab import __version__
-from gimbalstab.analysis.metrics import LinearLoopCheck, friction_estimate_metrics, linear_loop_check, run_metrics
+from gimbalstab.analysis.metrics import (
+    LinearLoopCheck, friction_estimate_metrics, linear_loop_check, run_metrics, statistics_window,
+)
 from gimbalstab.controllers import Controller, FixedGainController, NoControl, PaperLQG
 from gimbalstab.design import FixedGainForm, LQGDesign, design_scenario, lqg_fixed_gain
 from gimbalstab.design.pi_notch import PINotchSpec, check_design_period, pi_notch_fixed_gain
@@ -190,7 +192,7 @@ def law_row(
     row["lqg_beats_none"] = bool(not failed["lqg"] and (failed["no_control"] or row["none_over_lqg"] > 1.0))
     row["lqg_beats_pi"] = bool(not failed["lqg"] and (failed["pi_notch"] or row["lqg_over_pi"] < 1.0))
     r = runs["lqg"]
-    keep = (r.time >= sim.discard - 1e-12) & np.isfinite(r.friction)
+    keep = statistics_window(r, sim.discard) & np.isfinite(r.friction)
     row["friction_rms"] = _rms(r.friction[keep])
     row["friction_estimate"] = friction_estimate_metrics(r, discard=sim.discard).to_dict()
     return row

@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from gimbalstab.analysis.metrics import statistics_window  # noqa: E402
 from gimbalstab.sim.results import SimResult  # noqa: E402
 
 MRAD = 1e3
@@ -24,7 +25,7 @@ TRUTH_COLOR = "#444444"
 
 
 def _rms_after(result: SimResult, discard: float) -> float:
-    keep = (result.time >= discard - 1e-12) & np.isfinite(result.los_rate)
+    keep = statistics_window(result, discard) & np.isfinite(result.los_rate)
     return float(np.sqrt(np.mean(result.los_rate[keep] ** 2))) if np.any(keep) else float("nan")
 
 
