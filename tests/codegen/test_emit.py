@@ -188,6 +188,9 @@ def test_example_compiles_and_shows_the_call_sequence(lqg_form: FixedGainForm, t
         compile_c([*STRICT, "-O2", "main_example.c", "gs_lqg.c", "-o", "main_example"], cwd=d)
         out = subprocess.run([str(d / "main_example")], capture_output=True, text=True, timeout=60, check=True).stdout
         assert out.count("u = ") == 10
+        # the build line it documents needs no library (the self-tuning LQG's adds -lm for its sqrt)
+        assert " *   cc -std=c99 -Wall -Wextra -pedantic -O2 main_example.c gs_lqg.c -o main_example && ./main_example\n" \
+            in (d / "main_example.c").read_text(encoding="utf-8")
         assert "fault 0x1 at sample 5 (1 so far): reset" in out
 
 

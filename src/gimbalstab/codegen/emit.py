@@ -282,6 +282,6 @@ def generate_c(
         monitor_reinit=parts.reinit,
     )
     iface = provenance.interface
-    example = EXAMPLE.substitute(common) if iface is None else EXAMPLE_LOOP.substitute(common, **iface.example_values())
+    example = EXAMPLE.substitute(common, link="") if iface is None else EXAMPLE_LOOP.substitute(common, **iface.example_values())
     files = {f"{name}.h": header, f"{name}.c": source, f"{EXAMPLE_STEM}.c": example}
     return CSources(name=name, real=real, header=header, source=source, example=example, cost=cost, files=files)

@@ -187,7 +187,7 @@ EXAMPLE = Template(
     """/*
  * main_example.c: the call sequence of ${name}_step in a real-time loop, with stubs in
  * place of the gyro, the command and the amplifier. Build and run:
- *   cc -std=c99 -Wall -Wextra -pedantic -O2 main_example.c $name.c -o main_example && ./main_example
+ *   cc -std=c99 -Wall -Wextra -pedantic -O2 main_example.c $name.c -o main_example$link && ./main_example
  */
 #include <math.h>  /* NAN, for the fault demonstration */
 #include <stdio.h>
