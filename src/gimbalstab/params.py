@@ -8,9 +8,12 @@ Errors name the field; the config layer adds the TOML table in front of it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 from gimbalstab.errors import ConfigError, ConfigWarning
 from gimbalstab.params_gimbal import GimbalParams, LtiBodyParams, ModeParams  # noqa: F401  (re-exported)
@@ -399,3 +402,67 @@ class Scenario:
                 f"found {max(b.sinusoids.frequencies_hz)!r}",
                 key="base_motion.sinusoids.frequencies_hz",
             )
+
+
+_MODE_KEY = re.compile(r"^gimbal\.modes\[(\d+)\]\.(\w+)$")
+
+
+def mode_key(key: str) -> tuple[int, str] | None:
+    """``(i, field)`` of a mode's key path ``gimbal.modes[i].field``; None for any other key.
+
+    Examples
+    --------
+    >>> mode_key("gimbal.modes[1].frequency_hz"), mode_key("gimbal.inertia")
+    ((1, 'frequency_hz'), None)
+    """
+    hit = _MODE_KEY.match(key)
+    return (int(hit.group(1)), hit.group(2)) if hit else None
+
+
+def with_values(base: Scenario, values: dict[str, Any]) -> Scenario:
+    """``base`` with the parameters at the given key paths replaced, validated again.
+
+    The one way a parameter is set by its path (``gyro.damping``, ``gimbal.modes[0].frequency_hz``):
+    the sweeps' draws, the self-tuner's drifts and its schedule's grid all use it.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key path, when a value is outside its physical range (a negative
+        damping, a mode above Nyquist, ...), or a mode the gimbal does not have.
+
+    Examples
+    --------
+    >>> from gimbalstab.config import load_scenario
+    >>> import warnings; warnings.simplefilter("ignore")
+    >>> s = with_values(load_scenario(), {"gimbal.modes[0].frequency_hz": 120.0, "gyro.damping": 0.6})
+    >>> s.gimbal.modes[0].frequency_hz, s.gyro.damping
+    (120.0, 0.6)
+    """
+    tables: dict[str, dict[str, Any]] = {}
+    modes: dict[int, dict[str, Any]] = {}
+    for key, value in values.items():
+        hit = mode_key(key)
+        if hit is not None:
+            modes.setdefault(hit[0], {})[hit[1]] = value
+            continue
+        table, _, name = key.partition(".")
+        tables.setdefault(table, {})[name] = value
+    if modes:
+        old = base.gimbal.modes
+        new = list(old)
+        for i, changes in modes.items():
+            if i >= len(old):
+                raise ConfigError(f"the gimbal has {len(old)} modes", key=f"gimbal.modes[{i}]")
+            try:
+                new[i] = dataclasses.replace(old[i], **changes)
+            except ConfigError as exc:
+                raise exc.with_prefix(f"gimbal.modes[{i}]") from None
+        tables.setdefault("gimbal", {})["modes"] = tuple(new)
+    replaced = {}
+    for table, changes in tables.items():
+        try:
+            replaced[table] = dataclasses.replace(getattr(base, table), **changes)
+        except ConfigError as exc:
+            raise exc.with_prefix(table) from None
+    return dataclasses.replace(base, **replaced)

@@ -183,7 +183,7 @@ def test_none_rows_are_the_uncontrolled_gimbal_of_the_reference_simulator(tmp_pa
     from gimbalstab.analysis import run_metrics
     from gimbalstab.controllers import NoControl
     from gimbalstab.sim import simulate
-    from gimbalstab.sweep.sampling import with_values
+    from gimbalstab.params import with_values
 
     spec = load(tmp_path, 'controllers = ["lqg", "none"]\n' + SMALL)
     rows = run_chunk(spec, [0, 1])

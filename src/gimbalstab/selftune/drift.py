@@ -11,9 +11,7 @@ that grid value (docs/selftune.md).
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import re
 import warnings
 from dataclasses import dataclass
 from typing import Literal
@@ -23,22 +21,20 @@ import numpy as np
 from gimbalstab.controllers.lqg import PaperLQG
 from gimbalstab.design.lqg import LQGDesign, design_scenario
 from gimbalstab.errors import ConfigError, ConfigWarning
-from gimbalstab.params import Scenario
-from gimbalstab.selftune.schedule import with_mode_frequency
+from gimbalstab.params import Scenario, mode_key, with_values
 from gimbalstab.sim import SampledPlant, sampled_plant
 
 Array = np.ndarray
 
 INERTIA = "gimbal.inertia"
-_MODE_FREQUENCY = re.compile(r"^gimbal\.modes\[(\d+)\]\.frequency_hz$")
 #: The most plants one profile may precompute.
 MAX_LEVELS = 1000
 
 
 def mode_of(parameter: str) -> int | None:
     """The mode index of ``gimbal.modes[i].frequency_hz``, or None for another parameter."""
-    m = _MODE_FREQUENCY.match(parameter)
-    return int(m.group(1)) if m else None
+    hit = mode_key(parameter)
+    return hit[0] if hit is not None and hit[1] == "frequency_hz" else None
 
 
 def parameter_value(scenario: Scenario, parameter: str) -> float:
@@ -63,12 +59,9 @@ def parameter_value(scenario: Scenario, parameter: str) -> float:
 def with_parameter(scenario: Scenario, parameter: str, value: float) -> Scenario:
     """The scenario with the drift parameter at ``value``, everything else as it was."""
     parameter_value(scenario, parameter)  # refuses an unknown parameter
-    mode = mode_of(parameter)
-    if mode is not None:
-        return with_mode_frequency(scenario, mode=mode, frequency_hz=value)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings():  # a mode near Nyquist over the drift's range is expected
         warnings.simplefilter("ignore", ConfigWarning)
-        return dataclasses.replace(scenario, gimbal=dataclasses.replace(scenario.gimbal, inertia=float(value)))
+        return with_values(scenario, {parameter: float(value)})
 
 
 @dataclass(frozen=True, kw_only=True)

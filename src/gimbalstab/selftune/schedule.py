@@ -19,7 +19,7 @@ import numpy as np
 
 from gimbalstab.design.lqg import LQGDesign, design_scenario
 from gimbalstab.errors import ConfigError, ConfigWarning
-from gimbalstab.params import Scenario
+from gimbalstab.params import Scenario, with_values
 from gimbalstab.selftune.spec import SelfTuneSpec
 
 Array = np.ndarray
@@ -39,12 +39,9 @@ def with_mode_frequency(scenario: Scenario, *, mode: int, frequency_hz: float) -
     >>> with_mode_frequency(load_scenario(), mode=0, frequency_hz=120.0).gimbal.modes[0].frequency_hz
     120.0
     """
-    modes = list(scenario.gimbal.modes)
-    modes[mode] = dataclasses.replace(modes[mode], frequency_hz=float(frequency_hz))
-    gimbal = dataclasses.replace(scenario.gimbal, modes=tuple(modes))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConfigWarning)
-        return dataclasses.replace(scenario, gimbal=gimbal)
+        return with_values(scenario, {f"gimbal.modes[{mode}].frequency_hz": float(frequency_hz)})
 
 
 def design_at_frequency(scenario: Scenario, *, mode: int, frequency_hz: float) -> LQGDesign:

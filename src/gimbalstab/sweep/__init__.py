@@ -11,7 +11,8 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from gimbalstab.sweep.sampling import run_values, spec_hash, sweepable_keys, with_values
+from gimbalstab.params import with_values
+from gimbalstab.sweep.sampling import run_values, spec_hash, sweepable_keys
 from gimbalstab.sweep.spec import (
     CONTROLLERS,
     METRICS,

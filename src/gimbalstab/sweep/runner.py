@@ -29,7 +29,8 @@ from gimbalstab.errors import ConfigError, ConfigWarning, DesignError, Gimbalsta
 from gimbalstab.params import Scenario
 from gimbalstab.sim import SampledPlant, SimResult, sampled_plant, simulate
 from gimbalstab.sweep.controllers import SweepController, closed_loop_radius, design_function
-from gimbalstab.sweep.sampling import run_values, with_values
+from gimbalstab.params import with_values
+from gimbalstab.sweep.sampling import run_values
 from gimbalstab.sweep.spec import SweepSpec
 
 Row = dict[str, Any]

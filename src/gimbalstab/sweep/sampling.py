@@ -11,14 +11,13 @@ import dataclasses
 import hashlib
 import json
 import math
-import re
 import typing
 from typing import Any
 
 import numpy as np
 
 from gimbalstab.errors import ConfigError
-from gimbalstab.params import Scenario
+from gimbalstab.params import Scenario, mode_key
 from gimbalstab.sweep.spec import Choice, Grid, LogUniform, Normal, Parameter, SweepSpec, Tolerance, Uniform
 
 
@@ -50,7 +49,7 @@ def is_modal_form_key(key: str) -> bool:
     >>> is_modal_form_key("gimbal.modes[1].frequency_hz"), is_modal_form_key("gyro.damping")
     (True, False)
     """
-    return key == "gimbal.inertia" or _MODE_KEY.match(key) is not None
+    return key == "gimbal.inertia" or mode_key(key) is not None
 
 
 def _float_fields(obj: Any, prefix: str) -> dict[str, float]:
@@ -58,7 +57,6 @@ def _float_fields(obj: Any, prefix: str) -> dict[str, float]:
     return {f"{prefix}.{f.name}": float(getattr(obj, f.name)) for f in dataclasses.fields(obj) if hints[f.name] is float}
 
 
-_MODE_KEY = re.compile(r"^gimbal\.modes\[(\d+)\]\.(\w+)$")
 
 #: The unit of each sweepable key path (a mode's as ``gimbal.modes[].name``), as in :mod:`gimbalstab.params`.
 PARAMETER_UNITS = {
@@ -104,45 +102,8 @@ def parameter_unit(key: str) -> str:
     >>> parameter_unit("gimbal.modes[1].frequency_hz"), parameter_unit("friction.coulomb_torque")
     ('Hz', 'in-oz')
     """
-    return PARAMETER_UNITS.get(re.sub(r"^gimbal\.modes\[\d+\]", "gimbal.modes[]", key), "")
-
-
-def with_values(base: Scenario, values: dict[str, float]) -> Scenario:
-    """``base`` with the parameters at the given key paths replaced, validated again.
-
-    Raises
-    ------
-    ConfigError
-        Naming the key path, when a value is outside its physical range (a negative
-        damping, a mode above Nyquist, ...).
-    """
-    tables: dict[str, dict[str, Any]] = {}
-    modes: dict[int, dict[str, float]] = {}
-    for key, value in values.items():
-        hit = _MODE_KEY.match(key)
-        if hit:
-            modes.setdefault(int(hit.group(1)), {})[hit.group(2)] = value
-            continue
-        table, _, name = key.partition(".")
-        tables.setdefault(table, {})[name] = value
-    if modes:
-        old = base.gimbal.modes
-        new = list(old)
-        for i, changes in modes.items():
-            if i >= len(old):
-                raise ConfigError(f"the gimbal has {len(old)} modes", key=f"gimbal.modes[{i}]")
-            try:
-                new[i] = dataclasses.replace(old[i], **changes)
-            except ConfigError as exc:
-                raise exc.with_prefix(f"gimbal.modes[{i}]") from None
-        tables.setdefault("gimbal", {})["modes"] = tuple(new)
-    replaced = {}
-    for table, changes in tables.items():
-        try:
-            replaced[table] = dataclasses.replace(getattr(base, table), **changes)
-        except ConfigError as exc:
-            raise exc.with_prefix(table) from None
-    return dataclasses.replace(base, **replaced)
+    hit = mode_key(key)
+    return PARAMETER_UNITS.get(key if hit is None else f"gimbal.modes[].{hit[1]}", "")
 
 
 def run_streams(entropy: int, run: int) -> tuple[np.random.Generator, int]:

@@ -28,12 +28,11 @@ from gimbalstab.controllers.lqg import PaperLQG
 from gimbalstab.design.fixed_gain import FixedGainForm
 from gimbalstab.design.lqg import design_scenario
 from gimbalstab.errors import ConfigError
-from gimbalstab.params import Scenario
+from gimbalstab.params import Scenario, with_values
 from gimbalstab.selftune.build import SelfTuneDesign
 from gimbalstab.selftune.c_sil import compiled_selftune
 from gimbalstab.sim import SampledPlant, sampled_plant
 from gimbalstab.sim.batch import BatchResult, ExternalStep, simulate_batch
-from gimbalstab.sweep.sampling import with_values
 from gimbalstab.sweep.spec import MAX_RUNS
 
 Array = np.ndarray
