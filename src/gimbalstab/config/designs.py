@@ -19,12 +19,12 @@ The layout::
 
 from __future__ import annotations
 
-import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from gimbalstab.design.pi_notch import Notch, PINotchSpec
+from gimbalstab.config.dump import dumps_toml
 from gimbalstab.config.loader import read_toml
 from gimbalstab.errors import ConfigError
 
@@ -37,51 +37,19 @@ def default_pi_design_path() -> Path:
     return Path(str(resources.files("gimbalstab.config") / "presets" / "pi_notch.toml"))
 
 
-def _value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise ConfigError(f"cannot write a {type(v).__name__} to TOML")
-
-
-def _table(name: str, data: dict[str, Any]) -> list[str]:
-    lines = [f"[{name}]"]
-    subtables = []
-    for k, v in data.items():
-        if v is None:
-            continue
-        if isinstance(v, dict):
-            subtables.append((f"{name}.{k}", v))
-        else:
-            lines.append(f"{k} = {_value(v)}")
-    for sub, d in subtables:
-        lines += ["", *_table(sub, d)]
-    return lines
+def _without_none(table: dict[str, Any]) -> dict[str, Any]:
+    """``table`` without its None values (no TOML value), its sub-tables likewise."""
+    return {k: _without_none(v) if isinstance(v, dict) else v for k, v in table.items() if v is not None}
 
 
 def dumps_pi_design(spec: PINotchSpec, *, tuning: dict[str, Any] | None = None, comment: str = "") -> str:
     """The TOML text of a design (the ``[tuning]`` table holds scalars, lists and sub-tables)."""
-    head = [f"# {line}" for line in comment.splitlines()] if comment else []
+    head = "".join(f"# {line}\n" for line in comment.splitlines()) if comment else ""
     body = {"kp": spec.kp, "integral_corner_hz": spec.integral_corner_hz, "period": spec.period,
-            "saturation": spec.saturation, "tracking_time": spec.tracking_time}
-    lines = [*head, *_table("pi_notch", body)]
-    for n in spec.notches:
-        lines += ["", "[[pi_notch.notches]]", f"frequency_hz = {_value(float(n.frequency_hz))}",
-                  f"radius = {_value(float(n.radius))}"]
-    if tuning:
-        lines += ["", *_table("tuning", tuning)]
-    return "\n".join(lines) + "\n"
+            "saturation": spec.saturation, "tracking_time": spec.tracking_time,
+            "notches": [{"frequency_hz": float(n.frequency_hz), "radius": float(n.radius)} for n in spec.notches]}
+    doc = {"pi_notch": _without_none(body), **({"tuning": _without_none(tuning)} if tuning else {})}
+    return head + dumps_toml(doc)
 
 
 def save_pi_design(path: Path, spec: PINotchSpec, *, tuning: dict[str, Any] | None = None, comment: str = "") -> Path:
