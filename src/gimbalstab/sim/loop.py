@@ -133,7 +133,7 @@ def simulate(
         raise SimulationError(f"duration must be > 0 s, found {duration}")
     if isinstance(controller, NoControl) and math.isnan(controller.period):  # u = 0 at any rate: the plant's
         controller = NoControl(period=plant.period)
-    if abs(controller.period - plant.period) > 1e-12 * plant.period:
+    if not abs(controller.period - plant.period) <= 1e-12 * plant.period:  # a NaN period is refused too
         raise SimulationError(
             f"controller period {controller.period} s differs from the plant's sample period {plant.period} s"
         )
@@ -204,6 +204,7 @@ def simulate(
     for k in range(N):
         if truth_at is not None and (now := truth_at(k)).Phi is not Phi:
             Phi, Gamma, Gamma_amp, split = now.Phi, now.Gamma, now.Gamma_amp, now.split
+            c, los_row = now.relative_rate, now.relative_rate_is_los  # a bearing's row moves with the modes
             amp = now.has_electrical_pole
             w_before, w_after = split_drive_weights(now) if split is not None else (0.0, 1.0)
             w_stick = stick_drive_weight(now)
