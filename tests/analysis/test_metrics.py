@@ -96,3 +96,19 @@ def test_a_run_at_the_saturation_most_of_the_time_is_flagged():
     assert half.saturation_fraction == 0.5 and not half.saturated  # half the time is not "most"
     most = run_metrics(result(los, control=[0.0, 10.0, -10.0, -10.0, 2.0]), discard=0.5, saturation=10.0)
     assert most.saturation_fraction == 0.75 and most.saturated and not most.diverged
+
+
+def test_the_window_of_every_statistic_is_after_the_discard_and_before_a_divergence() -> None:
+    from gimbalstab.analysis import statistics_window, window_rms
+
+    los = np.array([9.0, 9.0, 3.0, -4.0, 12.0, np.nan])  # t = 0, 0.5, ..., 2.5 s
+    r = sim_result(los, diverged_at=2.0)
+    assert statistics_window(r, 1.0).tolist() == [False, False, True, True, False, False]
+    assert window_rms(r.los_rate, r, 1.0) == pytest.approx(np.sqrt((3.0**2 + 4.0**2) / 2), rel=1e-15)
+    # the same samples as the metric's rms, which refuses an empty window where the figure's is NaN
+    assert window_rms(r.los_rate, r, 1.0) == run_metrics(r, discard=1.0, saturation=10.0).los_rate_rms
+    # a sample within 1e-12 s of the discard counts, whatever the rounding of k T
+    assert statistics_window(sim_result(los), 1.0 + 1e-13).tolist() == [False, False, True, True, True, True]
+    assert np.isnan(window_rms(r.los_rate, r, 2.0))
+    with pytest.raises(GimbalstabError, match="no samples left"):
+        run_metrics(r, discard=2.0, saturation=10.0)
