@@ -20,7 +20,7 @@ from gimbalstab.ident import (
     identify as run_identify, linear_truth, load_frf, load_log, plant_toml, run_experiment, validate as run_validate,
 )
 from gimbalstab.ident.experiment import DEFAULT_INTEGRAL_CORNER_HZ, DEFAULT_KP
-from gimbalstab.ident.identify import MAX_MODES
+from gimbalstab.ident.identify import check_modes
 from gimbalstab.report.jsonio import write_json
 from gimbalstab.report.tables import format_table
 
@@ -126,16 +126,16 @@ def _parse_rate_bias(text: str) -> float | None:
 
 
 def _parse_modes(modes: str) -> int | Literal["auto"]:
-    if modes == "auto":
-        return "auto"
+    value: object = modes
+    if modes != "auto":
+        try:
+            value = int(modes)
+        except ValueError:
+            pass  # refused below, as it was given
     try:
-        n = int(modes)
-    except ValueError:
-        raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r}", key="--modes") from None
-    if not 0 <= n <= MAX_MODES:
-        raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r} (each mode adds three "
-                          "parameters to the fit; a bench FRF seldom resolves more than a few)", key="--modes")
-    return n
+        return check_modes(value)
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key="--modes") from None
 
 
 def identification_table(result: Identification) -> str:

@@ -35,6 +35,22 @@ MAX_AUTO_MODES = 4
 MAX_MODES = 8
 
 
+def check_modes(modes: object) -> int | Literal["auto"]:
+    """``modes`` if it is ``"auto"`` or a whole number of modes in [0, :data:`MAX_MODES`].
+
+    Raises
+    ------
+    ConfigError
+        Keyed ``modes``, for anything else (a bool, a float, a string, 100).
+    """
+    if modes == "auto":
+        return "auto"
+    if isinstance(modes, bool) or not isinstance(modes, int) or not 0 <= modes <= MAX_MODES:
+        raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r} (each mode adds three "
+                          "parameters to the fit; a bench FRF seldom resolves more than a few)", key="modes")
+    return modes
+
+
 @dataclass(frozen=True, kw_only=True)
 class Identification:
     """The identified plant, its uncertainty and the evidence.
@@ -209,6 +225,7 @@ def identify(
     >>> bool(abs(result.gimbal.modes[0].frequency_hz - 166.0) < 1.0)
     True
     """
+    modes = check_modes(modes)  # before the FRF is estimated
     frf = frf_of_log(data, band_hz=band_hz) if isinstance(data, ExperimentLog) else data
     if modes == "auto":
         candidates: list[tuple[int, float]] = []
@@ -228,8 +245,6 @@ def identify(
             raise DesignError("no model order from 0 to 4 modes fits this FRF")
         fit = fit_structure(frf, best.structure)  # again, so that its warnings reach the caller
     else:
-        if isinstance(modes, bool) or not isinstance(modes, int) or not 0 <= modes <= MAX_MODES:
-            raise ConfigError(f"must be an integer in [0, {MAX_MODES}] or 'auto', found {modes!r}", key="modes")
         candidates = []
         fit = fit_structure(frf, PlantStructure(scenario=scenario, modes=modes, fit_delay=fit_delay,
                                                 friction_damping=friction_damping))
